@@ -1,0 +1,61 @@
+//! `brittle run`
+
+use std::path::PathBuf;
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::config::RunConfig;
+use crate::error::Result;
+use crate::experiments::ensemble::run_cpu;
+use crate::outputs::{self, files::clear_finished_marker};
+use crate::sample::Sample;
+
+/// Arguments of `brittle run`.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// JSON config file; every key has a default (the reference case).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Override one dotted key, e.g. `--set impact.f_max=0.75`; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+}
+
+/// Builds the sample, runs it with a progress bar and writes the outputs.
+pub fn run(args: RunArgs) -> Result<()> {
+    let text = super::read_config(args.config.as_deref())?;
+    let config = RunConfig::from_json_with_overrides(text.as_deref(), &args.set)?;
+    let sample = Sample::build(&config)?;
+    std::fs::create_dir_all(&args.out).map_err(|e| crate::Error::io(&args.out, e))?;
+    clear_finished_marker(&args.out)?;
+    // Hidden automatically when stderr is not a terminal.
+    let bar = ProgressBar::new(sample.steps as u64).with_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] step {pos}/{len} ({eta} left)")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let record = run_cpu(&sample, &mut |step| bar.set_position(step as u64))?;
+    bar.finish_and_clear();
+    let s = outputs::write_run(&args.out, &sample, &record)?;
+    println!(
+        "{} {}: {} particles, {} bonds; broken during the run N_d = {} (matrix {}, GB {}), pre-broken {}, N_t = {}; first break at step {}; {:.2} s ({:.3e} particle-steps/s). Outputs in {}",
+        s.engine,
+        s.precision,
+        s.n_particles,
+        s.n_bonds,
+        s.n_broken,
+        s.n_broken_matrix,
+        s.n_broken_gb,
+        s.n_prebroken,
+        s.n_broken_total,
+        s.first_break_step.map_or("-".to_string(), |v| v.to_string()),
+        s.wall_seconds,
+        s.particle_steps_per_second,
+        args.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,282 @@
+//! Run configuration: JSON with defaults for every key, `--set key=value` overrides, and
+//! validation whose errors name the dotted key and the allowed range.
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::error::{Error, Result};
+use crate::model::MaterialSpec;
+
+/// Working precision of an engine.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// Single precision (the GPU engine's).
+    #[default]
+    F32,
+    /// Double precision.
+    F64,
+}
+
+impl Precision {
+    /// `"f32"` or `"f64"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+}
+
+/// `lattice.*`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LatticeConfig {
+    /// Particles per row (X).
+    pub nx: usize,
+    /// Rows (Y); row 0 is the impacted surface.
+    pub ny: usize,
+}
+
+impl Default for LatticeConfig {
+    fn default() -> Self {
+        LatticeConfig { nx: 100, ny: 101 }
+    }
+}
+
+/// `impact.*`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImpactConfig {
+    /// Peak force per loaded particle, N.
+    pub f_max: f64,
+    /// Loaded columns of row 0.
+    pub width: usize,
+    /// Centre of the loaded columns as a column position; null = centre of the row.
+    pub center: Option<f64>,
+    /// Steps from 0 to the peak.
+    pub rise_steps: u32,
+    /// Steps from the peak back to 0.
+    pub fall_steps: u32,
+}
+
+impl Default for ImpactConfig {
+    fn default() -> Self {
+        ImpactConfig { f_max: 0.375, width: 10, center: None, rise_steps: 250, fall_steps: 250 }
+    }
+}
+
+/// `run.*`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunSettings {
+    /// Number of time steps.
+    pub steps: u32,
+    /// Time step, s.
+    pub dt: f64,
+    /// Steps between observations (counts, energies).
+    pub observe_every: u32,
+    /// Whether bonds break; false gives a purely elastic run.
+    pub breaking: bool,
+}
+
+impl Default for RunSettings {
+    fn default() -> Self {
+        RunSettings { steps: 5000, dt: 1e-10, observe_every: 10, breaking: true }
+    }
+}
+
+/// `microstructure.microcracks.*`: give `fraction` or `count`, not both.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MicrocrackConfig {
+    /// Fraction of all bonds broken before the run, in [0, 1).
+    pub fraction: Option<f64>,
+    /// Exact number of bonds broken before the run.
+    pub count: Option<usize>,
+}
+
+/// `microstructure.*`
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MicrostructureConfig {
+    /// Pre-broken bonds.
+    pub microcracks: MicrocrackConfig,
+}
+
+/// A whole run. Every key has a default: `RunConfig::default()` is the reference case of
+/// MODEL.md (100 x 101 Al2O3, F_max 0.375 N, 5000 steps of 0.1 ns).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// Lattice size.
+    pub lattice: LatticeConfig,
+    /// Material preset or constants.
+    pub material: MaterialSpec,
+    /// Impact load.
+    pub impact: ImpactConfig,
+    /// Time integration and observation.
+    pub run: RunSettings,
+    /// Engine precision.
+    pub precision: Precision,
+    /// Seed of every random choice (microcracks, grains).
+    pub seed: u64,
+    /// Pre-broken bonds and grains.
+    pub microstructure: MicrostructureConfig,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            lattice: LatticeConfig::default(),
+            material: MaterialSpec::default(),
+            impact: ImpactConfig::default(),
+            run: RunSettings::default(),
+            precision: Precision::F32,
+            seed: 1,
+            microstructure: MicrostructureConfig::default(),
+        }
+    }
+}
+
+impl RunConfig {
+    /// Parses a config from JSON text and applies `key=value` overrides.
+    pub fn from_json_with_overrides(text: Option<&str>, overrides: &[String]) -> Result<Self> {
+        let mut value = match text {
+            Some(t) => serde_json::from_str(t).map_err(|e| Error::config("<config file>", format!("is not valid JSON: {e}")))?,
+            None => Value::Object(Default::default()),
+        };
+        if !value.is_object() {
+            return Err(Error::config("<config file>", "must be a JSON object"));
+        }
+        for o in overrides {
+            apply_override(&mut value, o)?;
+        }
+        Self::from_value(value)
+    }
+
+    /// Deserialises a JSON value; errors name the dotted key.
+    pub fn from_value(value: Value) -> Result<Self> {
+        let cfg: RunConfig = serde_path_to_error::deserialize(value).map_err(|e| {
+            let path = e.path().to_string();
+            Error::config(if path == "." { "<config>".to_string() } else { path }, e.into_inner().to_string())
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Range checks that do not need the lattice built (those that do live in
+    /// [`crate::sample::Sample::build`]).
+    pub fn validate(&self) -> Result<()> {
+        let r = &self.run;
+        if !(1..=100_000_000).contains(&r.steps) {
+            return Err(Error::config("run.steps", format!("must be between 1 and 100000000, got {}", r.steps)));
+        }
+        if !(r.dt.is_finite() && r.dt > 0.0) {
+            return Err(Error::config("run.dt", format!("must be a finite time step > 0 s, got {}", r.dt)));
+        }
+        if r.observe_every == 0 || r.observe_every > r.steps {
+            return Err(Error::config(
+                "run.observe_every",
+                format!("must be between 1 and run.steps = {}, got {}", r.steps, r.observe_every),
+            ));
+        }
+        let m = &self.microstructure.microcracks;
+        if m.fraction.is_some() && m.count.is_some() {
+            return Err(Error::config("microstructure.microcracks", "give fraction or count, not both"));
+        }
+        if let Some(p) = m.fraction {
+            if !(p.is_finite() && (0.0..1.0).contains(&p)) {
+                return Err(Error::config("microstructure.microcracks.fraction", format!("must be in [0, 1), got {p}")));
+            }
+        }
+        Ok(())
+    }
+
+    /// The config as JSON with every default filled in.
+    pub fn to_value(&self) -> Value {
+        serde_json::to_value(self).expect("config serialises")
+    }
+}
+
+/// Applies one `dotted.key=value` override. The value is JSON where it parses as JSON,
+/// else a string (so `precision=f64` works unquoted).
+pub fn apply_override(root: &mut Value, assignment: &str) -> Result<()> {
+    let (key, raw) = assignment
+        .split_once('=')
+        .ok_or_else(|| Error::config(assignment, "an override must look like key=value, e.g. impact.f_max=0.5"))?;
+    let key = key.trim();
+    if key.is_empty() || key.split('.').any(str::is_empty) {
+        return Err(Error::config(key, "is not a dotted key such as impact.f_max"));
+    }
+    let value: Value = serde_json::from_str(raw).unwrap_or_else(|_| Value::String(raw.to_string()));
+    set_path(root, key, value)
+}
+
+/// Sets `key` (dotted) in `root`, creating objects on the way.
+pub fn set_path(root: &mut Value, key: &str, value: Value) -> Result<()> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut node = root;
+    for (depth, part) in parts.iter().enumerate() {
+        let obj = match node {
+            Value::Object(map) => map,
+            _ => return Err(Error::config(parts[..depth].join("."), "is not an object, so it has no sub-keys")),
+        };
+        if depth + 1 == parts.len() {
+            obj.insert(part.to_string(), value);
+            return Ok(());
+        }
+        let child = obj.entry(part.to_string()).or_insert_with(|| {
+            // A material sub-key without a material means "the default preset, overridden".
+            if depth == 0 && *part == "material" {
+                serde_json::json!({ "preset": "al2o3" })
+            } else {
+                Value::Object(Default::default())
+            }
+        });
+        // `material: "al2o3"` with a sub-key override becomes `{ "preset": "al2o3", .. }`.
+        if let Value::String(name) = child {
+            if depth == 0 && *part == "material" {
+                *child = serde_json::json!({ "preset": name.clone() });
+            }
+        }
+        node = child;
+    }
+    unreachable!("loop returns at the last part")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_reference_case() {
+        let c = RunConfig::from_json_with_overrides(None, &[]).unwrap();
+        assert_eq!((c.lattice.nx, c.lattice.ny, c.run.steps), (100, 101, 5000));
+        assert_eq!(c.impact.f_max, 0.375);
+    }
+
+    #[test]
+    fn overrides_set_nested_keys_and_strings() {
+        let c = RunConfig::from_json_with_overrides(
+            Some(r#"{"lattice": {"nx": 40}}"#),
+            &["impact.f_max=0.75".into(), "precision=f64".into(), "material.rc=1.001e-5".into()],
+        )
+        .unwrap();
+        assert_eq!(c.lattice.nx, 40);
+        assert_eq!(c.lattice.ny, 101);
+        assert_eq!(c.impact.f_max, 0.75);
+        assert_eq!(c.precision, Precision::F64);
+        assert_eq!(c.material.resolve().unwrap().rc, 1.001e-5);
+    }
+
+    #[test]
+    fn errors_name_the_key() {
+        let e = RunConfig::from_json_with_overrides(None, &["lattice.nz=3".into()]).unwrap_err();
+        assert!(e.to_string().contains("lattice") && e.to_string().contains("nz"), "{e}");
+        let e = RunConfig::from_json_with_overrides(None, &["impact.f_max=abc".into()]).unwrap_err();
+        assert!(e.to_string().contains("impact.f_max"), "{e}");
+        let e = RunConfig::from_json_with_overrides(None, &["run.observe_every=0".into()]).unwrap_err();
+        assert!(e.to_string().contains("run.observe_every"), "{e}");
+    }
+}

@@ -1,0 +1,108 @@
+//! Engines: executors of the time step of MODEL.md section 4.
+//!
+//! Every engine runs the same step, in this order, from rest in the undeformed lattice:
+//!
+//! 1. **half kick**: `v += (dt / 2m) f(t_n)`;
+//! 2. **drift**: `u += dt v`;
+//! 3. **break check**: every intact bond longer than its `rc` at the new positions breaks,
+//!    irreversibly, and records the step `n + 1`;
+//! 4. **forces** at the new positions (bond law of [`crate::model::bond_law`], external force
+//!    at `t_{n+1}`);
+//! 5. **half kick**: `v += (dt / 2m) f(t_{n+1})`.
+//!
+//! Positions are stored as displacements `u` from the lattice sites. The break state of a
+//! bond is one `u32`: [`INTACT`], [`PREBROKEN`] (0), or the step at which it broke (>= 1).
+
+pub mod cpu;
+pub mod stability;
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::observers::Observation;
+use crate::sample::Sample;
+
+/// Break state of a bond that has not broken.
+pub const INTACT: u32 = u32::MAX;
+/// Break state of a bond broken before the run.
+pub const PREBROKEN: u32 = 0;
+
+/// Which engine ran, for outputs.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EngineInfo {
+    /// `"cpu"` or `"gpu"`.
+    pub engine: String,
+    /// `"f32"` or `"f64"`.
+    pub precision: String,
+    /// GPU adapter name, if any.
+    pub adapter: Option<String>,
+}
+
+/// Displacements and velocities of every particle, widened to f64.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct State {
+    /// Displacement, m.
+    pub ux: Vec<f64>,
+    /// Displacement, m.
+    pub uy: Vec<f64>,
+    /// Velocity, m/s.
+    pub vx: Vec<f64>,
+    /// Velocity, m/s.
+    pub vy: Vec<f64>,
+}
+
+/// A running simulation of one sample.
+pub trait Engine {
+    /// Engine name, precision and adapter.
+    fn info(&self) -> EngineInfo;
+    /// Steps done so far.
+    fn step(&self) -> u32;
+    /// Advances `n` steps.
+    fn advance(&mut self, n: u32) -> Result<()>;
+    /// Counts and energies at the current step; an error if the state went non-finite.
+    fn observe(&mut self) -> Result<Observation>;
+    /// Break state of every bond (see [`INTACT`], [`PREBROKEN`]).
+    fn break_steps(&mut self) -> Result<Vec<u32>>;
+    /// Displacements and velocities.
+    fn state(&mut self) -> Result<State>;
+}
+
+/// What a finished run produced.
+#[derive(Clone, Debug)]
+pub struct RunRecord {
+    /// Engine that ran it.
+    pub info: EngineInfo,
+    /// Observations at step 0 and every `observe_every` steps, and at the last step.
+    pub observations: Vec<Observation>,
+    /// Final break state of every bond.
+    pub break_steps: Vec<u32>,
+    /// Wall time of the stepping, s.
+    pub wall_seconds: f64,
+}
+
+/// Runs `sample` to the end on `engine`, observing every `observe_every` steps.
+/// `progress` is called with the number of steps done after each chunk.
+pub fn run_to_end(engine: &mut dyn Engine, sample: &Sample, progress: &mut dyn FnMut(u32)) -> Result<RunRecord> {
+    let start = Instant::now();
+    let mut observations = vec![engine.observe()?];
+    while engine.step() < sample.steps {
+        let n = sample.observe_every.min(sample.steps - engine.step());
+        engine.advance(n)?;
+        observations.push(engine.observe()?);
+        progress(engine.step());
+    }
+    let break_steps = engine.break_steps()?;
+    Ok(RunRecord { info: engine.info(), observations, break_steps, wall_seconds: start.elapsed().as_secs_f64() })
+}
+
+/// Initial break state: [`PREBROKEN`] for pre-broken bonds, [`INTACT`] otherwise.
+pub fn initial_break_steps(sample: &Sample) -> Vec<u32> {
+    sample.microstructure.prebroken.iter().map(|&b| if b { PREBROKEN } else { INTACT }).collect()
+}
+
+/// First step at which a bond broke during the run, if any.
+pub fn first_break_step(break_steps: &[u32]) -> Option<u32> {
+    break_steps.iter().copied().filter(|&s| s != INTACT && s != PREBROKEN).min()
+}

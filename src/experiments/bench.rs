@@ -1,0 +1,51 @@
+//! `brittle bench`: throughput of the engines on the reference case, measured side by side
+//! in one process.
+
+use std::time::Instant;
+
+use crate::config::{Precision, RunConfig};
+use crate::error::Result;
+use crate::experiments::ensemble::run_cpu_many;
+use crate::sample::Sample;
+
+/// One row of the benchmark table.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchRow {
+    /// Engine name.
+    pub engine: String,
+    /// Precision.
+    pub precision: String,
+    /// Runs advanced together.
+    pub runs: usize,
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall time, s.
+    pub seconds: f64,
+    /// particles * steps * runs / seconds.
+    pub particle_steps_per_second: f64,
+}
+
+/// The reference sample with `seed`, in `precision`, for `steps` steps.
+pub fn reference_sample(precision: Precision, steps: u32, seed: u64) -> Result<Sample> {
+    let mut c = RunConfig { precision, seed, ..RunConfig::default() };
+    c.run.steps = steps;
+    c.run.observe_every = c.run.observe_every.min(steps);
+    Sample::build(&c)
+}
+
+/// Times `runs` reference runs on `threads` CPU threads.
+pub fn bench_cpu(precision: Precision, runs: usize, threads: usize, steps: u32) -> Result<BenchRow> {
+    let samples: Vec<Sample> = (0..runs).map(|s| reference_sample(precision, steps, s as u64 + 1)).collect::<Result<_>>()?;
+    let start = Instant::now();
+    let records = run_cpu_many(&samples, threads)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let work = samples[0].lattice.n_particles() as f64 * steps as f64 * records.len() as f64;
+    Ok(BenchRow {
+        engine: "cpu".into(),
+        precision: precision.name().into(),
+        runs,
+        threads,
+        seconds,
+        particle_steps_per_second: work / seconds,
+    })
+}

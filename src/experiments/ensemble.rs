@@ -1,0 +1,28 @@
+//! Many independent runs on the CPU, spread over threads.
+
+use rayon::prelude::*;
+
+use crate::config::Precision;
+use crate::engine::cpu::CpuEngine;
+use crate::engine::{run_to_end, Engine, RunRecord};
+use crate::error::{Error, Result};
+use crate::sample::Sample;
+
+/// Runs one sample to the end on the CPU engine in its configured precision.
+pub fn run_cpu(sample: &Sample, progress: &mut dyn FnMut(u32)) -> Result<RunRecord> {
+    let mut engine: Box<dyn Engine + '_> = match sample.config.precision {
+        Precision::F32 => Box::new(CpuEngine::<f32>::new(sample)),
+        Precision::F64 => Box::new(CpuEngine::<f64>::new(sample)),
+    };
+    run_to_end(engine.as_mut(), sample, progress)
+}
+
+/// Runs every sample on the CPU with `threads` worker threads (0 = all cores), one run per
+/// thread at a time; results come back in input order.
+pub fn run_cpu_many(samples: &[Sample], threads: usize) -> Result<Vec<RunRecord>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Other(format!("could not start {threads} threads: {e}")))?;
+    pool.install(|| samples.par_iter().map(|s| run_cpu(s, &mut |_| {})).collect())
+}

@@ -1,0 +1,4 @@
+//! Experiments built from many runs: ensembles and benchmarks.
+
+pub mod bench;
+pub mod ensemble;

@@ -1,0 +1,244 @@
+//! The triangular lattice of MODEL.md section 1: sites, bonds and their orientations,
+//! the neighbour table, and bond runs for vectorised loops.
+//!
+//! Site `(i, j)` has index `p = j * nx + i` and sits at
+//! `X = (i + (j mod 2) / 2) r0`, `Y = j sqrt(3)/2 r0`. Row 0 is the impacted surface.
+//! Bonds are numbered row by row: the horizontal bonds of row `j`, then the `+60` bonds
+//! from row `j` to `j + 1`, then the `-60` bonds from row `j` to `j + 1`. Each of these
+//! groups is a [`BondRun`]: consecutive bonds whose end particles are consecutive too,
+//! which lets the CPU engine stream them.
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+
+/// Bond orientation in the undeformed lattice.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[repr(u8)]
+pub enum Orientation {
+    /// Along X.
+    Deg0 = 0,
+    /// Up-right, +60 degrees.
+    Plus60 = 1,
+    /// Up-left, -60 degrees as a line (120 degrees as a vector from p to q).
+    Minus60 = 2,
+}
+
+impl Orientation {
+    /// All three, in index order.
+    pub const ALL: [Orientation; 3] = [Orientation::Deg0, Orientation::Plus60, Orientation::Minus60];
+
+    /// Column-name suffix used in outputs.
+    pub fn label(self) -> &'static str {
+        match self {
+            Orientation::Deg0 => "0",
+            Orientation::Plus60 => "p60",
+            Orientation::Minus60 => "m60",
+        }
+    }
+
+    /// Unit vector from the first to the second particle of a bond.
+    pub fn unit(self) -> [f64; 2] {
+        let h = 3f64.sqrt() / 2.0;
+        match self {
+            Orientation::Deg0 => [1.0, 0.0],
+            Orientation::Plus60 => [0.5, h],
+            Orientation::Minus60 => [-0.5, h],
+        }
+    }
+}
+
+/// One bond: particle `p`, particle `q`, with `X_q - X_p = spacing * orientation.unit()`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Bond {
+    /// First particle.
+    pub p: u32,
+    /// Second particle.
+    pub q: u32,
+    /// Orientation of `X_q - X_p`.
+    pub orientation: Orientation,
+}
+
+/// Consecutive bonds `first_bond + t` joining particles `p0 + t` and `p0 + dq + t`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BondRun {
+    /// Index of the first bond of the run.
+    pub first_bond: u32,
+    /// First particle of the first bond.
+    pub p0: u32,
+    /// `q - p` for every bond of the run.
+    pub dq: u32,
+    /// Number of bonds.
+    pub len: u32,
+    /// Common orientation.
+    pub orientation: Orientation,
+}
+
+/// Marks an empty slot in the neighbour table.
+pub const NO_BOND: u32 = u32::MAX;
+
+/// Number of neighbour slots per particle. Slot `s` points at angle `60 s` degrees, so
+/// slots `s` and `s + 3` are opposite.
+pub const SLOTS: usize = 6;
+
+/// The undeformed triangular lattice and its bond topology.
+#[derive(Clone, Debug)]
+pub struct Lattice {
+    /// Sites per row.
+    pub nx: usize,
+    /// Rows.
+    pub ny: usize,
+    /// Nearest-neighbour distance, m.
+    pub spacing: f64,
+    /// All bonds, in run order.
+    pub bonds: Vec<Bond>,
+    /// The bonds as streaming runs (covering `bonds` exactly, in order).
+    pub runs: Vec<BondRun>,
+    /// `slots[p * 6 + s]`: the bond in direction `60 s` degrees from `p`, or [`NO_BOND`].
+    pub slots: Vec<u32>,
+}
+
+impl Lattice {
+    /// Builds an `nx` x `ny` lattice (at least 2 x 2) of spacing `spacing`.
+    pub fn new(nx: usize, ny: usize, spacing: f64) -> Result<Self> {
+        const MAX_SIDE: usize = 1 << 14;
+        if !(2..=MAX_SIDE).contains(&nx) {
+            return Err(Error::config("lattice.nx", format!("must be between 2 and {MAX_SIDE}, got {nx}")));
+        }
+        if !(2..=MAX_SIDE).contains(&ny) {
+            return Err(Error::config("lattice.ny", format!("must be between 2 and {MAX_SIDE}, got {ny}")));
+        }
+        let mut bonds = Vec::with_capacity(3 * nx * ny);
+        let mut runs = Vec::with_capacity(3 * ny);
+        let mut push_run = |bonds: &mut Vec<Bond>, p0: usize, dq: usize, len: usize, o: Orientation| {
+            if len == 0 {
+                return;
+            }
+            runs.push(BondRun { first_bond: bonds.len() as u32, p0: p0 as u32, dq: dq as u32, len: len as u32, orientation: o });
+            for t in 0..len {
+                bonds.push(Bond { p: (p0 + t) as u32, q: (p0 + t + dq) as u32, orientation: o });
+            }
+        };
+        for j in 0..ny {
+            let row = j * nx;
+            push_run(&mut bonds, row, 1, nx - 1, Orientation::Deg0);
+            if j + 1 < ny {
+                if j % 2 == 0 {
+                    // Row j+1 is shifted right by half a spacing.
+                    push_run(&mut bonds, row, nx, nx, Orientation::Plus60);
+                    push_run(&mut bonds, row + 1, nx - 1, nx - 1, Orientation::Minus60);
+                } else {
+                    push_run(&mut bonds, row, nx + 1, nx - 1, Orientation::Plus60);
+                    push_run(&mut bonds, row, nx, nx, Orientation::Minus60);
+                }
+            }
+        }
+        let mut slots = vec![NO_BOND; nx * ny * SLOTS];
+        for (b, bond) in bonds.iter().enumerate() {
+            let s = bond.orientation as usize; // 0, 60 or 120 degrees from p to q
+            slots[bond.p as usize * SLOTS + s] = b as u32;
+            slots[bond.q as usize * SLOTS + s + 3] = b as u32;
+        }
+        Ok(Lattice { nx, ny, spacing, bonds, runs, slots })
+    }
+
+    /// Number of particles.
+    pub fn n_particles(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// Number of bonds.
+    pub fn n_bonds(&self) -> usize {
+        self.bonds.len()
+    }
+
+    /// Reference position of particle `p`, m.
+    pub fn site(&self, p: usize) -> [f64; 2] {
+        let (i, j) = (p % self.nx, p / self.nx);
+        [(i as f64 + (j % 2) as f64 * 0.5) * self.spacing, j as f64 * 3f64.sqrt() / 2.0 * self.spacing]
+    }
+
+    /// Reference vector `X_q - X_p` of a bond of orientation `o`, m.
+    pub fn reference_vector(&self, o: Orientation) -> [f64; 2] {
+        let u = o.unit();
+        [u[0] * self.spacing, u[1] * self.spacing]
+    }
+
+    /// Width and height of the sample's site bounding box, m.
+    pub fn extent(&self) -> [f64; 2] {
+        [
+            (self.nx as f64 - 0.5) * self.spacing,
+            (self.ny as f64 - 1.0) * 3f64.sqrt() / 2.0 * self.spacing,
+        ]
+    }
+
+    /// The other particle of bond `b` seen from particle `p`.
+    pub fn other(&self, b: usize, p: u32) -> u32 {
+        let bond = self.bonds[b];
+        if bond.p == p {
+            bond.q
+        } else {
+            bond.p
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reference_sample_has_29899_bonds() {
+        let l = Lattice::new(100, 101, 1e-5).unwrap();
+        assert_eq!(l.n_particles(), 10100);
+        assert_eq!(l.n_bonds(), 29899);
+    }
+
+    #[test]
+    fn every_bond_has_length_r0_and_its_orientation() {
+        for (nx, ny) in [(2, 2), (3, 4), (7, 5)] {
+            let l = Lattice::new(nx, ny, 2.0).unwrap();
+            for b in &l.bonds {
+                let (xp, xq) = (l.site(b.p as usize), l.site(b.q as usize));
+                let r = l.reference_vector(b.orientation);
+                assert!((xq[0] - xp[0] - r[0]).abs() < 1e-12 && (xq[1] - xp[1] - r[1]).abs() < 1e-12, "{b:?}");
+            }
+            // No other pair is at distance r0: count all pairs at that distance.
+            let n = l.n_particles();
+            let mut pairs = 0;
+            for p in 0..n {
+                for q in p + 1..n {
+                    let (a, c) = (l.site(p), l.site(q));
+                    let d = ((a[0] - c[0]).powi(2) + (a[1] - c[1]).powi(2)).sqrt();
+                    if (d - 2.0).abs() < 1e-9 {
+                        pairs += 1;
+                    }
+                }
+            }
+            assert_eq!(pairs, l.n_bonds());
+        }
+    }
+
+    #[test]
+    fn interior_particles_have_six_slots_filled_and_runs_cover_bonds() {
+        let l = Lattice::new(10, 9, 1.0).unwrap();
+        let p = 4 * 10 + 5;
+        assert!(l.slots[p * SLOTS..(p + 1) * SLOTS].iter().all(|&b| b != NO_BOND));
+        assert_eq!(l.slots[0..SLOTS].iter().filter(|&&b| b != NO_BOND).count(), 2);
+        let mut next = 0;
+        for r in &l.runs {
+            assert_eq!(r.first_bond, next);
+            for t in 0..r.len {
+                let b = l.bonds[(r.first_bond + t) as usize];
+                assert_eq!((b.p, b.q, b.orientation), (r.p0 + t, r.p0 + t + r.dq, r.orientation));
+            }
+            next += r.len;
+        }
+        assert_eq!(next as usize, l.n_bonds());
+    }
+
+    #[test]
+    fn rejects_too_small_lattice() {
+        assert!(Lattice::new(1, 5, 1.0).unwrap_err().to_string().contains("lattice.nx"));
+    }
+}

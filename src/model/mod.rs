@@ -1,0 +1,11 @@
+//! The physical model of MODEL.md: material constants, the bond law and the impact load.
+//!
+//! Everything physical that the engines use is derived here, once.
+
+pub mod bond_law;
+pub mod impact;
+pub mod material;
+
+pub use bond_law::{BondClass, BondConstants, ClassKind};
+pub use impact::Impact;
+pub use material::{Material, MaterialSpec};

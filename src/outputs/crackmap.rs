@@ -1,0 +1,175 @@
+//! Crack maps (MODEL.md section 6): broken bonds drawn between the particles' initial
+//! positions, pre-broken and grain-boundary bonds distinguishable, the impact zone marked.
+//! Rendered offscreen into an RGB buffer; the same inputs give the same bytes.
+
+use std::sync::Once;
+
+use plotters::prelude::*;
+
+use crate::engine::{INTACT, PREBROKEN};
+use crate::error::{Error, Result};
+use crate::model::ClassKind;
+use crate::sample::Sample;
+
+/// Font family name under which the bundled DejaVu Sans is registered.
+pub const FONT: &str = "sans-serif";
+
+/// Registers the bundled font with plotters (once per process).
+pub fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let bytes: &'static [u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+        if plotters::style::register_font(FONT, FontStyle::Normal, bytes).is_err() {
+            panic!("bundled font is not a valid TrueType font");
+        }
+    });
+}
+
+/// What a crack map shows.
+#[derive(Clone, Debug)]
+pub struct CrackMapOptions {
+    /// Draw bonds broken at or before this step.
+    pub up_to_step: u32,
+    /// Title line.
+    pub title: String,
+    /// Pixels per lattice spacing.
+    pub pixels_per_spacing: f64,
+}
+
+impl CrackMapOptions {
+    /// The map at the end of the run, titled with the condition.
+    pub fn final_state(sample: &Sample) -> Self {
+        CrackMapOptions { up_to_step: sample.steps, title: condition_title(sample, sample.steps), pixels_per_spacing: 8.0 }
+    }
+}
+
+/// A one-line description of the run's condition at `step`.
+pub fn condition_title(sample: &Sample, step: u32) -> String {
+    let c = &sample.config;
+    let mut t = format!(
+        "{} {}×{}, F_max = {} N, step {} ({:.1} ns)",
+        sample.material.name, sample.lattice.nx, sample.lattice.ny, c.impact.f_max, step,
+        step as f64 * sample.dt * 1e9
+    );
+    let pre = sample.microstructure.n_prebroken();
+    if pre > 0 {
+        t.push_str(&format!(", {pre} pre-broken"));
+    }
+    t
+}
+
+type Rgb = RGBColor;
+const MATRIX: Rgb = RGBColor(200, 20, 30);
+const GB: Rgb = RGBColor(20, 70, 210);
+const PRE: Rgb = RGBColor(150, 150, 150);
+const IMPACT: Rgb = RGBColor(255, 140, 0);
+
+/// Renders the crack map as PNG bytes.
+pub fn render_png(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) -> Result<Vec<u8>> {
+    let (w, h, rgb) = render_rgb(sample, break_steps, opts)?;
+    encode_png(w, h, rgb)
+}
+
+/// Encodes an RGB buffer as PNG.
+pub fn encode_png(w: u32, h: u32, rgb: Vec<u8>) -> Result<Vec<u8>> {
+    let img = image::RgbImage::from_raw(w, h, rgb).ok_or_else(|| Error::Other("image buffer size mismatch".into()))?;
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png).map_err(|e| Error::Other(format!("PNG encoding failed: {e}")))?;
+    Ok(out.into_inner())
+}
+
+/// Margins of the plot area, in pixels: left, right, top, bottom.
+pub const MARGINS: [u32; 4] = [70, 20, 60, 55];
+
+/// Renders into an RGB buffer; returns (width, height, pixels). The plot area maps X in
+/// micrometres to the right and depth below the impacted surface downwards.
+pub fn render_rgb(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) -> Result<(u32, u32, Vec<u8>)> {
+    register_font();
+    let l = &sample.lattice;
+    let [ext_x, ext_y] = l.extent();
+    let um = 1e6;
+    let (sx, sy) = (ext_x * um, ext_y * um);
+    let px_per_um = opts.pixels_per_spacing / (l.spacing * um);
+    let pad = l.spacing * um; // one spacing around the sample
+    let plot_w = ((sx + 2.0 * pad) * px_per_um).ceil() as u32;
+    let plot_h = ((sy + 2.0 * pad) * px_per_um).ceil() as u32;
+    let [ml, mr, mt, mb] = MARGINS;
+    let (w, h) = (plot_w + ml + mr, plot_h + mt + mb);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    let draw_err = |e: String| Error::Other(format!("drawing the crack map failed: {e}"));
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(&opts.title, (FONT, 18))
+            .margin_left(5)
+            .margin_right(mr)
+            .margin_top(5)
+            .margin_bottom(5)
+            .x_label_area_size(mb - 10)
+            .y_label_area_size(ml - 5)
+            .build_cartesian_2d(-pad..sx + pad, sy + pad..-pad)
+            .map_err(|e| draw_err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("x (µm)")
+            .y_desc("depth below impact surface (µm)")
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
+            .draw()
+            .map_err(|e| draw_err(e.to_string()))?;
+        // Sample outline.
+        chart
+            .draw_series(std::iter::once(Rectangle::new([(0.0, 0.0), (sx, sy)], RGBColor(210, 210, 210).stroke_width(1))))
+            .map_err(|e| draw_err(e.to_string()))?;
+        // Impact zone: a bar above the loaded particles of row 0.
+        let first = l.site(sample.impact.first_column)[0] * um;
+        let last = l.site(sample.impact.first_column + sample.impact.width - 1)[0] * um;
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(first - 0.3 * pad, -0.9 * pad), (last + 0.3 * pad, -0.25 * pad)],
+                IMPACT.filled(),
+            )))
+            .map_err(|e| draw_err(e.to_string()))?
+            .label("impact zone")
+            .legend(|(x, y)| Rectangle::new([(x, y - 4), (x + 14, y + 4)], IMPACT.filled()));
+        let micro = &sample.microstructure;
+        let segment = |b: usize| {
+            let bond = l.bonds[b];
+            let (p, q) = (l.site(bond.p as usize), l.site(bond.q as usize));
+            [(p[0] * um, p[1] * um), (q[0] * um, q[1] * um)]
+        };
+        let width = (opts.pixels_per_spacing / 4.0).round().max(1.0) as u32;
+        let mut layer = |name: &str, color: Rgb, pick: &dyn Fn(usize) -> bool| -> Result<()> {
+            let segs: Vec<_> = (0..l.n_bonds()).filter(|&b| pick(b)).map(segment).collect();
+            if segs.is_empty() {
+                return Ok(());
+            }
+            let label = format!("{name} ({})", segs.len());
+            chart
+                .draw_series(segs.into_iter().map(|s| PathElement::new(s, color.stroke_width(width))))
+                .map_err(|e| draw_err(e.to_string()))?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], color.stroke_width(3)));
+            Ok(())
+        };
+        let during = |b: usize| {
+            let s = break_steps[b];
+            s != INTACT && s != PREBROKEN && s <= opts.up_to_step
+        };
+        let kind = |b: usize| micro.classes[micro.bond_class[b] as usize].kind;
+        layer("pre-broken", PRE, &|b| break_steps[b] == PREBROKEN)?;
+        layer("broken, matrix", MATRIX, &|b| during(b) && kind(b) == ClassKind::Matrix)?;
+        layer("broken, grain boundary", GB, &|b| during(b) && kind(b) == ClassKind::Boundary)?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 13))
+            .draw()
+            .map_err(|e| draw_err(e.to_string()))?;
+        root.present().map_err(|e| draw_err(e.to_string()))?;
+    }
+    Ok((w, h, buf))
+}

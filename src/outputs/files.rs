@@ -1,0 +1,80 @@
+//! Writing a run's files atomically.
+
+use std::fmt::Write as _;
+use std::fs;
+use std::path::Path;
+
+use crate::engine::{RunRecord, INTACT, PREBROKEN};
+use crate::error::{Error, Result};
+use crate::observers::timeseries_header;
+use crate::outputs::crackmap::{self, CrackMapOptions};
+use crate::outputs::Summary;
+use crate::sample::Sample;
+
+/// Writes `bytes` to `path` through a temporary file in the same directory, so that
+/// `path` is either absent, the old file, or the whole new file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let tmp = path.with_file_name(format!(".{name}.partial"));
+    fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
+    fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
+/// Removes the finished-run marker of an earlier run in `dir`, before a new run starts.
+pub fn clear_finished_marker(dir: &Path) -> Result<()> {
+    let p = dir.join("summary.json");
+    match fs::remove_file(&p) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(Error::io(p, e)),
+    }
+}
+
+/// The time series as CSV text.
+pub fn timeseries_csv(sample: &Sample, record: &RunRecord) -> String {
+    let mut s = timeseries_header().join(",");
+    s.push('\n');
+    for o in &record.observations {
+        s.push_str(&o.row(sample.dt).join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// Per-bond table: ends, orientation, class, pre-broken flag and break step (empty if
+/// the bond never broke).
+pub fn bonds_csv(sample: &Sample, break_steps: &[u32]) -> String {
+    let l = &sample.lattice;
+    let micro = &sample.microstructure;
+    let mut s = String::with_capacity(40 * l.n_bonds());
+    s.push_str("bond,p,q,orientation,class,prebroken,break_step\n");
+    for (b, bond) in l.bonds.iter().enumerate() {
+        let step = match break_steps[b] {
+            INTACT | PREBROKEN => String::new(),
+            n => n.to_string(),
+        };
+        let _ = writeln!(
+            s,
+            "{b},{},{},{},{},{},{step}",
+            bond.p,
+            bond.q,
+            bond.orientation.label(),
+            micro.classes[micro.bond_class[b] as usize].name,
+            micro.prebroken[b] as u8,
+        );
+    }
+    s
+}
+
+/// Writes all outputs of a finished run into `dir`; `summary.json` last.
+pub fn write_run(dir: &Path, sample: &Sample, record: &RunRecord) -> Result<Summary> {
+    fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    write_atomic(&dir.join("timeseries.csv"), timeseries_csv(sample, record).as_bytes())?;
+    write_atomic(&dir.join("bonds.csv"), bonds_csv(sample, &record.break_steps).as_bytes())?;
+    let png = crackmap::render_png(sample, &record.break_steps, &CrackMapOptions::final_state(sample))?;
+    write_atomic(&dir.join("crack.png"), &png)?;
+    let summary = Summary::new(sample, record);
+    let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
+    write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+    Ok(summary)
+}

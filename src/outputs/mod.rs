@@ -1,0 +1,11 @@
+//! Outputs of a run: `summary.json`, `timeseries.csv`, `bonds.csv` and `crack.png`.
+//!
+//! Every file is written under a temporary name and renamed into place, and
+//! `summary.json` is written last: a directory with a `summary.json` holds a finished run.
+
+pub mod crackmap;
+pub mod files;
+pub mod summary;
+
+pub use files::{write_atomic, write_run};
+pub use summary::Summary;

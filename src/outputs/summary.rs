@@ -1,0 +1,123 @@
+//! `summary.json`: the counts, timing and the fully resolved config of a run.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use crate::engine::{first_break_step, RunRecord};
+use crate::lattice::Orientation;
+use crate::model::Material;
+use crate::observers::BrokenCounts;
+use crate::sample::Sample;
+
+/// Final numbers of one run.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// brittle version that produced it.
+    pub version: String,
+    /// `"cpu"` or `"gpu"`.
+    pub engine: String,
+    /// `"f32"` or `"f64"`.
+    pub precision: String,
+    /// GPU adapter, when the GPU engine ran.
+    pub adapter: Option<String>,
+    /// Particles.
+    pub n_particles: usize,
+    /// Bonds.
+    pub n_bonds: usize,
+    /// Bonds broken before the run.
+    pub n_prebroken: usize,
+    /// Bonds broken during the run (N_d).
+    pub n_broken: u32,
+    /// `n_broken + n_prebroken` (N_t).
+    pub n_broken_total: u32,
+    /// Bonds of matrix classes broken during the run.
+    pub n_broken_matrix: u32,
+    /// Bonds of boundary classes broken during the run.
+    pub n_broken_gb: u32,
+    /// Bonds broken during the run by orientation (`0`, `p60`, `m60`).
+    pub n_broken_by_orientation: BTreeMap<String, u32>,
+    /// Bonds broken during the run by class name.
+    pub n_broken_by_class: BTreeMap<String, u32>,
+    /// Step of the first break during the run, or null.
+    pub first_break_step: Option<u32>,
+    /// Rows (depth below the impacted surface) of the bonds that broke first.
+    pub first_break_rows: Vec<usize>,
+    /// Energies at the last step, J.
+    pub final_kinetic_j: f64,
+    /// Potential energy at the last step, J.
+    pub final_potential_j: f64,
+    /// External work at the last step, J.
+    pub final_external_work_j: f64,
+    /// Wall time of the stepping, s.
+    pub wall_seconds: f64,
+    /// `n_particles * steps / wall_seconds`.
+    pub particle_steps_per_second: f64,
+    /// Stability limit of the time step, s.
+    pub dt_critical: f64,
+    /// Resolved material constants.
+    pub material: Material,
+    /// The run config with every default filled in.
+    pub config: serde_json::Value,
+}
+
+impl Summary {
+    /// Summarises a finished run.
+    pub fn new(sample: &Sample, record: &RunRecord) -> Self {
+        let l = &sample.lattice;
+        let micro = &sample.microstructure;
+        let counts = BrokenCounts::from_break_steps(l, micro, &record.break_steps, u32::MAX - 1);
+        let n_prebroken = micro.n_prebroken();
+        let first = first_break_step(&record.break_steps);
+        let mut first_break_rows: Vec<usize> = match first {
+            Some(f) => record
+                .break_steps
+                .iter()
+                .enumerate()
+                .filter(|&(_, &s)| s == f)
+                .map(|(b, _)| l.bonds[b].p as usize / l.nx)
+                .collect(),
+            None => vec![],
+        };
+        first_break_rows.sort_unstable();
+        first_break_rows.dedup();
+        let mut by_class = BTreeMap::new();
+        for c in &micro.classes {
+            by_class.insert(c.name.clone(), 0);
+        }
+        for (b, &s) in record.break_steps.iter().enumerate() {
+            if s != crate::engine::INTACT && s != crate::engine::PREBROKEN {
+                *by_class.get_mut(&micro.classes[micro.bond_class[b] as usize].name).expect("class listed") += 1;
+            }
+        }
+        let last = record.observations.last().expect("a run has observations");
+        Summary {
+            version: env!("CARGO_PKG_VERSION").into(),
+            engine: record.info.engine.clone(),
+            precision: record.info.precision.clone(),
+            adapter: record.info.adapter.clone(),
+            n_particles: l.n_particles(),
+            n_bonds: l.n_bonds(),
+            n_prebroken,
+            n_broken: counts.total,
+            n_broken_total: counts.total + n_prebroken as u32,
+            n_broken_matrix: counts.matrix,
+            n_broken_gb: counts.gb,
+            n_broken_by_orientation: Orientation::ALL
+                .iter()
+                .map(|o| (o.label().to_string(), counts.by_orientation[*o as usize]))
+                .collect(),
+            n_broken_by_class: by_class,
+            first_break_step: first,
+            first_break_rows,
+            final_kinetic_j: last.kinetic,
+            final_potential_j: last.potential,
+            final_external_work_j: last.external_work,
+            wall_seconds: record.wall_seconds,
+            particle_steps_per_second: l.n_particles() as f64 * sample.steps as f64 / record.wall_seconds.max(1e-12),
+            dt_critical: sample.dt_critical,
+            material: sample.material.clone(),
+            config: sample.config.to_value(),
+        }
+    }
+}
