@@ -6,6 +6,7 @@
 use crate::engine::{initial_break_steps, Engine, EngineInfo, State, INTACT};
 use crate::error::{Error, Result};
 use crate::model::bond_law::{bond_energy, force_coefficient, strain_measure, BondConstants};
+use crate::model::ClassKind;
 use crate::observers::{BrokenCounts, Observation};
 use crate::real::Real;
 use crate::sample::Sample;
@@ -16,6 +17,7 @@ struct BondArrays<T> {
     inv_r0sq: Vec<T>,
     eps0: Vec<T>,
     eps_c: Vec<T>,
+    a: Vec<T>,
 }
 
 /// CPU engine state for one sample.
@@ -29,14 +31,16 @@ pub struct CpuEngine<'s, T: Real> {
     fx: Vec<T>,
     fy: Vec<T>,
     bonds: BondArrays<T>,
-    /// Constants per class, for energies.
-    class_constants: Vec<BondConstants<T>>,
     break_step: Vec<u32>,
     scratch_x: Vec<T>,
     scratch_y: Vec<T>,
     half_dt_over_m: T,
     dt: T,
     external_work: f64,
+    /// Bonds broken during the run so far, kept up to date as they break.
+    broken: BrokenCounts,
+    /// Kind of each class, for `broken`.
+    class_kinds: Vec<ClassKind>,
 }
 
 impl<'s, T: Real> CpuEngine<'s, T> {
@@ -55,6 +59,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             inv_r0sq: per_bond(|c| c.inv_r0sq),
             eps0: per_bond(|c| c.eps0),
             eps_c: per_bond(|c| c.eps_c),
+            a: per_bond(|c| c.a),
         };
         let max_run = l.runs.iter().map(|r| r.len as usize).max().unwrap_or(0);
         let zeros = vec![T::ZERO; n];
@@ -68,17 +73,46 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             fx: zeros.clone(),
             fy: zeros,
             bonds,
-            class_constants,
             break_step: initial_break_steps(sample),
             scratch_x: vec![T::ZERO; max_run],
             scratch_y: vec![T::ZERO; max_run],
             half_dt_over_m: T::from_f64(0.5 * sample.dt / sample.material.mass),
             dt: T::from_f64(sample.dt),
             external_work: 0.0,
+            broken: BrokenCounts::default(),
+            class_kinds: micro.class_kinds(),
+        }
+    }
+
+    /// Steps with whatever vector instructions the CPU has. The arithmetic is the same
+    /// IEEE operations on every path (Rust never contracts `a * b + c` into an FMA), so
+    /// results do not depend on the path taken.
+    fn advance_dispatch(&mut self, n: u32) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports AVX2 and FMA, checked just above.
+            unsafe { self.advance_avx2(n) };
+            return;
+        }
+        self.advance_portable(n);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn advance_avx2(&mut self, n: u32) {
+        for _ in 0..n {
+            self.step_once();
+        }
+    }
+
+    fn advance_portable(&mut self, n: u32) {
+        for _ in 0..n {
+            self.step_once();
         }
     }
 
     /// One full step (stages 1-5 of [`crate::engine`]).
+    #[inline(always)]
     fn step_once(&mut self) {
         let next = self.step + 1;
         // 1-2. half kick with f(t_n), drift.
@@ -106,6 +140,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
 
     /// Stages 3 and 4: break check of every intact bond, then bond forces into `fx, fy`.
     /// Both are done in one pass per bond: a bond's break affects only its own force.
+    #[inline(always)]
     fn bond_forces(&mut self, step: u32) {
         self.fx.fill(T::ZERO);
         self.fy.fill(T::ZERO);
@@ -117,7 +152,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             let bonds = b0..b0 + len;
             let sx = &mut self.scratch_x[..len];
             let sy = &mut self.scratch_y[..len];
-            bond_run(
+            let newly = bond_run(
                 [T::from_f64(r[0]), T::from_f64(r[1])],
                 [&self.ux[p0..p0 + len], &self.uy[p0..p0 + len], &self.ux[q0..q0 + len], &self.uy[q0..q0 + len]],
                 [
@@ -126,7 +161,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                     &self.bonds.eps0[bonds.clone()],
                     &self.bonds.eps_c[bonds.clone()],
                 ],
-                &mut self.break_step[bonds],
+                &mut self.break_step[bonds.clone()],
                 sx,
                 sy,
                 step,
@@ -135,28 +170,48 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             add_to(&mut self.fy[p0..p0 + len], sy);
             sub_from(&mut self.fx[q0..q0 + len], sx);
             sub_from(&mut self.fy[q0..q0 + len], sy);
+            if newly > 0 {
+                self.count_new_breaks(bonds, step);
+            }
         }
     }
 
-    fn potential_energy(&self) -> f64 {
-        let l = &self.sample.lattice;
+    /// Adds the bonds of `bonds` that broke at `step` to the running counts.
+    #[cold]
+    fn count_new_breaks(&mut self, bonds: std::ops::Range<usize>, step: u32) {
         let micro = &self.sample.microstructure;
-        let mut e = 0.0;
-        for (b, bond) in l.bonds.iter().enumerate() {
-            let c = &self.class_constants[micro.bond_class[b] as usize];
-            let r = l.reference_vector(bond.orientation);
-            let (p, q) = (bond.p as usize, bond.q as usize);
-            let eps = strain_measure(
-                T::from_f64(r[0]),
-                T::from_f64(r[1]),
-                self.ux[q] - self.ux[p],
-                self.uy[q] - self.uy[p],
-                c.eps0,
-                c.inv_r0sq,
-            );
-            if self.break_step[b] == INTACT || eps <= T::ZERO {
-                e += bond_energy(eps, c.a).to_f64();
+        for b in bonds {
+            if self.break_step[b] == step {
+                self.broken.total += 1;
+                match self.class_kinds[micro.bond_class[b] as usize] {
+                    ClassKind::Matrix => self.broken.matrix += 1,
+                    ClassKind::Boundary => self.broken.gb += 1,
+                }
+                self.broken.by_orientation[self.sample.lattice.bonds[b].orientation as usize] += 1;
             }
+        }
+    }
+
+    /// Potential energy of all bonds at the current positions, streamed run by run.
+    fn potential_energy(&mut self) -> f64 {
+        let l = &self.sample.lattice;
+        let mut e = 0.0;
+        for run in &l.runs {
+            let (b0, p0, len) = (run.first_bond as usize, run.p0 as usize, run.len as usize);
+            let q0 = p0 + run.dq as usize;
+            let r = l.reference_vector(run.orientation);
+            let (rx, ry) = (T::from_f64(r[0]), T::from_f64(r[1]));
+            let (uxp, uyp) = (&self.ux[p0..p0 + len], &self.uy[p0..p0 + len]);
+            let (uxq, uyq) = (&self.ux[q0..q0 + len], &self.uy[q0..q0 + len]);
+            let (eps0, inv_r0sq) = (&self.bonds.eps0[b0..b0 + len], &self.bonds.inv_r0sq[b0..b0 + len]);
+            let (a, bs) = (&self.bonds.a[b0..b0 + len], &self.break_step[b0..b0 + len]);
+            let out = &mut self.scratch_x[..len];
+            for t in 0..len {
+                let eps = strain_measure(rx, ry, uxq[t] - uxp[t], uyq[t] - uyp[t], eps0[t], inv_r0sq[t]);
+                let phi = bond_energy(eps, a[t]);
+                out[t] = if bs[t] == INTACT || eps <= T::ZERO { phi } else { T::ZERO };
+            }
+            e += out.iter().map(|x| x.to_f64()).sum::<f64>();
         }
         e
     }
@@ -205,8 +260,9 @@ fn bond_run<T: Real>(
     out_x: &mut [T],
     out_y: &mut [T],
     step: u32,
-) {
+) -> u32 {
     let n = out_x.len();
+    let mut newly = 0u32;
     let (uxp, uyp, uxq, uyq) = (&u[0][..n], &u[1][..n], &u[2][..n], &u[3][..n]);
     let (k12, inv_r0sq, eps0, eps_c) = (&k[0][..n], &k[1][..n], &k[2][..n], &k[3][..n]);
     let (break_step, out_y) = (&mut break_step[..n], &mut out_y[..n]);
@@ -215,7 +271,9 @@ fn bond_run<T: Real>(
         let dy = uyq[t] - uyp[t];
         let eps = strain_measure(r[0], r[1], dx, dy, eps0[t], inv_r0sq[t]);
         let s = break_step[t];
-        let s = if s == INTACT && eps > eps_c[t] { step } else { s };
+        let breaks = s == INTACT && eps > eps_c[t];
+        newly += breaks as u32;
+        let s = if breaks { step } else { s };
         break_step[t] = s;
         let c = force_coefficient(eps, k12[t]);
         // A broken bond only resists compression.
@@ -223,6 +281,7 @@ fn bond_run<T: Real>(
         out_x[t] = c * (r[0] + dx);
         out_y[t] = c * (r[1] + dy);
     }
+    newly
 }
 
 impl<T: Real> Engine for CpuEngine<'_, T> {
@@ -235,9 +294,7 @@ impl<T: Real> Engine for CpuEngine<'_, T> {
     }
 
     fn advance(&mut self, n: u32) -> Result<()> {
-        for _ in 0..n {
-            self.step_once();
-        }
+        self.advance_dispatch(n);
         Ok(())
     }
 
@@ -253,10 +310,9 @@ impl<T: Real> Engine for CpuEngine<'_, T> {
         if !kinetic.is_finite() || !u_sq.is_finite() {
             return Err(Error::NonFinite { step: self.step });
         }
-        let s = self.sample;
         Ok(Observation {
             step: self.step,
-            broken: BrokenCounts::from_break_steps(&s.lattice, &s.microstructure, &self.break_step, u32::MAX - 1),
+            broken: self.broken,
             kinetic,
             potential: self.potential_energy(),
             external_work: self.external_work,
