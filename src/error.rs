@@ -14,10 +14,12 @@ pub enum Error {
         msg: String,
     },
     /// The state of a run went NaN or infinite.
-    #[error("the run went unstable: non-finite displacement or velocity found at step {step} (checked every observation; try a smaller run.dt or a smaller impact.f_max)")]
+    #[error("the run went unstable: displacements or velocities became non-finite between step {last_finite} and step {step} (state is checked at every observation; try a smaller run.dt or impact.f_max)")]
     NonFinite {
         /// The step at which it was found.
         step: u32,
+        /// The last step at which the state was seen finite.
+        last_finite: u32,
     },
     /// A file could not be read or written.
     #[error("{path}: {source}")]

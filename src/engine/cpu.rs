@@ -41,6 +41,8 @@ pub struct CpuEngine<'s, T: Real> {
     broken: BrokenCounts,
     /// Kind of each class, for `broken`.
     class_kinds: Vec<ClassKind>,
+    /// Last observed step with a finite state.
+    last_finite_step: u32,
 }
 
 impl<'s, T: Real> CpuEngine<'s, T> {
@@ -81,6 +83,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             external_work: 0.0,
             broken: BrokenCounts::default(),
             class_kinds: micro.class_kinds(),
+            last_finite_step: 0,
         }
     }
 
@@ -308,8 +311,9 @@ impl<T: Real> Engine for CpuEngine<'_, T> {
             u_sq += self.ux[i].to_f64().powi(2) + self.uy[i].to_f64().powi(2);
         }
         if !kinetic.is_finite() || !u_sq.is_finite() {
-            return Err(Error::NonFinite { step: self.step });
+            return Err(Error::NonFinite { step: self.step, last_finite: self.last_finite_step });
         }
+        self.last_finite_step = self.step;
         Ok(Observation {
             step: self.step,
             broken: self.broken,

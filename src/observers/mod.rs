@@ -1,5 +1,7 @@
 //! Observers: what is measured during a run (MODEL.md section 6).
 
+pub mod stress;
+
 use serde::Serialize;
 
 use crate::engine::{INTACT, PREBROKEN};
