@@ -36,11 +36,7 @@ pub struct Sample {
 impl Sample {
     /// Builds and checks the sample a config describes.
     pub fn build(config: &RunConfig) -> Result<Self> {
-        config.validate()?;
-        let material = config.material.resolve()?;
-        let lattice = Lattice::new(config.lattice.nx, config.lattice.ny, material.r0)?;
-        let ic = &config.impact;
-        let impact = Impact::new(lattice.nx, ic.f_max, ic.width, ic.center, ic.rise_steps, ic.fall_steps)?;
+        let (material, lattice, impact) = Self::basics(config)?;
         let mut microstructure = Microstructure::homogeneous(&material, lattice.n_bonds());
         let mc = &config.microstructure.microcracks;
         let n_pre = match (mc.fraction, mc.count) {
@@ -62,10 +58,7 @@ impl Sample {
         let dt_critical = stability::critical_time_step(&microstructure.classes, material.mass);
         let dt = config.run.dt;
         if dt >= dt_critical {
-            return Err(Error::config(
-                "run.dt",
-                format!("must be below the stability limit of velocity Verlet for this lattice, {dt_critical:.4e} s (2 / omega_max), got {dt:e} s"),
-            ));
+            return Err(dt_error(dt_critical, dt));
         }
         Ok(Sample {
             config: config.clone(),
@@ -81,8 +74,35 @@ impl Sample {
         })
     }
 
+    /// Checks everything about a config that needs no microstructure generated (material,
+    /// lattice size, load, time step against the matrix), cheaply.
+    pub fn check(config: &RunConfig) -> Result<()> {
+        Self::basics(config).map(|_| ())
+    }
+
+    fn basics(config: &RunConfig) -> Result<(Material, Lattice, Impact)> {
+        config.validate()?;
+        let material = config.material.resolve()?;
+        let lattice = Lattice::new(config.lattice.nx, config.lattice.ny, material.r0)?;
+        let ic = &config.impact;
+        let impact = Impact::new(lattice.nx, ic.f_max, ic.width, ic.center, ic.rise_steps, ic.fall_steps)?;
+        let matrix = crate::microstructure::matrix_class(&material);
+        let dt_critical = stability::critical_time_step(std::slice::from_ref(&matrix), material.mass);
+        if config.run.dt >= dt_critical {
+            return Err(dt_error(dt_critical, config.run.dt));
+        }
+        Ok((material, lattice, impact))
+    }
+
     /// The reference case of MODEL.md.
     pub fn reference() -> Self {
         Sample::build(&RunConfig::default()).expect("the reference config is valid")
     }
+}
+
+fn dt_error(dt_critical: f64, dt: f64) -> Error {
+    Error::config(
+        "run.dt",
+        format!("must be below the stability limit of velocity Verlet for this lattice, {dt_critical:.4e} s (2 / omega_max), got {dt:e} s"),
+    )
 }

@@ -2,6 +2,7 @@
 
 mod bench;
 mod run;
+mod study;
 
 use std::process::ExitCode;
 
@@ -23,6 +24,10 @@ enum Command {
     Run(run::RunArgs),
     /// Measure engine throughput (particle-steps per second) on the reference case.
     Bench(bench::BenchArgs),
+    /// Run a study (seeded ensembles over conditions); resumable and shardable.
+    Study(study::StudyArgs),
+    /// Combine the shard directories of one study into the outputs of the whole study.
+    Merge(study::MergeArgs),
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes
@@ -32,6 +37,8 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(a) => run::run(a),
         Command::Bench(a) => bench::bench(a),
+        Command::Study(a) => study::study(a),
+        Command::Merge(a) => study::merge_cmd(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -2,3 +2,7 @@
 
 pub mod bench;
 pub mod ensemble;
+pub mod records;
+pub mod runner;
+pub mod stats;
+pub mod study;

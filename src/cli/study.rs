@@ -1,0 +1,80 @@
+//! `brittle study` and `brittle merge`
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use crate::error::{Error, Result};
+use crate::experiments::ensemble::run_cpu;
+use crate::experiments::runner::{merge, run_study, Shard, StudyOptions};
+use crate::experiments::study::Study;
+use crate::outputs;
+use crate::sample::Sample;
+
+/// Arguments of `brittle study`.
+#[derive(Args, Debug)]
+pub struct StudyArgs {
+    /// Study file (JSON): base, grid and/or conditions, seeds, seed.
+    file: PathBuf,
+    /// Output directory; running again into it resumes.
+    #[arg(long)]
+    out: PathBuf,
+    /// CPU worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Run only slice K of N (0 <= K < N), e.g. a Slurm array task; combine with `brittle merge`.
+    #[arg(long)]
+    shard: Option<Shard>,
+    /// Redo run N of the study alone and write its full run outputs (crack map, bonds) to --out.
+    #[arg(long, value_name = "N")]
+    single: Option<usize>,
+}
+
+/// Arguments of `brittle merge`.
+#[derive(Args, Debug)]
+pub struct MergeArgs {
+    /// Shard output directories of one study.
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Directory for the combined outputs.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Runs or resumes a study, or redoes one of its runs.
+pub fn study(args: StudyArgs) -> Result<()> {
+    let text = std::fs::read_to_string(&args.file)
+        .map_err(|e| Error::config("study", format!("cannot read {}: {e}", args.file.display())))?;
+    let study = Study::from_json(&text)?;
+    if let Some(n) = args.single {
+        let spec = study.runs.get(n).ok_or_else(|| {
+            Error::config("--single", format!("must be a run index between 0 and {}, got {n}", study.runs.len() - 1))
+        })?;
+        let sample = Sample::build(&spec.config)?;
+        let record = run_cpu(&sample, &mut |_| {})?;
+        outputs::files::clear_finished_marker(&args.out).ok();
+        let s = outputs::write_run(&args.out, &sample, &record)?;
+        println!("run {n} (condition {}, replica {}, seed {}): N_d = {}, N_t = {}; outputs in {}", spec.condition, spec.replica, spec.seed, s.n_broken, s.n_broken_total, args.out.display());
+        return Ok(());
+    }
+    let opts = StudyOptions { threads: args.threads, shard: args.shard };
+    let n = run_study(&study, &args.out, &opts)?;
+    let what = match args.shard {
+        Some(s) => format!("shard {}/{}", s.index, s.count),
+        None => "study".into(),
+    };
+    println!(
+        "{what}: {} conditions, {} runs in the study; {n} run now; outputs in {}",
+        study.conditions.len(),
+        study.runs.len(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// Merges shard directories.
+pub fn merge_cmd(args: MergeArgs) -> Result<()> {
+    merge(&args.dirs, &args.out)?;
+    println!("merged {} directories into {}", args.dirs.len(), args.out.display());
+    Ok(())
+}

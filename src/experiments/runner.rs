@@ -1,0 +1,237 @@
+//! Running a study: resumable (finished runs are read back from `runs.jsonl` and not
+//! redone), shardable (`--shard K/N` runs a fixed slice), and mergeable.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::experiments::ensemble::run_cpu;
+use crate::experiments::records::{read_and_repair, write_sorted, RunLog, RunRow};
+use crate::experiments::stats::{conditions_csv, mean_timeseries_csv, QUANTITIES};
+use crate::experiments::study::{RunSpec, Study, StudyFile};
+use crate::outputs::{plots, write_atomic};
+use crate::sample::Sample;
+
+/// A slice `index` of `count` (0-based): runs whose global index is `index` mod `count`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// 0-based shard index.
+    pub index: usize,
+    /// Number of shards.
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        let bad = || format!("--shard takes K/N with 0 <= K < N (e.g. 3/8), got {s:?}");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+/// What a study directory was made for, kept in `study.json` so resuming and merging
+/// can check that the directories belong together.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyManifest {
+    /// The study file.
+    pub study: StudyFile,
+    /// Runs in the whole study.
+    pub n_runs: usize,
+    /// The shard this directory holds, if any.
+    pub shard: Option<Shard>,
+}
+
+/// How to run a study.
+#[derive(Clone, Debug)]
+pub struct StudyOptions {
+    /// CPU worker threads (0 = all cores).
+    pub threads: usize,
+    /// Run only this slice.
+    pub shard: Option<Shard>,
+}
+
+/// Runs (or resumes) a study into `dir`. Returns the number of runs done by this call.
+pub fn run_study(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<usize> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let manifest = StudyManifest { study: study.file.clone(), n_runs: study.runs.len(), shard: opts.shard };
+    let manifest_path = dir.join("study.json");
+    match std::fs::read_to_string(&manifest_path) {
+        Ok(text) => {
+            let old: StudyManifest = serde_json::from_str(&text)
+                .map_err(|e| Error::config("--out", format!("{} is not a brittle study.json: {e}", manifest_path.display())))?;
+            if old != manifest {
+                return Err(Error::config(
+                    "--out",
+                    format!("{} holds a different study or shard; use a new directory to start this one", dir.display()),
+                ));
+            }
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            write_atomic(&manifest_path, serde_json::to_string_pretty(&manifest).expect("serialises").as_bytes())?;
+        }
+        Err(e) => return Err(Error::io(manifest_path, e)),
+    }
+    let log_path = dir.join("runs.jsonl");
+    let mut rows = read_and_repair(&log_path)?;
+    check_rows(study, &rows, &log_path)?;
+    let done: std::collections::HashSet<usize> = rows.iter().map(|r| r.run).collect();
+    let mine: Vec<&RunSpec> =
+        study.runs.iter().filter(|r| opts.shard.is_none_or(|s| r.index % s.count == s.index)).collect();
+    let pending: Vec<&RunSpec> = mine.iter().copied().filter(|r| !done.contains(&r.index)).collect();
+    let bar = ProgressBar::new(mine.len() as u64).with_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs ({per_sec}, {eta} left)")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_position((mine.len() - pending.len()) as u64);
+    bar.reset_eta();
+    let mut log = RunLog::open(&log_path)?;
+    let new_rows = execute(study, &pending, opts.threads, &mut |row| {
+        log.append(row)?;
+        bar.inc(1);
+        Ok(())
+    });
+    bar.finish_and_clear();
+    let new_rows = new_rows?;
+    let n_new = new_rows.len();
+    rows.extend(new_rows);
+    if opts.shard.is_none() {
+        finalize(study, dir, &rows)?;
+    }
+    Ok(n_new)
+}
+
+/// Checks that records read back belong to this study.
+fn check_rows(study: &Study, rows: &[RunRow], path: &Path) -> Result<()> {
+    for r in rows {
+        let ok = study.runs.get(r.run).is_some_and(|s| s.seed == r.seed && s.condition == r.condition && s.replica == r.replica);
+        if !ok {
+            return Err(Error::config("--out", format!("{} holds run {} that is not part of this study", path.display(), r.run)));
+        }
+    }
+    Ok(())
+}
+
+/// Runs one spec of a study alone and returns its record: the same as in the study.
+pub fn run_one(study: &Study, spec: &RunSpec) -> Result<RunRow> {
+    let sample = Sample::build(&spec.config)?;
+    let record = run_cpu(&sample, &mut |_| {})?;
+    Ok(RunRow::new(spec, &study.conditions[spec.condition].params, &sample, &record))
+}
+
+/// Runs `pending` on CPU threads; each finished record goes to `sink` at once (in the
+/// calling thread). Stops starting new runs after the first failure and returns it.
+fn execute(study: &Study, pending: &[&RunSpec], threads: usize, sink: &mut dyn FnMut(&RunRow) -> Result<()>) -> Result<Vec<RunRow>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Other(format!("could not start {threads} threads: {e}")))?;
+    let stop = AtomicBool::new(false);
+    let (tx, rx) = mpsc::channel::<Result<RunRow>>();
+    let mut out = Vec::new();
+    let mut first_err = None;
+    std::thread::scope(|s| {
+        let stop = &stop;
+        s.spawn(move || {
+            pool.install(|| {
+                pending.par_iter().for_each_with(tx, |tx, spec| {
+                    if !stop.load(Ordering::Relaxed) {
+                        let _ = tx.send(run_one(study, spec));
+                    }
+                })
+            })
+        });
+        for r in rx {
+            match r.and_then(|row| sink(&row).map(|()| row)) {
+                Ok(row) => out.push(row),
+                Err(e) => {
+                    stop.store(true, Ordering::Relaxed);
+                    first_err.get_or_insert(e);
+                }
+            }
+        }
+    });
+    match first_err {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
+}
+
+/// Writes the study's combined outputs from all its records: `runs.jsonl` sorted by run,
+/// `mean_timeseries.csv`, plots, and `conditions.csv` last (its presence marks a finished
+/// study).
+pub fn finalize(study: &Study, dir: &Path, rows: &[RunRow]) -> Result<()> {
+    write_sorted(&dir.join("runs.jsonl"), rows)?;
+    write_atomic(&dir.join("mean_timeseries.csv"), mean_timeseries_csv(study, rows).as_bytes())?;
+    let plot_dir = dir.join("plots");
+    std::fs::create_dir_all(&plot_dir).map_err(|e| Error::io(&plot_dir, e))?;
+    let any_gb = rows.iter().any(|r| r.n_gb_bonds > 0);
+    for key in study.swept_keys() {
+        for q in QUANTITIES {
+            if (q.0 == "gb" || q.0 == "matrix") && !any_gb {
+                continue;
+            }
+            if let Some(png) = plots::count_vs_param(study, rows, &key, q)? {
+                let name = format!("{}_vs_{}.png", q.0, key.replace('.', "_"));
+                write_atomic(&plot_dir.join(name), &png)?;
+            }
+        }
+    }
+    write_atomic(&plot_dir.join("n_d_vs_time.png"), &plots::mean_curves(study, rows, 12)?)?;
+    write_atomic(&dir.join("conditions.csv"), conditions_csv(study, rows).as_bytes())
+}
+
+/// Combines shard directories of one study into `out`: exactly the outputs of the study
+/// run unsharded. Every run must be present in some shard.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
+    let mut file: Option<StudyFile> = None;
+    let mut rows: Vec<RunRow> = Vec::new();
+    for d in dirs {
+        let p = d.join("study.json");
+        let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+        let m: StudyManifest = serde_json::from_str(&text).map_err(|e| Error::config("merge", format!("{}: {e}", p.display())))?;
+        match &file {
+            None => file = Some(m.study),
+            Some(f) if *f != m.study => {
+                return Err(Error::config("merge", format!("{} belongs to a different study than {}", d.display(), dirs[0].display())));
+            }
+            Some(_) => {}
+        }
+        rows.extend(read_and_repair(&d.join("runs.jsonl"))?);
+    }
+    let file = file.ok_or_else(|| Error::config("merge", "give at least one study directory"))?;
+    let study = Study::new(file)?;
+    rows.sort_by_key(|r| r.run);
+    let mut unique: Vec<RunRow> = Vec::with_capacity(rows.len());
+    for r in rows {
+        match unique.last() {
+            Some(last) if last.run == r.run => {
+                if *last != r {
+                    return Err(Error::config("merge", format!("run {} has two different records", r.run)));
+                }
+            }
+            _ => unique.push(r),
+        }
+    }
+    check_rows(&study, &unique, Path::new("the merged runs"))?;
+    if unique.len() != study.runs.len() {
+        return Err(Error::config(
+            "merge",
+            format!("the directories hold {} of the study's {} runs; finish or add the missing shards first", unique.len(), study.runs.len()),
+        ));
+    }
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let manifest = StudyManifest { study: study.file.clone(), n_runs: study.runs.len(), shard: None };
+    write_atomic(&out.join("study.json"), serde_json::to_string_pretty(&manifest).expect("serialises").as_bytes())?;
+    finalize(&study, out, &unique)
+}

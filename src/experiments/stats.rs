@@ -1,0 +1,155 @@
+//! Statistics per condition: mean, standard deviation and standard error over seeds.
+
+use std::fmt::Write as _;
+
+use serde_json::Value;
+
+use crate::experiments::records::RunRow;
+use crate::experiments::study::Study;
+
+/// Mean, sample standard deviation (n - 1) and standard error of the mean.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stat {
+    /// Number of values.
+    pub n: usize,
+    /// Mean.
+    pub mean: f64,
+    /// Sample standard deviation; 0 for a single value.
+    pub std: f64,
+    /// `std / sqrt(n)`.
+    pub sem: f64,
+}
+
+impl Stat {
+    /// Statistics of `xs` (summed in the given order).
+    pub fn of(xs: &[f64]) -> Self {
+        let n = xs.len();
+        if n == 0 {
+            return Stat { n, mean: f64::NAN, std: f64::NAN, sem: f64::NAN };
+        }
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = if n > 1 { xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64 } else { 0.0 };
+        let std = var.sqrt();
+        Stat { n, mean, std, sem: std / (n as f64).sqrt() }
+    }
+}
+
+/// The quantities summarised per condition: (column prefix, value of a record).
+pub const QUANTITIES: [(&str, fn(&RunRow) -> u32); 4] = [
+    ("n_d", |r| r.n_broken),
+    ("n_t", |r| r.n_broken_total),
+    ("gb", |r| r.n_broken_gb),
+    ("matrix", |r| r.n_broken_matrix),
+];
+
+/// Records of each condition, sorted by replica (so sums do not depend on finishing order).
+pub fn by_condition<'a>(study: &Study, rows: &'a [RunRow]) -> Vec<Vec<&'a RunRow>> {
+    let mut groups: Vec<Vec<&RunRow>> = vec![Vec::new(); study.conditions.len()];
+    for r in rows {
+        groups[r.condition].push(r);
+    }
+    for g in &mut groups {
+        g.sort_by_key(|r| r.replica);
+    }
+    groups
+}
+
+/// Statistic of quantity `q` (an entry of [`QUANTITIES`]) over a condition's records.
+pub fn stat(rows: &[&RunRow], q: fn(&RunRow) -> u32) -> Stat {
+    Stat::of(&rows.iter().map(|r| q(r) as f64).collect::<Vec<_>>())
+}
+
+fn cell(v: Option<&Value>) -> String {
+    match v {
+        None => String::new(),
+        Some(Value::String(s)) => s.clone(),
+        Some(v) => v.to_string(),
+    }
+}
+
+/// `conditions.csv`: per condition its settings, run count, and mean, std and sem of
+/// N_d, N_t, broken GB and matrix bonds.
+pub fn conditions_csv(study: &Study, rows: &[RunRow]) -> String {
+    let keys = study.param_keys();
+    let mut s = String::from("condition");
+    for k in &keys {
+        s.push(',');
+        s.push_str(k);
+    }
+    s.push_str(",runs");
+    for (q, _) in QUANTITIES {
+        let _ = write!(s, ",{q}_mean,{q}_std,{q}_sem");
+    }
+    s.push('\n');
+    for (c, group) in study.conditions.iter().zip(by_condition(study, rows)) {
+        let _ = write!(s, "{}", c.index);
+        for k in &keys {
+            let _ = write!(s, ",{}", cell(c.params.get(k)));
+        }
+        let _ = write!(s, ",{}", group.len());
+        for (_, q) in QUANTITIES {
+            let st = stat(&group, q);
+            let _ = write!(s, ",{:.6},{:.6},{:.6}", st.mean, st.std, st.sem);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Mean broken-bond curves of one condition: (steps, N_d mean, N_d std, matrix mean, GB mean).
+pub fn mean_series(group: &[&RunRow]) -> (Vec<u32>, Vec<Stat>, Vec<f64>, Vec<f64>) {
+    let Some(first) = group.first() else { return (vec![], vec![], vec![], vec![]) };
+    let steps = first.series.step.clone();
+    let n = group.len() as f64;
+    let mut nd = Vec::with_capacity(steps.len());
+    let (mut m, mut g) = (vec![0.0; steps.len()], vec![0.0; steps.len()]);
+    for i in 0..steps.len() {
+        nd.push(Stat::of(&group.iter().map(|r| r.series.n_broken[i] as f64).collect::<Vec<_>>()));
+        for r in group {
+            m[i] += r.series.matrix[i] as f64 / n;
+            g[i] += r.series.gb[i] as f64 / n;
+        }
+    }
+    (steps, nd, m, g)
+}
+
+/// `mean_timeseries.csv`: per condition and observation step, the mean and std of N_d and
+/// the mean broken matrix and GB bonds.
+pub fn mean_timeseries_csv(study: &Study, rows: &[RunRow]) -> String {
+    let mut s = String::from("condition,step,time_ns,n_d_mean,n_d_std,matrix_mean,gb_mean\n");
+    for (c, group) in study.conditions.iter().zip(by_condition(study, rows)) {
+        let dt = study.runs.iter().find(|r| r.condition == c.index).map_or(0.0, |r| r.config.run.dt);
+        let (steps, nd, m, g) = mean_series(&group);
+        for i in 0..steps.len() {
+            let _ = writeln!(
+                s,
+                "{},{},{:.4},{:.6},{:.6},{:.6},{:.6}",
+                c.index,
+                steps[i],
+                steps[i] as f64 * dt * 1e9,
+                nd[i].mean,
+                nd[i].std,
+                m[i],
+                g[i]
+            );
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn statistics_match_a_hand_computed_example() {
+        // 2, 4, 4, 4, 5, 5, 7, 9: mean 5, sum of squares 32, sample variance 32/7.
+        let s = Stat::of(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]);
+        assert_eq!(s.n, 8);
+        assert!((s.mean - 5.0).abs() < 1e-15);
+        assert!((s.std - (32.0f64 / 7.0).sqrt()).abs() < 1e-12);
+        assert!((s.sem - (32.0f64 / 7.0).sqrt() / 8f64.sqrt()).abs() < 1e-12);
+        let one = Stat::of(&[3.0]);
+        assert_eq!((one.mean, one.std, one.sem), (3.0, 0.0, 0.0));
+    }
+}
