@@ -28,6 +28,8 @@ enum Command {
     Study(study::StudyArgs),
     /// Combine the shard directories of one study into the outputs of the whole study.
     Merge(study::MergeArgs),
+    /// Run the source study of MODEL.md section 7 and write its figures and report.md.
+    Paper(study::PaperArgs),
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes
@@ -39,6 +41,7 @@ pub fn main() -> ExitCode {
         Command::Bench(a) => bench::bench(a),
         Command::Study(a) => study::study(a),
         Command::Merge(a) => study::merge_cmd(a),
+        Command::Paper(a) => study::paper(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -78,3 +78,30 @@ pub fn merge_cmd(args: MergeArgs) -> Result<()> {
     println!("merged {} directories into {}", args.dirs.len(), args.out.display());
     Ok(())
 }
+
+/// Arguments of `brittle paper`.
+#[derive(Args, Debug)]
+pub struct PaperArgs {
+    /// Output directory; running again into it resumes.
+    #[arg(long)]
+    out: PathBuf,
+    /// A reduced version (a few seeds, fewer conditions) for a first look.
+    #[arg(long)]
+    quick: bool,
+    /// CPU worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+}
+
+/// Runs the source study of MODEL.md section 7 and writes its figures and report.
+pub fn paper(args: PaperArgs) -> Result<()> {
+    let start = std::time::Instant::now();
+    crate::experiments::paper::run_paper(&args.out, args.quick, &StudyOptions { threads: args.threads, shard: None })?;
+    println!(
+        "source study{}: figures and report.md in {} ({:.1} s)",
+        if args.quick { " (quick)" } else { "" },
+        args.out.display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

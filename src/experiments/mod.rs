@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod ensemble;
+pub mod paper;
 pub mod records;
 pub mod runner;
 pub mod stats;

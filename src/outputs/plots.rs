@@ -6,7 +6,7 @@ use serde_json::Value;
 
 use crate::error::{Error, Result};
 use crate::experiments::records::RunRow;
-use crate::experiments::stats::{by_condition, mean_series, stat};
+use crate::experiments::stats::{by_condition, stat};
 use crate::experiments::study::{describe, Study};
 use crate::outputs::crackmap::{encode_png, register_font, FONT};
 
@@ -47,64 +47,70 @@ fn color(i: usize) -> RGBColor {
     RGBColor(c.0, c.1, c.2)
 }
 
-/// `q` against swept key `key`, one line per combination of the other swept keys.
-/// `None` when the key's values are not numbers.
-pub fn count_vs_param(study: &Study, rows: &[RunRow], key: &str, q: (&str, fn(&RunRow) -> u32)) -> Result<Option<Vec<u8>>> {
-    let others: Vec<String> = study.swept_keys().into_iter().filter(|k| k != key).collect();
-    let groups = by_condition(study, rows);
-    // series label -> points (x, mean, std)
-    let mut series: Vec<(String, Vec<(f64, f64, f64)>)> = Vec::new();
-    for (c, g) in study.conditions.iter().zip(&groups) {
-        if g.is_empty() {
-            continue;
-        }
-        let Some(x) = c.params.get(key).and_then(Value::as_f64) else { return Ok(None) };
-        let label_params: serde_json::Map<String, Value> =
-            others.iter().filter_map(|k| c.params.get(k).map(|v| (k.clone(), v.clone()))).collect();
-        let label = if others.is_empty() { "mean +- 1 sigma".to_string() } else { describe(&label_params) };
-        let s = stat(g, q.1);
-        match series.iter_mut().find(|(l, _)| *l == label) {
-            Some((_, pts)) => pts.push((x, s.mean, s.std)),
-            None => series.push((label, vec![(x, s.mean, s.std)])),
-        }
-    }
-    if series.is_empty() {
-        return Ok(None);
-    }
-    for (_, pts) in &mut series {
-        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    }
-    let xs = series.iter().flat_map(|(_, p)| p.iter().map(|t| t.0));
+/// One line of a plot: a label and points `(x, y, sigma)` (sigma 0 draws no error bar).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Line {
+    /// Legend text.
+    pub label: String,
+    /// Points in x order.
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+/// A plot's title and axis labels (with units).
+#[derive(Clone, Debug)]
+pub struct Axes<'a> {
+    /// Title.
+    pub title: &'a str,
+    /// X axis label.
+    pub x: &'a str,
+    /// Y axis label.
+    pub y: &'a str,
+}
+
+/// Draws lines with +-sigma error bars (where sigma > 0) and markers; y starts at 0.
+pub fn line_plot(axes: &Axes, lines: &[Line], markers: bool) -> Result<Vec<u8>> {
+    let xs = lines.iter().flat_map(|l| l.points.iter().map(|t| t.0));
     let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
-    let pad = if x1 > x0 { 0.06 * (x1 - x0) } else { 0.5 * x0.abs().max(1.0) };
-    let y1 = series.iter().flat_map(|(_, p)| p.iter().map(|t| t.1 + t.2)).fold(0.0, f64::max).max(1.0) * 1.1;
+    let (x0, x1) = if x0.is_finite() { (x0, x1) } else { (0.0, 1.0) };
+    let pad = if x1 > x0 { 0.04 * (x1 - x0) } else { 0.5 * x0.abs().max(1.0) };
+    let (x0, x1) = if markers { (x0 - pad, x1 + pad) } else { (x0, if x1 > x0 { x1 } else { x0 + 1.0 }) };
+    let y1 = lines.iter().flat_map(|l| l.points.iter().map(|t| t.1 + t.2)).fold(0.0, f64::max).max(1.0) * 1.12;
     register_font();
     let mut buf = vec![255u8; (W * H * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
-        let title = format!("{} vs {}", quantity_label(q.0), key);
         let mut chart = ChartBuilder::on(&root)
-            .caption(title, (FONT, 18))
+            .caption(axes.title, (FONT, 17))
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(65)
-            .build_cartesian_2d(x0 - pad..x1 + pad, 0.0..y1)
+            .build_cartesian_2d(x0..x1, 0.0..y1)
             .map_err(err)?;
         chart
             .configure_mesh()
-            .x_desc(key_label(key))
-            .y_desc(quantity_label(q.0))
+            .x_desc(axes.x)
+            .y_desc(axes.y)
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14))
             .draw()
             .map_err(err)?;
-        for (i, (label, pts)) in series.iter().enumerate() {
+        for (i, line) in lines.iter().enumerate() {
             let c = color(i);
-            chart.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), c.stroke_width(2))).map_err(err)?
-                .label(label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2)));
             chart
-                .draw_series(pts.iter().map(|p| ErrorBar::new_vertical(p.0, p.1 - p.2, p.1, p.1 + p.2, c.filled(), 8)))
+                .draw_series(LineSeries::new(line.points.iter().map(|p| (p.0, p.1)), c.stroke_width(2)))
+                .map_err(err)?
+                .label(line.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2)));
+            if markers {
+                chart.draw_series(line.points.iter().map(|p| Circle::new((p.0, p.1), 4, c.filled()))).map_err(err)?;
+            }
+            chart
+                .draw_series(
+                    line.points
+                        .iter()
+                        .filter(|p| p.2 > 0.0)
+                        .map(|p| ErrorBar::new_vertical(p.0, p.1 - p.2, p.1, p.1 + p.2, c.filled(), 8)),
+                )
                 .map_err(err)?;
         }
         chart
@@ -117,57 +123,69 @@ pub fn count_vs_param(study: &Study, rows: &[RunRow], key: &str, q: (&str, fn(&R
             .map_err(err)?;
         root.present().map_err(err)?;
     }
-    encode_png(W, H, buf).map(Some)
+    encode_png(W, H, buf)
 }
 
-/// Mean N_d(t) per condition (time in ns), at most `max_curves` conditions.
-pub fn mean_curves(study: &Study, rows: &[RunRow], max_curves: usize) -> Result<Vec<u8>> {
+/// Lines of `q` against swept key `key`, one per combination of the other swept keys;
+/// `None` when the key's values are not numbers.
+pub fn count_vs_param_lines(study: &Study, rows: &[RunRow], key: &str, q: fn(&RunRow) -> u32) -> Option<Vec<Line>> {
+    let others: Vec<String> = study.swept_keys().into_iter().filter(|k| k != key).collect();
     let groups = by_condition(study, rows);
-    let mut curves = Vec::new();
-    for (c, g) in study.conditions.iter().zip(&groups).take(max_curves) {
-        let (steps, nd, _, _) = mean_series(g);
-        let dt = study.runs.iter().find(|r| r.condition == c.index).map_or(0.0, |r| r.config.run.dt);
-        let pts: Vec<(f64, f64)> = steps.iter().zip(&nd).map(|(&s, st)| (s as f64 * dt * 1e9, st.mean)).collect();
-        curves.push((format!("{} (n={})", describe(&c.params), g.len()), pts));
-    }
-    let t1 = curves.iter().flat_map(|(_, p)| p.iter().map(|q| q.0)).fold(1e-9, f64::max);
-    let y1 = curves.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)).fold(1.0, f64::max) * 1.1;
-    register_font();
-    let mut buf = vec![255u8; (W * H * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
-        let mut chart = ChartBuilder::on(&root)
-            .caption("mean broken bonds N_d(t) per condition", (FONT, 18))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(65)
-            .build_cartesian_2d(0.0..t1, 0.0..y1)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("time (ns)")
-            .y_desc("bonds broken during the impact, N_d")
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
-            .draw()
-            .map_err(err)?;
-        for (i, (label, pts)) in curves.into_iter().enumerate() {
-            let c = color(i);
-            chart
-                .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-                .map_err(err)?
-                .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2)));
+    let mut lines: Vec<Line> = Vec::new();
+    for (c, g) in study.conditions.iter().zip(&groups) {
+        if g.is_empty() {
+            continue;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 11))
-            .draw()
-            .map_err(err)?;
-        root.present().map_err(err)?;
+        let x = c.params.get(key).and_then(Value::as_f64)?;
+        let label_params: serde_json::Map<String, Value> =
+            others.iter().filter_map(|k| c.params.get(k).map(|v| (k.clone(), v.clone()))).collect();
+        let label = if others.is_empty() { "mean +- 1 sigma".to_string() } else { describe(&label_params) };
+        let s = stat(g, q);
+        match lines.iter_mut().find(|l| l.label == label) {
+            Some(l) => l.points.push((x, s.mean, s.std)),
+            None => lines.push(Line { label, points: vec![(x, s.mean, s.std)] }),
+        }
     }
-    encode_png(W, H, buf)
+    for l in &mut lines {
+        l.points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    (!lines.is_empty()).then_some(lines)
+}
+
+/// `q` against swept key `key` with +-1 sigma error bars (see [`count_vs_param_lines`]).
+pub fn count_vs_param(study: &Study, rows: &[RunRow], key: &str, q: (&str, fn(&RunRow) -> u32)) -> Result<Option<Vec<u8>>> {
+    let Some(lines) = count_vs_param_lines(study, rows, key, q.1) else { return Ok(None) };
+    let title = format!("{} vs {}", quantity_label(q.0), key);
+    let x = key_label(key);
+    line_plot(&Axes { title: &title, x: &x, y: quantity_label(q.0) }, &lines, true).map(Some)
+}
+
+/// Mean N_d(t) (time in ns) of the conditions `which`, labelled by their settings.
+pub fn mean_curve_lines(study: &Study, rows: &[RunRow], which: &[usize], q: fn(&RunRow, usize) -> u32) -> Vec<Line> {
+    let groups = by_condition(study, rows);
+    which
+        .iter()
+        .map(|&c| {
+            let g = &groups[c];
+            let dt = study.runs.iter().find(|r| r.condition == c).map_or(0.0, |r| r.config.run.dt);
+            let steps = g.first().map_or(vec![], |r| r.series.step.clone());
+            let points = steps
+                .iter()
+                .enumerate()
+                .map(|(i, &s)| (s as f64 * dt * 1e9, g.iter().map(|r| q(r, i) as f64).sum::<f64>() / g.len() as f64, 0.0))
+                .collect();
+            Line { label: format!("{} (n={})", describe(&study.conditions[c].params), g.len()), points }
+        })
+        .collect()
+}
+
+/// Mean N_d(t) per condition, for the first `max_curves` conditions.
+pub fn mean_curves(study: &Study, rows: &[RunRow], max_curves: usize) -> Result<Vec<u8>> {
+    let which: Vec<usize> = (0..study.conditions.len().min(max_curves)).collect();
+    let lines = mean_curve_lines(study, rows, &which, |r, i| r.series.n_broken[i]);
+    line_plot(
+        &Axes { title: "mean broken bonds N_d(t) per condition", x: "time (ns)", y: "bonds broken during the impact, N_d" },
+        &lines,
+        false,
+    )
 }
