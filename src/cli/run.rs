@@ -7,7 +7,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::config::RunConfig;
 use crate::error::Result;
-use crate::experiments::ensemble::run_cpu;
+use crate::experiments::ensemble::run_cpu_frames;
+use crate::outputs::extras::{Extras, Trajectories};
 use crate::outputs::{self, files::clear_finished_marker};
 use crate::sample::Sample;
 
@@ -23,6 +24,21 @@ pub struct RunArgs {
     /// Output directory.
     #[arg(long, default_value = "out")]
     out: PathBuf,
+    /// Steps for crack-map frames (and field pictures and exports), e.g. 250,500,1000,2500,5000.
+    #[arg(long, value_delimiter = ',')]
+    frames: Vec<u32>,
+    /// Field pictures at each frame: speed, energy, sxx, syy, sxy.
+    #[arg(long, value_delimiter = ',')]
+    fields: Vec<String>,
+    /// Displacement magnification of the field pictures.
+    #[arg(long, default_value_t = 50.0)]
+    magnify: f64,
+    /// Exports at each frame: xyz (extended XYZ, OVITO), dump (LAMMPS text dump), vtk (ParaView).
+    #[arg(long, value_delimiter = ',')]
+    export: Vec<String>,
+    /// Also write crack.gif, an animation of crack growth.
+    #[arg(long)]
+    gif: bool,
 }
 
 /// Builds the sample, runs it with a progress bar and writes the outputs.
@@ -30,6 +46,14 @@ pub fn run(args: RunArgs) -> Result<()> {
     let text = super::read_config(args.config.as_deref())?;
     let config = RunConfig::from_json_with_overrides(text.as_deref(), &args.set)?;
     let sample = Sample::build(&config)?;
+    let mut extras = Extras {
+        frames: args.frames.clone(),
+        fields: args.fields.iter().map(|f| f.parse()).collect::<Result<_>>()?,
+        magnify: args.magnify,
+        exports: args.export.iter().map(|f| f.parse()).collect::<Result<_>>()?,
+        gif: args.gif,
+    };
+    extras.check(&sample)?;
     std::fs::create_dir_all(&args.out).map_err(|e| crate::Error::io(&args.out, e))?;
     clear_finished_marker(&args.out)?;
     // Hidden automatically when stderr is not a terminal.
@@ -38,8 +62,12 @@ pub fn run(args: RunArgs) -> Result<()> {
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let record = run_cpu(&sample, &mut |step| bar.set_position(step as u64))?;
+    let mut traj = Trajectories::default();
+    let record = run_cpu_frames(&sample, &extras.state_steps(), &mut |f| extras.on_frame(&args.out, &sample, &f, &mut traj), &mut |step| {
+        bar.set_position(step as u64)
+    })?;
     bar.finish_and_clear();
+    extras.finish(&args.out, &sample, &record, traj)?;
     let s = outputs::write_run(&args.out, &sample, &record)?;
     println!(
         "{} {}: {} particles, {} bonds; broken during the run N_d = {} (matrix {}, GB {}), pre-broken {}, N_t = {}; first break at step {}; {:.2} s ({:.3e} particle-steps/s). Outputs in {}",

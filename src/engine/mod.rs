@@ -85,16 +85,65 @@ pub struct RunRecord {
 /// Runs `sample` to the end on `engine`, observing every `observe_every` steps.
 /// `progress` is called with the number of steps done after each chunk.
 pub fn run_to_end(engine: &mut dyn Engine, sample: &Sample, progress: &mut dyn FnMut(u32)) -> Result<RunRecord> {
+    run_with_frames(engine, sample, &[], &mut |_| Ok(()), progress)
+}
+
+/// The state of a run at a chosen step, for pictures and exports.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Step index.
+    pub step: u32,
+    /// Displacements and velocities.
+    pub state: State,
+    /// Break state of every bond at this step.
+    pub break_steps: Vec<u32>,
+}
+
+/// [`run_to_end`], also stopping at each step of `frames` (sorted, within the run) to hand
+/// its [`Frame`] to `on_frame`. Observations keep their cadence.
+pub fn run_with_frames(
+    engine: &mut dyn Engine,
+    sample: &Sample,
+    frames: &[u32],
+    on_frame: &mut dyn FnMut(Frame) -> Result<()>,
+    progress: &mut dyn FnMut(u32),
+) -> Result<RunRecord> {
     let start = Instant::now();
+    // Time spent in `on_frame` (pictures, exports) is not the engine's.
+    let mut outside = std::time::Duration::ZERO;
+    let mut on_frame = |f: Frame| {
+        let t = Instant::now();
+        let r = on_frame(f);
+        outside += t.elapsed();
+        r
+    };
     let mut observations = vec![engine.observe()?];
+    let mut frames = frames.iter().copied().filter(|&f| f <= sample.steps).peekable();
+    while frames.peek() == Some(&0) {
+        frames.next();
+        on_frame(Frame { step: 0, state: engine.state()?, break_steps: engine.break_steps()? })?;
+    }
     while engine.step() < sample.steps {
-        let n = sample.observe_every.min(sample.steps - engine.step());
-        engine.advance(n)?;
-        observations.push(engine.observe()?);
-        progress(engine.step());
+        let step = engine.step();
+        let next_obs = (step / sample.observe_every + 1) * sample.observe_every;
+        let mut target = next_obs.min(sample.steps);
+        if let Some(&f) = frames.peek() {
+            target = target.min(f);
+        }
+        engine.advance(target - step)?;
+        let now = engine.step();
+        if now % sample.observe_every == 0 || now == sample.steps {
+            observations.push(engine.observe()?);
+        }
+        while frames.peek() == Some(&now) {
+            frames.next();
+            on_frame(Frame { step: now, state: engine.state()?, break_steps: engine.break_steps()? })?;
+        }
+        progress(now);
     }
     let break_steps = engine.break_steps()?;
-    Ok(RunRecord { info: engine.info(), observations, break_steps, wall_seconds: start.elapsed().as_secs_f64() })
+    let wall_seconds = (start.elapsed() - outside).as_secs_f64();
+    Ok(RunRecord { info: engine.info(), observations, break_steps, wall_seconds })
 }
 
 /// Initial break state: [`PREBROKEN`] for pre-broken bonds, [`INTACT`] otherwise.

@@ -4,17 +4,31 @@ use rayon::prelude::*;
 
 use crate::config::Precision;
 use crate::engine::cpu::CpuEngine;
-use crate::engine::{run_to_end, Engine, RunRecord};
+use crate::engine::{run_to_end, run_with_frames, Engine, Frame, RunRecord};
 use crate::error::{Error, Result};
 use crate::sample::Sample;
 
-/// Runs one sample to the end on the CPU engine in its configured precision.
-pub fn run_cpu(sample: &Sample, progress: &mut dyn FnMut(u32)) -> Result<RunRecord> {
-    let mut engine: Box<dyn Engine + '_> = match sample.config.precision {
+/// The CPU engine for a sample, in its configured precision.
+pub fn cpu_engine(sample: &Sample) -> Box<dyn Engine + '_> {
+    match sample.config.precision {
         Precision::F32 => Box::new(CpuEngine::<f32>::new(sample)),
         Precision::F64 => Box::new(CpuEngine::<f64>::new(sample)),
-    };
-    run_to_end(engine.as_mut(), sample, progress)
+    }
+}
+
+/// Runs one sample to the end on the CPU engine in its configured precision.
+pub fn run_cpu(sample: &Sample, progress: &mut dyn FnMut(u32)) -> Result<RunRecord> {
+    run_to_end(cpu_engine(sample).as_mut(), sample, progress)
+}
+
+/// [`run_cpu`], handing the state at each step of `frames` to `on_frame`.
+pub fn run_cpu_frames(
+    sample: &Sample,
+    frames: &[u32],
+    on_frame: &mut dyn FnMut(Frame) -> Result<()>,
+    progress: &mut dyn FnMut(u32),
+) -> Result<RunRecord> {
+    run_with_frames(cpu_engine(sample).as_mut(), sample, frames, on_frame, progress)
 }
 
 /// Runs every sample on the CPU with `threads` worker threads (0 = all cores), one run per

@@ -4,7 +4,11 @@
 //! `summary.json` is written last: a directory with a `summary.json` holds a finished run.
 
 pub mod crackmap;
+pub mod export;
+pub mod extras;
+pub mod fields;
 pub mod files;
+pub mod frames;
 pub mod plots;
 pub mod summary;
 

@@ -1,0 +1,172 @@
+//! Exports that OVITO and ParaView read without conversion: an extended-XYZ trajectory,
+//! a LAMMPS-style text dump, and legacy VTK files with particles and bonds.
+//!
+//! Lengths are in micrometres (positions and displacements), velocities in m/s.
+
+use std::fmt::Write as _;
+
+use crate::engine::{Frame, INTACT, PREBROKEN};
+use crate::error::{Error, Result};
+use crate::sample::Sample;
+
+/// Export formats of `--export`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Extended XYZ trajectory (`trajectory.xyz`).
+    Xyz,
+    /// LAMMPS text dump (`trajectory.dump`).
+    Dump,
+    /// Legacy VTK polydata per frame (`vtk/frame_STEP.vtk`).
+    Vtk,
+}
+
+impl std::str::FromStr for Format {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim() {
+            "xyz" => Ok(Format::Xyz),
+            "dump" | "lammps" => Ok(Format::Dump),
+            "vtk" => Ok(Format::Vtk),
+            other => Err(Error::config("--export", format!("unknown format {other:?}; allowed: xyz, dump, vtk"))),
+        }
+    }
+}
+
+const UM: f64 = 1e6;
+
+/// Broken bonds (pre-broken included) touching each particle.
+pub fn broken_per_particle(sample: &Sample, break_steps: &[u32]) -> Vec<u32> {
+    let mut n = vec![0u32; sample.lattice.n_particles()];
+    for (b, bond) in sample.lattice.bonds.iter().enumerate() {
+        if break_steps[b] != INTACT {
+            n[bond.p as usize] += 1;
+            n[bond.q as usize] += 1;
+        }
+    }
+    n
+}
+
+fn grain(sample: &Sample, p: usize) -> u32 {
+    sample.microstructure.grain_of_particle.as_ref().map_or(0, |g| g[p])
+}
+
+/// Current position of particle `p`, micrometres.
+fn position(sample: &Sample, f: &Frame, p: usize) -> [f64; 2] {
+    let x = sample.lattice.site(p);
+    [(x[0] + f.state.ux[p]) * UM, (x[1] + f.state.uy[p]) * UM]
+}
+
+/// Appends one frame of an extended-XYZ trajectory (OVITO: File > Load File).
+pub fn xyz_frame(out: &mut String, sample: &Sample, f: &Frame) {
+    let n = sample.lattice.n_particles();
+    let [ex, ey] = sample.lattice.extent();
+    let nb = broken_per_particle(sample, &f.break_steps);
+    let _ = writeln!(out, "{n}");
+    let _ = writeln!(
+        out,
+        "Lattice=\"{:.6} 0 0 0 {:.6} 0 0 0 {:.6}\" Properties=id:I:1:pos:R:3:displacement:R:3:velocity:R:3:broken_bonds:I:1:grain:I:1 Time={:.6} step={} units=\"um, m/s, ns\" pbc=\"F F F\"",
+        (ex + sample.lattice.spacing) * UM,
+        (ey + sample.lattice.spacing) * UM,
+        sample.lattice.spacing * UM,
+        f.step as f64 * sample.dt * 1e9,
+        f.step
+    );
+    for p in 0..n {
+        let x = position(sample, f, p);
+        let _ = writeln!(
+            out,
+            "{} {:.6} {:.6} 0 {:.6e} {:.6e} 0 {:.6e} {:.6e} 0 {} {}",
+            p + 1,
+            x[0],
+            x[1],
+            f.state.ux[p] * UM,
+            f.state.uy[p] * UM,
+            f.state.vx[p],
+            f.state.vy[p],
+            nb[p],
+            grain(sample, p)
+        );
+    }
+}
+
+/// Appends one frame of a LAMMPS text dump (`ITEM:` sections; OVITO reads it directly).
+pub fn dump_frame(out: &mut String, sample: &Sample, f: &Frame) {
+    let n = sample.lattice.n_particles();
+    let [ex, ey] = sample.lattice.extent();
+    let s = sample.lattice.spacing * UM;
+    let nb = broken_per_particle(sample, &f.break_steps);
+    let _ = writeln!(out, "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{n}", f.step);
+    let _ = writeln!(out, "ITEM: BOX BOUNDS ff ff pp\n{:.6} {:.6}\n{:.6} {:.6}\n{:.6} {:.6}", -s, ex * UM + s, -s, ey * UM + s, -0.5 * s, 0.5 * s);
+    let _ = writeln!(out, "ITEM: ATOMS id type x y z dx dy vx vy broken_bonds grain");
+    for p in 0..n {
+        let x = position(sample, f, p);
+        let _ = writeln!(
+            out,
+            "{} 1 {:.6} {:.6} 0 {:.6e} {:.6e} {:.6e} {:.6e} {} {}",
+            p + 1,
+            x[0],
+            x[1],
+            f.state.ux[p] * UM,
+            f.state.uy[p] * UM,
+            f.state.vx[p],
+            f.state.vy[p],
+            nb[p],
+            grain(sample, p)
+        );
+    }
+}
+
+/// One frame as legacy VTK polydata: particles (current positions) as points with
+/// displacement, velocity, broken bonds and grain; bonds as lines with class, broken flag
+/// and break step (-1 intact, 0 pre-broken). ParaView opens a numbered series as one.
+pub fn vtk_frame(sample: &Sample, f: &Frame) -> String {
+    let l = &sample.lattice;
+    let micro = &sample.microstructure;
+    let (n, nb) = (l.n_particles(), l.n_bonds());
+    let mut out = String::with_capacity(120 * n + 40 * nb);
+    let _ = writeln!(out, "# vtk DataFile Version 3.0\nbrittle step {} (lengths in um, velocities in m/s)\nASCII\nDATASET POLYDATA", f.step);
+    let _ = writeln!(out, "POINTS {n} double");
+    for p in 0..n {
+        let x = position(sample, f, p);
+        let _ = writeln!(out, "{:.6} {:.6} 0", x[0], x[1]);
+    }
+    let _ = writeln!(out, "LINES {nb} {}", 3 * nb);
+    for b in &l.bonds {
+        let _ = writeln!(out, "2 {} {}", b.p, b.q);
+    }
+    let per_particle = broken_per_particle(sample, &f.break_steps);
+    let _ = writeln!(out, "POINT_DATA {n}\nVECTORS displacement double");
+    for p in 0..n {
+        let _ = writeln!(out, "{:.6e} {:.6e} 0", f.state.ux[p] * UM, f.state.uy[p] * UM);
+    }
+    let _ = writeln!(out, "VECTORS velocity double");
+    for p in 0..n {
+        let _ = writeln!(out, "{:.6e} {:.6e} 0", f.state.vx[p], f.state.vy[p]);
+    }
+    let _ = writeln!(out, "SCALARS broken_bonds int 1\nLOOKUP_TABLE default");
+    for v in &per_particle {
+        let _ = writeln!(out, "{v}");
+    }
+    let _ = writeln!(out, "SCALARS grain int 1\nLOOKUP_TABLE default");
+    for p in 0..n {
+        let _ = writeln!(out, "{}", grain(sample, p));
+    }
+    let _ = writeln!(out, "CELL_DATA {nb}\nSCALARS bond_class int 1\nLOOKUP_TABLE default");
+    for c in &micro.bond_class {
+        let _ = writeln!(out, "{c}");
+    }
+    let _ = writeln!(out, "SCALARS broken int 1\nLOOKUP_TABLE default");
+    for s in &f.break_steps {
+        let _ = writeln!(out, "{}", (*s != INTACT) as u8);
+    }
+    let _ = writeln!(out, "SCALARS break_step int 1\nLOOKUP_TABLE default");
+    for s in &f.break_steps {
+        let v: i64 = match *s {
+            INTACT => -1,
+            PREBROKEN => 0,
+            s => s as i64,
+        };
+        let _ = writeln!(out, "{v}");
+    }
+    out
+}

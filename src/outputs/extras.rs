@@ -1,0 +1,108 @@
+//! Optional outputs of a run: crack maps at chosen steps and their panel, an animated GIF,
+//! field pictures, and exports for OVITO and ParaView.
+
+use std::path::Path;
+
+use crate::engine::{Frame, RunRecord};
+use crate::error::{Error, Result};
+use crate::outputs::export::{dump_frame, vtk_frame, xyz_frame, Format};
+use crate::outputs::fields::{self, Field};
+use crate::outputs::frames::{crack_at, crack_gif, panel, save_png};
+use crate::outputs::write_atomic;
+use crate::sample::Sample;
+
+/// Which optional outputs to write.
+#[derive(Clone, Debug, Default)]
+pub struct Extras {
+    /// Steps for crack maps, field pictures and exports.
+    pub frames: Vec<u32>,
+    /// Field pictures at each frame.
+    pub fields: Vec<Field>,
+    /// Displacement magnification of field pictures.
+    pub magnify: f64,
+    /// Export formats, written at each frame.
+    pub exports: Vec<Format>,
+    /// Whether to write `crack.gif`.
+    pub gif: bool,
+}
+
+/// Trajectory text gathered frame by frame.
+#[derive(Default)]
+pub struct Trajectories {
+    xyz: String,
+    dump: String,
+}
+
+impl Extras {
+    /// Checks the frame steps against the run; sorts and dedups them.
+    pub fn check(&mut self, sample: &Sample) -> Result<()> {
+        if let Some(&bad) = self.frames.iter().find(|&&f| f > sample.steps) {
+            return Err(Error::config("--frames", format!("steps must be between 0 and run.steps = {}, got {bad}", sample.steps)));
+        }
+        if !(self.magnify.is_finite() && self.magnify >= 0.0) {
+            return Err(Error::config("--magnify", format!("must be a finite factor >= 0, got {}", self.magnify)));
+        }
+        if (!self.fields.is_empty() || !self.exports.is_empty()) && self.frames.is_empty() {
+            self.frames.push(sample.steps);
+        }
+        self.frames.sort_unstable();
+        self.frames.dedup();
+        Ok(())
+    }
+
+    /// Steps at which the run must stop to hand over its state.
+    pub fn state_steps(&self) -> Vec<u32> {
+        if self.fields.is_empty() && self.exports.is_empty() {
+            vec![]
+        } else {
+            self.frames.clone()
+        }
+    }
+
+    /// Writes what needs the state at `frame`.
+    pub fn on_frame(&self, dir: &Path, sample: &Sample, frame: &Frame, traj: &mut Trajectories) -> Result<()> {
+        for &field in &self.fields {
+            let d = dir.join("fields");
+            std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
+            let png = fields::render_png(sample, frame, field, self.magnify)?;
+            write_atomic(&d.join(format!("{}_{:06}.png", field.name(), frame.step)), &png)?;
+        }
+        for f in &self.exports {
+            match f {
+                Format::Xyz => xyz_frame(&mut traj.xyz, sample, frame),
+                Format::Dump => dump_frame(&mut traj.dump, sample, frame),
+                Format::Vtk => {
+                    let d = dir.join("vtk");
+                    std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
+                    write_atomic(&d.join(format!("frame_{:06}.vtk", frame.step)), vtk_frame(sample, frame).as_bytes())?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes what needs only the finished run: crack frames, panel, GIF, trajectories.
+    pub fn finish(&self, dir: &Path, sample: &Sample, record: &RunRecord, traj: Trajectories) -> Result<()> {
+        if !self.frames.is_empty() {
+            let d = dir.join("frames");
+            std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
+            let mut imgs = Vec::new();
+            for &s in &self.frames {
+                let img = crack_at(sample, &record.break_steps, s, 6.0)?;
+                save_png(&img, &d.join(format!("crack_{s:06}.png")))?;
+                imgs.push(img);
+            }
+            save_png(&panel(&imgs), &dir.join("crack_panel.png"))?;
+        }
+        if self.gif {
+            crack_gif(sample, &record.break_steps, 50, 80, &dir.join("crack.gif"))?;
+        }
+        if self.exports.contains(&Format::Xyz) {
+            write_atomic(&dir.join("trajectory.xyz"), traj.xyz.as_bytes())?;
+        }
+        if self.exports.contains(&Format::Dump) {
+            write_atomic(&dir.join("trajectory.dump"), traj.dump.as_bytes())?;
+        }
+        Ok(())
+    }
+}
