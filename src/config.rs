@@ -62,7 +62,13 @@ pub struct ImpactConfig {
 
 impl Default for ImpactConfig {
     fn default() -> Self {
-        ImpactConfig { f_max: 0.375, width: 10, center: None, rise_steps: 250, fall_steps: 250 }
+        ImpactConfig {
+            f_max: 0.375,
+            width: 10,
+            center: None,
+            rise_steps: 250,
+            fall_steps: 250,
+        }
     }
 }
 
@@ -82,7 +88,12 @@ pub struct RunSettings {
 
 impl Default for RunSettings {
     fn default() -> Self {
-        RunSettings { steps: 5000, dt: 1e-10, observe_every: 10, breaking: true }
+        RunSettings {
+            steps: 5000,
+            dt: 1e-10,
+            observe_every: 10,
+            breaking: true,
+        }
     }
 }
 
@@ -96,12 +107,92 @@ pub struct MicrocrackConfig {
     pub count: Option<usize>,
 }
 
+/// `microstructure.grains.*`: give `radius` (Potts grain growth) or `map` (a file), not both.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GrainsConfig {
+    /// Target mean grain radius `sqrt(mean area / pi)`, in units of r0.
+    pub radius: Option<f64>,
+    /// A grain map to use instead of growing one: `.png` (one colour per grain) or `.csv`
+    /// (ny rows of nx integer ids, row 0 = impacted surface).
+    pub map: Option<String>,
+    /// Break energy of a grain-boundary bond over that of the matrix, in (0, 1].
+    pub gb_energy_ratio: f64,
+    /// Number of Potts states (>= 48); null = 64.
+    pub q: Option<u32>,
+}
+
+impl Default for GrainsConfig {
+    fn default() -> Self {
+        GrainsConfig {
+            radius: None,
+            map: None,
+            gb_energy_ratio: 1.0,
+            q: None,
+        }
+    }
+}
+
+impl GrainsConfig {
+    /// Whether the sample has grains.
+    pub fn enabled(&self) -> bool {
+        self.radius.is_some() || self.map.is_some()
+    }
+}
+
+/// One entry of `microstructure.phases`: grains of this phase get its bond parameters
+/// (each defaults to the material's).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseConfig {
+    /// Name, used for the phase's bond class and in `interfaces`.
+    pub name: String,
+    /// Area fraction of the sample given to this phase, in (0, 1]; all sum to 1.
+    pub fraction: f64,
+    /// Potential depth A, J.
+    #[serde(default)]
+    pub a: Option<f64>,
+    /// Break length, m.
+    #[serde(default)]
+    pub rc: Option<f64>,
+    /// Rest length, m (a misfit when it differs from the lattice spacing).
+    #[serde(default)]
+    pub r0: Option<f64>,
+}
+
+/// One entry of `microstructure.interfaces`: the boundary between grains of two phases
+/// (or two grains of one phase).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InterfaceConfig {
+    /// The two phase names (equal for the grain boundaries inside one phase).
+    pub phases: [String; 2],
+    /// Break energy over the weaker phase's, in (0, 1]; give this or `rc`.
+    #[serde(default)]
+    pub energy_ratio: Option<f64>,
+    /// Explicit break length, m.
+    #[serde(default)]
+    pub rc: Option<f64>,
+    /// Potential depth A, J; default the mean of the two phases'.
+    #[serde(default)]
+    pub a: Option<f64>,
+    /// Rest length, m; default the mean of the two phases'.
+    #[serde(default)]
+    pub r0: Option<f64>,
+}
+
 /// `microstructure.*`
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MicrostructureConfig {
     /// Pre-broken bonds.
     pub microcracks: MicrocrackConfig,
+    /// Grains: grown or read from a map.
+    pub grains: GrainsConfig,
+    /// Phases given to the grains; empty = one phase, the material.
+    pub phases: Vec<PhaseConfig>,
+    /// Interface properties per pair of phases; unlisted pairs use `grains.gb_energy_ratio`.
+    pub interfaces: Vec<InterfaceConfig>,
 }
 
 /// A whole run. Every key has a default: `RunConfig::default()` is the reference case of
@@ -143,7 +234,8 @@ impl RunConfig {
     /// Parses a config from JSON text and applies `key=value` overrides.
     pub fn from_json_with_overrides(text: Option<&str>, overrides: &[String]) -> Result<Self> {
         let mut value = match text {
-            Some(t) => serde_json::from_str(t).map_err(|e| Error::config("<config file>", format!("is not valid JSON: {e}")))?,
+            Some(t) => serde_json::from_str(t)
+                .map_err(|e| Error::config("<config file>", format!("is not valid JSON: {e}")))?,
             None => Value::Object(Default::default()),
         };
         if !value.is_object() {
@@ -159,7 +251,14 @@ impl RunConfig {
     pub fn from_value(value: Value) -> Result<Self> {
         let cfg: RunConfig = serde_path_to_error::deserialize(value).map_err(|e| {
             let path = e.path().to_string();
-            Error::config(if path == "." { "<config>".to_string() } else { path }, e.into_inner().to_string())
+            Error::config(
+                if path == "." {
+                    "<config>".to_string()
+                } else {
+                    path
+                },
+                e.into_inner().to_string(),
+            )
         })?;
         cfg.validate()?;
         Ok(cfg)
@@ -170,27 +269,42 @@ impl RunConfig {
     pub fn validate(&self) -> Result<()> {
         let r = &self.run;
         if !(1..=100_000_000).contains(&r.steps) {
-            return Err(Error::config("run.steps", format!("must be between 1 and 100000000, got {}", r.steps)));
+            return Err(Error::config(
+                "run.steps",
+                format!("must be between 1 and 100000000, got {}", r.steps),
+            ));
         }
         if !(r.dt.is_finite() && r.dt > 0.0) {
-            return Err(Error::config("run.dt", format!("must be a finite time step > 0 s, got {}", r.dt)));
+            return Err(Error::config(
+                "run.dt",
+                format!("must be a finite time step > 0 s, got {}", r.dt),
+            ));
         }
         if r.observe_every == 0 || r.observe_every > r.steps {
             return Err(Error::config(
                 "run.observe_every",
-                format!("must be between 1 and run.steps = {}, got {}", r.steps, r.observe_every),
+                format!(
+                    "must be between 1 and run.steps = {}, got {}",
+                    r.steps, r.observe_every
+                ),
             ));
         }
         let m = &self.microstructure.microcracks;
         if m.fraction.is_some() && m.count.is_some() {
-            return Err(Error::config("microstructure.microcracks", "give fraction or count, not both"));
+            return Err(Error::config(
+                "microstructure.microcracks",
+                "give fraction or count, not both",
+            ));
         }
         if let Some(p) = m.fraction {
             if !(p.is_finite() && (0.0..1.0).contains(&p)) {
-                return Err(Error::config("microstructure.microcracks.fraction", format!("must be in [0, 1), got {p}")));
+                return Err(Error::config(
+                    "microstructure.microcracks.fraction",
+                    format!("must be in [0, 1), got {p}"),
+                ));
             }
         }
-        Ok(())
+        self.microstructure.validate()
     }
 
     /// The config as JSON with every default filled in.
@@ -199,15 +313,65 @@ impl RunConfig {
     }
 }
 
+impl MicrostructureConfig {
+    /// Range checks of the grain and phase settings that do not need the lattice.
+    pub fn validate(&self) -> Result<()> {
+        use crate::microstructure::grains::{MAX_Q, MIN_Q};
+        let g = &self.grains;
+        if g.radius.is_some() && g.map.is_some() {
+            return Err(Error::config(
+                "microstructure.grains",
+                "give radius (grow grains) or map (read them), not both",
+            ));
+        }
+        if let Some(r) = g.radius {
+            if !(r.is_finite() && r >= 1.0) {
+                return Err(Error::config(
+                    "microstructure.grains.radius",
+                    format!("must be a mean grain radius >= 1 (units of r0), got {r}"),
+                ));
+            }
+        }
+        let ratio = g.gb_energy_ratio;
+        if !(ratio.is_finite() && ratio > 0.0 && ratio <= 1.0) {
+            return Err(Error::config(
+                "microstructure.grains.gb_energy_ratio",
+                format!("must be in (0, 1], got {ratio}"),
+            ));
+        }
+        if let Some(q) = g.q {
+            if !(MIN_Q..=MAX_Q).contains(&q) {
+                return Err(Error::config(
+                    "microstructure.grains.q",
+                    format!("must be between {MIN_Q} and {MAX_Q}, got {q}"),
+                ));
+            }
+        }
+        if !g.enabled() && (!self.phases.is_empty() || !self.interfaces.is_empty()) {
+            return Err(Error::config(
+                "microstructure.phases",
+                "phases and interfaces are given to grains: set microstructure.grains.radius or microstructure.grains.map too",
+            ));
+        }
+        crate::microstructure::phases::validate(self)
+    }
+}
+
 /// Applies one `dotted.key=value` override. The value is JSON where it parses as JSON,
 /// else a string (so `precision=f64` works unquoted).
 pub fn apply_override(root: &mut Value, assignment: &str) -> Result<()> {
-    let (key, raw) = assignment
-        .split_once('=')
-        .ok_or_else(|| Error::config(assignment, "an override must look like key=value, e.g. impact.f_max=0.5"))?;
+    let (key, raw) = assignment.split_once('=').ok_or_else(|| {
+        Error::config(
+            assignment,
+            "an override must look like key=value, e.g. impact.f_max=0.5",
+        )
+    })?;
     let key = key.trim();
     if key.is_empty() || key.split('.').any(str::is_empty) {
-        return Err(Error::config(key, "is not a dotted key such as impact.f_max"));
+        return Err(Error::config(
+            key,
+            "is not a dotted key such as impact.f_max",
+        ));
     }
     let value: Value = serde_json::from_str(raw).unwrap_or_else(|_| Value::String(raw.to_string()));
     set_path(root, key, value)
@@ -220,7 +384,12 @@ pub fn set_path(root: &mut Value, key: &str, value: Value) -> Result<()> {
     for (depth, part) in parts.iter().enumerate() {
         let obj = match node {
             Value::Object(map) => map,
-            _ => return Err(Error::config(parts[..depth].join("."), "is not an object, so it has no sub-keys")),
+            _ => {
+                return Err(Error::config(
+                    parts[..depth].join("."),
+                    "is not an object, so it has no sub-keys",
+                ))
+            }
         };
         if depth + 1 == parts.len() {
             obj.insert(part.to_string(), value);
@@ -260,7 +429,11 @@ mod tests {
     fn overrides_set_nested_keys_and_strings() {
         let c = RunConfig::from_json_with_overrides(
             Some(r#"{"lattice": {"nx": 40}}"#),
-            &["impact.f_max=0.75".into(), "precision=f64".into(), "material.rc=1.001e-5".into()],
+            &[
+                "impact.f_max=0.75".into(),
+                "precision=f64".into(),
+                "material.rc=1.001e-5".into(),
+            ],
         )
         .unwrap();
         assert_eq!(c.lattice.nx, 40);
@@ -273,10 +446,39 @@ mod tests {
     #[test]
     fn errors_name_the_key() {
         let e = RunConfig::from_json_with_overrides(None, &["lattice.nz=3".into()]).unwrap_err();
-        assert!(e.to_string().contains("lattice") && e.to_string().contains("nz"), "{e}");
-        let e = RunConfig::from_json_with_overrides(None, &["impact.f_max=abc".into()]).unwrap_err();
+        assert!(
+            e.to_string().contains("lattice") && e.to_string().contains("nz"),
+            "{e}"
+        );
+        let e =
+            RunConfig::from_json_with_overrides(None, &["impact.f_max=abc".into()]).unwrap_err();
         assert!(e.to_string().contains("impact.f_max"), "{e}");
-        let e = RunConfig::from_json_with_overrides(None, &["run.observe_every=0".into()]).unwrap_err();
+        let e =
+            RunConfig::from_json_with_overrides(None, &["run.observe_every=0".into()]).unwrap_err();
         assert!(e.to_string().contains("run.observe_every"), "{e}");
+        for (set, key) in [
+            (
+                "microstructure.grains.gb_energy_ratio=0",
+                "microstructure.grains.gb_energy_ratio",
+            ),
+            (
+                "microstructure.grains.gb_energy_ratio=1.5",
+                "microstructure.grains.gb_energy_ratio",
+            ),
+            (
+                "microstructure.grains.radius=0.5",
+                "microstructure.grains.radius",
+            ),
+            ("microstructure.grains.q=10", "microstructure.grains.q"),
+            ("microstructure.grains.colour=1", "microstructure.grains"),
+        ] {
+            let e = RunConfig::from_json_with_overrides(None, &[set.into()])
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains(key) && e.contains("invalid setting"),
+                "{set}: {e}"
+            );
+        }
     }
 }

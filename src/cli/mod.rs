@@ -1,6 +1,7 @@
 //! The `brittle` command line.
 
 mod bench;
+mod grains;
 mod run;
 
 use std::process::ExitCode;
@@ -23,6 +24,9 @@ enum Command {
     Run(run::RunArgs),
     /// Measure engine throughput (particle-steps per second) on the reference case.
     Bench(bench::BenchArgs),
+    /// Generate the grain map a run config describes and write grains.png, grains_map.png,
+    /// grains.csv and grains.json.
+    Grains(grains::GrainsArgs),
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes
@@ -32,6 +36,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(a) => run::run(a),
         Command::Bench(a) => bench::bench(a),
+        Command::Grains(a) => grains::grains(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -44,6 +49,9 @@ pub fn main() -> ExitCode {
 
 /// Reads a config file, naming it in the error.
 fn read_config(path: Option<&std::path::Path>) -> Result<Option<String>, Error> {
-    path.map(|p| std::fs::read_to_string(p).map_err(|e| Error::config("--config", format!("cannot read {}: {e}", p.display()))))
-        .transpose()
+    path.map(|p| {
+        std::fs::read_to_string(p)
+            .map_err(|e| Error::config("--config", format!("cannot read {}: {e}", p.display())))
+    })
+    .transpose()
 }

@@ -39,7 +39,11 @@ pub struct CrackMapOptions {
 impl CrackMapOptions {
     /// The map at the end of the run, titled with the condition.
     pub fn final_state(sample: &Sample) -> Self {
-        CrackMapOptions { up_to_step: sample.steps, title: condition_title(sample, sample.steps), pixels_per_spacing: 8.0 }
+        CrackMapOptions {
+            up_to_step: sample.steps,
+            title: condition_title(sample, sample.steps),
+            pixels_per_spacing: 8.0,
+        }
     }
 }
 
@@ -48,12 +52,22 @@ pub fn condition_title(sample: &Sample, step: u32) -> String {
     let c = &sample.config;
     let mut t = format!(
         "{} {}×{}, F_max = {} N, step {} ({:.1} ns)",
-        sample.material.name, sample.lattice.nx, sample.lattice.ny, c.impact.f_max, step,
+        sample.material.name,
+        sample.lattice.nx,
+        sample.lattice.ny,
+        c.impact.f_max,
+        step,
         step as f64 * sample.dt * 1e9
     );
     let pre = sample.microstructure.n_prebroken();
     if pre > 0 {
         t.push_str(&format!(", {pre} pre-broken"));
+    }
+    if let Some(g) = &sample.microstructure.grains {
+        t.push_str(&format!(
+            ", R = {:.1} r0, GB ratio {}",
+            g.radius, c.microstructure.grains.gb_energy_ratio
+        ));
     }
     t
 }
@@ -63,6 +77,24 @@ const MATRIX: Rgb = RGBColor(200, 20, 30);
 const GB: Rgb = RGBColor(20, 70, 210);
 const PRE: Rgb = RGBColor(150, 150, 150);
 const IMPACT: Rgb = RGBColor(255, 140, 0);
+const GB_FAINT: Rgb = RGBColor(185, 195, 225);
+
+/// The edge between the Voronoi cells of a bond's two sites (its perpendicular bisector,
+/// `r0 / sqrt 3` long), in micrometres: drawn for grain-boundary bonds, these segments
+/// outline the grains.
+pub fn boundary_edge(l: &crate::lattice::Lattice, b: usize) -> [(f64, f64); 2] {
+    let um = 1e6;
+    let bond = l.bonds[b];
+    let (p, q) = (l.site(bond.p as usize), l.site(bond.q as usize));
+    let (mx, my) = (0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]));
+    // Perpendicular of (q - p), scaled to half the edge length r0 / (2 sqrt 3).
+    let s = 0.5 / 3f64.sqrt();
+    let (nx, ny) = (-(q[1] - p[1]) * s, (q[0] - p[0]) * s);
+    [
+        ((mx - nx) * um, (my - ny) * um),
+        ((mx + nx) * um, (my + ny) * um),
+    ]
+}
 
 /// Renders the crack map as PNG bytes.
 pub fn render_png(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) -> Result<Vec<u8>> {
@@ -72,9 +104,11 @@ pub fn render_png(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) 
 
 /// Encodes an RGB buffer as PNG.
 pub fn encode_png(w: u32, h: u32, rgb: Vec<u8>) -> Result<Vec<u8>> {
-    let img = image::RgbImage::from_raw(w, h, rgb).ok_or_else(|| Error::Other("image buffer size mismatch".into()))?;
+    let img = image::RgbImage::from_raw(w, h, rgb)
+        .ok_or_else(|| Error::Other("image buffer size mismatch".into()))?;
     let mut out = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut out, image::ImageFormat::Png).map_err(|e| Error::Other(format!("PNG encoding failed: {e}")))?;
+    img.write_to(&mut out, image::ImageFormat::Png)
+        .map_err(|e| Error::Other(format!("PNG encoding failed: {e}")))?;
     Ok(out.into_inner())
 }
 
@@ -83,7 +117,11 @@ pub const MARGINS: [u32; 4] = [70, 20, 60, 55];
 
 /// Renders into an RGB buffer; returns (width, height, pixels). The plot area maps X in
 /// micrometres to the right and depth below the impacted surface downwards.
-pub fn render_rgb(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) -> Result<(u32, u32, Vec<u8>)> {
+pub fn render_rgb(
+    sample: &Sample,
+    break_steps: &[u32],
+    opts: &CrackMapOptions,
+) -> Result<(u32, u32, Vec<u8>)> {
     register_font();
     let l = &sample.lattice;
     let [ext_x, ext_y] = l.extent();
@@ -120,14 +158,20 @@ pub fn render_rgb(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) 
             .map_err(|e| draw_err(e.to_string()))?;
         // Sample outline.
         chart
-            .draw_series(std::iter::once(Rectangle::new([(0.0, 0.0), (sx, sy)], RGBColor(210, 210, 210).stroke_width(1))))
+            .draw_series(std::iter::once(Rectangle::new(
+                [(0.0, 0.0), (sx, sy)],
+                RGBColor(210, 210, 210).stroke_width(1),
+            )))
             .map_err(|e| draw_err(e.to_string()))?;
         // Impact zone: a bar above the loaded particles of row 0.
         let first = l.site(sample.impact.first_column)[0] * um;
         let last = l.site(sample.impact.first_column + sample.impact.width - 1)[0] * um;
         chart
             .draw_series(std::iter::once(Rectangle::new(
-                [(first - 0.3 * pad, -0.9 * pad), (last + 0.3 * pad, -0.25 * pad)],
+                [
+                    (first - 0.3 * pad, -0.9 * pad),
+                    (last + 0.3 * pad, -0.25 * pad),
+                ],
                 IMPACT.filled(),
             )))
             .map_err(|e| draw_err(e.to_string()))?
@@ -140,6 +184,25 @@ pub fn render_rgb(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) 
             [(p[0] * um, p[1] * um), (q[0] * um, q[1] * um)]
         };
         let width = (opts.pixels_per_spacing / 4.0).round().max(1.0) as u32;
+        if micro.grain_of_particle.is_some() {
+            let edges: Vec<_> = (0..l.n_bonds())
+                .filter(|&b| {
+                    micro.classes[micro.bond_class[b] as usize].kind == ClassKind::Boundary
+                })
+                .map(|b| boundary_edge(l, b))
+                .collect();
+            chart
+                .draw_series(
+                    edges
+                        .into_iter()
+                        .map(|s| PathElement::new(s, GB_FAINT.stroke_width(1))),
+                )
+                .map_err(|e| draw_err(e.to_string()))?
+                .label("grain boundaries")
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 14, y)], GB_FAINT.stroke_width(2))
+                });
+        }
         let mut layer = |name: &str, color: Rgb, pick: &dyn Fn(usize) -> bool| -> Result<()> {
             let segs: Vec<_> = (0..l.n_bonds()).filter(|&b| pick(b)).map(segment).collect();
             if segs.is_empty() {
@@ -147,10 +210,15 @@ pub fn render_rgb(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) 
             }
             let label = format!("{name} ({})", segs.len());
             chart
-                .draw_series(segs.into_iter().map(|s| PathElement::new(s, color.stroke_width(width))))
+                .draw_series(
+                    segs.into_iter()
+                        .map(|s| PathElement::new(s, color.stroke_width(width))),
+                )
                 .map_err(|e| draw_err(e.to_string()))?
                 .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], color.stroke_width(3)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 14, y)], color.stroke_width(3))
+                });
             Ok(())
         };
         let during = |b: usize| {
@@ -159,8 +227,12 @@ pub fn render_rgb(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) 
         };
         let kind = |b: usize| micro.classes[micro.bond_class[b] as usize].kind;
         layer("pre-broken", PRE, &|b| break_steps[b] == PREBROKEN)?;
-        layer("broken, matrix", MATRIX, &|b| during(b) && kind(b) == ClassKind::Matrix)?;
-        layer("broken, grain boundary", GB, &|b| during(b) && kind(b) == ClassKind::Boundary)?;
+        layer("broken, matrix", MATRIX, &|b| {
+            during(b) && kind(b) == ClassKind::Matrix
+        })?;
+        layer("broken, grain boundary", GB, &|b| {
+            during(b) && kind(b) == ClassKind::Boundary
+        })?;
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::LowerRight)

@@ -5,6 +5,7 @@
 
 pub mod crackmap;
 pub mod files;
+pub mod grainmap;
 pub mod summary;
 
 pub use files::{write_atomic, write_run};

@@ -55,6 +55,12 @@ pub struct Summary {
     pub particle_steps_per_second: f64,
     /// Stability limit of the time step, s.
     pub dt_critical: f64,
+    /// Mean grain radius reached, units of r0; null without grains.
+    pub grain_radius: Option<f64>,
+    /// Number of grains; null without grains.
+    pub n_grains: Option<usize>,
+    /// Bonds joining two grains; null without grains.
+    pub n_gb_bonds: Option<usize>,
     /// Resolved material constants.
     pub material: Material,
     /// The run config with every default filled in.
@@ -87,7 +93,9 @@ impl Summary {
         }
         for (b, &s) in record.break_steps.iter().enumerate() {
             if s != crate::engine::INTACT && s != crate::engine::PREBROKEN {
-                *by_class.get_mut(&micro.classes[micro.bond_class[b] as usize].name).expect("class listed") += 1;
+                *by_class
+                    .get_mut(&micro.classes[micro.bond_class[b] as usize].name)
+                    .expect("class listed") += 1;
             }
         }
         let last = record.observations.last().expect("a run has observations");
@@ -114,8 +122,12 @@ impl Summary {
             final_potential_j: last.potential,
             final_external_work_j: last.external_work,
             wall_seconds: record.wall_seconds,
-            particle_steps_per_second: l.n_particles() as f64 * sample.steps as f64 / record.wall_seconds.max(1e-12),
+            particle_steps_per_second: l.n_particles() as f64 * sample.steps as f64
+                / record.wall_seconds.max(1e-12),
             dt_critical: sample.dt_critical,
+            grain_radius: micro.grains.as_ref().map(|g| g.radius),
+            n_grains: micro.grains.as_ref().map(|g| g.n_grains),
+            n_gb_bonds: micro.grains.as_ref().map(|g| g.n_gb_bonds),
             material: sample.material.clone(),
             config: sample.config.to_value(),
         }
