@@ -57,5 +57,15 @@ pub fn run(args: RunArgs) -> Result<()> {
         s.particle_steps_per_second,
         args.out.display()
     );
+    if let Some(g) = &sample.microstructure.grains {
+        println!(
+            "grains: {} (mean radius {:.2} r0{}), {} GB bonds",
+            g.n_grains,
+            g.radius,
+            g.target_radius
+                .map_or(String::new(), |t| format!(", target {t}")),
+            g.n_gb_bonds
+        );
+    }
     Ok(())
 }

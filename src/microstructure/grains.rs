@@ -337,7 +337,7 @@ impl UnionFind {
 /// A uniform integer in `0..n` (multiply-shift; the bias is below 2^-32 for these `n`).
 #[inline(always)]
 fn below(rng: &mut SeedRng, n: usize) -> usize {
-    ((rng.next_u64() >> 32) * n as u64 >> 32) as usize
+    (((rng.next_u64() >> 32) * n as u64) >> 32) as usize
 }
 
 /// The zero-temperature Potts model on a lattice.

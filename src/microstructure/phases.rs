@@ -236,7 +236,7 @@ fn assign_phases(map: &GrainMap, fractions: &[f64], seed: u64) -> Vec<u8> {
     let mut rng = seeded_rng(seed, PHASE_STREAM);
     let mut order: Vec<usize> = (0..map.n_grains).collect();
     for k in (1..order.len()).rev() {
-        let r = ((rng.next_u64() >> 32) * (k as u64 + 1) >> 32) as usize;
+        let r = (((rng.next_u64() >> 32) * (k as u64 + 1)) >> 32) as usize;
         order.swap(k, r);
     }
     let sizes = map.grain_sizes();
