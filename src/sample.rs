@@ -45,7 +45,10 @@ impl Sample {
                 if c >= lattice.n_bonds() {
                     return Err(Error::config(
                         "microstructure.microcracks.count",
-                        format!("must be below the number of bonds {}, got {c}", lattice.n_bonds()),
+                        format!(
+                            "must be below the number of bonds {}, got {c}",
+                            lattice.n_bonds()
+                        ),
                     ));
                 }
                 c
@@ -55,6 +58,7 @@ impl Sample {
         if n_pre > 0 {
             microstructure.prebroken = microcracks::choose(lattice.n_bonds(), n_pre, config.seed);
         }
+        microstructure.add_grains(&lattice, &material, &config.microstructure, config.seed)?;
         let dt_critical = stability::critical_time_step(&microstructure.classes, material.mass);
         let dt = config.run.dt;
         if dt >= dt_critical {

@@ -1,6 +1,7 @@
 //! The `brittle` command line.
 
 mod bench;
+mod grains;
 mod run;
 mod study;
 
@@ -30,6 +31,9 @@ enum Command {
     Merge(study::MergeArgs),
     /// Run the source study of MODEL.md section 7 and write its figures and report.md.
     Paper(study::PaperArgs),
+    /// Generate the grain map a run config describes and write grains.png, grains_map.png,
+    /// grains.csv and grains.json.
+    Grains(grains::GrainsArgs),
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes
@@ -42,6 +46,7 @@ pub fn main() -> ExitCode {
         Command::Study(a) => study::study(a),
         Command::Merge(a) => study::merge_cmd(a),
         Command::Paper(a) => study::paper(a),
+        Command::Grains(a) => grains::grains(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -54,6 +59,9 @@ pub fn main() -> ExitCode {
 
 /// Reads a config file, naming it in the error.
 fn read_config(path: Option<&std::path::Path>) -> Result<Option<String>, Error> {
-    path.map(|p| std::fs::read_to_string(p).map_err(|e| Error::config("--config", format!("cannot read {}: {e}", p.display()))))
-        .transpose()
+    path.map(|p| {
+        std::fs::read_to_string(p)
+            .map_err(|e| Error::config("--config", format!("cannot read {}: {e}", p.display())))
+    })
+    .transpose()
 }

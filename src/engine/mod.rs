@@ -148,10 +148,19 @@ pub fn run_with_frames(
 
 /// Initial break state: [`PREBROKEN`] for pre-broken bonds, [`INTACT`] otherwise.
 pub fn initial_break_steps(sample: &Sample) -> Vec<u32> {
-    sample.microstructure.prebroken.iter().map(|&b| if b { PREBROKEN } else { INTACT }).collect()
+    sample
+        .microstructure
+        .prebroken
+        .iter()
+        .map(|&b| if b { PREBROKEN } else { INTACT })
+        .collect()
 }
 
 /// First step at which a bond broke during the run, if any.
 pub fn first_break_step(break_steps: &[u32]) -> Option<u32> {
-    break_steps.iter().copied().filter(|&s| s != INTACT && s != PREBROKEN).min()
+    break_steps
+        .iter()
+        .copied()
+        .filter(|&s| s != INTACT && s != PREBROKEN)
+        .min()
 }

@@ -9,6 +9,7 @@ pub mod extras;
 pub mod fields;
 pub mod files;
 pub mod frames;
+pub mod grainmap;
 pub mod plots;
 pub mod summary;
 
