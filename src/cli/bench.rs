@@ -25,23 +25,43 @@ pub struct BenchArgs {
 pub fn bench(args: BenchArgs) -> Result<()> {
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut rows: Vec<BenchRow> = Vec::new();
-    println!("reference case (100 x 101, 5000-step pulse), {} steps per run; {all} hardware threads", args.steps);
-    println!("{:<6} {:<4} {:>5} {:>8} {:>9} {:>22}", "engine", "prec", "runs", "threads", "seconds", "particle-steps/s");
+    println!(
+        "reference case (100 x 101, 5000-step pulse), {} steps per run; {all} hardware threads",
+        args.steps
+    );
+    println!(
+        "{:<6} {:<4} {:>5} {:>8} {:>9} {:>22}",
+        "engine", "prec", "runs", "threads", "seconds", "particle-steps/s"
+    );
     for precision in [Precision::F32, Precision::F64] {
         for (runs, threads) in [(1, 1), (args.ensemble, 1), (args.ensemble, all)] {
             let row = bench_cpu(precision, runs, threads, args.steps)?;
             println!(
                 "{:<6} {:<4} {:>5} {:>8} {:>9.3} {:>22.3e}",
-                row.engine, row.precision, row.runs, row.threads, row.seconds, row.particle_steps_per_second
+                row.engine,
+                row.precision,
+                row.runs,
+                row.threads,
+                row.seconds,
+                row.particle_steps_per_second
             );
             rows.push(row);
         }
         let one = rows[rows.len() - 2].particle_steps_per_second;
         let many = rows[rows.len() - 1].particle_steps_per_second;
-        println!("       {}: ensemble speed-up {all} threads / 1 thread = {:.2}", precision.name(), many / one);
+        println!(
+            "       {}: ensemble speed-up {all} threads / 1 thread = {:.2}",
+            precision.name(),
+            many / one
+        );
     }
     if let Some(p) = args.json {
-        crate::outputs::write_atomic(&p, serde_json::to_string_pretty(&rows).expect("rows serialise").as_bytes())?;
+        crate::outputs::write_atomic(
+            &p,
+            serde_json::to_string_pretty(&rows)
+                .expect("rows serialise")
+                .as_bytes(),
+        )?;
     }
     Ok(())
 }

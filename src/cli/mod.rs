@@ -44,6 +44,9 @@ pub fn main() -> ExitCode {
 
 /// Reads a config file, naming it in the error.
 fn read_config(path: Option<&std::path::Path>) -> Result<Option<String>, Error> {
-    path.map(|p| std::fs::read_to_string(p).map_err(|e| Error::config("--config", format!("cannot read {}: {e}", p.display()))))
-        .transpose()
+    path.map(|p| {
+        std::fs::read_to_string(p)
+            .map_err(|e| Error::config("--config", format!("cannot read {}: {e}", p.display())))
+    })
+    .transpose()
 }

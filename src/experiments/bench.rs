@@ -27,15 +27,26 @@ pub struct BenchRow {
 
 /// The reference sample with `seed`, in `precision`, for `steps` steps.
 pub fn reference_sample(precision: Precision, steps: u32, seed: u64) -> Result<Sample> {
-    let mut c = RunConfig { precision, seed, ..RunConfig::default() };
+    let mut c = RunConfig {
+        precision,
+        seed,
+        ..RunConfig::default()
+    };
     c.run.steps = steps;
     c.run.observe_every = c.run.observe_every.min(steps);
     Sample::build(&c)
 }
 
 /// Times `runs` reference runs on `threads` CPU threads.
-pub fn bench_cpu(precision: Precision, runs: usize, threads: usize, steps: u32) -> Result<BenchRow> {
-    let samples: Vec<Sample> = (0..runs).map(|s| reference_sample(precision, steps, s as u64 + 1)).collect::<Result<_>>()?;
+pub fn bench_cpu(
+    precision: Precision,
+    runs: usize,
+    threads: usize,
+    steps: u32,
+) -> Result<BenchRow> {
+    let samples: Vec<Sample> = (0..runs)
+        .map(|s| reference_sample(precision, steps, s as u64 + 1))
+        .collect::<Result<_>>()?;
     let start = Instant::now();
     let records = run_cpu_many(&samples, threads)?;
     let seconds = start.elapsed().as_secs_f64();

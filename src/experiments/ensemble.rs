@@ -24,5 +24,10 @@ pub fn run_cpu_many(samples: &[Sample], threads: usize) -> Result<Vec<RunRecord>
         .num_threads(threads)
         .build()
         .map_err(|e| Error::Other(format!("could not start {threads} threads: {e}")))?;
-    pool.install(|| samples.par_iter().map(|s| run_cpu(s, &mut |_| {})).collect())
+    pool.install(|| {
+        samples
+            .par_iter()
+            .map(|s| run_cpu(s, &mut |_| {}))
+            .collect()
+    })
 }

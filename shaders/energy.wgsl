@@ -1,0 +1,53 @@
+// Observation: per-workgroup partial sums, per replica, of |v|^2 and |u|^2 over particles
+// and of the bond energy over bonds (broken bonds count only in compression). The CPU adds
+// the partials in f64.
+
+@group(0) @binding(2) var<storage, read> u: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read> v: array<vec2<f32>>;
+@group(0) @binding(5) var<storage, read> break_step: array<u32>;
+@group(0) @binding(6) var<storage, read> bond_class: array<u32>;
+@group(0) @binding(7) var<storage, read> classes: array<BondClass>;
+@group(0) @binding(8) var<storage, read> replicas: array<Replica>;
+@group(0) @binding(11) var<storage, read> bonds: array<vec4<u32>>;
+@group(0) @binding(14) var<storage, read_write> partials: array<vec4<f32>>;
+
+var<workgroup> sums: array<vec4<f32>, 64>;
+
+@compute @workgroup_size(64)
+fn main(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+    @builtin(workgroup_id) wid: vec3<u32>,
+) {
+    let i = gid.x;
+    let r = gid.y;
+    let base = r * params.n_particles;
+    var acc = vec4<f32>(0.0, 0.0, 0.0, 0.0);
+    if (i < params.n_particles) {
+        let vv = v[base + i];
+        let uu = u[base + i];
+        acc.x = vv.x * vv.x + vv.y * vv.y;
+        acc.y = uu.x * uu.x + uu.y * uu.y;
+    }
+    if (i < params.n_bonds) {
+        let k = r * params.n_bonds + i;
+        let bond = bonds[i];
+        let d = u[base + bond.y] - u[base + bond.x];
+        let c = classes[replicas[r].class_base + bond_class[k]];
+        let eps = strain_measure(params.refs[bond.z].xy, d, c.eps0, c.inv_r0sq);
+        if (break_step[k] == INTACT || eps <= 0.0) {
+            acc.z = bond_energy(eps, c.a);
+        }
+    }
+    sums[li] = acc;
+    workgroupBarrier();
+    for (var stride = 32u; stride > 0u; stride = stride / 2u) {
+        if (li < stride) {
+            sums[li] = sums[li] + sums[li + stride];
+        }
+        workgroupBarrier();
+    }
+    if (li == 0u) {
+        partials[r * params.energy_groups + wid.x] = sums[0];
+    }
+}

@@ -1,0 +1,593 @@
+//! A batch of replicas: samples of the same lattice size and load geometry advanced
+//! together in the same dispatches (dispatch y = replica), with their state in storage
+//! buffers and the step counter on the GPU. Data come back only at observations.
+
+use std::sync::Arc;
+
+use bytemuck::{Pod, Zeroable};
+use wgpu::util::DeviceExt;
+
+use super::context::GpuContext;
+use super::kernels::{binding, BoundKernel, Extent, Kernels, WORKGROUP};
+use crate::engine::{initial_break_steps, State};
+use crate::error::{Error, Result};
+use crate::lattice::{Orientation, NO_BOND, SLOTS};
+use crate::model::{ClassKind, Impact};
+use crate::observers::{BrokenCounts, Observation};
+use crate::sample::Sample;
+
+/// Steps recorded into one command buffer at most.
+const STEPS_PER_SUBMISSION: u32 = 250;
+/// Counters per replica in the counts buffer (see `shaders/common.wgsl`).
+const COUNTS_PER_REPLICA: usize = 8;
+
+/// Storage bytes per particle per replica: `u`, `v`, `f` as `vec2<f32>`.
+pub const BYTES_PER_PARTICLE: u64 = 24;
+/// Storage bytes per bond per replica: break step and class index, `u32` each.
+pub const BYTES_PER_BOND: u64 = 8;
+/// Shared topology bytes per particle (slot bonds and slot neighbours, 6 `u32` each).
+pub const SHARED_BYTES_PER_PARTICLE: u64 = 48;
+/// Shared topology bytes per bond (`vec4<u32>`: p, q, orientation).
+pub const SHARED_BYTES_PER_BOND: u64 = 16;
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct Params {
+    n_particles: u32,
+    n_bonds: u32,
+    n_replicas: u32,
+    impact_first: u32,
+    impact_width: u32,
+    rise: u32,
+    fall: u32,
+    ext_steps: u32,
+    half_dt_over_m: f32,
+    dt: f32,
+    energy_groups: u32,
+    _pad: u32,
+    refs: [[f32; 4]; 6],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct GpuReplica {
+    f_max: f32,
+    class_base: u32,
+    _pad: [u32; 2],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct GpuClass {
+    k12: f32,
+    inv_r0sq: f32,
+    eps0: f32,
+    eps_c: f32,
+    a: f32,
+    kind: u32,
+    _pad: [u32; 2],
+}
+
+/// Per-replica data kept on the host.
+struct Host {
+    impact: Impact,
+    mass: f64,
+    external_work: f64,
+}
+
+/// Checks that `samples` can share one batch; the message names the first difference.
+pub fn check_compatible(samples: &[&Sample]) -> Result<()> {
+    let Some(a) = samples.first() else {
+        return Err(Error::Other("GPU batch: no samples".into()));
+    };
+    if a.config.precision != crate::config::Precision::F32 {
+        return Err(Error::config(
+            "precision",
+            format!(
+                "the GPU engine computes in f32, got {}; set precision=f32 or use --engine cpu",
+                a.config.precision.name()
+            ),
+        ));
+    }
+    for (i, b) in samples.iter().enumerate().skip(1) {
+        let differs = |what: &str| {
+            Err(Error::Other(format!(
+                "GPU batch: sample {i} differs from sample 0 in {what}"
+            )))
+        };
+        if b.config.precision != a.config.precision {
+            return differs("precision");
+        }
+        if (b.lattice.nx, b.lattice.ny) != (a.lattice.nx, a.lattice.ny)
+            || b.lattice.spacing != a.lattice.spacing
+        {
+            return differs("lattice size or spacing");
+        }
+        if b.dt != a.dt || b.material.mass != a.material.mass {
+            return differs("run.dt or particle mass");
+        }
+        if b.steps != a.steps || b.observe_every != a.observe_every {
+            return differs("run.steps or run.observe_every");
+        }
+        let (ia, ib) = (&a.impact, &b.impact);
+        if (ia.first_column, ia.width, ia.rise_steps, ia.fall_steps)
+            != (ib.first_column, ib.width, ib.rise_steps, ib.fall_steps)
+        {
+            return differs("impact columns or pulse timing (only impact.f_max may differ)");
+        }
+    }
+    Ok(())
+}
+
+/// Replicas of `sample`'s size that fit one batch under the device's limits.
+pub fn max_replicas(limits: &wgpu::Limits, sample: &Sample) -> Result<usize> {
+    let n = sample.lattice.n_particles() as u64;
+    let b = sample.lattice.n_bonds() as u64;
+    let groups = n.max(b).div_ceil(WORKGROUP as u64);
+    if groups > limits.max_compute_workgroups_per_dimension as u64 {
+        return Err(Error::Gpu(format!(
+            "lattice too large for one dispatch: {groups} workgroups of {WORKGROUP} > max_compute_workgroups_per_dimension {}",
+            limits.max_compute_workgroups_per_dimension
+        )));
+    }
+    let binding = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    let ext = ext_steps(sample) as u64 * sample.impact.width as u64 * 4;
+    let per_replica = [n * 8, b * 4, ext, groups * 16];
+    let by_memory = per_replica
+        .iter()
+        .filter(|&&s| s > 0)
+        .map(|&s| binding / s)
+        .min()
+        .unwrap_or(u64::MAX);
+    let r = by_memory.min(limits.max_compute_workgroups_per_dimension as u64);
+    if r == 0 {
+        return Err(Error::Gpu(format!(
+            "one replica of {n} particles exceeds max_storage_buffer_binding_size {binding}"
+        )));
+    }
+    Ok(r as usize)
+}
+
+fn ext_steps(s: &Sample) -> u32 {
+    (s.impact.rise_steps + s.impact.fall_steps).min(s.steps)
+}
+
+/// Buffers and bound kernels of one batch.
+pub struct Batch {
+    ctx: Arc<GpuContext>,
+    n_particles: u32,
+    n_bonds: u32,
+    n_replicas: u32,
+    width: u32,
+    ext_steps: u32,
+    /// Steps whose external work is already added to `hosts`.
+    ext_done: u32,
+    dt32: f64,
+    step: u32,
+    hosts: Vec<Host>,
+    u: wgpu::Buffer,
+    v: wgpu::Buffer,
+    break_step: wgpu::Buffer,
+    ext_v: wgpu::Buffer,
+    counts: wgpu::Buffer,
+    partials: wgpu::Buffer,
+    energy_groups: u32,
+    kick_drift: BoundKernel,
+    break_check: BoundKernel,
+    gather: BoundKernel,
+    advance_step: BoundKernel,
+    count_broken: BoundKernel,
+    energy: BoundKernel,
+}
+
+impl Batch {
+    /// Uploads `samples` (checked with [`check_compatible`]; at most [`max_replicas`]) at step 0.
+    pub fn new(ctx: Arc<GpuContext>, kernels: &Kernels, samples: &[&Sample]) -> Result<Self> {
+        check_compatible(samples)?;
+        let s0 = samples[0];
+        let max = max_replicas(&ctx.limits, s0)?;
+        if samples.len() > max {
+            return Err(Error::Gpu(format!(
+                "{} replicas exceed the {max} that fit one batch",
+                samples.len()
+            )));
+        }
+        let l = &s0.lattice;
+        let (n, nb, r) = (
+            l.n_particles() as u32,
+            l.n_bonds() as u32,
+            samples.len() as u32,
+        );
+        let width = s0.impact.width as u32;
+        let ext_steps = ext_steps(s0);
+        let energy_groups = n.max(nb).div_ceil(WORKGROUP);
+        let mut refs = [[0f32; 4]; 6];
+        for (s, o) in Orientation::ALL.iter().enumerate() {
+            let v = l.reference_vector(*o);
+            let (x, y) = (v[0] as f32, v[1] as f32);
+            refs[s] = [x, y, 0.0, 0.0];
+            refs[s + 3] = [-x, -y, 0.0, 0.0];
+        }
+        let params = Params {
+            n_particles: n,
+            n_bonds: nb,
+            n_replicas: r,
+            impact_first: s0.impact.first_column as u32,
+            impact_width: width,
+            rise: s0.impact.rise_steps,
+            fall: s0.impact.fall_steps,
+            ext_steps,
+            half_dt_over_m: (0.5 * s0.dt / s0.material.mass) as f32,
+            dt: s0.dt as f32,
+            energy_groups,
+            _pad: 0,
+            refs,
+        };
+        // Per-replica tables.
+        let mut classes = Vec::new();
+        let mut replicas = Vec::new();
+        let mut bond_class: Vec<u32> = Vec::with_capacity(samples.len() * nb as usize);
+        let mut break_init: Vec<u32> = Vec::with_capacity(samples.len() * nb as usize);
+        for s in samples {
+            replicas.push(GpuReplica {
+                f_max: s.impact.f_max as f32,
+                class_base: classes.len() as u32,
+                _pad: [0; 2],
+            });
+            for c in &s.microstructure.classes {
+                let k = c.constants::<f32>(l.spacing, s.breaking);
+                classes.push(GpuClass {
+                    k12: k.k12,
+                    inv_r0sq: k.inv_r0sq,
+                    eps0: k.eps0,
+                    // WGSL may assume finite values: "never breaks" is the largest f32.
+                    eps_c: if k.eps_c.is_finite() {
+                        k.eps_c
+                    } else {
+                        f32::MAX
+                    },
+                    a: k.a,
+                    kind: match c.kind {
+                        ClassKind::Matrix => 0,
+                        ClassKind::Boundary => 1,
+                    },
+                    _pad: [0; 2],
+                });
+            }
+            bond_class.extend(s.microstructure.bond_class.iter().map(|&c| c as u32));
+            break_init.extend(initial_break_steps(s));
+        }
+        // Shared topology.
+        let mut neighbours = vec![0u32; l.slots.len()];
+        for (i, &b) in l.slots.iter().enumerate() {
+            if b != NO_BOND {
+                neighbours[i] = l.other(b as usize, (i / SLOTS) as u32);
+            }
+        }
+        let bonds: Vec<[u32; 4]> = l
+            .bonds
+            .iter()
+            .map(|b| [b.p, b.q, b.orientation as u32, 0])
+            .collect();
+
+        let dev = &ctx.device;
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
+        let init = |label: &str, contents: &[u8], usage| {
+            dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        let zeros = |label: &str, size: u64| {
+            // wgpu zero-initialises new buffers.
+            dev.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage: storage,
+                mapped_at_creation: false,
+            })
+        };
+        let bufs = ctx.scoped("buffer creation", || {
+            let rn = r as u64 * n as u64;
+            (
+                init(
+                    "params",
+                    bytemuck::bytes_of(&params),
+                    wgpu::BufferUsages::UNIFORM,
+                ),
+                zeros("ctrl", 4),
+                zeros("u", rn * 8),
+                zeros("v", rn * 8),
+                zeros("f", rn * 8),
+                init("break_step", bytemuck::cast_slice(&break_init), storage),
+                init("bond_class", bytemuck::cast_slice(&bond_class), storage),
+                init("classes", bytemuck::cast_slice(&classes), storage),
+                init("replicas", bytemuck::cast_slice(&replicas), storage),
+                init("slots", bytemuck::cast_slice(&l.slots), storage),
+                init("neighbours", bytemuck::cast_slice(&neighbours), storage),
+                init("bonds", bytemuck::cast_slice(&bonds), storage),
+                zeros("ext_v", ext_steps as u64 * r as u64 * width as u64 * 4),
+                zeros("counts", r as u64 * COUNTS_PER_REPLICA as u64 * 4),
+                zeros("partials", r as u64 * energy_groups as u64 * 16),
+            )
+        })?;
+        let table: Vec<Option<&wgpu::Buffer>> = vec![
+            Some(&bufs.0),
+            Some(&bufs.1),
+            Some(&bufs.2),
+            Some(&bufs.3),
+            Some(&bufs.4),
+            Some(&bufs.5),
+            Some(&bufs.6),
+            Some(&bufs.7),
+            Some(&bufs.8),
+            Some(&bufs.9),
+            Some(&bufs.10),
+            Some(&bufs.11),
+            Some(&bufs.12),
+            Some(&bufs.13),
+            Some(&bufs.14),
+        ];
+        debug_assert_eq!(table.len(), binding::PARTIALS as usize + 1);
+        let bind = |k, e| BoundKernel::new(&ctx, k, &table, e, n, nb, r);
+        let kick_drift = bind(&kernels.kick_drift, Extent::Particles)?;
+        let break_check = bind(&kernels.break_check, Extent::Bonds)?;
+        let gather = bind(&kernels.gather, Extent::Particles)?;
+        let advance_step = bind(&kernels.advance_step, Extent::Single)?;
+        let count_broken = bind(&kernels.count_broken, Extent::Bonds)?;
+        let energy = bind(&kernels.energy, Extent::ParticlesAndBonds)?;
+        debug_assert_eq!(energy.groups_x(), energy_groups);
+        let hosts = samples
+            .iter()
+            .map(|s| Host {
+                impact: s.impact.clone(),
+                mass: s.material.mass,
+                external_work: 0.0,
+            })
+            .collect();
+        Ok(Batch {
+            n_particles: n,
+            n_bonds: nb,
+            n_replicas: r,
+            width,
+            ext_steps,
+            ext_done: 0,
+            dt32: s0.dt as f32 as f64,
+            step: 0,
+            hosts,
+            u: bufs.2,
+            v: bufs.3,
+            break_step: bufs.5,
+            ext_v: bufs.12,
+            counts: bufs.13,
+            partials: bufs.14,
+            energy_groups,
+            kick_drift,
+            break_check,
+            gather,
+            advance_step,
+            count_broken,
+            energy,
+            ctx,
+        })
+    }
+
+    /// Replicas in the batch.
+    pub fn len(&self) -> usize {
+        self.n_replicas as usize
+    }
+
+    /// Whether the batch is empty (never, once built).
+    pub fn is_empty(&self) -> bool {
+        self.n_replicas == 0
+    }
+
+    /// Steps done.
+    pub fn step(&self) -> u32 {
+        self.step
+    }
+
+    /// Records one full step (stages 1-5 of [`crate::engine`]) into `pass`.
+    fn record_step(&self, pass: &mut wgpu::ComputePass<'_>) {
+        self.kick_drift.dispatch(pass);
+        self.break_check.dispatch(pass);
+        self.gather.dispatch(pass);
+        self.advance_step.dispatch(pass);
+    }
+
+    /// Advances every replica `n` steps: recorded in command buffers of up to
+    /// [`STEPS_PER_SUBMISSION`] steps, with no read-back.
+    pub fn advance(&mut self, n: u32) -> Result<()> {
+        let mut left = n;
+        while left > 0 {
+            let chunk = left.min(STEPS_PER_SUBMISSION);
+            let mut enc = self
+                .ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("steps"),
+                });
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("steps"),
+                    timestamp_writes: None,
+                });
+                for _ in 0..chunk {
+                    self.record_step(&mut pass);
+                }
+            }
+            self.ctx.queue.submit([enc.finish()]);
+            self.ctx.check()?;
+            left -= chunk;
+            self.step += chunk;
+        }
+        Ok(())
+    }
+
+    /// Copies `(buffer, offset, size)` ranges to the host (one submission, one wait).
+    fn read(
+        &self,
+        enc: wgpu::CommandEncoder,
+        ranges: &[(&wgpu::Buffer, u64, u64)],
+    ) -> Result<Vec<Vec<u8>>> {
+        let mut enc = enc;
+        let total: u64 = ranges.iter().map(|r| r.2).sum();
+        let staging = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("staging"),
+            size: total.max(4),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut at = 0;
+        for &(b, off, size) in ranges {
+            if size > 0 {
+                enc.copy_buffer_to_buffer(b, off, &staging, at, size);
+            }
+            at += size;
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        let slice = staging.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.ctx.wait()?;
+        rx.recv()
+            .map_err(|_| Error::Gpu("read-back never completed".into()))?
+            .map_err(|e| Error::Gpu(format!("read-back failed: {e}")))?;
+        let out = {
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu(format!("read-back failed: {e}")))?;
+            let mut out = Vec::with_capacity(ranges.len());
+            let mut at = 0usize;
+            for &(_, _, size) in ranges {
+                out.push(view[at..at + size as usize].to_vec());
+                at += size as usize;
+            }
+            out
+        };
+        staging.unmap();
+        Ok(out)
+    }
+
+    /// Counts and energies of every replica at the current step.
+    pub fn observe(&mut self) -> Result<Vec<Observation>> {
+        let r = self.n_replicas as usize;
+        let mut enc = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("observe"),
+            });
+        enc.clear_buffer(&self.counts, 0, None);
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("observe"),
+                timestamp_writes: None,
+            });
+            self.count_broken.dispatch(&mut pass);
+            self.energy.dispatch(&mut pass);
+        }
+        let hi = self.step.min(self.ext_steps);
+        let row = self.n_replicas as u64 * self.width as u64 * 4;
+        let ext_range = (
+            self.ext_done as u64 * row,
+            (hi - self.ext_done.min(hi)) as u64 * row,
+        );
+        let counts_size = (r * COUNTS_PER_REPLICA * 4) as u64;
+        let partials_size = r as u64 * self.energy_groups as u64 * 16;
+        let data = self.read(
+            enc,
+            &[
+                (&self.counts, 0, counts_size),
+                (&self.partials, 0, partials_size),
+                (&self.ext_v, ext_range.0, ext_range.1),
+            ],
+        )?;
+        // Copied out: the byte vectors carry no alignment guarantee.
+        let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&data[0]);
+        let partials: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&data[1]);
+        let ext_v: Vec<f32> = bytemuck::pod_collect_to_vec(&data[2]);
+        // External work, in f64 and in the CPU engine's order.
+        let w = self.width as usize;
+        for (i, h) in self.hosts.iter_mut().enumerate() {
+            for n in self.ext_done..hi {
+                let f_mean = 0.5 * (h.impact.force_at(n) + h.impact.force_at(n + 1));
+                if f_mean != 0.0 {
+                    let at = ((n - self.ext_done) as usize * r + i) * w;
+                    let sum_v: f64 = ext_v[at..at + w].iter().map(|&x| x as f64).sum();
+                    h.external_work += f_mean * self.dt32 * sum_v;
+                }
+            }
+        }
+        self.ext_done = self.ext_done.max(hi);
+        let g = self.energy_groups as usize;
+        let mut out = Vec::with_capacity(r);
+        for (i, h) in self.hosts.iter().enumerate() {
+            let (mut v2, mut u2, mut pot) = (0f64, 0f64, 0f64);
+            for p in &partials[i * g..(i + 1) * g] {
+                v2 += p[0] as f64;
+                u2 += p[1] as f64;
+                pot += p[2] as f64;
+            }
+            let kinetic = 0.5 * h.mass * v2;
+            if !kinetic.is_finite() || !u2.is_finite() || !pot.is_finite() {
+                return Err(Error::NonFinite { step: self.step });
+            }
+            let c = &counts[i * COUNTS_PER_REPLICA..(i + 1) * COUNTS_PER_REPLICA];
+            let broken = BrokenCounts {
+                total: c[0],
+                matrix: c[1],
+                gb: c[2],
+                by_orientation: [c[3], c[4], c[5]],
+            };
+            out.push(Observation {
+                step: self.step,
+                broken,
+                kinetic,
+                potential: pot,
+                external_work: h.external_work,
+            });
+        }
+        Ok(out)
+    }
+
+    /// Break state of every bond of every replica.
+    pub fn break_steps(&self) -> Result<Vec<Vec<u32>>> {
+        let enc = self.ctx.device.create_command_encoder(&Default::default());
+        let size = self.n_replicas as u64 * self.n_bonds as u64 * 4;
+        let data = self.read(enc, &[(&self.break_step, 0, size)])?;
+        let all: Vec<u32> = bytemuck::pod_collect_to_vec(&data[0]);
+        Ok(all
+            .chunks(self.n_bonds as usize)
+            .map(|c| c.to_vec())
+            .collect())
+    }
+
+    /// Displacements and velocities of every replica.
+    pub fn states(&self) -> Result<Vec<State>> {
+        let enc = self.ctx.device.create_command_encoder(&Default::default());
+        let size = self.n_replicas as u64 * self.n_particles as u64 * 8;
+        let data = self.read(enc, &[(&self.u, 0, size), (&self.v, 0, size)])?;
+        let u: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&data[0]);
+        let v: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&data[1]);
+        let n = self.n_particles as usize;
+        Ok((0..self.n_replicas as usize)
+            .map(|i| {
+                let (u, v) = (&u[i * n..(i + 1) * n], &v[i * n..(i + 1) * n]);
+                State {
+                    ux: u.iter().map(|x| x[0] as f64).collect(),
+                    uy: u.iter().map(|x| x[1] as f64).collect(),
+                    vx: v.iter().map(|x| x[0] as f64).collect(),
+                    vy: v.iter().map(|x| x[1] as f64).collect(),
+                }
+            })
+            .collect())
+    }
+}

@@ -1,0 +1,190 @@
+//! Instance, adapter and device: adapter listing, selection by name, and error capture.
+//!
+//! Validation errors and device loss are captured by an uncaptured-error handler and a
+//! device-lost callback and turned into [`Error::Gpu`] at the next check, instead of the
+//! default panic; pipeline creation is wrapped in an error scope.
+
+use std::sync::{Arc, Mutex};
+
+use crate::error::{Error, Result};
+
+/// What `brittle info` prints about one adapter.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct AdapterSummary {
+    /// Adapter name as the driver reports it.
+    pub name: String,
+    /// Backend (Vulkan, Metal, Dx12, Gl).
+    pub backend: String,
+    /// Discrete, integrated, virtual, CPU or other.
+    pub device_type: String,
+    /// Driver name and version.
+    pub driver: String,
+    /// Largest storage-buffer binding, bytes.
+    pub max_storage_buffer_binding_size: u64,
+    /// Largest buffer, bytes.
+    pub max_buffer_size: u64,
+    /// Largest dispatch per dimension, workgroups.
+    pub max_compute_workgroups_per_dimension: u32,
+    /// Largest workgroup, invocations.
+    pub max_compute_invocations_per_workgroup: u32,
+    /// Storage buffers per shader stage.
+    pub max_storage_buffers_per_shader_stage: u32,
+}
+
+fn summarise(a: &wgpu::Adapter) -> AdapterSummary {
+    let i = a.get_info();
+    let l = a.limits();
+    AdapterSummary {
+        name: i.name,
+        backend: format!("{:?}", i.backend),
+        device_type: format!("{:?}", i.device_type),
+        driver: format!("{} {}", i.driver, i.driver_info).trim().to_string(),
+        max_storage_buffer_binding_size: l.max_storage_buffer_binding_size,
+        max_buffer_size: l.max_buffer_size,
+        max_compute_workgroups_per_dimension: l.max_compute_workgroups_per_dimension,
+        max_compute_invocations_per_workgroup: l.max_compute_invocations_per_workgroup,
+        max_storage_buffers_per_shader_stage: l.max_storage_buffers_per_shader_stage,
+    }
+}
+
+fn instance() -> wgpu::Instance {
+    // Reads WGPU_BACKEND and friends from the environment.
+    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+}
+
+/// Storage buffers the largest kernel binds (the force gather).
+const STORAGE_BUFFERS_NEEDED: u32 = 10;
+
+fn usable(a: &wgpu::Adapter) -> bool {
+    let l = a.limits();
+    l.max_storage_buffers_per_shader_stage >= STORAGE_BUFFERS_NEEDED
+        && l.max_compute_invocations_per_workgroup >= 64
+}
+
+/// Preference: discrete > integrated > virtual > CPU > other, then Vulkan/Metal/DX12 over GL.
+fn rank(a: &wgpu::Adapter) -> (u8, u8) {
+    let i = a.get_info();
+    let t = match i.device_type {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Cpu => 3,
+        wgpu::DeviceType::Other => 4,
+    };
+    let b = if i.backend == wgpu::Backend::Gl { 1 } else { 0 };
+    (t, b)
+}
+
+/// Every adapter of the backends enabled by the environment (`WGPU_BACKEND`).
+pub fn list_adapters() -> Vec<AdapterSummary> {
+    let inst = instance();
+    pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all()))
+        .iter()
+        .map(summarise)
+        .collect()
+}
+
+/// A device ready for the engine's kernels.
+pub struct GpuContext {
+    pub(crate) device: wgpu::Device,
+    pub(crate) queue: wgpu::Queue,
+    /// The adapter's description.
+    pub adapter: AdapterSummary,
+    pub(crate) limits: wgpu::Limits,
+    error: Arc<Mutex<Option<String>>>,
+}
+
+impl GpuContext {
+    /// Opens the best usable adapter, or the first whose name contains `name`
+    /// (case-insensitive). No adapter is an [`Error::Gpu`], never a panic.
+    pub fn new(name: Option<&str>) -> Result<Self> {
+        let inst = instance();
+        let mut adapters = pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all()));
+        if adapters.is_empty() {
+            return Err(Error::Gpu(
+                "no GPU adapter found (no Vulkan/Metal/DX12/GL driver; on Linux install mesa-vulkan-drivers for a software one, and check WGPU_BACKEND)".into(),
+            ));
+        }
+        adapters.sort_by_key(rank);
+        let adapter = match name {
+            Some(n) => {
+                let needle = n.to_lowercase();
+                adapters
+                    .iter()
+                    .find(|a| a.get_info().name.to_lowercase().contains(&needle))
+                    .ok_or_else(|| {
+                        let names: Vec<String> =
+                            adapters.iter().map(|a| a.get_info().name).collect();
+                        Error::Gpu(format!(
+                            "no adapter name contains {n:?}; found: {}",
+                            names.join(", ")
+                        ))
+                    })?
+            }
+            None => adapters.iter().find(|a| usable(a)).unwrap_or(&adapters[0]),
+        };
+        if !usable(adapter) {
+            return Err(Error::Gpu(format!(
+                "adapter {:?} offers {} storage buffers per shader stage; the engine needs {STORAGE_BUFFERS_NEEDED}",
+                adapter.get_info().name,
+                adapter.limits().max_storage_buffers_per_shader_stage
+            )));
+        }
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("brittle"),
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| {
+            Error::Gpu(format!(
+                "could not open a device on {:?}: {e}",
+                adapter.get_info().name
+            ))
+        })?;
+        let error = Arc::new(Mutex::new(None));
+        let e1 = error.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            let mut slot = e1.lock().unwrap_or_else(|p| p.into_inner());
+            slot.get_or_insert_with(|| e.to_string());
+        }));
+        let e2 = error.clone();
+        device.set_device_lost_callback(move |reason, msg| {
+            let mut slot = e2.lock().unwrap_or_else(|p| p.into_inner());
+            slot.get_or_insert_with(|| format!("device lost ({reason:?}): {msg}"));
+        });
+        Ok(GpuContext {
+            device,
+            queue,
+            adapter: summarise(adapter),
+            limits,
+            error,
+        })
+    }
+
+    /// The first captured validation error or device loss, as an error.
+    pub(crate) fn check(&self) -> Result<()> {
+        match self.error.lock().unwrap_or_else(|p| p.into_inner()).take() {
+            Some(e) => Err(Error::Gpu(e)),
+            None => Ok(()),
+        }
+    }
+
+    /// Waits for all submitted work, then [`check`](Self::check)s.
+    pub(crate) fn wait(&self) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Gpu(format!("poll failed: {e}")))?;
+        self.check()
+    }
+
+    /// Runs `f` inside a validation error scope.
+    pub(crate) fn scoped<T>(&self, what: &str, f: impl FnOnce() -> T) -> Result<T> {
+        let guard = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let out = f();
+        match pollster::block_on(guard.pop()) {
+            Some(e) => Err(Error::Gpu(format!("{what}: {e}"))),
+            None => Ok(out),
+        }
+    }
+}

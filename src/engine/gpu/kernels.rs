@@ -1,0 +1,219 @@
+//! The compute kernels, each wrapped once: shader module, pipeline (with the layout WGSL
+//! reflection gives), the bindings it uses and its workgroup size. A batch binds them to
+//! its buffers as [`BoundKernel`]s, and the step reads as its named passes.
+
+use super::context::GpuContext;
+use crate::error::Result;
+
+/// Invocations per workgroup of the per-particle and per-bond kernels.
+pub const WORKGROUP: u32 = 64;
+
+/// Binding numbers shared by all kernels (`shaders/*.wgsl`).
+pub mod binding {
+    /// Uniform `Params`.
+    pub const PARAMS: u32 = 0;
+    /// Step counter.
+    pub const CTRL: u32 = 1;
+    /// Displacements, `vec2<f32>` per particle per replica.
+    pub const U: u32 = 2;
+    /// Velocities.
+    pub const V: u32 = 3;
+    /// Forces of the last gather.
+    pub const F: u32 = 4;
+    /// Break state per bond per replica.
+    pub const BREAK_STEP: u32 = 5;
+    /// Class index per bond per replica.
+    pub const BOND_CLASS: u32 = 6;
+    /// Class constants of all replicas.
+    pub const CLASSES: u32 = 7;
+    /// Per-replica constants.
+    pub const REPLICAS: u32 = 8;
+    /// Bond of each of a particle's 6 slots (shared).
+    pub const SLOTS: u32 = 9;
+    /// Particle at the other end of each slot (shared).
+    pub const NEIGHBOURS: u32 = 10;
+    /// `(p, q, orientation, 0)` per bond (shared).
+    pub const BONDS: u32 = 11;
+    /// `v_y` of the impacted particles per recorded step.
+    pub const EXT_V: u32 = 12;
+    /// Broken-bond counters.
+    pub const COUNTS: u32 = 13;
+    /// Energy partial sums.
+    pub const PARTIALS: u32 = 14;
+}
+
+/// One kernel: pipeline and the bindings its bind group must hold.
+pub struct Kernel {
+    /// Name, for error messages.
+    pub name: &'static str,
+    pub(crate) pipeline: wgpu::ComputePipeline,
+    /// Bindings of group 0 the kernel uses.
+    pub bindings: &'static [u32],
+}
+
+/// What a kernel's dispatch covers.
+#[derive(Clone, Copy, Debug)]
+pub enum Extent {
+    /// One invocation per particle per replica.
+    Particles,
+    /// One invocation per bond per replica.
+    Bonds,
+    /// One invocation per particle or bond (the larger) per replica.
+    ParticlesAndBonds,
+    /// One invocation in all.
+    Single,
+}
+
+/// All kernels of the engine.
+pub struct Kernels {
+    /// Stages 1-2.
+    pub kick_drift: Kernel,
+    /// Stage 3.
+    pub break_check: Kernel,
+    /// Stages 4-5.
+    pub gather: Kernel,
+    /// Step counter.
+    pub advance_step: Kernel,
+    /// Observation: broken-bond counts.
+    pub count_broken: Kernel,
+    /// Observation: energy partial sums.
+    pub energy: Kernel,
+}
+
+const COMMON: &str = include_str!("../../../shaders/common.wgsl");
+
+impl Kernels {
+    /// Compiles every kernel; a shader or pipeline error is an [`crate::Error::Gpu`].
+    pub fn new(ctx: &GpuContext) -> Result<Self> {
+        use binding::*;
+        let k = |name: &'static str, src: &str, bindings: &'static [u32]| -> Result<Kernel> {
+            let pipeline = ctx.scoped(&format!("kernel {name}"), || {
+                let module = ctx
+                    .device
+                    .create_shader_module(wgpu::ShaderModuleDescriptor {
+                        label: Some(name),
+                        source: wgpu::ShaderSource::Wgsl(format!("{COMMON}\n{src}").into()),
+                    });
+                ctx.device
+                    .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                        label: Some(name),
+                        layout: None,
+                        module: &module,
+                        entry_point: Some("main"),
+                        compilation_options: Default::default(),
+                        cache: None,
+                    })
+            })?;
+            Ok(Kernel {
+                name,
+                pipeline,
+                bindings,
+            })
+        };
+        Ok(Kernels {
+            kick_drift: k(
+                "kick_drift",
+                include_str!("../../../shaders/kick_drift.wgsl"),
+                &[PARAMS, CTRL, U, V, F, EXT_V],
+            )?,
+            break_check: k(
+                "break_check",
+                include_str!("../../../shaders/break_check.wgsl"),
+                &[
+                    PARAMS, CTRL, U, BREAK_STEP, BOND_CLASS, CLASSES, REPLICAS, BONDS,
+                ],
+            )?,
+            gather: k(
+                "gather",
+                include_str!("../../../shaders/gather.wgsl"),
+                &[
+                    PARAMS, CTRL, U, V, F, BREAK_STEP, BOND_CLASS, CLASSES, REPLICAS, SLOTS,
+                    NEIGHBOURS,
+                ],
+            )?,
+            advance_step: k(
+                "advance_step",
+                include_str!("../../../shaders/advance_step.wgsl"),
+                &[CTRL],
+            )?,
+            count_broken: k(
+                "count_broken",
+                include_str!("../../../shaders/count_broken.wgsl"),
+                &[
+                    PARAMS, BREAK_STEP, BOND_CLASS, CLASSES, REPLICAS, BONDS, COUNTS,
+                ],
+            )?,
+            energy: k(
+                "energy",
+                include_str!("../../../shaders/energy.wgsl"),
+                &[
+                    PARAMS, U, V, BREAK_STEP, BOND_CLASS, CLASSES, REPLICAS, BONDS, PARTIALS,
+                ],
+            )?,
+        })
+    }
+}
+
+/// A kernel bound to one batch's buffers, with its dispatch size.
+pub struct BoundKernel {
+    pipeline: wgpu::ComputePipeline,
+    bind_group: wgpu::BindGroup,
+    groups: [u32; 3],
+}
+
+impl BoundKernel {
+    /// Binds `kernel` to `buffers` (indexed by binding number) for `n_replicas` replicas of
+    /// `n_particles` particles and `n_bonds` bonds.
+    pub fn new(
+        ctx: &GpuContext,
+        kernel: &Kernel,
+        buffers: &[Option<&wgpu::Buffer>],
+        extent: Extent,
+        n_particles: u32,
+        n_bonds: u32,
+        n_replicas: u32,
+    ) -> Result<Self> {
+        let layout = kernel.pipeline.get_bind_group_layout(0);
+        let mut entries = Vec::with_capacity(kernel.bindings.len());
+        for &b in kernel.bindings {
+            let buf = buffers.get(b as usize).copied().flatten().ok_or_else(|| {
+                crate::Error::Gpu(format!("kernel {}: no buffer for binding {b}", kernel.name))
+            })?;
+            entries.push(wgpu::BindGroupEntry {
+                binding: b,
+                resource: buf.as_entire_binding(),
+            });
+        }
+        let bind_group = ctx.scoped(&format!("bind group of {}", kernel.name), || {
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(kernel.name),
+                layout: &layout,
+                entries: &entries,
+            })
+        })?;
+        let per = |n: u32| n.div_ceil(WORKGROUP);
+        let groups = match extent {
+            Extent::Particles => [per(n_particles), n_replicas, 1],
+            Extent::Bonds => [per(n_bonds), n_replicas, 1],
+            Extent::ParticlesAndBonds => [per(n_particles.max(n_bonds)), n_replicas, 1],
+            Extent::Single => [1, 1, 1],
+        };
+        Ok(BoundKernel {
+            pipeline: kernel.pipeline.clone(),
+            bind_group,
+            groups,
+        })
+    }
+
+    /// Records the dispatch into `pass`.
+    pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.dispatch_workgroups(self.groups[0], self.groups[1], self.groups[2]);
+    }
+
+    /// Workgroups along x (per replica).
+    pub fn groups_x(&self) -> u32 {
+        self.groups[0]
+    }
+}

@@ -1,0 +1,166 @@
+//! The GPU engine: the step of [`crate::engine`] in WGSL compute kernels (wgpu), in f32.
+//!
+//! * [`GpuEngine`]: one sample, behind the [`Engine`] trait, so [`run_to_end`] and every
+//!   output work unchanged.
+//! * [`run_batch`]: many samples of the same lattice size and load timing (each with its
+//!   own pre-broken bonds, bond classes, class table and `F_max`) advanced together in the
+//!   same dispatches, split automatically into batches that fit the adapter's limits.
+//!
+//! The kernels (`shaders/`) are: half kick + drift; break check of every intact bond;
+//! force gather over each particle's 6 slots (no float atomics, the CPU's summation order)
+//! with the external force and the second half kick; the step counter. Observations add a
+//! broken-bond count (u32 atomics) and energy partial sums per workgroup, added in f64 on
+//! the host. Steps are recorded many per submission; nothing is read back between
+//! observations.
+//!
+//! Memory: per replica, [`batch::BYTES_PER_PARTICLE`] (24) bytes per particle and
+//! [`batch::BYTES_PER_BOND`] (8) bytes per bond, plus `4 * width` bytes per pulse step for
+//! the external work; shared by the replicas, 48 bytes per particle and 16 per bond of
+//! topology. The reference sample (10,100 particles, 29,899 bonds) takes about 0.5 MB per
+//! replica.
+
+pub mod batch;
+pub mod context;
+pub mod kernels;
+
+use std::sync::Arc;
+use std::time::Instant;
+
+pub use batch::Batch;
+pub use context::{list_adapters, AdapterSummary, GpuContext};
+pub use kernels::Kernels;
+
+use crate::engine::{run_to_end, Engine, EngineInfo, RunRecord, State};
+use crate::error::Result;
+use crate::observers::Observation;
+use crate::sample::Sample;
+
+/// An opened device with its compiled kernels, shared by engines and batches.
+pub struct Gpu {
+    /// The device.
+    pub ctx: Arc<GpuContext>,
+    /// The kernels, compiled once.
+    pub kernels: Kernels,
+}
+
+impl Gpu {
+    /// Opens the best adapter, or the first whose name contains `adapter`.
+    pub fn new(adapter: Option<&str>) -> Result<Self> {
+        let ctx = Arc::new(GpuContext::new(adapter)?);
+        let kernels = Kernels::new(&ctx)?;
+        Ok(Gpu { ctx, kernels })
+    }
+
+    /// Adapter name.
+    pub fn adapter_name(&self) -> &str {
+        &self.ctx.adapter.name
+    }
+
+    fn info(&self) -> EngineInfo {
+        EngineInfo {
+            engine: "gpu".into(),
+            precision: "f32".into(),
+            adapter: Some(self.ctx.adapter.name.clone()),
+        }
+    }
+
+    /// Replicas of `sample`'s size that fit one batch on this device.
+    pub fn max_replicas(&self, sample: &Sample) -> Result<usize> {
+        batch::max_replicas(&self.ctx.limits, sample)
+    }
+}
+
+/// The GPU engine for one sample.
+pub struct GpuEngine {
+    batch: Batch,
+    info: EngineInfo,
+}
+
+impl GpuEngine {
+    /// Uploads `sample` at step 0 on `gpu`. The sample must be in precision f32.
+    pub fn new(gpu: &Gpu, sample: &Sample) -> Result<Self> {
+        Ok(GpuEngine {
+            batch: Batch::new(gpu.ctx.clone(), &gpu.kernels, &[sample])?,
+            info: gpu.info(),
+        })
+    }
+}
+
+impl Engine for GpuEngine {
+    fn info(&self) -> EngineInfo {
+        self.info.clone()
+    }
+
+    fn step(&self) -> u32 {
+        self.batch.step()
+    }
+
+    fn advance(&mut self, n: u32) -> Result<()> {
+        self.batch.advance(n)
+    }
+
+    fn observe(&mut self) -> Result<Observation> {
+        Ok(self.batch.observe()?.swap_remove(0))
+    }
+
+    fn break_steps(&mut self) -> Result<Vec<u32>> {
+        Ok(self.batch.break_steps()?.swap_remove(0))
+    }
+
+    fn state(&mut self) -> Result<State> {
+        Ok(self.batch.states()?.swap_remove(0))
+    }
+}
+
+/// Runs one sample to the end on the GPU.
+pub fn run_one(gpu: &Gpu, sample: &Sample, progress: &mut dyn FnMut(u32)) -> Result<RunRecord> {
+    let mut engine = GpuEngine::new(gpu, sample)?;
+    run_to_end(&mut engine, sample, progress)
+}
+
+/// Runs every sample to the end, as many replicas per batch as fit (at most `max_batch`
+/// when given), with the observation cadence of [`run_to_end`]. Records come back in input
+/// order; a record's `wall_seconds` is the wall time of the batch it ran in.
+/// `progress` gets (samples finished, step of the current batch).
+pub fn run_batch(
+    gpu: &Gpu,
+    samples: &[Sample],
+    max_batch: Option<usize>,
+    progress: &mut dyn FnMut(usize, u32),
+) -> Result<Vec<RunRecord>> {
+    let mut records = Vec::with_capacity(samples.len());
+    let Some(first) = samples.first() else {
+        return Ok(records);
+    };
+    let per = gpu
+        .max_replicas(first)?
+        .min(max_batch.unwrap_or(usize::MAX))
+        .max(1);
+    for chunk in samples.chunks(per) {
+        let refs: Vec<&Sample> = chunk.iter().collect();
+        let start = Instant::now();
+        let mut batch = Batch::new(gpu.ctx.clone(), &gpu.kernels, &refs)?;
+        let s0 = chunk[0].clone();
+        let mut observations: Vec<Vec<Observation>> =
+            batch.observe()?.into_iter().map(|o| vec![o]).collect();
+        while batch.step() < s0.steps {
+            let n = s0.observe_every.min(s0.steps - batch.step());
+            batch.advance(n)?;
+            for (obs, o) in observations.iter_mut().zip(batch.observe()?) {
+                obs.push(o);
+            }
+            progress(records.len(), batch.step());
+        }
+        let breaks = batch.break_steps()?;
+        let wall = start.elapsed().as_secs_f64();
+        for (observations, break_steps) in observations.into_iter().zip(breaks) {
+            records.push(RunRecord {
+                info: gpu.info(),
+                observations,
+                break_steps,
+                wall_seconds: wall,
+            });
+        }
+    }
+    Ok(records)
+}

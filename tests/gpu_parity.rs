@@ -1,0 +1,183 @@
+//! GPU engine vs the f32 CPU engine (issue 3). Every test detects the adapter first: with
+//! none, it fails when `CI` or `BRITTLE_REQUIRE_GPU=1` is set and is skipped otherwise.
+
+use std::collections::HashSet;
+use std::sync::Once;
+
+use brittle::engine::cpu::CpuEngine;
+use brittle::engine::gpu::{list_adapters, run_batch, Gpu, GpuEngine};
+use brittle::engine::{first_break_step, Engine, INTACT, PREBROKEN};
+use brittle::{RunConfig, Sample};
+
+fn setup_env() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        if std::env::var_os("WGPU_BACKEND").is_none() {
+            std::env::set_var("WGPU_BACKEND", "vulkan");
+        }
+        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+            let dir = std::env::temp_dir().join(format!("brittle-xdg-{}", std::process::id()));
+            let _ = std::fs::create_dir_all(&dir);
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::PermissionsExt;
+                let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+            }
+            std::env::set_var("XDG_RUNTIME_DIR", &dir);
+        }
+    });
+}
+
+/// The GPU, or `None` (test skipped) when there is no adapter and none is required.
+fn gpu(test: &str) -> Option<Gpu> {
+    setup_env();
+    if list_adapters().is_empty() {
+        let required = std::env::var_os("CI").is_some()
+            || std::env::var("BRITTLE_REQUIRE_GPU").as_deref() == Ok("1");
+        assert!(
+            !required,
+            "{test}: no GPU adapter found, and CI or BRITTLE_REQUIRE_GPU=1 requires one"
+        );
+        println!("{test}: SKIPPED (no adapter)");
+        return None;
+    }
+    Some(Gpu::new(None).expect("an adapter was listed, so the GPU engine must open"))
+}
+
+fn sample(overrides: &[&str]) -> Sample {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Sample::build(&RunConfig::from_json_with_overrides(None, &o).unwrap()).unwrap()
+}
+
+/// First break step of the CPU f32 run, searched up to `limit` steps.
+fn cpu_first_break(s: &Sample, limit: u32) -> Option<u32> {
+    let mut cpu = CpuEngine::<f32>::new(s);
+    while cpu.step() < limit {
+        cpu.advance(50.min(limit - cpu.step())).unwrap();
+        if let Some(b) = first_break_step(&cpu.break_steps().unwrap()) {
+            return Some(b);
+        }
+    }
+    None
+}
+
+fn max_rel_diff(a: &Engine2, b: &Engine2) -> f64 {
+    let scale = a.0.iter().chain(&a.1).fold(0f64, |m, x| m.max(x.abs()));
+    let d =
+        a.0.iter()
+            .zip(&b.0)
+            .chain(a.1.iter().zip(&b.1))
+            .fold(0f64, |m, (x, y)| m.max((x - y).abs()));
+    d / scale
+}
+
+type Engine2 = (Vec<f64>, Vec<f64>);
+
+fn displacements(e: &mut dyn Engine) -> Engine2 {
+    let s = e.state().unwrap();
+    (s.ux, s.uy)
+}
+
+fn broken_set(b: &[u32]) -> HashSet<usize> {
+    b.iter()
+        .enumerate()
+        .filter(|(_, &s)| s != INTACT && s != PREBROKEN)
+        .map(|(i, _)| i)
+        .collect()
+}
+
+#[test]
+fn reference_displacements_match_cpu_f32() {
+    let Some(g) = gpu("reference_displacements_match_cpu_f32") else {
+        return;
+    };
+    let s = Sample::reference();
+    let fb = cpu_first_break(&s, s.steps).expect("the reference case breaks");
+    let mut cpu = CpuEngine::<f32>::new(&s);
+    let mut gpu = GpuEngine::new(&g, &s).unwrap();
+    let mut checks = vec![100, 200, fb - 1];
+    checks.sort();
+    checks.dedup();
+    for at in checks {
+        cpu.advance(at - cpu.step()).unwrap();
+        gpu.advance(at - gpu.step()).unwrap();
+        let d = max_rel_diff(&displacements(&mut cpu), &displacements(&mut gpu));
+        println!("step {at}: max |u_gpu - u_cpu| / max |u_cpu| = {d:.3e}");
+        assert!(
+            d <= 1e-5,
+            "step {at}: relative displacement difference {d:e}"
+        );
+    }
+    // Observations agree too.
+    let (oc, og) = (cpu.observe().unwrap(), gpu.observe().unwrap());
+    assert_eq!(og.broken.total, 0);
+    for (what, c, g) in [
+        ("kinetic", oc.kinetic, og.kinetic),
+        ("potential", oc.potential, og.potential),
+        ("work", oc.external_work, og.external_work),
+    ] {
+        assert!(
+            (c - g).abs() <= 1e-4 * c.abs(),
+            "{what}: cpu {c:e} gpu {g:e}"
+        );
+    }
+}
+
+fn first_break_and_iou(f_max: &str) {
+    let name = format!("first_break_and_iou f_max={f_max}");
+    let Some(g) = gpu(&name) else { return };
+    let s = sample(&[&format!("impact.f_max={f_max}")]);
+    let fb = cpu_first_break(&s, s.steps).expect("this pulse breaks bonds");
+    let until = (fb + 100).min(s.steps);
+    let mut cpu = CpuEngine::<f32>::new(&s);
+    let mut gpu = GpuEngine::new(&g, &s).unwrap();
+    cpu.advance(until).unwrap();
+    gpu.advance(until).unwrap();
+    let (bc, bg) = (cpu.break_steps().unwrap(), gpu.break_steps().unwrap());
+    assert_eq!(first_break_step(&bg), Some(fb), "{name}: first break step");
+    let (sc, sg) = (broken_set(&bc), broken_set(&bg));
+    let iou = sc.intersection(&sg).count() as f64 / sc.union(&sg).count() as f64;
+    println!(
+        "{name}: first break {fb}; at step {until}: cpu {} gpu {} broken, IoU {iou:.4}",
+        sc.len(),
+        sg.len()
+    );
+    assert!(iou >= 0.98, "{name}: IoU {iou}");
+    let o = gpu.observe().unwrap();
+    assert_eq!(o.broken.total as usize, sg.len());
+}
+
+#[test]
+fn first_break_and_broken_set_at_f_max_0_375() {
+    first_break_and_iou("0.375");
+}
+
+#[test]
+fn first_break_and_broken_set_at_f_max_0_75() {
+    first_break_and_iou("0.75");
+}
+
+#[test]
+fn replicas_in_one_batch_are_independent() {
+    let Some(g) = gpu("replicas_in_one_batch_are_independent") else {
+        return;
+    };
+    let f_maxes = ["0.375", "0.5", "0.625", "0.75"];
+    let samples: Vec<Sample> = f_maxes
+        .iter()
+        .map(|f| sample(&[&format!("impact.f_max={f}"), "run.steps=700"]))
+        .collect();
+    let want: Vec<Option<u32>> = samples
+        .iter()
+        .map(|s| cpu_first_break(s, s.steps))
+        .collect();
+    let records = run_batch(&g, &samples, None, &mut |_, _| {}).unwrap();
+    assert_eq!(records.len(), samples.len());
+    for ((f, w), r) in f_maxes.iter().zip(&want).zip(&records) {
+        let got = first_break_step(&r.break_steps);
+        println!("f_max {f}: cpu first break {w:?}, gpu batch {got:?}");
+        assert_eq!(got, *w, "f_max {f}");
+        assert_eq!(r.info.engine, "gpu");
+        assert_eq!(r.observations.len(), 71);
+    }
+}
