@@ -62,13 +62,7 @@ pub struct ImpactConfig {
 
 impl Default for ImpactConfig {
     fn default() -> Self {
-        ImpactConfig {
-            f_max: 0.375,
-            width: 10,
-            center: None,
-            rise_steps: 250,
-            fall_steps: 250,
-        }
+        ImpactConfig { f_max: 0.375, width: 10, center: None, rise_steps: 250, fall_steps: 250 }
     }
 }
 
@@ -88,12 +82,7 @@ pub struct RunSettings {
 
 impl Default for RunSettings {
     fn default() -> Self {
-        RunSettings {
-            steps: 5000,
-            dt: 1e-10,
-            observe_every: 10,
-            breaking: true,
-        }
+        RunSettings { steps: 5000, dt: 1e-10, observe_every: 10, breaking: true }
     }
 }
 
@@ -154,8 +143,7 @@ impl RunConfig {
     /// Parses a config from JSON text and applies `key=value` overrides.
     pub fn from_json_with_overrides(text: Option<&str>, overrides: &[String]) -> Result<Self> {
         let mut value = match text {
-            Some(t) => serde_json::from_str(t)
-                .map_err(|e| Error::config("<config file>", format!("is not valid JSON: {e}")))?,
+            Some(t) => serde_json::from_str(t).map_err(|e| Error::config("<config file>", format!("is not valid JSON: {e}")))?,
             None => Value::Object(Default::default()),
         };
         if !value.is_object() {
@@ -171,14 +159,7 @@ impl RunConfig {
     pub fn from_value(value: Value) -> Result<Self> {
         let cfg: RunConfig = serde_path_to_error::deserialize(value).map_err(|e| {
             let path = e.path().to_string();
-            Error::config(
-                if path == "." {
-                    "<config>".to_string()
-                } else {
-                    path
-                },
-                e.into_inner().to_string(),
-            )
+            Error::config(if path == "." { "<config>".to_string() } else { path }, e.into_inner().to_string())
         })?;
         cfg.validate()?;
         Ok(cfg)
@@ -189,39 +170,24 @@ impl RunConfig {
     pub fn validate(&self) -> Result<()> {
         let r = &self.run;
         if !(1..=100_000_000).contains(&r.steps) {
-            return Err(Error::config(
-                "run.steps",
-                format!("must be between 1 and 100000000, got {}", r.steps),
-            ));
+            return Err(Error::config("run.steps", format!("must be between 1 and 100000000, got {}", r.steps)));
         }
         if !(r.dt.is_finite() && r.dt > 0.0) {
-            return Err(Error::config(
-                "run.dt",
-                format!("must be a finite time step > 0 s, got {}", r.dt),
-            ));
+            return Err(Error::config("run.dt", format!("must be a finite time step > 0 s, got {}", r.dt)));
         }
         if r.observe_every == 0 || r.observe_every > r.steps {
             return Err(Error::config(
                 "run.observe_every",
-                format!(
-                    "must be between 1 and run.steps = {}, got {}",
-                    r.steps, r.observe_every
-                ),
+                format!("must be between 1 and run.steps = {}, got {}", r.steps, r.observe_every),
             ));
         }
         let m = &self.microstructure.microcracks;
         if m.fraction.is_some() && m.count.is_some() {
-            return Err(Error::config(
-                "microstructure.microcracks",
-                "give fraction or count, not both",
-            ));
+            return Err(Error::config("microstructure.microcracks", "give fraction or count, not both"));
         }
         if let Some(p) = m.fraction {
             if !(p.is_finite() && (0.0..1.0).contains(&p)) {
-                return Err(Error::config(
-                    "microstructure.microcracks.fraction",
-                    format!("must be in [0, 1), got {p}"),
-                ));
+                return Err(Error::config("microstructure.microcracks.fraction", format!("must be in [0, 1), got {p}")));
             }
         }
         Ok(())
@@ -236,18 +202,12 @@ impl RunConfig {
 /// Applies one `dotted.key=value` override. The value is JSON where it parses as JSON,
 /// else a string (so `precision=f64` works unquoted).
 pub fn apply_override(root: &mut Value, assignment: &str) -> Result<()> {
-    let (key, raw) = assignment.split_once('=').ok_or_else(|| {
-        Error::config(
-            assignment,
-            "an override must look like key=value, e.g. impact.f_max=0.5",
-        )
-    })?;
+    let (key, raw) = assignment
+        .split_once('=')
+        .ok_or_else(|| Error::config(assignment, "an override must look like key=value, e.g. impact.f_max=0.5"))?;
     let key = key.trim();
     if key.is_empty() || key.split('.').any(str::is_empty) {
-        return Err(Error::config(
-            key,
-            "is not a dotted key such as impact.f_max",
-        ));
+        return Err(Error::config(key, "is not a dotted key such as impact.f_max"));
     }
     let value: Value = serde_json::from_str(raw).unwrap_or_else(|_| Value::String(raw.to_string()));
     set_path(root, key, value)
@@ -260,12 +220,7 @@ pub fn set_path(root: &mut Value, key: &str, value: Value) -> Result<()> {
     for (depth, part) in parts.iter().enumerate() {
         let obj = match node {
             Value::Object(map) => map,
-            _ => {
-                return Err(Error::config(
-                    parts[..depth].join("."),
-                    "is not an object, so it has no sub-keys",
-                ))
-            }
+            _ => return Err(Error::config(parts[..depth].join("."), "is not an object, so it has no sub-keys")),
         };
         if depth + 1 == parts.len() {
             obj.insert(part.to_string(), value);
@@ -305,11 +260,7 @@ mod tests {
     fn overrides_set_nested_keys_and_strings() {
         let c = RunConfig::from_json_with_overrides(
             Some(r#"{"lattice": {"nx": 40}}"#),
-            &[
-                "impact.f_max=0.75".into(),
-                "precision=f64".into(),
-                "material.rc=1.001e-5".into(),
-            ],
+            &["impact.f_max=0.75".into(), "precision=f64".into(), "material.rc=1.001e-5".into()],
         )
         .unwrap();
         assert_eq!(c.lattice.nx, 40);
@@ -322,15 +273,10 @@ mod tests {
     #[test]
     fn errors_name_the_key() {
         let e = RunConfig::from_json_with_overrides(None, &["lattice.nz=3".into()]).unwrap_err();
-        assert!(
-            e.to_string().contains("lattice") && e.to_string().contains("nz"),
-            "{e}"
-        );
-        let e =
-            RunConfig::from_json_with_overrides(None, &["impact.f_max=abc".into()]).unwrap_err();
+        assert!(e.to_string().contains("lattice") && e.to_string().contains("nz"), "{e}");
+        let e = RunConfig::from_json_with_overrides(None, &["impact.f_max=abc".into()]).unwrap_err();
         assert!(e.to_string().contains("impact.f_max"), "{e}");
-        let e =
-            RunConfig::from_json_with_overrides(None, &["run.observe_every=0".into()]).unwrap_err();
+        let e = RunConfig::from_json_with_overrides(None, &["run.observe_every=0".into()]).unwrap_err();
         assert!(e.to_string().contains("run.observe_every"), "{e}");
     }
 }

@@ -38,18 +38,12 @@ pub enum Error {
 impl Error {
     /// Shorthand for a config error.
     pub fn config(key: impl Into<String>, msg: impl Into<String>) -> Self {
-        Error::Config {
-            key: key.into(),
-            msg: msg.into(),
-        }
+        Error::Config { key: key.into(), msg: msg.into() }
     }
 
     /// Shorthand for an I/O error on a path.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io {
-            path: path.into(),
-            source,
-        }
+        Error::Io { path: path.into(), source }
     }
 
     /// Exit code for the command line: 2 for bad input, 1 for failures.

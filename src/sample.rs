@@ -40,14 +40,7 @@ impl Sample {
         let material = config.material.resolve()?;
         let lattice = Lattice::new(config.lattice.nx, config.lattice.ny, material.r0)?;
         let ic = &config.impact;
-        let impact = Impact::new(
-            lattice.nx,
-            ic.f_max,
-            ic.width,
-            ic.center,
-            ic.rise_steps,
-            ic.fall_steps,
-        )?;
+        let impact = Impact::new(lattice.nx, ic.f_max, ic.width, ic.center, ic.rise_steps, ic.fall_steps)?;
         let mut microstructure = Microstructure::homogeneous(&material, lattice.n_bonds());
         let mc = &config.microstructure.microcracks;
         let n_pre = match (mc.fraction, mc.count) {
@@ -56,10 +49,7 @@ impl Sample {
                 if c >= lattice.n_bonds() {
                     return Err(Error::config(
                         "microstructure.microcracks.count",
-                        format!(
-                            "must be below the number of bonds {}, got {c}",
-                            lattice.n_bonds()
-                        ),
+                        format!("must be below the number of bonds {}, got {c}", lattice.n_bonds()),
                     ));
                 }
                 c

@@ -1,6 +1,7 @@
 //! The `brittle` command line.
 
 mod bench;
+mod info;
 mod run;
 
 use std::process::ExitCode;
@@ -23,6 +24,8 @@ enum Command {
     Run(run::RunArgs),
     /// Measure engine throughput (particle-steps per second) on the reference case.
     Bench(bench::BenchArgs),
+    /// List GPU adapters with their backend, device type and the limits the GPU engine uses.
+    Info,
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes
@@ -32,6 +35,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(a) => run::run(a),
         Command::Bench(a) => bench::bench(a),
+        Command::Info => info::info(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -44,9 +48,6 @@ pub fn main() -> ExitCode {
 
 /// Reads a config file, naming it in the error.
 fn read_config(path: Option<&std::path::Path>) -> Result<Option<String>, Error> {
-    path.map(|p| {
-        std::fs::read_to_string(p)
-            .map_err(|e| Error::config("--config", format!("cannot read {}: {e}", p.display())))
-    })
-    .transpose()
+    path.map(|p| std::fs::read_to_string(p).map_err(|e| Error::config("--config", format!("cannot read {}: {e}", p.display()))))
+        .transpose()
 }

@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::config::RunConfig;
 use crate::error::Result;
-use crate::experiments::ensemble::run_cpu;
+use crate::experiments::ensemble::{open_gpu, run_cpu};
 use crate::outputs::{self, files::clear_finished_marker};
 use crate::sample::Sample;
 
@@ -23,6 +23,23 @@ pub struct RunArgs {
     /// Output directory.
     #[arg(long, default_value = "out")]
     out: PathBuf,
+    /// Engine: cpu, gpu (f32 only), or auto (the GPU if an adapter is found, else the CPU).
+    #[arg(long, value_enum, default_value_t = EngineChoice::Cpu)]
+    engine: EngineChoice,
+    /// GPU adapter: the first whose name contains this (case-insensitive); see `brittle info`.
+    #[arg(long)]
+    adapter: Option<String>,
+}
+
+/// Which engine `brittle run` uses.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EngineChoice {
+    /// The CPU engine.
+    Cpu,
+    /// The GPU engine; an error if there is no adapter.
+    Gpu,
+    /// The GPU if an adapter is found, else the CPU.
+    Auto,
 }
 
 /// Builds the sample, runs it with a progress bar and writes the outputs.
@@ -30,6 +47,10 @@ pub fn run(args: RunArgs) -> Result<()> {
     let text = super::read_config(args.config.as_deref())?;
     let config = RunConfig::from_json_with_overrides(text.as_deref(), &args.set)?;
     let sample = Sample::build(&config)?;
+    let gpu = match args.engine {
+        EngineChoice::Cpu => None,
+        e => open_gpu(e == EngineChoice::Gpu, sample.config.precision, args.adapter.as_deref())?,
+    };
     std::fs::create_dir_all(&args.out).map_err(|e| crate::Error::io(&args.out, e))?;
     clear_finished_marker(&args.out)?;
     // Hidden automatically when stderr is not a terminal.
@@ -38,7 +59,10 @@ pub fn run(args: RunArgs) -> Result<()> {
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let record = run_cpu(&sample, &mut |step| bar.set_position(step as u64))?;
+    let record = match &gpu {
+        Some(g) => crate::engine::gpu::run_one(g, &sample, &mut |step| bar.set_position(step as u64))?,
+        None => run_cpu(&sample, &mut |step| bar.set_position(step as u64))?,
+    };
     bar.finish_and_clear();
     let s = outputs::write_run(&args.out, &sample, &record)?;
     println!(

@@ -49,17 +49,10 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         let l = &sample.lattice;
         let n = l.n_particles();
         let micro = &sample.microstructure;
-        let class_constants: Vec<BondConstants<T>> = micro
-            .classes
-            .iter()
-            .map(|c| c.constants(l.spacing, sample.breaking))
-            .collect();
+        let class_constants: Vec<BondConstants<T>> =
+            micro.classes.iter().map(|c| c.constants(l.spacing, sample.breaking)).collect();
         let per_bond = |f: fn(&BondConstants<T>) -> T| -> Vec<T> {
-            micro
-                .bond_class
-                .iter()
-                .map(|&c| f(&class_constants[c as usize]))
-                .collect()
+            micro.bond_class.iter().map(|&c| f(&class_constants[c as usize])).collect()
         };
         let bonds = BondArrays {
             k12: per_bond(|c| c.k12),
@@ -123,20 +116,8 @@ impl<'s, T: Real> CpuEngine<'s, T> {
     fn step_once(&mut self) {
         let next = self.step + 1;
         // 1-2. half kick with f(t_n), drift.
-        kick_drift(
-            &mut self.vx,
-            &mut self.ux,
-            &self.fx,
-            self.half_dt_over_m,
-            self.dt,
-        );
-        kick_drift(
-            &mut self.vy,
-            &mut self.uy,
-            &self.fy,
-            self.half_dt_over_m,
-            self.dt,
-        );
+        kick_drift(&mut self.vx, &mut self.ux, &self.fx, self.half_dt_over_m, self.dt);
+        kick_drift(&mut self.vy, &mut self.uy, &self.fy, self.half_dt_over_m, self.dt);
         // External work over the drift, trapezoidal in the force: exact for the linear pulse.
         let impact = &self.sample.impact;
         let f_mean = 0.5 * (impact.force_at(self.step) + impact.force_at(next));
@@ -173,12 +154,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             let sy = &mut self.scratch_y[..len];
             let newly = bond_run(
                 [T::from_f64(r[0]), T::from_f64(r[1])],
-                [
-                    &self.ux[p0..p0 + len],
-                    &self.uy[p0..p0 + len],
-                    &self.ux[q0..q0 + len],
-                    &self.uy[q0..q0 + len],
-                ],
+                [&self.ux[p0..p0 + len], &self.uy[p0..p0 + len], &self.ux[q0..q0 + len], &self.uy[q0..q0 + len]],
                 [
                     &self.bonds.k12[bonds.clone()],
                     &self.bonds.inv_r0sq[bonds.clone()],
@@ -227,27 +203,13 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             let (rx, ry) = (T::from_f64(r[0]), T::from_f64(r[1]));
             let (uxp, uyp) = (&self.ux[p0..p0 + len], &self.uy[p0..p0 + len]);
             let (uxq, uyq) = (&self.ux[q0..q0 + len], &self.uy[q0..q0 + len]);
-            let (eps0, inv_r0sq) = (
-                &self.bonds.eps0[b0..b0 + len],
-                &self.bonds.inv_r0sq[b0..b0 + len],
-            );
+            let (eps0, inv_r0sq) = (&self.bonds.eps0[b0..b0 + len], &self.bonds.inv_r0sq[b0..b0 + len]);
             let (a, bs) = (&self.bonds.a[b0..b0 + len], &self.break_step[b0..b0 + len]);
             let out = &mut self.scratch_x[..len];
             for t in 0..len {
-                let eps = strain_measure(
-                    rx,
-                    ry,
-                    uxq[t] - uxp[t],
-                    uyq[t] - uyp[t],
-                    eps0[t],
-                    inv_r0sq[t],
-                );
+                let eps = strain_measure(rx, ry, uxq[t] - uxp[t], uyq[t] - uyp[t], eps0[t], inv_r0sq[t]);
                 let phi = bond_energy(eps, a[t]);
-                out[t] = if bs[t] == INTACT || eps <= T::ZERO {
-                    phi
-                } else {
-                    T::ZERO
-                };
+                out[t] = if bs[t] == INTACT || eps <= T::ZERO { phi } else { T::ZERO };
             }
             e += out.iter().map(|x| x.to_f64()).sum::<f64>();
         }
@@ -315,11 +277,7 @@ fn bond_run<T: Real>(
         break_step[t] = s;
         let c = force_coefficient(eps, k12[t]);
         // A broken bond only resists compression.
-        let c = if s != INTACT && eps > T::ZERO {
-            T::ZERO
-        } else {
-            c
-        };
+        let c = if s != INTACT && eps > T::ZERO { T::ZERO } else { c };
         out_x[t] = c * (r[0] + dx);
         out_y[t] = c * (r[1] + dy);
     }
@@ -328,11 +286,7 @@ fn bond_run<T: Real>(
 
 impl<T: Real> Engine for CpuEngine<'_, T> {
     fn info(&self) -> EngineInfo {
-        EngineInfo {
-            engine: "cpu".into(),
-            precision: T::NAME.into(),
-            adapter: None,
-        }
+        EngineInfo { engine: "cpu".into(), precision: T::NAME.into(), adapter: None }
     }
 
     fn step(&self) -> u32 {
@@ -371,11 +325,6 @@ impl<T: Real> Engine for CpuEngine<'_, T> {
 
     fn state(&mut self) -> Result<State> {
         let w = |v: &[T]| v.iter().map(|x| x.to_f64()).collect();
-        Ok(State {
-            ux: w(&self.ux),
-            uy: w(&self.uy),
-            vx: w(&self.vx),
-            vy: w(&self.vy),
-        })
+        Ok(State { ux: w(&self.ux), uy: w(&self.uy), vx: w(&self.vx), vy: w(&self.vy) })
     }
 }

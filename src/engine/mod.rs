@@ -85,11 +85,7 @@ pub struct RunRecord {
 
 /// Runs `sample` to the end on `engine`, observing every `observe_every` steps.
 /// `progress` is called with the number of steps done after each chunk.
-pub fn run_to_end(
-    engine: &mut dyn Engine,
-    sample: &Sample,
-    progress: &mut dyn FnMut(u32),
-) -> Result<RunRecord> {
+pub fn run_to_end(engine: &mut dyn Engine, sample: &Sample, progress: &mut dyn FnMut(u32)) -> Result<RunRecord> {
     let start = Instant::now();
     let mut observations = vec![engine.observe()?];
     while engine.step() < sample.steps {
@@ -99,29 +95,15 @@ pub fn run_to_end(
         progress(engine.step());
     }
     let break_steps = engine.break_steps()?;
-    Ok(RunRecord {
-        info: engine.info(),
-        observations,
-        break_steps,
-        wall_seconds: start.elapsed().as_secs_f64(),
-    })
+    Ok(RunRecord { info: engine.info(), observations, break_steps, wall_seconds: start.elapsed().as_secs_f64() })
 }
 
 /// Initial break state: [`PREBROKEN`] for pre-broken bonds, [`INTACT`] otherwise.
 pub fn initial_break_steps(sample: &Sample) -> Vec<u32> {
-    sample
-        .microstructure
-        .prebroken
-        .iter()
-        .map(|&b| if b { PREBROKEN } else { INTACT })
-        .collect()
+    sample.microstructure.prebroken.iter().map(|&b| if b { PREBROKEN } else { INTACT }).collect()
 }
 
 /// First step at which a bond broke during the run, if any.
 pub fn first_break_step(break_steps: &[u32]) -> Option<u32> {
-    break_steps
-        .iter()
-        .copied()
-        .filter(|&s| s != INTACT && s != PREBROKEN)
-        .min()
+    break_steps.iter().copied().filter(|&s| s != INTACT && s != PREBROKEN).min()
 }

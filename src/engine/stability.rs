@@ -39,10 +39,7 @@ mod tests {
         let n = 600;
         for a in 0..=n {
             for b in 0..=n {
-                let (qx, qy) = (
-                    -8.0 + 16.0 * a as f64 / n as f64,
-                    -8.0 + 16.0 * b as f64 / n as f64,
-                );
+                let (qx, qy) = (-8.0 + 16.0 * a as f64 / n as f64, -8.0 + 16.0 * b as f64 / n as f64);
                 best = best.max(top_eigenvalue(qx, qy));
             }
         }

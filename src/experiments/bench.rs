@@ -27,26 +27,15 @@ pub struct BenchRow {
 
 /// The reference sample with `seed`, in `precision`, for `steps` steps.
 pub fn reference_sample(precision: Precision, steps: u32, seed: u64) -> Result<Sample> {
-    let mut c = RunConfig {
-        precision,
-        seed,
-        ..RunConfig::default()
-    };
+    let mut c = RunConfig { precision, seed, ..RunConfig::default() };
     c.run.steps = steps;
     c.run.observe_every = c.run.observe_every.min(steps);
     Sample::build(&c)
 }
 
 /// Times `runs` reference runs on `threads` CPU threads.
-pub fn bench_cpu(
-    precision: Precision,
-    runs: usize,
-    threads: usize,
-    steps: u32,
-) -> Result<BenchRow> {
-    let samples: Vec<Sample> = (0..runs)
-        .map(|s| reference_sample(precision, steps, s as u64 + 1))
-        .collect::<Result<_>>()?;
+pub fn bench_cpu(precision: Precision, runs: usize, threads: usize, steps: u32) -> Result<BenchRow> {
+    let samples: Vec<Sample> = (0..runs).map(|s| reference_sample(precision, steps, s as u64 + 1)).collect::<Result<_>>()?;
     let start = Instant::now();
     let records = run_cpu_many(&samples, threads)?;
     let seconds = start.elapsed().as_secs_f64();
@@ -59,4 +48,16 @@ pub fn bench_cpu(
         seconds,
         particle_steps_per_second: work / seconds,
     })
+}
+
+/// Times `runs` reference runs of `steps` steps advanced together on the GPU, as many
+/// replicas per batch as fit. `threads` is 0 in the row (not applicable).
+pub fn bench_gpu(gpu: &crate::engine::gpu::Gpu, runs: usize, steps: u32) -> Result<BenchRow> {
+    let samples: Vec<Sample> =
+        (0..runs).map(|s| reference_sample(Precision::F32, steps, s as u64 + 1)).collect::<Result<_>>()?;
+    let start = Instant::now();
+    let records = crate::engine::gpu::run_batch(gpu, &samples, None, &mut |_, _| {})?;
+    let seconds = start.elapsed().as_secs_f64();
+    let work = samples[0].lattice.n_particles() as f64 * steps as f64 * records.len() as f64;
+    Ok(BenchRow { engine: "gpu".into(), precision: "f32".into(), runs, threads: 0, seconds, particle_steps_per_second: work / seconds })
 }

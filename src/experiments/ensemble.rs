@@ -24,10 +24,30 @@ pub fn run_cpu_many(samples: &[Sample], threads: usize) -> Result<Vec<RunRecord>
         .num_threads(threads)
         .build()
         .map_err(|e| Error::Other(format!("could not start {threads} threads: {e}")))?;
-    pool.install(|| {
-        samples
-            .par_iter()
-            .map(|s| run_cpu(s, &mut |_| {}))
-            .collect()
-    })
+    pool.install(|| samples.par_iter().map(|s| run_cpu(s, &mut |_| {})).collect())
+}
+
+/// Opens the GPU for `--engine gpu` or `auto`: `Ok(None)` means run on the CPU (auto with
+/// no usable adapter, after a one-line notice on stderr, or auto with precision f64).
+/// `--engine gpu` with precision f64 is a config error naming `precision`; with no
+/// adapter, an [`Error::Gpu`].
+pub fn open_gpu(required: bool, precision: Precision, adapter: Option<&str>) -> Result<Option<crate::engine::gpu::Gpu>> {
+    if precision != Precision::F32 {
+        if required {
+            return Err(Error::config(
+                "precision",
+                format!("the GPU engine computes in f32, got {}; set precision=f32 or use --engine cpu", precision.name()),
+            ));
+        }
+        eprintln!("note: precision {} runs on the CPU engine (the GPU engine is f32 only)", precision.name());
+        return Ok(None);
+    }
+    match crate::engine::gpu::Gpu::new(adapter) {
+        Ok(g) => Ok(Some(g)),
+        Err(e) if !required => {
+            eprintln!("note: no usable GPU ({e}); running on the CPU engine");
+            Ok(None)
+        }
+        Err(e) => Err(e),
+    }
 }

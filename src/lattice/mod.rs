@@ -26,8 +26,7 @@ pub enum Orientation {
 
 impl Orientation {
     /// All three, in index order.
-    pub const ALL: [Orientation; 3] =
-        [Orientation::Deg0, Orientation::Plus60, Orientation::Minus60];
+    pub const ALL: [Orientation; 3] = [Orientation::Deg0, Orientation::Plus60, Orientation::Minus60];
 
     /// Column-name suffix used in outputs.
     pub fn label(self) -> &'static str {
@@ -104,39 +103,22 @@ impl Lattice {
     pub fn new(nx: usize, ny: usize, spacing: f64) -> Result<Self> {
         const MAX_SIDE: usize = 1 << 14;
         if !(2..=MAX_SIDE).contains(&nx) {
-            return Err(Error::config(
-                "lattice.nx",
-                format!("must be between 2 and {MAX_SIDE}, got {nx}"),
-            ));
+            return Err(Error::config("lattice.nx", format!("must be between 2 and {MAX_SIDE}, got {nx}")));
         }
         if !(2..=MAX_SIDE).contains(&ny) {
-            return Err(Error::config(
-                "lattice.ny",
-                format!("must be between 2 and {MAX_SIDE}, got {ny}"),
-            ));
+            return Err(Error::config("lattice.ny", format!("must be between 2 and {MAX_SIDE}, got {ny}")));
         }
         let mut bonds = Vec::with_capacity(3 * nx * ny);
         let mut runs = Vec::with_capacity(3 * ny);
-        let mut push_run =
-            |bonds: &mut Vec<Bond>, p0: usize, dq: usize, len: usize, o: Orientation| {
-                if len == 0 {
-                    return;
-                }
-                runs.push(BondRun {
-                    first_bond: bonds.len() as u32,
-                    p0: p0 as u32,
-                    dq: dq as u32,
-                    len: len as u32,
-                    orientation: o,
-                });
-                for t in 0..len {
-                    bonds.push(Bond {
-                        p: (p0 + t) as u32,
-                        q: (p0 + t + dq) as u32,
-                        orientation: o,
-                    });
-                }
-            };
+        let mut push_run = |bonds: &mut Vec<Bond>, p0: usize, dq: usize, len: usize, o: Orientation| {
+            if len == 0 {
+                return;
+            }
+            runs.push(BondRun { first_bond: bonds.len() as u32, p0: p0 as u32, dq: dq as u32, len: len as u32, orientation: o });
+            for t in 0..len {
+                bonds.push(Bond { p: (p0 + t) as u32, q: (p0 + t + dq) as u32, orientation: o });
+            }
+        };
         for j in 0..ny {
             let row = j * nx;
             push_run(&mut bonds, row, 1, nx - 1, Orientation::Deg0);
@@ -157,14 +139,7 @@ impl Lattice {
             slots[bond.p as usize * SLOTS + s] = b as u32;
             slots[bond.q as usize * SLOTS + s + 3] = b as u32;
         }
-        Ok(Lattice {
-            nx,
-            ny,
-            spacing,
-            bonds,
-            runs,
-            slots,
-        })
+        Ok(Lattice { nx, ny, spacing, bonds, runs, slots })
     }
 
     /// Number of particles.
@@ -180,10 +155,7 @@ impl Lattice {
     /// Reference position of particle `p`, m.
     pub fn site(&self, p: usize) -> [f64; 2] {
         let (i, j) = (p % self.nx, p / self.nx);
-        [
-            (i as f64 + (j % 2) as f64 * 0.5) * self.spacing,
-            j as f64 * 3f64.sqrt() / 2.0 * self.spacing,
-        ]
+        [(i as f64 + (j % 2) as f64 * 0.5) * self.spacing, j as f64 * 3f64.sqrt() / 2.0 * self.spacing]
     }
 
     /// Reference vector `X_q - X_p` of a bond of orientation `o`, m.
@@ -229,10 +201,7 @@ mod tests {
             for b in &l.bonds {
                 let (xp, xq) = (l.site(b.p as usize), l.site(b.q as usize));
                 let r = l.reference_vector(b.orientation);
-                assert!(
-                    (xq[0] - xp[0] - r[0]).abs() < 1e-12 && (xq[1] - xp[1] - r[1]).abs() < 1e-12,
-                    "{b:?}"
-                );
+                assert!((xq[0] - xp[0] - r[0]).abs() < 1e-12 && (xq[1] - xp[1] - r[1]).abs() < 1e-12, "{b:?}");
             }
             // No other pair is at distance r0: count all pairs at that distance.
             let n = l.n_particles();
@@ -254,22 +223,14 @@ mod tests {
     fn interior_particles_have_six_slots_filled_and_runs_cover_bonds() {
         let l = Lattice::new(10, 9, 1.0).unwrap();
         let p = 4 * 10 + 5;
-        assert!(l.slots[p * SLOTS..(p + 1) * SLOTS]
-            .iter()
-            .all(|&b| b != NO_BOND));
-        assert_eq!(
-            l.slots[0..SLOTS].iter().filter(|&&b| b != NO_BOND).count(),
-            2
-        );
+        assert!(l.slots[p * SLOTS..(p + 1) * SLOTS].iter().all(|&b| b != NO_BOND));
+        assert_eq!(l.slots[0..SLOTS].iter().filter(|&&b| b != NO_BOND).count(), 2);
         let mut next = 0;
         for r in &l.runs {
             assert_eq!(r.first_bond, next);
             for t in 0..r.len {
                 let b = l.bonds[(r.first_bond + t) as usize];
-                assert_eq!(
-                    (b.p, b.q, b.orientation),
-                    (r.p0 + t, r.p0 + t + r.dq, r.orientation)
-                );
+                assert_eq!((b.p, b.q, b.orientation), (r.p0 + t, r.p0 + t + r.dq, r.orientation));
             }
             next += r.len;
         }
@@ -278,9 +239,6 @@ mod tests {
 
     #[test]
     fn rejects_too_small_lattice() {
-        assert!(Lattice::new(1, 5, 1.0)
-            .unwrap_err()
-            .to_string()
-            .contains("lattice.nx"));
+        assert!(Lattice::new(1, 5, 1.0).unwrap_err().to_string().contains("lattice.nx"));
     }
 }

@@ -36,10 +36,7 @@ impl Microstructure {
 
     /// Number of bonds whose class is a boundary.
     pub fn n_boundary_bonds(&self) -> usize {
-        self.bond_class
-            .iter()
-            .filter(|&&c| self.classes[c as usize].kind == ClassKind::Boundary)
-            .count()
+        self.bond_class.iter().filter(|&&c| self.classes[c as usize].kind == ClassKind::Boundary).count()
     }
 
     /// Kind of each class, for counting by class kind.
@@ -50,11 +47,5 @@ impl Microstructure {
 
 /// The matrix class of a material.
 pub fn matrix_class(material: &Material) -> BondClass {
-    BondClass {
-        name: "matrix".into(),
-        kind: ClassKind::Matrix,
-        a: material.a,
-        r0: material.r0,
-        rc: material.rc,
-    }
+    BondClass { name: "matrix".into(), kind: ClassKind::Matrix, a: material.a, r0: material.r0, rc: material.rc }
 }

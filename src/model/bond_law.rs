@@ -140,13 +140,7 @@ mod tests {
     use super::*;
 
     fn class() -> BondClass {
-        BondClass {
-            name: "m".into(),
-            kind: ClassKind::Matrix,
-            a: 5.613127e-6,
-            r0: 1e-5,
-            rc: 1.002e-5,
-        }
+        BondClass { name: "m".into(), kind: ClassKind::Matrix, a: 5.613127e-6, r0: 1e-5, rc: 1.002e-5 }
     }
 
     #[test]
@@ -158,10 +152,7 @@ mod tests {
             // F_p = c d, with |d| = r; the plain law gives -force (repulsive positive).
             let from_coef = force_coefficient(eps, k.k12) * r;
             let plain = -force(c.a, c.r0, r);
-            assert!(
-                (from_coef - plain).abs() <= 1e-9 * plain.abs(),
-                "r={r}: {from_coef} vs {plain}"
-            );
+            assert!((from_coef - plain).abs() <= 1e-9 * plain.abs(), "r={r}: {from_coef} vs {plain}");
             let e = bond_energy(eps, k.a);
             let p = potential(c.a, c.r0, r);
             assert!((e - p).abs() <= 1e-7 * p.abs(), "energy r={r}: {e} vs {p}");

@@ -23,19 +23,9 @@ pub struct Impact {
 impl Impact {
     /// Places `width` loaded columns centred on column position `center` (default: the
     /// middle of the row, so 45..=54 for 10 of 100 columns).
-    pub fn new(
-        nx: usize,
-        f_max: f64,
-        width: usize,
-        center: Option<f64>,
-        rise_steps: u32,
-        fall_steps: u32,
-    ) -> Result<Self> {
+    pub fn new(nx: usize, f_max: f64, width: usize, center: Option<f64>, rise_steps: u32, fall_steps: u32) -> Result<Self> {
         if !f_max.is_finite() || f_max < 0.0 {
-            return Err(Error::config(
-                "impact.f_max",
-                format!("must be a finite number >= 0 N, got {f_max}"),
-            ));
+            return Err(Error::config("impact.f_max", format!("must be a finite number >= 0 N, got {f_max}")));
         }
         if width == 0 || width > nx {
             return Err(Error::config(
@@ -56,18 +46,9 @@ impl Impact {
             ));
         }
         if rise_steps + fall_steps == 0 {
-            return Err(Error::config(
-                "impact.rise_steps",
-                "rise_steps + fall_steps must be at least 1",
-            ));
+            return Err(Error::config("impact.rise_steps", "rise_steps + fall_steps must be at least 1"));
         }
-        Ok(Impact {
-            f_max,
-            first_column: first as usize,
-            width,
-            rise_steps,
-            fall_steps,
-        })
+        Ok(Impact { f_max, first_column: first as usize, width, rise_steps, fall_steps })
     }
 
     /// Force per loaded particle at step `n` (time `n dt`), N.

@@ -73,10 +73,7 @@ impl Material {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(Error::config(
-                    key,
-                    format!("must be a finite number > 0, got {v}"),
-                ))
+                Err(Error::config(key, format!("must be a finite number > 0, got {v}")))
             }
         };
         check("material.density", density)?;
@@ -139,10 +136,7 @@ impl Material {
             ("material.rc", self.rc),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(Error::config(
-                    key,
-                    format!("must be a finite number > 0, got {v}"),
-                ));
+                return Err(Error::config(key, format!("must be a finite number > 0, got {v}")));
             }
         }
         if self.rc <= self.r0 {
@@ -227,11 +221,7 @@ impl MaterialSpec {
             MaterialSpec::Custom(c) => {
                 let mut m = match &c.preset {
                     Some(p) => {
-                        if c.density.is_some()
-                            || c.bulk_modulus.is_some()
-                            || c.surface_energy.is_some()
-                            || c.r0.is_some()
-                        {
+                        if c.density.is_some() || c.bulk_modulus.is_some() || c.surface_energy.is_some() || c.r0.is_some() {
                             return Err(Error::config(
                                 "material",
                                 "a preset fixes density, bulk_modulus, surface_energy and r0; only a, rc and mass may be overridden",
@@ -241,9 +231,7 @@ impl MaterialSpec {
                     }
                     None => {
                         let need = |key: &'static str, v: Option<f64>| {
-                            v.ok_or_else(|| {
-                                Error::config(key, "is required when no preset is named")
-                            })
+                            v.ok_or_else(|| Error::config(key, "is required when no preset is named"))
                         };
                         Material::derived(
                             need("material.density", c.density)?,

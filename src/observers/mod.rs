@@ -23,12 +23,7 @@ pub struct BrokenCounts {
 
 impl BrokenCounts {
     /// Counts the bonds with a break step in `1..=up_to` (all of them with `u32::MAX - 1`).
-    pub fn from_break_steps(
-        lattice: &Lattice,
-        micro: &Microstructure,
-        break_steps: &[u32],
-        up_to: u32,
-    ) -> Self {
+    pub fn from_break_steps(lattice: &Lattice, micro: &Microstructure, break_steps: &[u32], up_to: u32) -> Self {
         let kinds = micro.class_kinds();
         let mut c = BrokenCounts::default();
         for (b, &s) in break_steps.iter().enumerate() {
@@ -62,27 +57,11 @@ pub struct Observation {
 
 /// Column names of the time series, in the order of [`Observation::row`].
 pub fn timeseries_header() -> Vec<String> {
-    let mut h: Vec<String> = [
-        "step",
-        "time_ns",
-        "n_broken",
-        "n_broken_matrix",
-        "n_broken_gb",
-    ]
-    .map(String::from)
-    .into();
+    let mut h: Vec<String> = ["step", "time_ns", "n_broken", "n_broken_matrix", "n_broken_gb"].map(String::from).into();
     for o in Orientation::ALL {
         h.push(format!("n_broken_{}", o.label()));
     }
-    h.extend(
-        [
-            "kinetic_j",
-            "potential_j",
-            "external_work_j",
-            "energy_balance_j",
-        ]
-        .map(String::from),
-    );
+    h.extend(["kinetic_j", "potential_j", "external_work_j", "energy_balance_j"].map(String::from));
     h
 }
 
@@ -98,12 +77,7 @@ impl Observation {
             b.gb.to_string(),
         ];
         r.extend(b.by_orientation.iter().map(|n| n.to_string()));
-        for e in [
-            self.kinetic,
-            self.potential,
-            self.external_work,
-            self.kinetic + self.potential - self.external_work,
-        ] {
+        for e in [self.kinetic, self.potential, self.external_work, self.kinetic + self.potential - self.external_work] {
             r.push(format!("{e:.9e}"));
         }
         r

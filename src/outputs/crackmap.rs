@@ -39,11 +39,7 @@ pub struct CrackMapOptions {
 impl CrackMapOptions {
     /// The map at the end of the run, titled with the condition.
     pub fn final_state(sample: &Sample) -> Self {
-        CrackMapOptions {
-            up_to_step: sample.steps,
-            title: condition_title(sample, sample.steps),
-            pixels_per_spacing: 8.0,
-        }
+        CrackMapOptions { up_to_step: sample.steps, title: condition_title(sample, sample.steps), pixels_per_spacing: 8.0 }
     }
 }
 
@@ -52,11 +48,7 @@ pub fn condition_title(sample: &Sample, step: u32) -> String {
     let c = &sample.config;
     let mut t = format!(
         "{} {}×{}, F_max = {} N, step {} ({:.1} ns)",
-        sample.material.name,
-        sample.lattice.nx,
-        sample.lattice.ny,
-        c.impact.f_max,
-        step,
+        sample.material.name, sample.lattice.nx, sample.lattice.ny, c.impact.f_max, step,
         step as f64 * sample.dt * 1e9
     );
     let pre = sample.microstructure.n_prebroken();
@@ -80,11 +72,9 @@ pub fn render_png(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) 
 
 /// Encodes an RGB buffer as PNG.
 pub fn encode_png(w: u32, h: u32, rgb: Vec<u8>) -> Result<Vec<u8>> {
-    let img = image::RgbImage::from_raw(w, h, rgb)
-        .ok_or_else(|| Error::Other("image buffer size mismatch".into()))?;
+    let img = image::RgbImage::from_raw(w, h, rgb).ok_or_else(|| Error::Other("image buffer size mismatch".into()))?;
     let mut out = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut out, image::ImageFormat::Png)
-        .map_err(|e| Error::Other(format!("PNG encoding failed: {e}")))?;
+    img.write_to(&mut out, image::ImageFormat::Png).map_err(|e| Error::Other(format!("PNG encoding failed: {e}")))?;
     Ok(out.into_inner())
 }
 
@@ -93,11 +83,7 @@ pub const MARGINS: [u32; 4] = [70, 20, 60, 55];
 
 /// Renders into an RGB buffer; returns (width, height, pixels). The plot area maps X in
 /// micrometres to the right and depth below the impacted surface downwards.
-pub fn render_rgb(
-    sample: &Sample,
-    break_steps: &[u32],
-    opts: &CrackMapOptions,
-) -> Result<(u32, u32, Vec<u8>)> {
+pub fn render_rgb(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) -> Result<(u32, u32, Vec<u8>)> {
     register_font();
     let l = &sample.lattice;
     let [ext_x, ext_y] = l.extent();
@@ -134,20 +120,14 @@ pub fn render_rgb(
             .map_err(|e| draw_err(e.to_string()))?;
         // Sample outline.
         chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(0.0, 0.0), (sx, sy)],
-                RGBColor(210, 210, 210).stroke_width(1),
-            )))
+            .draw_series(std::iter::once(Rectangle::new([(0.0, 0.0), (sx, sy)], RGBColor(210, 210, 210).stroke_width(1))))
             .map_err(|e| draw_err(e.to_string()))?;
         // Impact zone: a bar above the loaded particles of row 0.
         let first = l.site(sample.impact.first_column)[0] * um;
         let last = l.site(sample.impact.first_column + sample.impact.width - 1)[0] * um;
         chart
             .draw_series(std::iter::once(Rectangle::new(
-                [
-                    (first - 0.3 * pad, -0.9 * pad),
-                    (last + 0.3 * pad, -0.25 * pad),
-                ],
+                [(first - 0.3 * pad, -0.9 * pad), (last + 0.3 * pad, -0.25 * pad)],
                 IMPACT.filled(),
             )))
             .map_err(|e| draw_err(e.to_string()))?
@@ -167,15 +147,10 @@ pub fn render_rgb(
             }
             let label = format!("{name} ({})", segs.len());
             chart
-                .draw_series(
-                    segs.into_iter()
-                        .map(|s| PathElement::new(s, color.stroke_width(width))),
-                )
+                .draw_series(segs.into_iter().map(|s| PathElement::new(s, color.stroke_width(width))))
                 .map_err(|e| draw_err(e.to_string()))?
                 .label(label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 14, y)], color.stroke_width(3))
-                });
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], color.stroke_width(3)));
             Ok(())
         };
         let during = |b: usize| {
@@ -184,12 +159,8 @@ pub fn render_rgb(
         };
         let kind = |b: usize| micro.classes[micro.bond_class[b] as usize].kind;
         layer("pre-broken", PRE, &|b| break_steps[b] == PREBROKEN)?;
-        layer("broken, matrix", MATRIX, &|b| {
-            during(b) && kind(b) == ClassKind::Matrix
-        })?;
-        layer("broken, grain boundary", GB, &|b| {
-            during(b) && kind(b) == ClassKind::Boundary
-        })?;
+        layer("broken, matrix", MATRIX, &|b| during(b) && kind(b) == ClassKind::Matrix)?;
+        layer("broken, grain boundary", GB, &|b| during(b) && kind(b) == ClassKind::Boundary)?;
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::LowerRight)

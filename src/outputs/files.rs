@@ -69,19 +69,9 @@ pub fn bonds_csv(sample: &Sample, break_steps: &[u32]) -> String {
 /// Writes all outputs of a finished run into `dir`; `summary.json` last.
 pub fn write_run(dir: &Path, sample: &Sample, record: &RunRecord) -> Result<Summary> {
     fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    write_atomic(
-        &dir.join("timeseries.csv"),
-        timeseries_csv(sample, record).as_bytes(),
-    )?;
-    write_atomic(
-        &dir.join("bonds.csv"),
-        bonds_csv(sample, &record.break_steps).as_bytes(),
-    )?;
-    let png = crackmap::render_png(
-        sample,
-        &record.break_steps,
-        &CrackMapOptions::final_state(sample),
-    )?;
+    write_atomic(&dir.join("timeseries.csv"), timeseries_csv(sample, record).as_bytes())?;
+    write_atomic(&dir.join("bonds.csv"), bonds_csv(sample, &record.break_steps).as_bytes())?;
+    let png = crackmap::render_png(sample, &record.break_steps, &CrackMapOptions::final_state(sample))?;
     write_atomic(&dir.join("crack.png"), &png)?;
     let summary = Summary::new(sample, record);
     let json = serde_json::to_string_pretty(&summary).expect("summary serialises");

@@ -87,9 +87,7 @@ impl Summary {
         }
         for (b, &s) in record.break_steps.iter().enumerate() {
             if s != crate::engine::INTACT && s != crate::engine::PREBROKEN {
-                *by_class
-                    .get_mut(&micro.classes[micro.bond_class[b] as usize].name)
-                    .expect("class listed") += 1;
+                *by_class.get_mut(&micro.classes[micro.bond_class[b] as usize].name).expect("class listed") += 1;
             }
         }
         let last = record.observations.last().expect("a run has observations");
@@ -116,8 +114,7 @@ impl Summary {
             final_potential_j: last.potential,
             final_external_work_j: last.external_work,
             wall_seconds: record.wall_seconds,
-            particle_steps_per_second: l.n_particles() as f64 * sample.steps as f64
-                / record.wall_seconds.max(1e-12),
+            particle_steps_per_second: l.n_particles() as f64 * sample.steps as f64 / record.wall_seconds.max(1e-12),
             dt_critical: sample.dt_critical,
             material: sample.material.clone(),
             config: sample.config.to_value(),
