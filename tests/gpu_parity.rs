@@ -181,3 +181,51 @@ fn replicas_in_one_batch_are_independent() {
         assert_eq!(r.observations.len(), 71);
     }
 }
+
+/// (d) 32 microcracked samples (3% pre-broken, different seeds) at F_max 0.375 in one GPU
+/// batch vs the CPU: mean N_d within two standard errors. Stopped at step 1000 to keep
+/// the test short on software adapters.
+#[test]
+fn microcrack_ensemble_mean_matches_cpu() {
+    let Some(g) = gpu("microcrack_ensemble_mean_matches_cpu") else {
+        return;
+    };
+    let samples: Vec<Sample> = (1..=32)
+        .map(|seed| {
+            sample(&[
+                "impact.f_max=0.375",
+                "microstructure.microcracks.fraction=0.03",
+                &format!("seed={seed}"),
+                "run.steps=1000",
+                "run.observe_every=500",
+            ])
+        })
+        .collect();
+    let nd = |b: &[u32]| broken_set(b).len() as f64;
+    let cpu: Vec<f64> = samples
+        .iter()
+        .map(|s| {
+            let mut e = CpuEngine::<f32>::new(s);
+            e.advance(s.steps).unwrap();
+            nd(&e.break_steps().unwrap())
+        })
+        .collect();
+    let records = run_batch(&g, &samples, None, &mut |_, _| {}).unwrap();
+    let gpu: Vec<f64> = records.iter().map(|r| nd(&r.break_steps)).collect();
+    let stats = |x: &[f64]| {
+        let n = x.len() as f64;
+        let m = x.iter().sum::<f64>() / n;
+        let var = x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0);
+        (m, (var / n).sqrt())
+    };
+    let ((mc, sc), (mg, sg)) = (stats(&cpu), stats(&gpu));
+    let se = (sc * sc + sg * sg).sqrt();
+    println!("N_d at step 1000: cpu {mc:.2} +- {sc:.2}, gpu {mg:.2} +- {sg:.2} (standard errors)");
+    assert!(
+        (mc - mg).abs() <= 2.0 * se.max(1e-9) || mc == mg,
+        "cpu {mc} vs gpu {mg}, se {se}"
+    );
+    for (r, rec) in records.iter().enumerate() {
+        assert_eq!(rec.observations.last().unwrap().broken.total as f64, gpu[r]);
+    }
+}
