@@ -2,6 +2,7 @@
 
 mod bench;
 mod grains;
+mod info;
 mod run;
 mod study;
 
@@ -34,6 +35,8 @@ enum Command {
     /// Generate the grain map a run config describes and write grains.png, grains_map.png,
     /// grains.csv and grains.json.
     Grains(grains::GrainsArgs),
+    /// List GPU adapters with their backend, device type and the limits the GPU engine uses.
+    Info,
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes
@@ -47,6 +50,7 @@ pub fn main() -> ExitCode {
         Command::Merge(a) => study::merge_cmd(a),
         Command::Paper(a) => study::paper(a),
         Command::Grains(a) => grains::grains(a),
+        Command::Info => info::info(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

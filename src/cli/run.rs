@@ -7,7 +7,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::config::RunConfig;
 use crate::error::Result;
-use crate::experiments::ensemble::run_cpu_frames;
+use crate::engine::run_with_frames;
+use crate::experiments::ensemble::{cpu_engine, open_gpu};
 use crate::outputs::extras::{Extras, Trajectories};
 use crate::outputs::{self, files::clear_finished_marker};
 use crate::sample::Sample;
@@ -39,6 +40,23 @@ pub struct RunArgs {
     /// Also write crack.gif, an animation of crack growth.
     #[arg(long)]
     gif: bool,
+    /// Engine: cpu, gpu (f32 only), or auto (the GPU if an adapter is found, else the CPU).
+    #[arg(long, value_enum, default_value_t = EngineChoice::Cpu)]
+    engine: EngineChoice,
+    /// GPU adapter: the first whose name contains this (case-insensitive); see `brittle info`.
+    #[arg(long)]
+    adapter: Option<String>,
+}
+
+/// Which engine `brittle run` uses.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EngineChoice {
+    /// The CPU engine.
+    Cpu,
+    /// The GPU engine; an error if there is no adapter.
+    Gpu,
+    /// The GPU if an adapter is found, else the CPU.
+    Auto,
 }
 
 /// Builds the sample, runs it with a progress bar and writes the outputs.
@@ -54,6 +72,10 @@ pub fn run(args: RunArgs) -> Result<()> {
         gif: args.gif,
     };
     extras.check(&sample)?;
+    let gpu = match args.engine {
+        EngineChoice::Cpu => None,
+        e => open_gpu(e == EngineChoice::Gpu, sample.config.precision, args.adapter.as_deref())?,
+    };
     std::fs::create_dir_all(&args.out).map_err(|e| crate::Error::io(&args.out, e))?;
     clear_finished_marker(&args.out)?;
     // Hidden automatically when stderr is not a terminal.
@@ -63,9 +85,18 @@ pub fn run(args: RunArgs) -> Result<()> {
             .progress_chars("=> "),
     );
     let mut traj = Trajectories::default();
-    let record = run_cpu_frames(&sample, &extras.state_steps(), &mut |f| extras.on_frame(&args.out, &sample, &f, &mut traj), &mut |step| {
-        bar.set_position(step as u64)
-    })?;
+    let mut engine: Box<dyn crate::engine::Engine + '_> = match &gpu {
+        Some(g) => Box::new(crate::engine::gpu::GpuEngine::new(g, &sample)?),
+        None => cpu_engine(&sample),
+    };
+    let record = run_with_frames(
+        engine.as_mut(),
+        &sample,
+        &extras.state_steps(),
+        &mut |f| extras.on_frame(&args.out, &sample, &f, &mut traj),
+        &mut |step| bar.set_position(step as u64),
+    )?;
+    drop(engine);
     bar.finish_and_clear();
     extras.finish(&args.out, &sample, &record, traj)?;
     let s = outputs::write_run(&args.out, &sample, &record)?;

@@ -14,6 +14,7 @@
 //! bond is one `u32`: [`INTACT`], [`PREBROKEN`] (0), or the step at which it broke (>= 1).
 
 pub mod cpu;
+pub mod gpu;
 pub mod stability;
 
 use std::time::Instant;
