@@ -89,9 +89,17 @@ impl Sample {
         let material = config.material.resolve()?;
         let lattice = Lattice::new(config.lattice.nx, config.lattice.ny, material.r0)?;
         let ic = &config.impact;
-        let impact = Impact::new(lattice.nx, ic.f_max, ic.width, ic.center, ic.rise_steps, ic.fall_steps)?;
+        let impact = Impact::new(
+            lattice.nx,
+            ic.f_max,
+            ic.width,
+            ic.center,
+            ic.rise_steps,
+            ic.fall_steps,
+        )?;
         let matrix = crate::microstructure::matrix_class(&material);
-        let dt_critical = stability::critical_time_step(std::slice::from_ref(&matrix), material.mass);
+        let dt_critical =
+            stability::critical_time_step(std::slice::from_ref(&matrix), material.mass);
         if config.run.dt >= dt_critical {
             return Err(dt_error(dt_critical, config.run.dt));
         }

@@ -4,7 +4,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn brittle(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_brittle")).args(args).output().expect("brittle runs")
+    Command::new(env!("CARGO_BIN_EXE_brittle"))
+        .args(args)
+        .output()
+        .expect("brittle runs")
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -17,7 +20,14 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-const SMALL: [&str; 6] = ["--set", "lattice.nx=30", "--set", "lattice.ny=30", "--set", "run.steps=400"];
+const SMALL: [&str; 6] = [
+    "--set",
+    "lattice.nx=30",
+    "--set",
+    "lattice.ny=30",
+    "--set",
+    "run.steps=400",
+];
 
 fn run_small(out: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["run", "--out", out.to_str().unwrap()];
@@ -34,10 +44,22 @@ fn a_small_run_writes_every_output() {
     assert!(o.status.success(), "{}", stderr(&o));
     // Not a terminal: no progress bar, nothing on stderr.
     assert!(o.stderr.is_empty(), "stderr: {}", stderr(&o));
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     for key in [
-        "n_particles", "n_bonds", "n_prebroken", "n_broken", "n_broken_total", "n_broken_matrix", "n_broken_gb",
-        "first_break_step", "engine", "precision", "wall_seconds", "version", "config",
+        "n_particles",
+        "n_bonds",
+        "n_prebroken",
+        "n_broken",
+        "n_broken_total",
+        "n_broken_matrix",
+        "n_broken_gb",
+        "first_break_step",
+        "engine",
+        "precision",
+        "wall_seconds",
+        "version",
+        "config",
     ] {
         assert!(summary.get(key).is_some(), "summary lacks {key}");
     }
@@ -46,16 +68,37 @@ fn a_small_run_writes_every_output() {
     assert_eq!(summary["config"]["impact"]["f_max"], 0.75);
     let n_bonds = summary["n_bonds"].as_u64().unwrap() as usize;
     let n_broken = summary["n_broken"].as_u64().unwrap() as usize;
-    assert!(n_broken > 0, "F_max 0.75 N breaks bonds on a 30 x 30 sample");
+    assert!(
+        n_broken > 0,
+        "F_max 0.75 N breaks bonds on a 30 x 30 sample"
+    );
     let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let mut lines = ts.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    for col in ["step", "n_broken", "n_broken_matrix", "n_broken_gb", "n_broken_0", "n_broken_p60", "n_broken_m60", "kinetic_j", "potential_j", "external_work_j"] {
+    for col in [
+        "step",
+        "n_broken",
+        "n_broken_matrix",
+        "n_broken_gb",
+        "n_broken_0",
+        "n_broken_p60",
+        "n_broken_m60",
+        "kinetic_j",
+        "potential_j",
+        "external_work_j",
+    ] {
         assert!(header.contains(&col), "timeseries lacks {col}");
     }
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 400 / 10 + 1);
-    let last_n: usize = rows.last().unwrap().split(',').nth(2).unwrap().parse().unwrap();
+    let last_n: usize = rows
+        .last()
+        .unwrap()
+        .split(',')
+        .nth(2)
+        .unwrap()
+        .parse()
+        .unwrap();
     assert_eq!(last_n, n_broken);
     let bonds = std::fs::read_to_string(out.join("bonds.csv")).unwrap();
     assert_eq!(bonds.lines().count(), n_bonds + 1);
@@ -68,11 +111,20 @@ fn a_small_run_writes_every_output() {
 #[test]
 fn the_same_config_and_seed_give_identical_files() {
     let (a, b) = (tmp("rep-a"), tmp("rep-b"));
-    let extra = ["--set", "microstructure.microcracks.fraction=0.03", "--set", "seed=11"];
+    let extra = [
+        "--set",
+        "microstructure.microcracks.fraction=0.03",
+        "--set",
+        "seed=11",
+    ];
     assert!(run_small(&a, &extra).status.success());
     assert!(run_small(&b, &extra).status.success());
     for f in ["bonds.csv", "timeseries.csv", "crack.png"] {
-        assert_eq!(std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap(), "{f} differs");
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f} differs"
+        );
     }
 }
 
@@ -94,7 +146,11 @@ fn bad_input_names_the_key_exits_2_and_leaves_no_result() {
         let out = tmp("bad");
         let o = run_small(&out, &["--set", set]);
         assert_eq!(o.status.code(), Some(2), "{set}: {}", stderr(&o));
-        assert!(stderr(&o).contains(key), "{set}: error does not name {key}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(key),
+            "{set}: error does not name {key}: {}",
+            stderr(&o)
+        );
         assert!(!out.join("summary.json").exists(), "{set} left a summary");
     }
     let o = brittle(&["run", "--config", "/nonexistent/brittle.json"]);
@@ -107,11 +163,24 @@ fn config_file_and_overrides_combine() {
     let dir = tmp("cfg");
     std::fs::create_dir_all(&dir).unwrap();
     let cfg = dir.join("c.json");
-    std::fs::write(&cfg, r#"{"lattice": {"nx": 24, "ny": 20}, "run": {"steps": 200}, "impact": {"width": 4}}"#).unwrap();
+    std::fs::write(
+        &cfg,
+        r#"{"lattice": {"nx": 24, "ny": 20}, "run": {"steps": 200}, "impact": {"width": 4}}"#,
+    )
+    .unwrap();
     let out = dir.join("out");
-    let o = brittle(&["run", "--config", cfg.to_str().unwrap(), "--set", "run.observe_every=50", "--out", out.to_str().unwrap()]);
+    let o = brittle(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--set",
+        "run.observe_every=50",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["n_particles"], 480);
     assert_eq!(s["config"]["impact"]["width"], 4);
     assert_eq!(s["config"]["run"]["observe_every"], 50);
@@ -123,7 +192,11 @@ fn a_run_that_goes_non_finite_stops_with_the_step_and_no_result() {
     // A force that overflows f32 velocities within a few steps.
     let o = run_small(&out, &["--set", "impact.f_max=1e37"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("non-finite") && stderr(&o).contains("step"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("non-finite") && stderr(&o).contains("step"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!out.join("summary.json").exists());
 }
 
@@ -134,5 +207,8 @@ fn a_failed_run_removes_an_earlier_finished_marker() {
     assert!(out.join("summary.json").exists());
     let o = run_small(&out, &["--set", "impact.f_max=1e37"]);
     assert!(!o.status.success());
-    assert!(!out.join("summary.json").exists(), "the old summary would pass for the failed run's");
+    assert!(
+        !out.join("summary.json").exists(),
+        "the old summary would pass for the failed run's"
+    );
 }

@@ -17,16 +17,28 @@ fn table1_a_and_rc_follow_from_density_bulk_modulus_surface_energy() {
     let t = Material::al2o3();
     assert!((m.a / t.a - 1.0).abs() < 1e-4, "A = {:e}", m.a);
     assert!((m.rc / t.rc - 1.0).abs() < 1e-4, "rc = {:e}", m.rc);
-    assert!((m.rc / m.r0 - 1.002004).abs() < 1e-6, "rc/r0 = {}", m.rc / m.r0);
+    assert!(
+        (m.rc / m.r0 - 1.002004).abs() < 1e-6,
+        "rc/r0 = {}",
+        m.rc / m.r0
+    );
     // The source's mass is 1.5% below the density's value.
-    assert!((t.mass / m.mass - 0.985).abs() < 0.001, "{}", t.mass / m.mass);
+    assert!(
+        (t.mass / m.mass - 0.985).abs() < 0.001,
+        "{}",
+        t.mass / m.mass
+    );
     assert!((t.longitudinal_wave_speed() / 11843.0 - 1.0).abs() < 1e-3);
     assert!((t.shear_wave_speed() / 6837.0 - 1.0).abs() < 1e-3);
 }
 
 #[test]
 fn energy_is_conserved_without_breaking_f64() {
-    let s = sample(&["precision=f64", "run.breaking=false", "run.observe_every=10"]);
+    let s = sample(&[
+        "precision=f64",
+        "run.breaking=false",
+        "run.observe_every=10",
+    ]);
     let mut e = CpuEngine::<f64>::new(&s);
     let rec = run_to_end(&mut e, &s, &mut |_| {}).unwrap();
     let work = rec.observations.last().unwrap().external_work;
@@ -37,13 +49,20 @@ fn energy_is_conserved_without_breaking_f64() {
         .map(|o| (o.kinetic + o.potential - o.external_work).abs())
         .fold(0.0, f64::max);
     eprintln!("energy: max |K + V - W| / W = {:.3e}", worst / work);
-    assert!(worst <= 1e-4 * work, "max |K + V - W| = {worst:e} J vs W = {work:e} J");
+    assert!(
+        worst <= 1e-4 * work,
+        "max |K + V - W| = {worst:e} J vs W = {work:e} J"
+    );
     assert_eq!(first_break_step(&rec.break_steps), None);
 }
 
 /// Time (in steps, interpolated) of the peak of `v` sampled every step.
 fn peak_time(v: &[f64]) -> f64 {
-    let (i, _) = v.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).unwrap();
+    let (i, _) = v
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .unwrap();
     assert!(i > 0 && i + 1 < v.len(), "peak at the edge of the record");
     let (a, b, c) = (v[i - 1], v[i], v[i + 1]);
     i as f64 + 0.5 * (a - c) / (a - 2.0 * b + c)
@@ -76,14 +95,22 @@ fn longitudinal_wave_front_travels_at_c_l() {
     let speed = dist / (dt_steps * s.dt);
     let c_l = s.material.longitudinal_wave_speed();
     eprintln!("wave: {speed:.0} m/s vs c_L {c_l:.0} m/s");
-    assert!((speed / c_l - 1.0).abs() < 0.03, "front speed {speed:.0} m/s vs c_L {c_l:.0} m/s");
+    assert!(
+        (speed / c_l - 1.0).abs() < 0.03,
+        "front speed {speed:.0} m/s vs c_L {c_l:.0} m/s"
+    );
 }
 
 /// Mean virial stress over interior particles of a lattice under the affine strain `e`.
 fn stress_under_strain(exx: f64, eyy: f64) -> [f64; 3] {
     let s = sample(&["precision=f64", "lattice.nx=30", "lattice.ny=30"]);
     let n = s.lattice.n_particles();
-    let mut st = State { ux: vec![0.0; n], uy: vec![0.0; n], vx: vec![0.0; n], vy: vec![0.0; n] };
+    let mut st = State {
+        ux: vec![0.0; n],
+        uy: vec![0.0; n],
+        vx: vec![0.0; n],
+        vy: vec![0.0; n],
+    };
     for p in 0..n {
         let x = s.lattice.site(p);
         st.ux[p] = exx * x[0];
@@ -92,7 +119,11 @@ fn stress_under_strain(exx: f64, eyy: f64) -> [f64; 3] {
     let intact = vec![brittle::engine::INTACT; s.lattice.n_bonds()];
     let sig = particle_virial(&s, &st, &intact);
     let interior: Vec<usize> = (0..n)
-        .filter(|&p| s.lattice.slots[p * 6..p * 6 + 6].iter().all(|&b| b != brittle::lattice::NO_BOND))
+        .filter(|&p| {
+            s.lattice.slots[p * 6..p * 6 + 6]
+                .iter()
+                .all(|&b| b != brittle::lattice::NO_BOND)
+        })
         .collect();
     let mut m = [0.0; 3];
     for &p in &interior {
@@ -116,7 +147,11 @@ fn bulk_modulus_and_poisson_ratio_from_homogeneous_strain() {
     assert!((nu - 1.0 / 3.0).abs() < 0.01 / 3.0, "nu = {nu}");
     // The lattice is isotropic: straining along y instead gives the same ratio.
     let uni_y = stress_under_strain(0.0, e);
-    assert!((uni_y[0] / uni_y[1] - nu).abs() < 1e-3, "{}", uni_y[0] / uni_y[1]);
+    assert!(
+        (uni_y[0] / uni_y[1] - nu).abs() < 1e-3,
+        "{}",
+        uni_y[0] / uni_y[1]
+    );
 }
 
 #[test]
@@ -125,13 +160,22 @@ fn reference_run_first_breaks_near_the_peak_a_few_rows_below_the_impact() {
     let mut e = CpuEngine::<f32>::new(&s);
     let rec = run_to_end(&mut e, &s, &mut |_| {}).unwrap();
     let first = first_break_step(&rec.break_steps).expect("the reference pulse breaks bonds");
-    assert!((200..=300).contains(&first), "first break at step {first}, peak at 250");
+    assert!(
+        (200..=300).contains(&first),
+        "first break at step {first}, peak at 250"
+    );
     for (b, &st) in rec.break_steps.iter().enumerate() {
         if st == first {
             let bond = s.lattice.bonds[b];
-            let (row, col) = (bond.p as usize / s.lattice.nx, bond.p as usize % s.lattice.nx);
+            let (row, col) = (
+                bond.p as usize / s.lattice.nx,
+                bond.p as usize % s.lattice.nx,
+            );
             assert!((2..=15).contains(&row), "first break in row {row}");
-            assert!((40..=59).contains(&col), "first break at column {col}, loaded 45..=54");
+            assert!(
+                (40..=59).contains(&col),
+                "first break at column {col}, loaded 45..=54"
+            );
         }
     }
 }
@@ -150,18 +194,37 @@ fn f32_and_f64_engines_agree_on_the_reference_run() {
     let s64 = sample(&["run.steps=450", "precision=f64"]);
     let r32 = run_to_end(&mut CpuEngine::<f32>::new(&s32), &s32, &mut |_| {}).unwrap();
     let r64 = run_to_end(&mut CpuEngine::<f64>::new(&s64), &s64, &mut |_| {}).unwrap();
-    let (f32_first, f64_first) = (first_break_step(&r32.break_steps), first_break_step(&r64.break_steps));
+    let (f32_first, f64_first) = (
+        first_break_step(&r32.break_steps),
+        first_break_step(&r64.break_steps),
+    );
     assert_eq!(f32_first, f64_first);
     let until = f32_first.unwrap() + 150;
-    let (a, b) = (broken_set(&r32.break_steps, until), broken_set(&r64.break_steps, until));
+    let (a, b) = (
+        broken_set(&r32.break_steps, until),
+        broken_set(&r64.break_steps, until),
+    );
     let iou = a.intersection(&b).count() as f64 / a.union(&b).count() as f64;
-    eprintln!("f32 vs f64: first break {f32_first:?}, IoU {iou:.4} ({} / {} bonds)", a.len(), b.len());
-    assert!(iou >= 0.98, "IoU {iou} of {} and {} broken bonds", a.len(), b.len());
+    eprintln!(
+        "f32 vs f64: first break {f32_first:?}, IoU {iou:.4} ({} / {} bonds)",
+        a.len(),
+        b.len()
+    );
+    assert!(
+        iou >= 0.98,
+        "IoU {iou} of {} and {} broken bonds",
+        a.len(),
+        b.len()
+    );
 }
 
 #[test]
 fn same_config_and_seed_give_the_same_run() {
-    let s = sample(&["run.steps=400", "microstructure.microcracks.fraction=0.03", "seed=5"]);
+    let s = sample(&[
+        "run.steps=400",
+        "microstructure.microcracks.fraction=0.03",
+        "seed=5",
+    ]);
     let a = run_to_end(&mut CpuEngine::<f32>::new(&s), &s, &mut |_| {}).unwrap();
     let b = run_to_end(&mut CpuEngine::<f32>::new(&s), &s, &mut |_| {}).unwrap();
     assert_eq!(a.break_steps, b.break_steps);

@@ -39,15 +39,26 @@ fn sharded_and_merged_equals_unsharded() {
     let shards: Vec<PathBuf> = (0..3).map(|k| tmp(&format!("shard{k}"))).collect();
     for (k, d) in shards.iter().enumerate() {
         run_study(&study, d, &opts(1, Some(Shard { index: k, count: 3 }))).unwrap();
-        assert!(!d.join("conditions.csv").exists(), "a shard alone is not a finished study");
+        assert!(
+            !d.join("conditions.csv").exists(),
+            "a shard alone is not a finished study"
+        );
     }
     let merged = tmp("merged");
     merge(&shards, &merged).unwrap();
-    for f in ["conditions.csv", "runs.jsonl", "mean_timeseries.csv", "study.json", "plots/n_d_vs_impact_f_max.png"] {
+    for f in [
+        "conditions.csv",
+        "runs.jsonl",
+        "mean_timeseries.csv",
+        "study.json",
+        "plots/n_d_vs_impact_f_max.png",
+    ] {
         assert_eq!(read(&whole.join(f)), read(&merged.join(f)), "{f} differs");
     }
     // Two shards out of three are not the whole study.
-    let e = merge(&shards[..2], &tmp("partial")).unwrap_err().to_string();
+    let e = merge(&shards[..2], &tmp("partial"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("of the study's 10 runs"), "{e}");
 }
 
@@ -63,7 +74,11 @@ fn conditions_csv_holds_the_statistics_of_the_records() {
     for line in csv.lines().skip(1) {
         let cells: Vec<&str> = line.split(',').collect();
         let c: usize = cells[0].parse().unwrap();
-        let xs: Vec<f64> = rows.iter().filter(|r| r.condition == c).map(|r| r.n_broken as f64).collect();
+        let xs: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.condition == c)
+            .map(|r| r.n_broken as f64)
+            .collect();
         let n = xs.len() as f64;
         let mean = xs.iter().sum::<f64>() / n;
         let std = (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
@@ -104,14 +119,29 @@ fn a_killed_study_process_resumes() {
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("s.json");
     // Bigger runs so that the kill lands mid-study.
-    std::fs::write(&file, STUDY.replace("\"steps\": 800", "\"steps\": 4000").replace("\"nx\": 30, \"ny\": 30", "\"nx\": 60, \"ny\": 60")).unwrap();
+    std::fs::write(
+        &file,
+        STUDY
+            .replace("\"steps\": 800", "\"steps\": 4000")
+            .replace("\"nx\": 30, \"ny\": 30", "\"nx\": 60, \"ny\": 60"),
+    )
+    .unwrap();
     let out = dir.join("out");
     let bin = env!("CARGO_BIN_EXE_brittle");
-    let args = ["study", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "1"];
+    let args = [
+        "study",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "1",
+    ];
     let mut child = Command::new(bin).args(args).spawn().unwrap();
     let log = out.join("runs.jsonl");
     let start = std::time::Instant::now();
-    while std::fs::read_to_string(&log).map_or(0, |s| s.lines().count()) < 2 && start.elapsed().as_secs() < 60 {
+    while std::fs::read_to_string(&log).map_or(0, |s| s.lines().count()) < 2
+        && start.elapsed().as_secs() < 60
+    {
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
     child.kill().unwrap();
@@ -144,7 +174,14 @@ fn any_run_redone_alone_gives_its_record() {
     std::fs::write(&file, STUDY).unwrap();
     let out = dir.join("run7");
     let o = Command::new(env!("CARGO_BIN_EXE_brittle"))
-        .args(["study", file.to_str().unwrap(), "--single", "7", "--out", out.to_str().unwrap()])
+        .args([
+            "study",
+            file.to_str().unwrap(),
+            "--single",
+            "7",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -168,7 +205,12 @@ fn a_bad_study_file_fails_before_any_run() {
         std::fs::write(&file, text).unwrap();
         let out = dir.join("out");
         let o = Command::new(env!("CARGO_BIN_EXE_brittle"))
-            .args(["study", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
+            .args([
+                "study",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
             .output()
             .unwrap();
         assert_eq!(o.status.code(), Some(2));

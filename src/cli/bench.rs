@@ -45,25 +45,45 @@ pub enum BenchEngine {
 pub fn bench(args: BenchArgs) -> Result<()> {
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut rows: Vec<BenchRow> = Vec::new();
-    println!("reference case (100 x 101, 5000-step pulse), {} steps per run; {all} hardware threads", args.steps);
-    println!("{:<6} {:<4} {:>5} {:>8} {:>9} {:>22}", "engine", "prec", "runs", "threads", "seconds", "particle-steps/s");
+    println!(
+        "reference case (100 x 101, 5000-step pulse), {} steps per run; {all} hardware threads",
+        args.steps
+    );
+    println!(
+        "{:<6} {:<4} {:>5} {:>8} {:>9} {:>22}",
+        "engine", "prec", "runs", "threads", "seconds", "particle-steps/s"
+    );
     if args.engine != BenchEngine::Gpu {
         cpu_rows(&args, all, &mut rows)?;
     }
     if args.engine != BenchEngine::Cpu {
         let gpu = crate::engine::gpu::Gpu::new(args.adapter.as_deref())?;
-        println!("gpu rows: {} steps per run on {}", args.gpu_steps, gpu.adapter_name());
+        println!(
+            "gpu rows: {} steps per run on {}",
+            args.gpu_steps,
+            gpu.adapter_name()
+        );
         for runs in [1, 16, 64, 256] {
             let row = bench_gpu(&gpu, runs, args.gpu_steps)?;
             println!(
                 "{:<6} {:<4} {:>5} {:>8} {:>9.3} {:>22.3e}",
-                row.engine, row.precision, row.runs, "-", row.seconds, row.particle_steps_per_second
+                row.engine,
+                row.precision,
+                row.runs,
+                "-",
+                row.seconds,
+                row.particle_steps_per_second
             );
             rows.push(row);
         }
     }
     if let Some(p) = &args.json {
-        crate::outputs::write_atomic(p, serde_json::to_string_pretty(&rows).expect("rows serialise").as_bytes())?;
+        crate::outputs::write_atomic(
+            p,
+            serde_json::to_string_pretty(&rows)
+                .expect("rows serialise")
+                .as_bytes(),
+        )?;
     }
     Ok(())
 }

@@ -6,8 +6,8 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::config::RunConfig;
-use crate::error::Result;
 use crate::engine::run_with_frames;
+use crate::error::Result;
 use crate::experiments::ensemble::{cpu_engine, open_gpu};
 use crate::outputs::extras::{Extras, Trajectories};
 use crate::outputs::{self, files::clear_finished_marker};
@@ -66,15 +66,27 @@ pub fn run(args: RunArgs) -> Result<()> {
     let sample = Sample::build(&config)?;
     let mut extras = Extras {
         frames: args.frames.clone(),
-        fields: args.fields.iter().map(|f| f.parse()).collect::<Result<_>>()?,
+        fields: args
+            .fields
+            .iter()
+            .map(|f| f.parse())
+            .collect::<Result<_>>()?,
         magnify: args.magnify,
-        exports: args.export.iter().map(|f| f.parse()).collect::<Result<_>>()?,
+        exports: args
+            .export
+            .iter()
+            .map(|f| f.parse())
+            .collect::<Result<_>>()?,
         gif: args.gif,
     };
     extras.check(&sample)?;
     let gpu = match args.engine {
         EngineChoice::Cpu => None,
-        e => open_gpu(e == EngineChoice::Gpu, sample.config.precision, args.adapter.as_deref())?,
+        e => open_gpu(
+            e == EngineChoice::Gpu,
+            sample.config.precision,
+            args.adapter.as_deref(),
+        )?,
     };
     std::fs::create_dir_all(&args.out).map_err(|e| crate::Error::io(&args.out, e))?;
     clear_finished_marker(&args.out)?;

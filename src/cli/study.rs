@@ -48,16 +48,33 @@ pub fn study(args: StudyArgs) -> Result<()> {
     let study = Study::from_json(&text)?;
     if let Some(n) = args.single {
         let spec = study.runs.get(n).ok_or_else(|| {
-            Error::config("--single", format!("must be a run index between 0 and {}, got {n}", study.runs.len() - 1))
+            Error::config(
+                "--single",
+                format!(
+                    "must be a run index between 0 and {}, got {n}",
+                    study.runs.len() - 1
+                ),
+            )
         })?;
         let sample = Sample::build(&spec.config)?;
         let record = run_cpu(&sample, &mut |_| {})?;
         outputs::files::clear_finished_marker(&args.out).ok();
         let s = outputs::write_run(&args.out, &sample, &record)?;
-        println!("run {n} (condition {}, replica {}, seed {}): N_d = {}, N_t = {}; outputs in {}", spec.condition, spec.replica, spec.seed, s.n_broken, s.n_broken_total, args.out.display());
+        println!(
+            "run {n} (condition {}, replica {}, seed {}): N_d = {}, N_t = {}; outputs in {}",
+            spec.condition,
+            spec.replica,
+            spec.seed,
+            s.n_broken,
+            s.n_broken_total,
+            args.out.display()
+        );
         return Ok(());
     }
-    let opts = StudyOptions { threads: args.threads, shard: args.shard };
+    let opts = StudyOptions {
+        threads: args.threads,
+        shard: args.shard,
+    };
     let n = run_study(&study, &args.out, &opts)?;
     let what = match args.shard {
         Some(s) => format!("shard {}/{}", s.index, s.count),
@@ -75,7 +92,11 @@ pub fn study(args: StudyArgs) -> Result<()> {
 /// Merges shard directories.
 pub fn merge_cmd(args: MergeArgs) -> Result<()> {
     merge(&args.dirs, &args.out)?;
-    println!("merged {} directories into {}", args.dirs.len(), args.out.display());
+    println!(
+        "merged {} directories into {}",
+        args.dirs.len(),
+        args.out.display()
+    );
     Ok(())
 }
 
@@ -96,7 +117,14 @@ pub struct PaperArgs {
 /// Runs the source study of MODEL.md section 7 and writes its figures and report.
 pub fn paper(args: PaperArgs) -> Result<()> {
     let start = std::time::Instant::now();
-    crate::experiments::paper::run_paper(&args.out, args.quick, &StudyOptions { threads: args.threads, shard: None })?;
+    crate::experiments::paper::run_paper(
+        &args.out,
+        args.quick,
+        &StudyOptions {
+            threads: args.threads,
+            shard: None,
+        },
+    )?;
     println!(
         "source study{}: figures and report.md in {} ({:.1} s)",
         if args.quick { " (quick)" } else { "" },

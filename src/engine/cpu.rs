@@ -357,7 +357,10 @@ impl<T: Real> Engine for CpuEngine<'_, T> {
             u_sq += self.ux[i].to_f64().powi(2) + self.uy[i].to_f64().powi(2);
         }
         if !kinetic.is_finite() || !u_sq.is_finite() {
-            return Err(Error::NonFinite { step: self.step, last_finite: self.last_finite_step });
+            return Err(Error::NonFinite {
+                step: self.step,
+                last_finite: self.last_finite_step,
+            });
         }
         self.last_finite_step = self.step;
         Ok(Observation {

@@ -85,7 +85,11 @@ pub struct RunRecord {
 
 /// Runs `sample` to the end on `engine`, observing every `observe_every` steps.
 /// `progress` is called with the number of steps done after each chunk.
-pub fn run_to_end(engine: &mut dyn Engine, sample: &Sample, progress: &mut dyn FnMut(u32)) -> Result<RunRecord> {
+pub fn run_to_end(
+    engine: &mut dyn Engine,
+    sample: &Sample,
+    progress: &mut dyn FnMut(u32),
+) -> Result<RunRecord> {
     run_with_frames(engine, sample, &[], &mut |_| Ok(()), progress)
 }
 
@@ -119,10 +123,18 @@ pub fn run_with_frames(
         r
     };
     let mut observations = vec![engine.observe()?];
-    let mut frames = frames.iter().copied().filter(|&f| f <= sample.steps).peekable();
+    let mut frames = frames
+        .iter()
+        .copied()
+        .filter(|&f| f <= sample.steps)
+        .peekable();
     while frames.peek() == Some(&0) {
         frames.next();
-        on_frame(Frame { step: 0, state: engine.state()?, break_steps: engine.break_steps()? })?;
+        on_frame(Frame {
+            step: 0,
+            state: engine.state()?,
+            break_steps: engine.break_steps()?,
+        })?;
     }
     while engine.step() < sample.steps {
         let step = engine.step();
@@ -138,13 +150,22 @@ pub fn run_with_frames(
         }
         while frames.peek() == Some(&now) {
             frames.next();
-            on_frame(Frame { step: now, state: engine.state()?, break_steps: engine.break_steps()? })?;
+            on_frame(Frame {
+                step: now,
+                state: engine.state()?,
+                break_steps: engine.break_steps()?,
+            })?;
         }
         progress(now);
     }
     let break_steps = engine.break_steps()?;
     let wall_seconds = (start.elapsed() - outside).as_secs_f64();
-    Ok(RunRecord { info: engine.info(), observations, break_steps, wall_seconds })
+    Ok(RunRecord {
+        info: engine.info(),
+        observations,
+        break_steps,
+        wall_seconds,
+    })
 }
 
 /// Initial break state: [`PREBROKEN`] for pre-broken bonds, [`INTACT`] otherwise.

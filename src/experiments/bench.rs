@@ -64,11 +64,19 @@ pub fn bench_cpu(
 /// Times `runs` reference runs of `steps` steps advanced together on the GPU, as many
 /// replicas per batch as fit. `threads` is 0 in the row (not applicable).
 pub fn bench_gpu(gpu: &crate::engine::gpu::Gpu, runs: usize, steps: u32) -> Result<BenchRow> {
-    let samples: Vec<Sample> =
-        (0..runs).map(|s| reference_sample(Precision::F32, steps, s as u64 + 1)).collect::<Result<_>>()?;
+    let samples: Vec<Sample> = (0..runs)
+        .map(|s| reference_sample(Precision::F32, steps, s as u64 + 1))
+        .collect::<Result<_>>()?;
     let start = Instant::now();
     let records = crate::engine::gpu::run_batch(gpu, &samples, None, &mut |_, _| {})?;
     let seconds = start.elapsed().as_secs_f64();
     let work = samples[0].lattice.n_particles() as f64 * steps as f64 * records.len() as f64;
-    Ok(BenchRow { engine: "gpu".into(), precision: "f32".into(), runs, threads: 0, seconds, particle_steps_per_second: work / seconds })
+    Ok(BenchRow {
+        engine: "gpu".into(),
+        precision: "f32".into(),
+        runs,
+        threads: 0,
+        seconds,
+        particle_steps_per_second: work / seconds,
+    })
 }

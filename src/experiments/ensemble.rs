@@ -28,7 +28,13 @@ pub fn run_cpu_frames(
     on_frame: &mut dyn FnMut(Frame) -> Result<()>,
     progress: &mut dyn FnMut(u32),
 ) -> Result<RunRecord> {
-    run_with_frames(cpu_engine(sample).as_mut(), sample, frames, on_frame, progress)
+    run_with_frames(
+        cpu_engine(sample).as_mut(),
+        sample,
+        frames,
+        on_frame,
+        progress,
+    )
 }
 
 /// Runs every sample on the CPU with `threads` worker threads (0 = all cores), one run per
@@ -50,15 +56,25 @@ pub fn run_cpu_many(samples: &[Sample], threads: usize) -> Result<Vec<RunRecord>
 /// no usable adapter, after a one-line notice on stderr, or auto with precision f64).
 /// `--engine gpu` with precision f64 is a config error naming `precision`; with no
 /// adapter, an [`Error::Gpu`].
-pub fn open_gpu(required: bool, precision: Precision, adapter: Option<&str>) -> Result<Option<crate::engine::gpu::Gpu>> {
+pub fn open_gpu(
+    required: bool,
+    precision: Precision,
+    adapter: Option<&str>,
+) -> Result<Option<crate::engine::gpu::Gpu>> {
     if precision != Precision::F32 {
         if required {
             return Err(Error::config(
                 "precision",
-                format!("the GPU engine computes in f32, got {}; set precision=f32 or use --engine cpu", precision.name()),
+                format!(
+                    "the GPU engine computes in f32, got {}; set precision=f32 or use --engine cpu",
+                    precision.name()
+                ),
             ));
         }
-        eprintln!("note: precision {} runs on the CPU engine (the GPU engine is f32 only)", precision.name());
+        eprintln!(
+            "note: precision {} runs on the CPU engine (the GPU engine is f32 only)",
+            precision.name()
+        );
         return Ok(None);
     }
     match crate::engine::gpu::Gpu::new(adapter) {

@@ -19,7 +19,9 @@ use crate::outputs::write_atomic;
 /// Pulse heights of the study, N per particle.
 pub const F_MAX: [f64; 6] = [0.25, 0.3125, 0.375, 0.5, 0.625, 0.75];
 /// GB energy ratios of the polycrystal study.
-pub const RATIOS: [f64; 9] = [0.0102, 0.0409, 0.0918, 0.1630, 0.2550, 0.3660, 0.4970, 0.6480, 0.8190];
+pub const RATIOS: [f64; 9] = [
+    0.0102, 0.0409, 0.0918, 0.1630, 0.2550, 0.3660, 0.4970, 0.6480, 0.8190,
+];
 
 const FRACTION: &str = "microstructure.microcracks.fraction";
 const F: &str = "impact.f_max";
@@ -27,7 +29,10 @@ const RADIUS: &str = "microstructure.grains.radius";
 const RATIO: &str = "microstructure.grains.gb_energy_ratio";
 
 fn cond(pairs: &[(&str, f64)], seeds: u32) -> Map<String, Value> {
-    let mut m: Map<String, Value> = pairs.iter().map(|(k, v)| (k.to_string(), json!(v))).collect();
+    let mut m: Map<String, Value> = pairs
+        .iter()
+        .map(|(k, v)| (k.to_string(), json!(v)))
+        .collect();
     m.insert("seeds".into(), json!(seeds));
     m
 }
@@ -48,7 +53,17 @@ pub fn microcrack_study(quick: bool) -> StudyFile {
             (0.0, F_MAX.iter().map(|&f| (f, 1)).collect()),
             (0.01, vec![(0.375, 188), (0.75, 25)]),
             (0.03, vec![(0.375, 60), (0.75, 25)]),
-            (0.065, vec![(0.25, 10), (0.3125, 10), (0.375, 20), (0.5, 10), (0.625, 10), (0.75, 35)]),
+            (
+                0.065,
+                vec![
+                    (0.25, 10),
+                    (0.3125, 10),
+                    (0.375, 20),
+                    (0.5, 10),
+                    (0.625, 10),
+                    (0.75, 35),
+                ],
+            ),
             (0.10, vec![(0.375, 20), (0.75, 25)]),
         ]
     };
@@ -58,7 +73,14 @@ pub fn microcrack_study(quick: bool) -> StudyFile {
         }
     }
     StudyFile {
-        name: Some(if quick { "microcracks (quick)" } else { "microcracks" }.into()),
+        name: Some(
+            if quick {
+                "microcracks (quick)"
+            } else {
+                "microcracks"
+            }
+            .into(),
+        ),
         base: json!({}),
         grid: Default::default(),
         conditions,
@@ -73,11 +95,23 @@ pub fn polycrystal_study(quick: bool) -> StudyFile {
     let mut conditions = Vec::new();
     let seeds = if quick { 2 } else { 10 };
     let (both, all_f, small): (Vec<f64>, Vec<f64>, Vec<f64>) = if quick {
-        (vec![0.0409, 0.819], vec![0.163, 0.497], vec![0.0409, 0.163, 0.497])
+        (
+            vec![0.0409, 0.819],
+            vec![0.163, 0.497],
+            vec![0.0409, 0.163, 0.497],
+        )
     } else {
-        (vec![0.0102, 0.0409, 0.0918, 0.2550, 0.3660, 0.6480, 0.8190], vec![0.1630, 0.4970], RATIOS.to_vec())
+        (
+            vec![0.0102, 0.0409, 0.0918, 0.2550, 0.3660, 0.6480, 0.8190],
+            vec![0.1630, 0.4970],
+            RATIOS.to_vec(),
+        )
     };
-    let fs: Vec<f64> = if quick { vec![0.3125, 0.5, 0.75] } else { F_MAX.to_vec() };
+    let fs: Vec<f64> = if quick {
+        vec![0.3125, 0.5, 0.75]
+    } else {
+        F_MAX.to_vec()
+    };
     for &r in &both {
         for f in [0.3125, 0.75] {
             conditions.push(cond(&[(RADIUS, 15.0), (RATIO, r), (F, f)], seeds));
@@ -92,7 +126,14 @@ pub fn polycrystal_study(quick: bool) -> StudyFile {
         conditions.push(cond(&[(RADIUS, 7.0), (RATIO, r), (F, 0.3125)], seeds));
     }
     StudyFile {
-        name: Some(if quick { "polycrystals (quick)" } else { "polycrystals" }.into()),
+        name: Some(
+            if quick {
+                "polycrystals (quick)"
+            } else {
+                "polycrystals"
+            }
+            .into(),
+        ),
         base: json!({}),
         grid: Default::default(),
         conditions,
@@ -104,7 +145,10 @@ pub fn polycrystal_study(quick: bool) -> StudyFile {
 /// Index of the condition whose numeric settings are exactly `pairs`.
 fn find(study: &Study, pairs: &[(&str, f64)]) -> Option<usize> {
     study.conditions.iter().position(|c| {
-        c.params.len() == pairs.len() && pairs.iter().all(|(k, v)| c.params.get(*k).and_then(Value::as_f64) == Some(*v))
+        c.params.len() == pairs.len()
+            && pairs
+                .iter()
+                .all(|(k, v)| c.params.get(*k).and_then(Value::as_f64) == Some(*v))
     })
 }
 
@@ -126,7 +170,15 @@ const GB: Q = |r| r.n_broken_gb;
 const MATRIX: Q = |r| r.n_broken_matrix;
 
 /// A line of `q` (mean +- std) over the conditions found by `at(x)` for each `x`, plotted at `x * scale`.
-fn line(study: &Study, rows: &[RunRow], label: &str, xs: &[f64], scale: f64, q: Q, at: &dyn Fn(f64) -> Vec<(&'static str, f64)>) -> Line {
+fn line(
+    study: &Study,
+    rows: &[RunRow],
+    label: &str,
+    xs: &[f64],
+    scale: f64,
+    q: Q,
+    at: &dyn Fn(f64) -> Vec<(&'static str, f64)>,
+) -> Line {
     let groups = by_condition(study, rows);
     let points = xs
         .iter()
@@ -139,14 +191,20 @@ fn line(study: &Study, rows: &[RunRow], label: &str, xs: &[f64], scale: f64, q: 
             })
         })
         .collect();
-    Line { label: label.into(), points }
+    Line {
+        label: label.into(),
+        points,
+    }
 }
 
 fn figures(mc: &Study, mc_rows: &[RunRow], pc: &Study, pc_rows: &[RunRow]) -> Vec<Figure> {
     let mut figs = Vec::new();
     let fractions = [0.0, 0.01, 0.03, 0.065, 0.10];
     // 1. Single runs of the grain-free lattice.
-    let singles: Vec<usize> = F_MAX.iter().filter_map(|&f| find(mc, &[(FRACTION, 0.0), (F, f)])).collect();
+    let singles: Vec<usize> = F_MAX
+        .iter()
+        .filter_map(|&f| find(mc, &[(FRACTION, 0.0), (F, f)]))
+        .collect();
     figs.push(Figure {
         file: "fig1_single_runs_n_vs_time.png",
         title: "Broken bonds vs time, single runs, no microcracks".into(),
@@ -159,8 +217,24 @@ fn figures(mc: &Study, mc_rows: &[RunRow], pc: &Study, pc_rows: &[RunRow]) -> Ve
     // 2. N_d and N_t vs concentration.
     let mut lines = Vec::new();
     for f in [0.375, 0.75] {
-        lines.push(line(mc, mc_rows, &format!("N_d, F_max = {f} N"), &fractions, 100.0, N_D, &|p| vec![(FRACTION, p), (F, f)]));
-        lines.push(line(mc, mc_rows, &format!("N_t, F_max = {f} N"), &fractions, 100.0, N_T, &|p| vec![(FRACTION, p), (F, f)]));
+        lines.push(line(
+            mc,
+            mc_rows,
+            &format!("N_d, F_max = {f} N"),
+            &fractions,
+            100.0,
+            N_D,
+            &|p| vec![(FRACTION, p), (F, f)],
+        ));
+        lines.push(line(
+            mc,
+            mc_rows,
+            &format!("N_t, F_max = {f} N"),
+            &fractions,
+            100.0,
+            N_T,
+            &|p| vec![(FRACTION, p), (F, f)],
+        ));
     }
     figs.push(Figure {
         file: "fig2_counts_vs_concentration.png",
@@ -178,15 +252,36 @@ fn figures(mc: &Study, mc_rows: &[RunRow], pc: &Study, pc_rows: &[RunRow]) -> Ve
         x: "pulse height F_max (N per particle)".into(),
         y: "broken bonds".into(),
         lines: vec![
-            line(mc, mc_rows, "N_d, no microcracks", &F_MAX, 1.0, N_D, &|f| vec![(FRACTION, 0.0), (F, f)]),
-            line(mc, mc_rows, "N_d, 6.5 % microcracks", &F_MAX, 1.0, N_D, &|f| vec![(FRACTION, 0.065), (F, f)]),
-            line(mc, mc_rows, "N_t, 6.5 % microcracks", &F_MAX, 1.0, N_T, &|f| vec![(FRACTION, 0.065), (F, f)]),
+            line(mc, mc_rows, "N_d, no microcracks", &F_MAX, 1.0, N_D, &|f| {
+                vec![(FRACTION, 0.0), (F, f)]
+            }),
+            line(
+                mc,
+                mc_rows,
+                "N_d, 6.5 % microcracks",
+                &F_MAX,
+                1.0,
+                N_D,
+                &|f| vec![(FRACTION, 0.065), (F, f)],
+            ),
+            line(
+                mc,
+                mc_rows,
+                "N_t, 6.5 % microcracks",
+                &F_MAX,
+                1.0,
+                N_T,
+                &|f| vec![(FRACTION, 0.065), (F, f)],
+            ),
         ],
         markers: true,
         about: "Without microcracks N_t = N_d.".into(),
     });
     // 4. N_d(t) at several concentrations.
-    let at: Vec<usize> = fractions.iter().filter_map(|&p| find(mc, &[(FRACTION, p), (F, 0.375)])).collect();
+    let at: Vec<usize> = fractions
+        .iter()
+        .filter_map(|&p| find(mc, &[(FRACTION, p), (F, 0.375)]))
+        .collect();
     figs.push(Figure {
         file: "fig4_n_vs_time_by_concentration.png",
         title: "Mean N_d(t) at F_max = 0.375 N for several microcrack concentrations".into(),
@@ -198,11 +293,21 @@ fn figures(mc: &Study, mc_rows: &[RunRow], pc: &Study, pc_rows: &[RunRow]) -> Ve
     });
     // 5. GB and matrix bonds vs GB energy ratio.
     let mut lines = Vec::new();
-    for (radius, f, name) in [(15.0, 0.3125, "large"), (15.0, 0.75, "large"), (7.0, 0.3125, "small")] {
+    for (radius, f, name) in [
+        (15.0, 0.3125, "large"),
+        (15.0, 0.75, "large"),
+        (7.0, 0.3125, "small"),
+    ] {
         for (q, qn) in [(GB, "GB"), (MATRIX, "matrix")] {
-            lines.push(line(pc, pc_rows, &format!("{qn}, {name} grains, F_max = {f} N"), &RATIOS, 1.0, q, &|r| {
-                vec![(RADIUS, radius), (RATIO, r), (F, f)]
-            }));
+            lines.push(line(
+                pc,
+                pc_rows,
+                &format!("{qn}, {name} grains, F_max = {f} N"),
+                &RATIOS,
+                1.0,
+                q,
+                &|r| vec![(RADIUS, radius), (RATIO, r), (F, f)],
+            ));
         }
     }
     lines.retain(|l| !l.points.is_empty());
@@ -216,9 +321,19 @@ fn figures(mc: &Study, mc_rows: &[RunRow], pc: &Study, pc_rows: &[RunRow]) -> Ve
         about: "Large grains R = 15 r0, small grains R = 7 r0; 10 microstructures per condition in the full study.".into(),
     });
     // 6. N_d vs pulse height for two ratios beside the grain-free lattice.
-    let mut lines = vec![line(mc, mc_rows, "no grains", &F_MAX, 1.0, N_D, &|f| vec![(FRACTION, 0.0), (F, f)])];
+    let mut lines = vec![line(mc, mc_rows, "no grains", &F_MAX, 1.0, N_D, &|f| {
+        vec![(FRACTION, 0.0), (F, f)]
+    })];
     for r in [0.163, 0.497] {
-        lines.push(line(pc, pc_rows, &format!("large grains, ratio {r}"), &F_MAX, 1.0, N_D, &|f| vec![(RADIUS, 15.0), (RATIO, r), (F, f)]));
+        lines.push(line(
+            pc,
+            pc_rows,
+            &format!("large grains, ratio {r}"),
+            &F_MAX,
+            1.0,
+            N_D,
+            &|f| vec![(RADIUS, 15.0), (RATIO, r), (F, f)],
+        ));
     }
     figs.push(Figure {
         file: "fig6_polycrystal_vs_pulse_height.png",
@@ -234,7 +349,16 @@ fn figures(mc: &Study, mc_rows: &[RunRow], pc: &Study, pc_rows: &[RunRow]) -> Ve
     for r in RATIOS {
         if let Some(c) = find(pc, &[(RADIUS, 15.0), (RATIO, r), (F, 0.75)]) {
             for (sel, qn) in [(0, "GB"), (1, "matrix")] {
-                let mut l = mean_curve_lines(pc, pc_rows, &[c], if sel == 0 { |r: &RunRow, i| r.series.gb[i] } else { |r: &RunRow, i| r.series.matrix[i] });
+                let mut l = mean_curve_lines(
+                    pc,
+                    pc_rows,
+                    &[c],
+                    if sel == 0 {
+                        |r: &RunRow, i| r.series.gb[i]
+                    } else {
+                        |r: &RunRow, i| r.series.matrix[i]
+                    },
+                );
                 if let Some(mut l) = l.pop() {
                     l.label = format!("{qn}, ratio {r}");
                     lines.push(l);
@@ -267,7 +391,11 @@ pub fn run_paper(out: &Path, quick: bool, opts: &StudyOptions) -> Result<()> {
     let pc = Study::new(polycrystal_study(quick))?;
     let start = std::time::Instant::now();
     for (study, sub) in [(&mc, "microcracks"), (&pc, "polycrystals")] {
-        eprintln!("{sub}: {} conditions, {} runs", study.conditions.len(), study.runs.len());
+        eprintln!(
+            "{sub}: {} conditions, {} runs",
+            study.conditions.len(),
+            study.runs.len()
+        );
         run_study(study, &out.join(sub), opts)?;
     }
     let wall = start.elapsed().as_secs_f64();
@@ -277,7 +405,11 @@ pub fn run_paper(out: &Path, quick: bool, opts: &StudyOptions) -> Result<()> {
     let fig_dir = out.join("figures");
     std::fs::create_dir_all(&fig_dir).map_err(|e| Error::io(&fig_dir, e))?;
     let mut report = String::new();
-    let _ = writeln!(report, "# The source study{}\n", if quick { " (quick version)" } else { "" });
+    let _ = writeln!(
+        report,
+        "# The source study{}\n",
+        if quick { " (quick version)" } else { "" }
+    );
     let _ = writeln!(
         report,
         "MODEL.md section 7 on the reference sample (Al2O3, 100 x 101 particles, 5000 steps of 0.1 ns, \
@@ -291,14 +423,34 @@ pub fn run_paper(out: &Path, quick: bool, opts: &StudyOptions) -> Result<()> {
         wall
     );
     for (i, f) in figs.iter().enumerate() {
-        let png = line_plot(&Axes { title: &f.title, x: &f.x, y: &f.y }, &f.lines, f.markers)?;
+        let png = line_plot(
+            &Axes {
+                title: &f.title,
+                x: &f.x,
+                y: &f.y,
+            },
+            &f.lines,
+            f.markers,
+        )?;
         write_atomic(&fig_dir.join(f.file), &png)?;
-        let _ = writeln!(report, "## Figure {}: {}\n\n![{}](figures/{})\n\n{}\n", i + 1, f.title, f.title, f.file, f.about);
+        let _ = writeln!(
+            report,
+            "## Figure {}: {}\n\n![{}](figures/{})\n\n{}\n",
+            i + 1,
+            f.title,
+            f.title,
+            f.file,
+            f.about
+        );
         if f.markers {
             let _ = writeln!(report, "| line | {} | mean | std |\n|---|---|---|---|", f.x);
             for l in &f.lines {
                 for p in &l.points {
-                    let _ = writeln!(report, "| {} | {} | {:.1} | {:.1} |", l.label, p.0, p.1, p.2);
+                    let _ = writeln!(
+                        report,
+                        "| {} | {} | {:.1} | {:.1} |",
+                        l.label, p.0, p.1, p.2
+                    );
                 }
             }
         } else {

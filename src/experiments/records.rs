@@ -62,8 +62,18 @@ pub struct RunRow {
 
 impl RunRow {
     /// The record of `spec` run as `record` on `sample`.
-    pub fn new(spec: &RunSpec, params: &Map<String, Value>, sample: &Sample, record: &RunRecord) -> Self {
-        let c = BrokenCounts::from_break_steps(&sample.lattice, &sample.microstructure, &record.break_steps, u32::MAX - 1);
+    pub fn new(
+        spec: &RunSpec,
+        params: &Map<String, Value>,
+        sample: &Sample,
+        record: &RunRecord,
+    ) -> Self {
+        let c = BrokenCounts::from_break_steps(
+            &sample.lattice,
+            &sample.microstructure,
+            &record.break_steps,
+            u32::MAX - 1,
+        );
         let pre = sample.microstructure.n_prebroken() as u32;
         let obs = &record.observations;
         RunRow {
@@ -105,7 +115,9 @@ pub fn read_and_repair(path: &Path) -> Result<Vec<RunRow>> {
     let mut line = String::new();
     loop {
         line.clear();
-        let n = reader.read_line(&mut line).map_err(|e| Error::io(path, e))?;
+        let n = reader
+            .read_line(&mut line)
+            .map_err(|e| Error::io(path, e))?;
         if n == 0 {
             break;
         }
@@ -120,9 +132,14 @@ pub fn read_and_repair(path: &Path) -> Result<Vec<RunRow>> {
             Err(_) => break,
         }
     }
-    let len = std::fs::metadata(path).map_err(|e| Error::io(path, e))?.len();
+    let len = std::fs::metadata(path)
+        .map_err(|e| Error::io(path, e))?
+        .len();
     if len != good_len {
-        let f = OpenOptions::new().write(true).open(path).map_err(|e| Error::io(path, e))?;
+        let f = OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| Error::io(path, e))?;
         f.set_len(good_len).map_err(|e| Error::io(path, e))?;
     }
     Ok(rows)
@@ -137,15 +154,24 @@ pub struct RunLog {
 impl RunLog {
     /// Opens (creating) the log for appending.
     pub fn open(path: &Path) -> Result<Self> {
-        let file = OpenOptions::new().create(true).append(true).open(path).map_err(|e| Error::io(path, e))?;
-        Ok(RunLog { path: path.to_path_buf(), file })
+        let file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .map_err(|e| Error::io(path, e))?;
+        Ok(RunLog {
+            path: path.to_path_buf(),
+            file,
+        })
     }
 
     /// Appends one record and flushes it to the OS.
     pub fn append(&mut self, row: &RunRow) -> Result<()> {
         let mut line = serde_json::to_string(row).expect("record serialises");
         line.push('\n');
-        self.file.write_all(line.as_bytes()).map_err(|e| Error::io(&self.path, e))?;
+        self.file
+            .write_all(line.as_bytes())
+            .map_err(|e| Error::io(&self.path, e))?;
         self.file.flush().map_err(|e| Error::io(&self.path, e))
     }
 }

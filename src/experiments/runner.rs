@@ -31,7 +31,10 @@ impl std::str::FromStr for Shard {
     fn from_str(s: &str) -> std::result::Result<Self, String> {
         let bad = || format!("--shard takes K/N with 0 <= K < N (e.g. 3/8), got {s:?}");
         let (k, n) = s.split_once('/').ok_or_else(bad)?;
-        let (index, count) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        let (index, count) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
         if count == 0 || index >= count {
             return Err(bad());
         }
@@ -63,12 +66,23 @@ pub struct StudyOptions {
 /// Runs (or resumes) a study into `dir`. Returns the number of runs done by this call.
 pub fn run_study(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<usize> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let manifest = StudyManifest { study: study.file.clone(), n_runs: study.runs.len(), shard: opts.shard };
+    let manifest = StudyManifest {
+        study: study.file.clone(),
+        n_runs: study.runs.len(),
+        shard: opts.shard,
+    };
     let manifest_path = dir.join("study.json");
     match std::fs::read_to_string(&manifest_path) {
         Ok(text) => {
-            let old: StudyManifest = serde_json::from_str(&text)
-                .map_err(|e| Error::config("--out", format!("{} is not a brittle study.json: {e}", manifest_path.display())))?;
+            let old: StudyManifest = serde_json::from_str(&text).map_err(|e| {
+                Error::config(
+                    "--out",
+                    format!(
+                        "{} is not a brittle study.json: {e}",
+                        manifest_path.display()
+                    ),
+                )
+            })?;
             if old != manifest {
                 return Err(Error::config(
                     "--out",
@@ -77,7 +91,12 @@ pub fn run_study(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<usize
             }
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            write_atomic(&manifest_path, serde_json::to_string_pretty(&manifest).expect("serialises").as_bytes())?;
+            write_atomic(
+                &manifest_path,
+                serde_json::to_string_pretty(&manifest)
+                    .expect("serialises")
+                    .as_bytes(),
+            )?;
         }
         Err(e) => return Err(Error::io(manifest_path, e)),
     }
@@ -85,13 +104,22 @@ pub fn run_study(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<usize
     let mut rows = read_and_repair(&log_path)?;
     check_rows(study, &rows, &log_path)?;
     let done: std::collections::HashSet<usize> = rows.iter().map(|r| r.run).collect();
-    let mine: Vec<&RunSpec> =
-        study.runs.iter().filter(|r| opts.shard.is_none_or(|s| r.index % s.count == s.index)).collect();
-    let pending: Vec<&RunSpec> = mine.iter().copied().filter(|r| !done.contains(&r.index)).collect();
+    let mine: Vec<&RunSpec> = study
+        .runs
+        .iter()
+        .filter(|r| opts.shard.is_none_or(|s| r.index % s.count == s.index))
+        .collect();
+    let pending: Vec<&RunSpec> = mine
+        .iter()
+        .copied()
+        .filter(|r| !done.contains(&r.index))
+        .collect();
     let bar = ProgressBar::new(mine.len() as u64).with_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs ({per_sec}, {eta} left)")
-            .expect("valid template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} runs ({per_sec}, {eta} left)",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
     );
     bar.set_position((mine.len() - pending.len()) as u64);
     bar.reset_eta();
@@ -114,9 +142,18 @@ pub fn run_study(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<usize
 /// Checks that records read back belong to this study.
 fn check_rows(study: &Study, rows: &[RunRow], path: &Path) -> Result<()> {
     for r in rows {
-        let ok = study.runs.get(r.run).is_some_and(|s| s.seed == r.seed && s.condition == r.condition && s.replica == r.replica);
+        let ok = study.runs.get(r.run).is_some_and(|s| {
+            s.seed == r.seed && s.condition == r.condition && s.replica == r.replica
+        });
         if !ok {
-            return Err(Error::config("--out", format!("{} holds run {} that is not part of this study", path.display(), r.run)));
+            return Err(Error::config(
+                "--out",
+                format!(
+                    "{} holds run {} that is not part of this study",
+                    path.display(),
+                    r.run
+                ),
+            ));
         }
     }
     Ok(())
@@ -126,12 +163,22 @@ fn check_rows(study: &Study, rows: &[RunRow], path: &Path) -> Result<()> {
 pub fn run_one(study: &Study, spec: &RunSpec) -> Result<RunRow> {
     let sample = Sample::build(&spec.config)?;
     let record = run_cpu(&sample, &mut |_| {})?;
-    Ok(RunRow::new(spec, &study.conditions[spec.condition].params, &sample, &record))
+    Ok(RunRow::new(
+        spec,
+        &study.conditions[spec.condition].params,
+        &sample,
+        &record,
+    ))
 }
 
 /// Runs `pending` on CPU threads; each finished record goes to `sink` at once (in the
 /// calling thread). Stops starting new runs after the first failure and returns it.
-fn execute(study: &Study, pending: &[&RunSpec], threads: usize, sink: &mut dyn FnMut(&RunRow) -> Result<()>) -> Result<Vec<RunRow>> {
+fn execute(
+    study: &Study,
+    pending: &[&RunSpec],
+    threads: usize,
+    sink: &mut dyn FnMut(&RunRow) -> Result<()>,
+) -> Result<Vec<RunRow>> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -172,7 +219,10 @@ fn execute(study: &Study, pending: &[&RunSpec], threads: usize, sink: &mut dyn F
 /// study).
 pub fn finalize(study: &Study, dir: &Path, rows: &[RunRow]) -> Result<()> {
     write_sorted(&dir.join("runs.jsonl"), rows)?;
-    write_atomic(&dir.join("mean_timeseries.csv"), mean_timeseries_csv(study, rows).as_bytes())?;
+    write_atomic(
+        &dir.join("mean_timeseries.csv"),
+        mean_timeseries_csv(study, rows).as_bytes(),
+    )?;
     let plot_dir = dir.join("plots");
     std::fs::create_dir_all(&plot_dir).map_err(|e| Error::io(&plot_dir, e))?;
     let any_gb = rows.iter().any(|r| r.n_gb_bonds > 0);
@@ -187,8 +237,14 @@ pub fn finalize(study: &Study, dir: &Path, rows: &[RunRow]) -> Result<()> {
             }
         }
     }
-    write_atomic(&plot_dir.join("n_d_vs_time.png"), &plots::mean_curves(study, rows, 12)?)?;
-    write_atomic(&dir.join("conditions.csv"), conditions_csv(study, rows).as_bytes())
+    write_atomic(
+        &plot_dir.join("n_d_vs_time.png"),
+        &plots::mean_curves(study, rows, 12)?,
+    )?;
+    write_atomic(
+        &dir.join("conditions.csv"),
+        conditions_csv(study, rows).as_bytes(),
+    )
 }
 
 /// Combines shard directories of one study into `out`: exactly the outputs of the study
@@ -199,11 +255,19 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
     for d in dirs {
         let p = d.join("study.json");
         let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
-        let m: StudyManifest = serde_json::from_str(&text).map_err(|e| Error::config("merge", format!("{}: {e}", p.display())))?;
+        let m: StudyManifest = serde_json::from_str(&text)
+            .map_err(|e| Error::config("merge", format!("{}: {e}", p.display())))?;
         match &file {
             None => file = Some(m.study),
             Some(f) if *f != m.study => {
-                return Err(Error::config("merge", format!("{} belongs to a different study than {}", d.display(), dirs[0].display())));
+                return Err(Error::config(
+                    "merge",
+                    format!(
+                        "{} belongs to a different study than {}",
+                        d.display(),
+                        dirs[0].display()
+                    ),
+                ));
             }
             Some(_) => {}
         }
@@ -217,7 +281,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
         match unique.last() {
             Some(last) if last.run == r.run => {
                 if *last != r {
-                    return Err(Error::config("merge", format!("run {} has two different records", r.run)));
+                    return Err(Error::config(
+                        "merge",
+                        format!("run {} has two different records", r.run),
+                    ));
                 }
             }
             _ => unique.push(r),
@@ -231,7 +298,16 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
         ));
     }
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let manifest = StudyManifest { study: study.file.clone(), n_runs: study.runs.len(), shard: None };
-    write_atomic(&out.join("study.json"), serde_json::to_string_pretty(&manifest).expect("serialises").as_bytes())?;
+    let manifest = StudyManifest {
+        study: study.file.clone(),
+        n_runs: study.runs.len(),
+        shard: None,
+    };
+    write_atomic(
+        &out.join("study.json"),
+        serde_json::to_string_pretty(&manifest)
+            .expect("serialises")
+            .as_bytes(),
+    )?;
     finalize(&study, out, &unique)
 }

@@ -25,12 +25,26 @@ impl Stat {
     pub fn of(xs: &[f64]) -> Self {
         let n = xs.len();
         if n == 0 {
-            return Stat { n, mean: f64::NAN, std: f64::NAN, sem: f64::NAN };
+            return Stat {
+                n,
+                mean: f64::NAN,
+                std: f64::NAN,
+                sem: f64::NAN,
+            };
         }
         let mean = xs.iter().sum::<f64>() / n as f64;
-        let var = if n > 1 { xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64 } else { 0.0 };
+        let var = if n > 1 {
+            xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64
+        } else {
+            0.0
+        };
         let std = var.sqrt();
-        Stat { n, mean, std, sem: std / (n as f64).sqrt() }
+        Stat {
+            n,
+            mean,
+            std,
+            sem: std / (n as f64).sqrt(),
+        }
     }
 }
 
@@ -98,13 +112,20 @@ pub fn conditions_csv(study: &Study, rows: &[RunRow]) -> String {
 
 /// Mean broken-bond curves of one condition: (steps, N_d mean, N_d std, matrix mean, GB mean).
 pub fn mean_series(group: &[&RunRow]) -> (Vec<u32>, Vec<Stat>, Vec<f64>, Vec<f64>) {
-    let Some(first) = group.first() else { return (vec![], vec![], vec![], vec![]) };
+    let Some(first) = group.first() else {
+        return (vec![], vec![], vec![], vec![]);
+    };
     let steps = first.series.step.clone();
     let n = group.len() as f64;
     let mut nd = Vec::with_capacity(steps.len());
     let (mut m, mut g) = (vec![0.0; steps.len()], vec![0.0; steps.len()]);
     for i in 0..steps.len() {
-        nd.push(Stat::of(&group.iter().map(|r| r.series.n_broken[i] as f64).collect::<Vec<_>>()));
+        nd.push(Stat::of(
+            &group
+                .iter()
+                .map(|r| r.series.n_broken[i] as f64)
+                .collect::<Vec<_>>(),
+        ));
         for r in group {
             m[i] += r.series.matrix[i] as f64 / n;
             g[i] += r.series.gb[i] as f64 / n;
@@ -118,7 +139,11 @@ pub fn mean_series(group: &[&RunRow]) -> (Vec<u32>, Vec<Stat>, Vec<f64>, Vec<f64
 pub fn mean_timeseries_csv(study: &Study, rows: &[RunRow]) -> String {
     let mut s = String::from("condition,step,time_ns,n_d_mean,n_d_std,matrix_mean,gb_mean\n");
     for (c, group) in study.conditions.iter().zip(by_condition(study, rows)) {
-        let dt = study.runs.iter().find(|r| r.condition == c.index).map_or(0.0, |r| r.config.run.dt);
+        let dt = study
+            .runs
+            .iter()
+            .find(|r| r.condition == c.index)
+            .map_or(0.0, |r| r.config.run.dt);
         let (steps, nd, m, g) = mean_series(&group);
         for i in 0..steps.len() {
             let _ = writeln!(

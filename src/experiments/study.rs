@@ -87,7 +87,9 @@ pub struct Study {
 
 /// 64-bit FNV-1a, a fixed hash for deriving seeds.
 fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
 }
 
 /// SplitMix64 finaliser.
@@ -107,24 +109,38 @@ pub fn derive_seed(study_seed: u64, params: &Map<String, Value>, replica: u32) -
 impl Study {
     /// Parses and expands a study file; every run config is checked before anything runs.
     pub fn from_json(text: &str) -> Result<Self> {
-        let file: StudyFile = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
-            let path = e.path().to_string();
-            Error::config(format!("study: {}", if path == "." { "<file>".into() } else { path }), e.into_inner().to_string())
-        })?;
+        let file: StudyFile =
+            serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
+                .map_err(|e| {
+                    let path = e.path().to_string();
+                    Error::config(
+                        format!(
+                            "study: {}",
+                            if path == "." { "<file>".into() } else { path }
+                        ),
+                        e.into_inner().to_string(),
+                    )
+                })?;
         Self::new(file)
     }
 
     /// Expands a parsed study file.
     pub fn new(file: StudyFile) -> Result<Self> {
         if !file.base.is_object() {
-            return Err(Error::config("study: base", "must be an object (a run config)"));
+            return Err(Error::config(
+                "study: base",
+                "must be an object (a run config)",
+            ));
         }
         if file.seeds == 0 {
             return Err(Error::config("study: seeds", "must be at least 1"));
         }
         for (k, v) in &file.grid {
             if v.is_empty() {
-                return Err(Error::config(format!("study: grid.{k}"), "is an empty list; give at least one value"));
+                return Err(Error::config(
+                    format!("study: grid.{k}"),
+                    "is an empty list; give at least one value",
+                ));
             }
         }
         let mut grid_points: Vec<Map<String, Value>> = vec![Map::new()];
@@ -153,7 +169,12 @@ impl Study {
                         None => file.seeds,
                         Some(v) => match v.as_u64() {
                             Some(n) if n >= 1 && n <= u32::MAX as u64 => n as u32,
-                            _ => return Err(Error::config(format!("study: conditions[{i}].seeds"), format!("must be a whole number >= 1, got {v}"))),
+                            _ => {
+                                return Err(Error::config(
+                                    format!("study: conditions[{i}].seeds"),
+                                    format!("must be a whole number >= 1, got {v}"),
+                                ))
+                            }
                         },
                     };
                     for k in c.keys() {
@@ -169,16 +190,30 @@ impl Study {
                 let mut params = c.clone();
                 for (k, v) in g {
                     if params.insert(k.clone(), v.clone()).is_some() {
-                        return Err(Error::config(format!("study: grid.{k}"), "is also set in a listed condition; set it in one place"));
+                        return Err(Error::config(
+                            format!("study: grid.{k}"),
+                            "is also set in a listed condition; set it in one place",
+                        ));
                     }
                 }
-                conditions.push(Condition { index: conditions.len(), params, seeds: *seeds });
+                conditions.push(Condition {
+                    index: conditions.len(),
+                    params,
+                    seeds: *seeds,
+                });
             }
         }
         let mut runs = Vec::new();
         for c in &conditions {
             let in_condition = |e: Error| match e {
-                Error::Config { key, msg } => Error::config(format!("study: condition {} ({}): {key}", c.index, describe(&c.params)), msg),
+                Error::Config { key, msg } => Error::config(
+                    format!(
+                        "study: condition {} ({}): {key}",
+                        c.index,
+                        describe(&c.params)
+                    ),
+                    msg,
+                ),
                 e => e,
             };
             let probe = condition_config(&file.base, &c.params, 0).map_err(in_condition)?;
@@ -186,10 +221,20 @@ impl Study {
             for replica in 0..c.seeds {
                 let seed = derive_seed(file.seed, &c.params, replica);
                 let config = condition_config(&file.base, &c.params, seed).map_err(in_condition)?;
-                runs.push(RunSpec { index: runs.len(), condition: c.index, replica, seed, config });
+                runs.push(RunSpec {
+                    index: runs.len(),
+                    condition: c.index,
+                    replica,
+                    seed,
+                    config,
+                });
             }
         }
-        Ok(Study { file, conditions, runs })
+        Ok(Study {
+            file,
+            conditions,
+            runs,
+        })
     }
 
     /// Keys that take more than one value across the conditions, in sorted order.
@@ -206,14 +251,20 @@ impl Study {
         }
         // A key missing from some conditions also varies (default vs set).
         keys.into_iter()
-            .filter(|(k, vs)| vs.len() > 1 || self.conditions.iter().any(|c| !c.params.contains_key(k)))
+            .filter(|(k, vs)| {
+                vs.len() > 1 || self.conditions.iter().any(|c| !c.params.contains_key(k))
+            })
             .map(|(k, _)| k)
             .collect()
     }
 
     /// Every key set by any condition, sorted.
     pub fn param_keys(&self) -> Vec<String> {
-        let mut keys: Vec<String> = self.conditions.iter().flat_map(|c| c.params.keys().cloned()).collect();
+        let mut keys: Vec<String> = self
+            .conditions
+            .iter()
+            .flat_map(|c| c.params.keys().cloned())
+            .collect();
         keys.sort();
         keys.dedup();
         keys
@@ -222,7 +273,10 @@ impl Study {
 
 fn check_key(key: &str, at: &str) -> Result<()> {
     if key == "seed" {
-        return Err(Error::config(format!("study: {at}"), "run seeds derive from the study seed; set the study's \"seed\" instead"));
+        return Err(Error::config(
+            format!("study: {at}"),
+            "run seeds derive from the study seed; set the study's \"seed\" instead",
+        ));
     }
     Ok(())
 }
@@ -232,7 +286,11 @@ pub fn describe(params: &Map<String, Value>) -> String {
     if params.is_empty() {
         return "base".into();
     }
-    params.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(", ")
+    params
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The run config of a condition: `base` with the condition's keys set and `seed`.
@@ -258,7 +316,13 @@ mod tests {
         .unwrap();
         assert_eq!(s.conditions.len(), 4);
         assert_eq!(s.runs.len(), 3 + 3 + 2 + 2);
-        assert_eq!(s.swept_keys(), vec!["impact.f_max".to_string(), "microstructure.microcracks.fraction".to_string()]);
+        assert_eq!(
+            s.swept_keys(),
+            vec![
+                "impact.f_max".to_string(),
+                "microstructure.microcracks.fraction".to_string()
+            ]
+        );
         let seeds: std::collections::HashSet<u64> = s.runs.iter().map(|r| r.seed).collect();
         assert_eq!(seeds.len(), s.runs.len(), "every run has its own seed");
         assert_eq!(s.runs[4].config.impact.f_max, 0.5);

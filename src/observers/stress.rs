@@ -12,7 +12,11 @@ pub fn particle_virial(sample: &Sample, state: &State, break_steps: &[u32]) -> V
     let l = &sample.lattice;
     let micro = &sample.microstructure;
     let omega = 3f64.sqrt() / 2.0 * l.spacing.powi(3);
-    let consts: Vec<_> = micro.classes.iter().map(|c| c.constants::<f64>(l.spacing, sample.breaking)).collect();
+    let consts: Vec<_> = micro
+        .classes
+        .iter()
+        .map(|c| c.constants::<f64>(l.spacing, sample.breaking))
+        .collect();
     let mut s = vec![[0.0; 3]; l.n_particles()];
     for (b, bond) in l.bonds.iter().enumerate() {
         let c = &consts[micro.bond_class[b] as usize];

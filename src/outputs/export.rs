@@ -27,7 +27,10 @@ impl std::str::FromStr for Format {
             "xyz" => Ok(Format::Xyz),
             "dump" | "lammps" => Ok(Format::Dump),
             "vtk" => Ok(Format::Vtk),
-            other => Err(Error::config("--export", format!("unknown format {other:?}; allowed: xyz, dump, vtk"))),
+            other => Err(Error::config(
+                "--export",
+                format!("unknown format {other:?}; allowed: xyz, dump, vtk"),
+            )),
         }
     }
 }
@@ -47,7 +50,11 @@ pub fn broken_per_particle(sample: &Sample, break_steps: &[u32]) -> Vec<u32> {
 }
 
 fn grain(sample: &Sample, p: usize) -> u32 {
-    sample.microstructure.grain_of_particle.as_ref().map_or(0, |g| g[p])
+    sample
+        .microstructure
+        .grain_of_particle
+        .as_ref()
+        .map_or(0, |g| g[p])
 }
 
 /// Current position of particle `p`, micrometres.
@@ -95,9 +102,25 @@ pub fn dump_frame(out: &mut String, sample: &Sample, f: &Frame) {
     let [ex, ey] = sample.lattice.extent();
     let s = sample.lattice.spacing * UM;
     let nb = broken_per_particle(sample, &f.break_steps);
-    let _ = writeln!(out, "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{n}", f.step);
-    let _ = writeln!(out, "ITEM: BOX BOUNDS ff ff pp\n{:.6} {:.6}\n{:.6} {:.6}\n{:.6} {:.6}", -s, ex * UM + s, -s, ey * UM + s, -0.5 * s, 0.5 * s);
-    let _ = writeln!(out, "ITEM: ATOMS id type x y z dx dy vx vy broken_bonds grain");
+    let _ = writeln!(
+        out,
+        "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{n}",
+        f.step
+    );
+    let _ = writeln!(
+        out,
+        "ITEM: BOX BOUNDS ff ff pp\n{:.6} {:.6}\n{:.6} {:.6}\n{:.6} {:.6}",
+        -s,
+        ex * UM + s,
+        -s,
+        ey * UM + s,
+        -0.5 * s,
+        0.5 * s
+    );
+    let _ = writeln!(
+        out,
+        "ITEM: ATOMS id type x y z dx dy vx vy broken_bonds grain"
+    );
     for p in 0..n {
         let x = position(sample, f, p);
         let _ = writeln!(
@@ -137,7 +160,12 @@ pub fn vtk_frame(sample: &Sample, f: &Frame) -> String {
     let per_particle = broken_per_particle(sample, &f.break_steps);
     let _ = writeln!(out, "POINT_DATA {n}\nVECTORS displacement double");
     for p in 0..n {
-        let _ = writeln!(out, "{:.6e} {:.6e} 0", f.state.ux[p] * UM, f.state.uy[p] * UM);
+        let _ = writeln!(
+            out,
+            "{:.6e} {:.6e} 0",
+            f.state.ux[p] * UM,
+            f.state.uy[p] * UM
+        );
     }
     let _ = writeln!(out, "VECTORS velocity double");
     for p in 0..n {
@@ -151,7 +179,10 @@ pub fn vtk_frame(sample: &Sample, f: &Frame) -> String {
     for p in 0..n {
         let _ = writeln!(out, "{}", grain(sample, p));
     }
-    let _ = writeln!(out, "CELL_DATA {nb}\nSCALARS bond_class int 1\nLOOKUP_TABLE default");
+    let _ = writeln!(
+        out,
+        "CELL_DATA {nb}\nSCALARS bond_class int 1\nLOOKUP_TABLE default"
+    );
     for c in &micro.bond_class {
         let _ = writeln!(out, "{c}");
     }

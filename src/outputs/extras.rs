@@ -37,10 +37,19 @@ impl Extras {
     /// Checks the frame steps against the run; sorts and dedups them.
     pub fn check(&mut self, sample: &Sample) -> Result<()> {
         if let Some(&bad) = self.frames.iter().find(|&&f| f > sample.steps) {
-            return Err(Error::config("--frames", format!("steps must be between 0 and run.steps = {}, got {bad}", sample.steps)));
+            return Err(Error::config(
+                "--frames",
+                format!(
+                    "steps must be between 0 and run.steps = {}, got {bad}",
+                    sample.steps
+                ),
+            ));
         }
         if !(self.magnify.is_finite() && self.magnify >= 0.0) {
-            return Err(Error::config("--magnify", format!("must be a finite factor >= 0, got {}", self.magnify)));
+            return Err(Error::config(
+                "--magnify",
+                format!("must be a finite factor >= 0, got {}", self.magnify),
+            ));
         }
         if (!self.fields.is_empty() || !self.exports.is_empty()) && self.frames.is_empty() {
             self.frames.push(sample.steps);
@@ -60,12 +69,21 @@ impl Extras {
     }
 
     /// Writes what needs the state at `frame`.
-    pub fn on_frame(&self, dir: &Path, sample: &Sample, frame: &Frame, traj: &mut Trajectories) -> Result<()> {
+    pub fn on_frame(
+        &self,
+        dir: &Path,
+        sample: &Sample,
+        frame: &Frame,
+        traj: &mut Trajectories,
+    ) -> Result<()> {
         for &field in &self.fields {
             let d = dir.join("fields");
             std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
             let png = fields::render_png(sample, frame, field, self.magnify)?;
-            write_atomic(&d.join(format!("{}_{:06}.png", field.name(), frame.step)), &png)?;
+            write_atomic(
+                &d.join(format!("{}_{:06}.png", field.name(), frame.step)),
+                &png,
+            )?;
         }
         for f in &self.exports {
             match f {
@@ -74,7 +92,10 @@ impl Extras {
                 Format::Vtk => {
                     let d = dir.join("vtk");
                     std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
-                    write_atomic(&d.join(format!("frame_{:06}.vtk", frame.step)), vtk_frame(sample, frame).as_bytes())?;
+                    write_atomic(
+                        &d.join(format!("frame_{:06}.vtk", frame.step)),
+                        vtk_frame(sample, frame).as_bytes(),
+                    )?;
                 }
             }
         }
@@ -82,7 +103,13 @@ impl Extras {
     }
 
     /// Writes what needs only the finished run: crack frames, panel, GIF, trajectories.
-    pub fn finish(&self, dir: &Path, sample: &Sample, record: &RunRecord, traj: Trajectories) -> Result<()> {
+    pub fn finish(
+        &self,
+        dir: &Path,
+        sample: &Sample,
+        record: &RunRecord,
+        traj: Trajectories,
+    ) -> Result<()> {
         if !self.frames.is_empty() {
             let d = dir.join("frames");
             std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;

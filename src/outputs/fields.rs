@@ -35,7 +35,10 @@ impl std::str::FromStr for Field {
             "sxx" => Ok(Field::Sxx),
             "syy" => Ok(Field::Syy),
             "sxy" => Ok(Field::Sxy),
-            o => Err(Error::config("--fields", format!("unknown field {o:?}; allowed: speed, energy, sxx, syy, sxy"))),
+            o => Err(Error::config(
+                "--fields",
+                format!("unknown field {o:?}; allowed: speed, energy, sxx, syy, sxy"),
+            )),
         }
     }
 }
@@ -71,13 +74,24 @@ pub fn values(sample: &Sample, frame: &Frame, field: Field) -> Vec<f64> {
         Field::Energy => {
             let l = &sample.lattice;
             let micro = &sample.microstructure;
-            let consts: Vec<_> = micro.classes.iter().map(|c| c.constants::<f64>(l.spacing, sample.breaking)).collect();
+            let consts: Vec<_> = micro
+                .classes
+                .iter()
+                .map(|c| c.constants::<f64>(l.spacing, sample.breaking))
+                .collect();
             let mut e = vec![0.0; l.n_particles()];
             for (b, bond) in l.bonds.iter().enumerate() {
                 let c = &consts[micro.bond_class[b] as usize];
                 let (p, q) = (bond.p as usize, bond.q as usize);
                 let r = l.reference_vector(bond.orientation);
-                let eps = strain_measure(r[0], r[1], st.ux[q] - st.ux[p], st.uy[q] - st.uy[p], c.eps0, c.inv_r0sq);
+                let eps = strain_measure(
+                    r[0],
+                    r[1],
+                    st.ux[q] - st.ux[p],
+                    st.uy[q] - st.uy[p],
+                    c.eps0,
+                    c.inv_r0sq,
+                );
                 if frame.break_steps[b] == INTACT || eps <= 0.0 {
                     let half = 0.5 * bond_energy(eps, c.a);
                     e[p] += half;
@@ -92,7 +106,10 @@ pub fn values(sample: &Sample, frame: &Frame, field: Field) -> Vec<f64> {
                 Field::Syy => 1,
                 _ => 2,
             };
-            particle_virial(sample, st, &frame.break_steps).iter().map(|s| s[k] * 1e-9).collect()
+            particle_virial(sample, st, &frame.break_steps)
+                .iter()
+                .map(|s| s[k] * 1e-9)
+                .collect()
         }
     }
 }
@@ -166,7 +183,10 @@ pub fn render_png(sample: &Sample, frame: &Frame, field: Field, magnify: f64) ->
         chart
             .draw_series((0..l.n_particles()).map(|p| {
                 let x = l.site(p);
-                let pos = ((x[0] + magnify * frame.state.ux[p]) * um, (x[1] + magnify * frame.state.uy[p]) * um);
+                let pos = (
+                    (x[0] + magnify * frame.state.ux[p]) * um,
+                    (x[1] + magnify * frame.state.uy[p]) * um,
+                );
                 Circle::new(pos, radius, color(v[p]).filled())
             }))
             .map_err(|x| e(x.to_string()))?;
@@ -188,7 +208,10 @@ pub fn render_png(sample: &Sample, frame: &Frame, field: Field, magnify: f64) ->
             .map_err(|x| e(x.to_string()))?;
         let steps = 200;
         cb.draw_series((0..steps).map(|i| {
-            let (a, b) = (lo + (hi - lo) * i as f64 / steps as f64, lo + (hi - lo) * (i + 1) as f64 / steps as f64);
+            let (a, b) = (
+                lo + (hi - lo) * i as f64 / steps as f64,
+                lo + (hi - lo) * (i + 1) as f64 / steps as f64,
+            );
             Rectangle::new([(0.0, a), (1.0, b)], color(0.5 * (a + b)).filled())
         }))
         .map_err(|x| e(x.to_string()))?;

@@ -11,10 +11,20 @@ use crate::outputs::crackmap::{condition_title, render_rgb, CrackMapOptions};
 use crate::sample::Sample;
 
 /// The crack map at `step` as an image, titled with the step and time.
-pub fn crack_at(sample: &Sample, break_steps: &[u32], step: u32, pixels_per_spacing: f64) -> Result<RgbImage> {
-    let opts = CrackMapOptions { up_to_step: step, title: condition_title(sample, step), pixels_per_spacing };
+pub fn crack_at(
+    sample: &Sample,
+    break_steps: &[u32],
+    step: u32,
+    pixels_per_spacing: f64,
+) -> Result<RgbImage> {
+    let opts = CrackMapOptions {
+        up_to_step: step,
+        title: condition_title(sample, step),
+        pixels_per_spacing,
+    };
     let (w, h, rgb) = render_rgb(sample, break_steps, &opts)?;
-    RgbImage::from_raw(w, h, rgb).ok_or_else(|| Error::Other("crack map buffer size mismatch".into()))
+    RgbImage::from_raw(w, h, rgb)
+        .ok_or_else(|| Error::Other("crack map buffer size mismatch".into()))
 }
 
 /// Images laid side by side (same heights).
@@ -32,7 +42,8 @@ pub fn panel(images: &[RgbImage]) -> RgbImage {
 
 /// Encodes `img` as PNG into `path` atomically.
 pub fn save_png(img: &RgbImage, path: &Path) -> Result<()> {
-    let bytes = crate::outputs::crackmap::encode_png(img.width(), img.height(), img.as_raw().clone())?;
+    let bytes =
+        crate::outputs::crackmap::encode_png(img.width(), img.height(), img.as_raw().clone())?;
     crate::outputs::write_atomic(path, &bytes)
 }
 
@@ -41,14 +52,20 @@ pub fn crack_gif(sample: &Sample, break_steps: &[u32], n: u32, ms: u32, path: &P
     let mut bytes = Vec::new();
     {
         let mut enc = image::codecs::gif::GifEncoder::new_with_speed(&mut bytes, 10);
-        enc.set_repeat(image::codecs::gif::Repeat::Infinite).map_err(|e| Error::Other(format!("GIF: {e}")))?;
+        enc.set_repeat(image::codecs::gif::Repeat::Infinite)
+            .map_err(|e| Error::Other(format!("GIF: {e}")))?;
         for i in 1..=n {
             let step = (sample.steps as u64 * i as u64 / n as u64) as u32;
             let img = crack_at(sample, break_steps, step, 4.0)?;
             let rgba: RgbaImage = image::DynamicImage::ImageRgb8(img).to_rgba8();
             let delay = if i == n { 4 * ms } else { ms };
-            enc.encode_frame(GifFrame::from_parts(rgba, 0, 0, Delay::from_numer_denom_ms(delay, 1)))
-                .map_err(|e| Error::Other(format!("GIF: {e}")))?;
+            enc.encode_frame(GifFrame::from_parts(
+                rgba,
+                0,
+                0,
+                Delay::from_numer_denom_ms(delay, 1),
+            ))
+            .map_err(|e| Error::Other(format!("GIF: {e}")))?;
         }
     }
     crate::outputs::write_atomic(path, &bytes)

@@ -14,7 +14,9 @@ use crate::outputs::crackmap::{encode_png, register_font, FONT};
 pub fn key_label(key: &str) -> String {
     match key {
         "impact.f_max" => "pulse height F_max (N per particle)".into(),
-        "microstructure.microcracks.fraction" => "microcrack concentration (fraction of bonds pre-broken)".into(),
+        "microstructure.microcracks.fraction" => {
+            "microcrack concentration (fraction of bonds pre-broken)".into()
+        }
         "microstructure.microcracks.count" => "pre-broken bonds".into(),
         "microstructure.grains.gb_energy_ratio" => "GB energy ratio Phi(rc_gb) / Phi(rc)".into(),
         "microstructure.grains.radius" => "mean grain radius R / r0".into(),
@@ -70,11 +72,26 @@ pub struct Axes<'a> {
 /// Draws lines with +-sigma error bars (where sigma > 0) and markers; y starts at 0.
 pub fn line_plot(axes: &Axes, lines: &[Line], markers: bool) -> Result<Vec<u8>> {
     let xs = lines.iter().flat_map(|l| l.points.iter().map(|t| t.0));
-    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
     let (x0, x1) = if x0.is_finite() { (x0, x1) } else { (0.0, 1.0) };
-    let pad = if x1 > x0 { 0.04 * (x1 - x0) } else { 0.5 * x0.abs().max(1.0) };
-    let (x0, x1) = if markers { (x0 - pad, x1 + pad) } else { (x0, if x1 > x0 { x1 } else { x0 + 1.0 }) };
-    let y1 = lines.iter().flat_map(|l| l.points.iter().map(|t| t.1 + t.2)).fold(0.0, f64::max).max(1.0) * 1.12;
+    let pad = if x1 > x0 {
+        0.04 * (x1 - x0)
+    } else {
+        0.5 * x0.abs().max(1.0)
+    };
+    let (x0, x1) = if markers {
+        (x0 - pad, x1 + pad)
+    } else {
+        (x0, if x1 > x0 { x1 } else { x0 + 1.0 })
+    };
+    let y1 = lines
+        .iter()
+        .flat_map(|l| l.points.iter().map(|t| t.1 + t.2))
+        .fold(0.0, f64::max)
+        .max(1.0)
+        * 1.12;
     register_font();
     let mut buf = vec![255u8; (W * H * 3) as usize];
     {
@@ -97,19 +114,29 @@ pub fn line_plot(axes: &Axes, lines: &[Line], markers: bool) -> Result<Vec<u8>> 
         for (i, line) in lines.iter().enumerate() {
             let c = color(i);
             chart
-                .draw_series(LineSeries::new(line.points.iter().map(|p| (p.0, p.1)), c.stroke_width(2)))
+                .draw_series(LineSeries::new(
+                    line.points.iter().map(|p| (p.0, p.1)),
+                    c.stroke_width(2),
+                ))
                 .map_err(err)?
                 .label(line.label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2))
+                });
             if markers {
-                chart.draw_series(line.points.iter().map(|p| Circle::new((p.0, p.1), 4, c.filled()))).map_err(err)?;
+                chart
+                    .draw_series(
+                        line.points
+                            .iter()
+                            .map(|p| Circle::new((p.0, p.1), 4, c.filled())),
+                    )
+                    .map_err(err)?;
             }
             chart
                 .draw_series(
-                    line.points
-                        .iter()
-                        .filter(|p| p.2 > 0.0)
-                        .map(|p| ErrorBar::new_vertical(p.0, p.1 - p.2, p.1, p.1 + p.2, c.filled(), 8)),
+                    line.points.iter().filter(|p| p.2 > 0.0).map(|p| {
+                        ErrorBar::new_vertical(p.0, p.1 - p.2, p.1, p.1 + p.2, c.filled(), 8)
+                    }),
                 )
                 .map_err(err)?;
         }
@@ -128,8 +155,17 @@ pub fn line_plot(axes: &Axes, lines: &[Line], markers: bool) -> Result<Vec<u8>> 
 
 /// Lines of `q` against swept key `key`, one per combination of the other swept keys;
 /// `None` when the key's values are not numbers.
-pub fn count_vs_param_lines(study: &Study, rows: &[RunRow], key: &str, q: fn(&RunRow) -> u32) -> Option<Vec<Line>> {
-    let others: Vec<String> = study.swept_keys().into_iter().filter(|k| k != key).collect();
+pub fn count_vs_param_lines(
+    study: &Study,
+    rows: &[RunRow],
+    key: &str,
+    q: fn(&RunRow) -> u32,
+) -> Option<Vec<Line>> {
+    let others: Vec<String> = study
+        .swept_keys()
+        .into_iter()
+        .filter(|k| k != key)
+        .collect();
     let groups = by_condition(study, rows);
     let mut lines: Vec<Line> = Vec::new();
     for (c, g) in study.conditions.iter().zip(&groups) {
@@ -137,13 +173,22 @@ pub fn count_vs_param_lines(study: &Study, rows: &[RunRow], key: &str, q: fn(&Ru
             continue;
         }
         let x = c.params.get(key).and_then(Value::as_f64)?;
-        let label_params: serde_json::Map<String, Value> =
-            others.iter().filter_map(|k| c.params.get(k).map(|v| (k.clone(), v.clone()))).collect();
-        let label = if others.is_empty() { "mean +- 1 sigma".to_string() } else { describe(&label_params) };
+        let label_params: serde_json::Map<String, Value> = others
+            .iter()
+            .filter_map(|k| c.params.get(k).map(|v| (k.clone(), v.clone())))
+            .collect();
+        let label = if others.is_empty() {
+            "mean +- 1 sigma".to_string()
+        } else {
+            describe(&label_params)
+        };
         let s = stat(g, q);
         match lines.iter_mut().find(|l| l.label == label) {
             Some(l) => l.points.push((x, s.mean, s.std)),
-            None => lines.push(Line { label, points: vec![(x, s.mean, s.std)] }),
+            None => lines.push(Line {
+                label,
+                points: vec![(x, s.mean, s.std)],
+            }),
         }
     }
     for l in &mut lines {
@@ -153,28 +198,62 @@ pub fn count_vs_param_lines(study: &Study, rows: &[RunRow], key: &str, q: fn(&Ru
 }
 
 /// `q` against swept key `key` with +-1 sigma error bars (see [`count_vs_param_lines`]).
-pub fn count_vs_param(study: &Study, rows: &[RunRow], key: &str, q: (&str, fn(&RunRow) -> u32)) -> Result<Option<Vec<u8>>> {
-    let Some(lines) = count_vs_param_lines(study, rows, key, q.1) else { return Ok(None) };
+pub fn count_vs_param(
+    study: &Study,
+    rows: &[RunRow],
+    key: &str,
+    q: (&str, fn(&RunRow) -> u32),
+) -> Result<Option<Vec<u8>>> {
+    let Some(lines) = count_vs_param_lines(study, rows, key, q.1) else {
+        return Ok(None);
+    };
     let title = format!("{} vs {}", quantity_label(q.0), key);
     let x = key_label(key);
-    line_plot(&Axes { title: &title, x: &x, y: quantity_label(q.0) }, &lines, true).map(Some)
+    line_plot(
+        &Axes {
+            title: &title,
+            x: &x,
+            y: quantity_label(q.0),
+        },
+        &lines,
+        true,
+    )
+    .map(Some)
 }
 
 /// Mean N_d(t) (time in ns) of the conditions `which`, labelled by their settings.
-pub fn mean_curve_lines(study: &Study, rows: &[RunRow], which: &[usize], q: fn(&RunRow, usize) -> u32) -> Vec<Line> {
+pub fn mean_curve_lines(
+    study: &Study,
+    rows: &[RunRow],
+    which: &[usize],
+    q: fn(&RunRow, usize) -> u32,
+) -> Vec<Line> {
     let groups = by_condition(study, rows);
     which
         .iter()
         .map(|&c| {
             let g = &groups[c];
-            let dt = study.runs.iter().find(|r| r.condition == c).map_or(0.0, |r| r.config.run.dt);
+            let dt = study
+                .runs
+                .iter()
+                .find(|r| r.condition == c)
+                .map_or(0.0, |r| r.config.run.dt);
             let steps = g.first().map_or(vec![], |r| r.series.step.clone());
             let points = steps
                 .iter()
                 .enumerate()
-                .map(|(i, &s)| (s as f64 * dt * 1e9, g.iter().map(|r| q(r, i) as f64).sum::<f64>() / g.len() as f64, 0.0))
+                .map(|(i, &s)| {
+                    (
+                        s as f64 * dt * 1e9,
+                        g.iter().map(|r| q(r, i) as f64).sum::<f64>() / g.len() as f64,
+                        0.0,
+                    )
+                })
                 .collect();
-            Line { label: format!("{} (n={})", describe(&study.conditions[c].params), g.len()), points }
+            Line {
+                label: format!("{} (n={})", describe(&study.conditions[c].params), g.len()),
+                points,
+            }
         })
         .collect()
 }
@@ -184,7 +263,11 @@ pub fn mean_curves(study: &Study, rows: &[RunRow], max_curves: usize) -> Result<
     let which: Vec<usize> = (0..study.conditions.len().min(max_curves)).collect();
     let lines = mean_curve_lines(study, rows, &which, |r, i| r.series.n_broken[i]);
     line_plot(
-        &Axes { title: "mean broken bonds N_d(t) per condition", x: "time (ns)", y: "bonds broken during the impact, N_d" },
+        &Axes {
+            title: "mean broken bonds N_d(t) per condition",
+            x: "time (ns)",
+            y: "bonds broken during the impact, N_d",
+        },
         &lines,
         false,
     )

@@ -541,7 +541,10 @@ impl Batch {
             }
             let kinetic = 0.5 * h.mass * v2;
             if !kinetic.is_finite() || !u2.is_finite() || !pot.is_finite() {
-                return Err(Error::NonFinite { step: self.step, last_finite: self.last_finite_step });
+                return Err(Error::NonFinite {
+                    step: self.step,
+                    last_finite: self.last_finite_step,
+                });
             }
             let c = &counts[i * COUNTS_PER_REPLICA..(i + 1) * COUNTS_PER_REPLICA];
             let broken = BrokenCounts {
