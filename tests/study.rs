@@ -27,7 +27,7 @@ fn read(p: &Path) -> Vec<u8> {
 }
 
 fn opts(threads: usize, shard: Option<Shard>) -> StudyOptions {
-    StudyOptions { threads, shard }
+    StudyOptions::cpu(threads, shard)
 }
 
 #[test]

@@ -2,7 +2,14 @@
 
 use std::path::PathBuf;
 
+use std::sync::Arc;
+
 use clap::Args;
+
+use super::run::EngineChoice;
+use crate::config::Precision;
+use crate::engine::gpu::Gpu;
+use crate::experiments::ensemble::open_gpu;
 
 use crate::error::{Error, Result};
 use crate::experiments::ensemble::run_cpu;
@@ -25,6 +32,15 @@ pub struct StudyArgs {
     /// Run only slice K of N (0 <= K < N), e.g. a Slurm array task; combine with `brittle merge`.
     #[arg(long)]
     shard: Option<Shard>,
+    /// Engine: cpu (threads over runs), gpu (replica batches, f32), or auto.
+    #[arg(long, value_enum, default_value_t = EngineChoice::Cpu)]
+    engine: EngineChoice,
+    /// GPU adapter (name substring); see `brittle info`.
+    #[arg(long)]
+    adapter: Option<String>,
+    /// Most replicas per GPU batch.
+    #[arg(long, default_value_t = 512)]
+    gpu_batch: usize,
     /// Redo run N of the study alone and write its full run outputs (crack map, bonds) to --out.
     #[arg(long, value_name = "N")]
     single: Option<usize>,
@@ -71,9 +87,11 @@ pub fn study(args: StudyArgs) -> Result<()> {
         );
         return Ok(());
     }
+    let f32_only = study.runs.iter().all(|r| r.config.precision == Precision::F32);
     let opts = StudyOptions {
-        threads: args.threads,
-        shard: args.shard,
+        gpu: open_engine(args.engine, args.adapter.as_deref(), f32_only)?,
+        gpu_batch: args.gpu_batch,
+        ..StudyOptions::cpu(args.threads, args.shard)
     };
     let n = run_study(&study, &args.out, &opts)?;
     let what = match args.shard {
@@ -112,6 +130,22 @@ pub struct PaperArgs {
     /// CPU worker threads (0 = all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
+    /// Engine: cpu (threads over runs), gpu (replica batches), or auto.
+    #[arg(long, value_enum, default_value_t = EngineChoice::Cpu)]
+    engine: EngineChoice,
+    /// GPU adapter (name substring); see `brittle info`.
+    #[arg(long)]
+    adapter: Option<String>,
+}
+
+/// Opens the GPU the engine choice asks for (`None` for the CPU); `f32_only` says whether
+/// every run is in f32, which the GPU engine needs.
+fn open_engine(engine: EngineChoice, adapter: Option<&str>, f32_only: bool) -> Result<Option<Arc<Gpu>>> {
+    if engine == EngineChoice::Cpu {
+        return Ok(None);
+    }
+    let precision = if f32_only { Precision::F32 } else { Precision::F64 };
+    Ok(open_gpu(engine == EngineChoice::Gpu, precision, adapter)?.map(Arc::new))
 }
 
 /// Runs the source study of MODEL.md section 7 and writes its figures and report.
@@ -121,8 +155,8 @@ pub fn paper(args: PaperArgs) -> Result<()> {
         &args.out,
         args.quick,
         &StudyOptions {
-            threads: args.threads,
-            shard: None,
+            gpu: open_engine(args.engine, args.adapter.as_deref(), true)?,
+            ..StudyOptions::cpu(args.threads, None)
         },
     )?;
     println!(

@@ -4,11 +4,13 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
+use std::sync::Arc;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::engine::gpu::{run_batch, Gpu};
 use crate::error::{Error, Result};
 use crate::experiments::ensemble::run_cpu;
 use crate::experiments::records::{read_and_repair, write_sorted, RunLog, RunRow};
@@ -55,12 +57,23 @@ pub struct StudyManifest {
 }
 
 /// How to run a study.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct StudyOptions {
-    /// CPU worker threads (0 = all cores).
+    /// CPU worker threads (0 = all cores); they also build the samples of GPU batches.
     pub threads: usize,
     /// Run only this slice.
     pub shard: Option<Shard>,
+    /// Run on this GPU in replica batches instead of on CPU threads.
+    pub gpu: Option<Arc<Gpu>>,
+    /// Most replicas per GPU batch (fewer when the adapter's limits say so).
+    pub gpu_batch: usize,
+}
+
+impl StudyOptions {
+    /// CPU threads only.
+    pub fn cpu(threads: usize, shard: Option<Shard>) -> Self {
+        StudyOptions { threads, shard, gpu: None, gpu_batch: 512 }
+    }
 }
 
 /// Runs (or resumes) a study into `dir`. Returns the number of runs done by this call.
@@ -124,11 +137,15 @@ pub fn run_study(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<usize
     bar.set_position((mine.len() - pending.len()) as u64);
     bar.reset_eta();
     let mut log = RunLog::open(&log_path)?;
-    let new_rows = execute(study, &pending, opts.threads, &mut |row| {
+    let mut sink = |row: &RunRow| {
         log.append(row)?;
         bar.inc(1);
         Ok(())
-    });
+    };
+    let new_rows = match &opts.gpu {
+        Some(gpu) => execute_gpu(study, &pending, gpu, opts, &mut sink),
+        None => execute(study, &pending, opts.threads, &mut sink),
+    };
     bar.finish_and_clear();
     let new_rows = new_rows?;
     let n_new = new_rows.len();
@@ -212,6 +229,48 @@ fn execute(
         Some(e) => Err(e),
         None => Ok(out),
     }
+}
+
+/// Runs `pending` on the GPU: runs that can share a batch (same lattice, time step, steps,
+/// observation cadence and pulse timing) go together, `opts.gpu_batch` at a time; their
+/// samples are built on CPU threads. Each batch's records go to `sink` when it ends.
+fn execute_gpu(
+    study: &Study,
+    pending: &[&RunSpec],
+    gpu: &Gpu,
+    opts: &StudyOptions,
+    sink: &mut dyn FnMut(&RunRow) -> Result<()>,
+) -> Result<Vec<RunRow>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads)
+        .build()
+        .map_err(|e| Error::Other(format!("could not start {} threads: {e}", opts.threads)))?;
+    let key = |s: &RunSpec| {
+        let c = &s.config;
+        serde_json::json!([c.lattice, c.material, c.run, c.precision, c.impact.width, c.impact.center, c.impact.rise_steps, c.impact.fall_steps])
+            .to_string()
+    };
+    let mut groups: Vec<(String, Vec<&RunSpec>)> = Vec::new();
+    for &spec in pending {
+        let k = key(spec);
+        match groups.iter_mut().find(|(g, _)| *g == k) {
+            Some((_, v)) => v.push(spec),
+            None => groups.push((k, vec![spec])),
+        }
+    }
+    let mut out = Vec::new();
+    for (_, specs) in groups {
+        for chunk in specs.chunks(opts.gpu_batch.max(1)) {
+            let samples: Vec<Sample> = pool.install(|| chunk.par_iter().map(|s| Sample::build(&s.config)).collect::<Result<_>>())?;
+            let records = run_batch(gpu, &samples, Some(opts.gpu_batch), &mut |_, _| {})?;
+            for ((spec, sample), record) in chunk.iter().zip(&samples).zip(&records) {
+                let row = RunRow::new(spec, &study.conditions[spec.condition].params, sample, record);
+                sink(&row)?;
+                out.push(row);
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// Writes the study's combined outputs from all its records: `runs.jsonl` sorted by run,
