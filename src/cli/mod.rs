@@ -3,6 +3,7 @@
 mod bench;
 mod grains;
 mod info;
+mod pictures;
 mod run;
 mod study;
 

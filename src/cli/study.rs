@@ -9,13 +9,13 @@ use clap::Args;
 use super::run::EngineChoice;
 use crate::config::Precision;
 use crate::engine::gpu::Gpu;
-use crate::experiments::ensemble::open_gpu;
+use super::pictures::PictureArgs;
+use crate::experiments::ensemble::{cpu_engine, open_gpu};
+use crate::experiments::single::run_and_write;
 
 use crate::error::{Error, Result};
-use crate::experiments::ensemble::run_cpu;
 use crate::experiments::runner::{merge, run_study, Shard, StudyOptions};
 use crate::experiments::study::Study;
-use crate::outputs;
 use crate::sample::Sample;
 
 /// Arguments of `brittle study`.
@@ -41,9 +41,16 @@ pub struct StudyArgs {
     /// Most replicas per GPU batch.
     #[arg(long, default_value_t = 512)]
     gpu_batch: usize,
-    /// Redo run N of the study alone and write its full run outputs (crack map, bonds) to --out.
+    /// Redo run N of the study alone and write its full run outputs (crack map, bonds, and the
+    /// picture options below) to --out.
     #[arg(long, value_name = "N")]
     single: Option<usize>,
+    /// After the study, redo the first seed of each condition and write its full run outputs
+    /// (with the picture options below) to OUT/maps/condition_NNNN.
+    #[arg(long)]
+    maps: bool,
+    #[command(flatten)]
+    pictures: PictureArgs,
 }
 
 /// Arguments of `brittle merge`.
@@ -73,9 +80,8 @@ pub fn study(args: StudyArgs) -> Result<()> {
             )
         })?;
         let sample = Sample::build(&spec.config)?;
-        let record = run_cpu(&sample, &mut |_| {})?;
-        outputs::files::clear_finished_marker(&args.out).ok();
-        let s = outputs::write_run(&args.out, &sample, &record)?;
+        let extras = args.pictures.extras(&sample)?;
+        let s = run_and_write(&sample, cpu_engine(&sample).as_mut(), &extras, &args.out, &mut |_| {})?;
         println!(
             "run {n} (condition {}, replica {}, seed {}): N_d = {}, N_t = {}; outputs in {}",
             spec.condition,
@@ -94,6 +100,15 @@ pub fn study(args: StudyArgs) -> Result<()> {
         ..StudyOptions::cpu(args.threads, args.shard)
     };
     let n = run_study(&study, &args.out, &opts)?;
+    if args.maps {
+        for c in &study.conditions {
+            let spec = study.runs.iter().find(|r| r.condition == c.index).expect("a condition has runs");
+            let sample = Sample::build(&spec.config)?;
+            let extras = args.pictures.extras(&sample)?;
+            let dir = args.out.join("maps").join(format!("condition_{:04}", c.index));
+            run_and_write(&sample, cpu_engine(&sample).as_mut(), &extras, &dir, &mut |_| {})?;
+        }
+    }
     let what = match args.shard {
         Some(s) => format!("shard {}/{}", s.index, s.count),
         None => "study".into(),

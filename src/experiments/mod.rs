@@ -5,5 +5,6 @@ pub mod ensemble;
 pub mod paper;
 pub mod records;
 pub mod runner;
+pub mod single;
 pub mod stats;
 pub mod study;

@@ -34,6 +34,34 @@ pub struct CrackMapOptions {
     pub title: String,
     /// Pixels per lattice spacing.
     pub pixels_per_spacing: f64,
+    /// Colour bonds broken during the run by class or by break step.
+    pub color_by: ColorBy,
+}
+
+/// How a crack map colours the bonds broken during the run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ColorBy {
+    /// Matrix and grain-boundary bonds in their own colours.
+    #[default]
+    Class,
+    /// By break step, with a colour bar (pre-broken bonds stay grey).
+    Step,
+}
+
+impl std::str::FromStr for ColorBy {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "class" => Ok(ColorBy::Class),
+            "step" => Ok(ColorBy::Step),
+            o => Err(Error::config("--color-by", format!("must be class or step, got {o:?}"))),
+        }
+    }
+}
+
+/// Colour of break step `s` of a run of `steps` steps (early dark blue, late yellow).
+pub fn step_color(s: u32, steps: u32) -> RGBColor {
+    ViridisRGB::get_color((s as f64 / steps.max(1) as f64).clamp(0.0, 1.0) * 0.95)
 }
 
 impl CrackMapOptions {
@@ -43,6 +71,7 @@ impl CrackMapOptions {
             up_to_step: sample.steps,
             title: condition_title(sample, sample.steps),
             pixels_per_spacing: 8.0,
+            color_by: ColorBy::Class,
         }
     }
 }
@@ -131,7 +160,10 @@ pub fn render_rgb(
     let pad = l.spacing * um; // one spacing around the sample
     let plot_w = ((sx + 2.0 * pad) * px_per_um).ceil() as u32;
     let plot_h = ((sy + 2.0 * pad) * px_per_um).ceil() as u32;
-    let [ml, mr, mt, mb] = MARGINS;
+    let [ml, mut mr, mt, mb] = MARGINS;
+    if opts.color_by == ColorBy::Step {
+        mr += 95; // room for the colour bar
+    }
     let (w, h) = (plot_w + ml + mr, plot_h + mt + mb);
     let mut buf = vec![255u8; (w * h * 3) as usize];
     let draw_err = |e: String| Error::Other(format!("drawing the crack map failed: {e}"));
@@ -227,12 +259,38 @@ pub fn render_rgb(
         };
         let kind = |b: usize| micro.classes[micro.bond_class[b] as usize].kind;
         layer("pre-broken", PRE, &|b| break_steps[b] == PREBROKEN)?;
-        layer("broken, matrix", MATRIX, &|b| {
-            during(b) && kind(b) == ClassKind::Matrix
-        })?;
-        layer("broken, grain boundary", GB, &|b| {
-            during(b) && kind(b) == ClassKind::Boundary
-        })?;
+        match opts.color_by {
+            ColorBy::Class => {
+                layer("broken, matrix", MATRIX, &|b| during(b) && kind(b) == ClassKind::Matrix)?;
+                layer("broken, grain boundary", GB, &|b| during(b) && kind(b) == ClassKind::Boundary)?;
+            }
+            ColorBy::Step => {
+                let steps = sample.steps;
+                let n = (0..l.n_bonds()).filter(|&b| during(b)).count();
+                chart
+                    .draw_series((0..l.n_bonds()).filter(|&b| during(b)).map(|b| {
+                        PathElement::new(segment(b), step_color(break_steps[b], steps).stroke_width(width))
+                    }))
+                    .map_err(|e| draw_err(e.to_string()))?
+                    .label(format!("broken during the run ({n})"))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 14, y)], step_color(steps / 2, steps).stroke_width(3))
+                    });
+            }
+        }
+        // Scale bar: 100 um, bottom left inside the sample outline.
+        let bar = 100.0;
+        let (x0, y0) = (0.04 * sx, 0.97 * sy);
+        chart
+            .draw_series([
+                PathElement::new(vec![(x0, y0), (x0 + bar, y0)], BLACK.stroke_width(3)),
+                PathElement::new(vec![(x0, y0 - 0.01 * sy), (x0, y0 + 0.01 * sy)], BLACK.stroke_width(2)),
+                PathElement::new(vec![(x0 + bar, y0 - 0.01 * sy), (x0 + bar, y0 + 0.01 * sy)], BLACK.stroke_width(2)),
+            ])
+            .map_err(|e| draw_err(e.to_string()))?;
+        chart
+            .draw_series(std::iter::once(Text::new("100 µm", (x0 + 0.2 * bar, y0 - 0.035 * sy), (FONT, 13))))
+            .map_err(|e| draw_err(e.to_string()))?;
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::LowerRight)
@@ -241,6 +299,24 @@ pub fn render_rgb(
             .label_font((FONT, 13))
             .draw()
             .map_err(|e| draw_err(e.to_string()))?;
+        if opts.color_by == ColorBy::Step {
+            // Colour bar of break time in the right margin, in pixels.
+            let (bx, by0, by1) = (w as i32 - mr as i32 + 35, mt as i32 + 20, (h - mb) as i32 - 20);
+            let n = (by1 - by0).max(1);
+            for i in 0..n {
+                let s = ((n - 1 - i) as f64 / (n - 1).max(1) as f64 * sample.steps as f64) as u32;
+                root.draw(&Rectangle::new([(bx, by0 + i), (bx + 16, by0 + i + 1)], step_color(s, sample.steps).filled()))
+                    .map_err(|e| draw_err(e.to_string()))?;
+            }
+            for k in 0..=4 {
+                let frac = k as f64 / 4.0;
+                let t_ns = frac * sample.steps as f64 * sample.dt * 1e9;
+                let y = by1 - (frac * (n - 1) as f64) as i32;
+                root.draw(&Text::new(format!("{t_ns:.0} ns"), (bx + 20, y - 6), (FONT, 12)))
+                    .map_err(|e| draw_err(e.to_string()))?;
+            }
+            root.draw(&Text::new("break time", (bx - 10, by0 - 18), (FONT, 12))).map_err(|e| draw_err(e.to_string()))?;
+        }
         root.present().map_err(|e| draw_err(e.to_string()))?;
     }
     Ok((w, h, buf))

@@ -5,6 +5,7 @@ use std::path::Path;
 
 use crate::engine::{Frame, RunRecord};
 use crate::error::{Error, Result};
+use crate::outputs::crackmap::ColorBy;
 use crate::outputs::export::{dump_frame, vtk_frame, xyz_frame, Format};
 use crate::outputs::fields::{self, Field};
 use crate::outputs::frames::{crack_at, crack_gif, panel, save_png};
@@ -24,6 +25,9 @@ pub struct Extras {
     pub exports: Vec<Format>,
     /// Whether to write `crack.gif`.
     pub gif: bool,
+    /// Colouring of the frames and the GIF (`crack.png` is always by class; with
+    /// [`ColorBy::Step`] a `crack_steps.png` is written too).
+    pub color_by: ColorBy,
 }
 
 /// Trajectory text gathered frame by frame.
@@ -115,14 +119,18 @@ impl Extras {
             std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
             let mut imgs = Vec::new();
             for &s in &self.frames {
-                let img = crack_at(sample, &record.break_steps, s, 6.0)?;
+                let img = crack_at(sample, &record.break_steps, s, 6.0, self.color_by)?;
                 save_png(&img, &d.join(format!("crack_{s:06}.png")))?;
                 imgs.push(img);
             }
             save_png(&panel(&imgs), &dir.join("crack_panel.png"))?;
         }
+        if self.color_by == ColorBy::Step {
+            let img = crack_at(sample, &record.break_steps, sample.steps, 8.0, ColorBy::Step)?;
+            save_png(&img, &dir.join("crack_steps.png"))?;
+        }
         if self.gif {
-            crack_gif(sample, &record.break_steps, 50, 80, &dir.join("crack.gif"))?;
+            crack_gif(sample, &record.break_steps, 50, 80, self.color_by, &dir.join("crack.gif"))?;
         }
         if self.exports.contains(&Format::Xyz) {
             write_atomic(&dir.join("trajectory.xyz"), traj.xyz.as_bytes())?;

@@ -7,7 +7,7 @@ use std::path::Path;
 use image::{Delay, Frame as GifFrame, RgbImage, RgbaImage};
 
 use crate::error::{Error, Result};
-use crate::outputs::crackmap::{condition_title, render_rgb, CrackMapOptions};
+use crate::outputs::crackmap::{condition_title, render_rgb, ColorBy, CrackMapOptions};
 use crate::sample::Sample;
 
 /// The crack map at `step` as an image, titled with the step and time.
@@ -16,11 +16,13 @@ pub fn crack_at(
     break_steps: &[u32],
     step: u32,
     pixels_per_spacing: f64,
+    color_by: ColorBy,
 ) -> Result<RgbImage> {
     let opts = CrackMapOptions {
         up_to_step: step,
         title: condition_title(sample, step),
         pixels_per_spacing,
+        color_by,
     };
     let (w, h, rgb) = render_rgb(sample, break_steps, &opts)?;
     RgbImage::from_raw(w, h, rgb)
@@ -48,7 +50,14 @@ pub fn save_png(img: &RgbImage, path: &Path) -> Result<()> {
 }
 
 /// An animated GIF of crack growth: `n` maps evenly spaced over the run, `ms` per frame.
-pub fn crack_gif(sample: &Sample, break_steps: &[u32], n: u32, ms: u32, path: &Path) -> Result<()> {
+pub fn crack_gif(
+    sample: &Sample,
+    break_steps: &[u32],
+    n: u32,
+    ms: u32,
+    color_by: ColorBy,
+    path: &Path,
+) -> Result<()> {
     let mut bytes = Vec::new();
     {
         let mut enc = image::codecs::gif::GifEncoder::new_with_speed(&mut bytes, 10);
@@ -56,7 +65,7 @@ pub fn crack_gif(sample: &Sample, break_steps: &[u32], n: u32, ms: u32, path: &P
             .map_err(|e| Error::Other(format!("GIF: {e}")))?;
         for i in 1..=n {
             let step = (sample.steps as u64 * i as u64 / n as u64) as u32;
-            let img = crack_at(sample, break_steps, step, 4.0)?;
+            let img = crack_at(sample, break_steps, step, 4.0, color_by)?;
             let rgba: RgbaImage = image::DynamicImage::ImageRgb8(img).to_rgba8();
             let delay = if i == n { 4 * ms } else { ms };
             enc.encode_frame(GifFrame::from_parts(

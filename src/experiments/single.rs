@@ -1,0 +1,32 @@
+//! One run with all its outputs: the core files plus the optional pictures and exports.
+
+use std::path::Path;
+
+use crate::engine::{run_with_frames, Engine};
+use crate::error::{Error, Result};
+use crate::outputs::extras::{Extras, Trajectories};
+use crate::outputs::files::clear_finished_marker;
+use crate::outputs::{write_run, Summary};
+use crate::sample::Sample;
+
+/// Runs `sample` on `engine` and writes every output into `dir`; `summary.json` last.
+pub fn run_and_write(
+    sample: &Sample,
+    engine: &mut dyn Engine,
+    extras: &Extras,
+    dir: &Path,
+    progress: &mut dyn FnMut(u32),
+) -> Result<Summary> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    clear_finished_marker(dir)?;
+    let mut traj = Trajectories::default();
+    let record = run_with_frames(
+        engine,
+        sample,
+        &extras.state_steps(),
+        &mut |f| extras.on_frame(dir, sample, &f, &mut traj),
+        progress,
+    )?;
+    extras.finish(dir, sample, &record, traj)?;
+    write_run(dir, sample, &record)
+}
