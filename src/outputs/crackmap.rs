@@ -5,6 +5,7 @@
 use std::sync::Once;
 
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::engine::{INTACT, PREBROKEN};
 use crate::error::{Error, Result};
@@ -169,12 +170,21 @@ pub fn render_rgb(
     let draw_err = |e: String| Error::Other(format!("drawing the crack map failed: {e}"));
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        let mut chart = ChartBuilder::on(&root)
-            .caption(&opts.title, (FONT, 18))
+        // The title goes in the top margin, so the plot area is exactly plot_w x plot_h and
+        // x and y share one scale.
+        let (title_area, body) = root.split_vertically(mt);
+        title_area
+            .draw(&Text::new(
+                opts.title.clone(),
+                (w as i32 / 2, mt as i32 / 2 - 4),
+                TextStyle::from((FONT, 18).into_font()).pos(Pos::new(HPos::Center, VPos::Center)),
+            ))
+            .map_err(|e| draw_err(e.to_string()))?;
+        let mut chart = ChartBuilder::on(&body)
             .margin_left(5)
             .margin_right(mr)
-            .margin_top(5)
-            .margin_bottom(5)
+            .margin_top(0)
+            .margin_bottom(10)
             .x_label_area_size(mb - 10)
             .y_label_area_size(ml - 5)
             .build_cartesian_2d(-pad..sx + pad, sy + pad..-pad)
