@@ -245,20 +245,36 @@ fn a_study_on_the_gpu_matches_the_cpu_study() {
     .unwrap();
     let dir = std::env::temp_dir().join(format!("brittle-gpu-study-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let gpu_opts = StudyOptions { gpu: Some(std::sync::Arc::new(g)), ..StudyOptions::cpu(2, None) };
+    let gpu_opts = StudyOptions {
+        gpu: Some(std::sync::Arc::new(g)),
+        ..StudyOptions::cpu(2, None)
+    };
     run_study(&study, &dir.join("gpu"), &gpu_opts).unwrap();
     run_study(&study, &dir.join("cpu"), &StudyOptions::cpu(2, None)).unwrap();
     let read = |p: &str| std::fs::read_to_string(dir.join(p)).unwrap();
-    let (g_rows, c_rows) = (read("gpu/runs.jsonl"), read("cpu/runs.jsonl"));
-    assert!(g_rows.contains("\"engine\":\"gpu\""));
+    assert!(read("gpu/runs.jsonl").contains("\"engine\":\"gpu\""));
+    assert!(read("cpu/runs.jsonl").contains("\"engine\":\"cpu\""));
     let csv = |t: &str| -> Vec<Vec<f64>> {
-        t.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()).collect()
+        t.lines()
+            .skip(1)
+            .map(|l| {
+                l.split(',')
+                    .map(|x| x.parse().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect()
     };
-    let (a, b) = (csv(&read("gpu/conditions.csv")), csv(&read("cpu/conditions.csv")));
+    let (a, b) = (
+        csv(&read("gpu/conditions.csv")),
+        csv(&read("cpu/conditions.csv")),
+    );
     assert_eq!(a.len(), b.len());
     for (ra, rb) in a.iter().zip(&b) {
         // n_d_mean (column 4): allow FMA-contraction drift on real GPUs, within 2 standard errors.
         let (ma, mb, sem) = (ra[4], rb[4], ra[6].max(rb[6]).max(1.0));
-        assert!((ma - mb).abs() <= 2.0 * sem, "N_d mean {ma} (GPU) vs {mb} (CPU)");
+        assert!(
+            (ma - mb).abs() <= 2.0 * sem,
+            "N_d mean {ma} (GPU) vs {mb} (CPU)"
+        );
     }
 }

@@ -40,8 +40,24 @@ fn exports_read_back_with_counts_fields_and_known_values() {
     let out = tmp("exports");
     let o = Command::new(env!("CARGO_BIN_EXE_brittle"))
         .args(["run", "--out", out.to_str().unwrap()])
-        .args(["--set", "lattice.nx=30", "--set", "lattice.ny=30", "--set", "run.steps=600", "--set", "impact.f_max=0.75"])
-        .args(["--set", "microstructure.microcracks.count=20", "--frames", "300,600", "--export", "xyz,vtk,dump"])
+        .args([
+            "--set",
+            "lattice.nx=30",
+            "--set",
+            "lattice.ny=30",
+            "--set",
+            "run.steps=600",
+            "--set",
+            "impact.f_max=0.75",
+        ])
+        .args([
+            "--set",
+            "microstructure.microcracks.count=20",
+            "--frames",
+            "300,600",
+            "--export",
+            "xyz,vtk,dump",
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -59,26 +75,41 @@ fn exports_read_back_with_counts_fields_and_known_values() {
     for (f, step) in [(0usize, 300u32), (1, 600)] {
         let head = &lines[f * (n + 2)..];
         assert_eq!(head[0], n.to_string());
-        assert!(head[1].contains("Properties=id:I:1:pos:R:3") && head[1].contains(&format!("step={step}")));
-        let rows: Vec<Vec<f64>> = head[2..n + 2].iter().map(|l| l.split(' ').map(|x| x.parse().unwrap()).collect()).collect();
+        assert!(
+            head[1].contains("Properties=id:I:1:pos:R:3")
+                && head[1].contains(&format!("step={step}"))
+        );
+        let rows: Vec<Vec<f64>> = head[2..n + 2]
+            .iter()
+            .map(|l| l.split(' ').map(|x| x.parse().unwrap()).collect())
+            .collect();
         let total: f64 = rows.iter().map(|r| r[10]).sum();
         assert_eq!(total as usize, 2 * broken_at(step), "frame {step}");
         let site = s.lattice.site(0);
         assert!((rows[0][1] - (site[0] * 1e6 + rows[0][4])).abs() < 1e-5);
         assert!((rows[0][2] - (site[1] * 1e6 + rows[0][5])).abs() < 1e-5);
-        assert!(rows.iter().any(|r| r[8] != 0.0), "the pulse moves particles");
+        assert!(
+            rows.iter().any(|r| r[8] != 0.0),
+            "the pulse moves particles"
+        );
     }
 
     // LAMMPS dump: two frames, each with its atom count.
     let dump = std::fs::read_to_string(out.join("trajectory.dump")).unwrap();
     assert_eq!(dump.matches("ITEM: NUMBER OF ATOMS").count(), 2);
-    assert_eq!(dump.lines().filter(|l| l.split(' ').count() == 11).count(), 2 * n);
+    assert_eq!(
+        dump.lines().filter(|l| l.split(' ').count() == 11).count(),
+        2 * n
+    );
 
     // VTK: points, lines and the break step of every bond at the frame.
     let vtk = std::fs::read_to_string(out.join("vtk/frame_000600.vtk")).unwrap();
     assert!(vtk.contains(&format!("POINTS {n} double")));
     assert!(vtk.contains(&format!("LINES {nb} {}", 3 * nb)));
-    let after = vtk.split("SCALARS break_step int 1\nLOOKUP_TABLE default\n").nth(1).unwrap();
+    let after = vtk
+        .split("SCALARS break_step int 1\nLOOKUP_TABLE default\n")
+        .nth(1)
+        .unwrap();
     let steps: Vec<i64> = after.lines().take(nb).map(|l| l.parse().unwrap()).collect();
     for (b, &v) in bs.iter().enumerate() {
         let want = match v {
@@ -89,8 +120,15 @@ fn exports_read_back_with_counts_fields_and_known_values() {
         assert_eq!(steps[b], want, "bond {b}");
     }
     let vtk300 = std::fs::read_to_string(out.join("vtk/frame_000300.vtk")).unwrap();
-    let after = vtk300.split("SCALARS broken int 1\nLOOKUP_TABLE default\n").nth(1).unwrap();
-    let broken: usize = after.lines().take(nb).map(|l| l.parse::<usize>().unwrap()).sum();
+    let after = vtk300
+        .split("SCALARS broken int 1\nLOOKUP_TABLE default\n")
+        .nth(1)
+        .unwrap();
+    let broken: usize = after
+        .lines()
+        .take(nb)
+        .map(|l| l.parse::<usize>().unwrap())
+        .sum();
     assert_eq!(broken, broken_at(300));
 }
 
@@ -101,15 +139,26 @@ fn is_crack(p: &[u8]) -> bool {
 #[test]
 fn crack_pixels_lie_on_the_broken_bond_and_an_intact_sample_has_none() {
     let s = sample(&["lattice.nx=20", "lattice.ny=20"]);
-    let opts = CrackMapOptions { up_to_step: 100, title: "t".into(), pixels_per_spacing: 10.0, color_by: ColorBy::Class };
+    let opts = CrackMapOptions {
+        up_to_step: 100,
+        title: "t".into(),
+        pixels_per_spacing: 10.0,
+        color_by: ColorBy::Class,
+    };
     let intact = vec![INTACT; s.lattice.n_bonds()];
     let (w, _, img) = render_rgb(&s, &intact, &opts).unwrap();
-    assert!(!img.chunks(3).any(is_crack), "an intact sample has crack pixels");
+    assert!(
+        !img.chunks(3).any(is_crack),
+        "an intact sample has crack pixels"
+    );
     // Break two bonds far apart and find their pixels.
-    let mut bs = intact.clone();
     let pick = |i: usize, j: usize| {
         let p = (j * s.lattice.nx + i) as u32;
-        s.lattice.bonds.iter().position(|b| b.p == p && b.orientation == brittle::lattice::Orientation::Deg0).unwrap()
+        s.lattice
+            .bonds
+            .iter()
+            .position(|b| b.p == p && b.orientation == brittle::lattice::Orientation::Deg0)
+            .unwrap()
     };
     let (b1, b2) = (pick(3, 3), pick(14, 7));
     let render = |broken: &[usize]| {
@@ -130,19 +179,44 @@ fn crack_pixels_lie_on_the_broken_bond_and_an_intact_sample_has_none() {
             .collect();
         assert!(px.len() >= 5, "a broken bond is drawn with visible pixels");
         let n = px.len() as f64;
-        (px.iter().map(|p| p.0).sum::<f64>() / n, px.iter().map(|p| p.1).sum::<f64>() / n)
+        (
+            px.iter().map(|p| p.0).sum::<f64>() / n,
+            px.iter().map(|p| p.1).sum::<f64>() / n,
+        )
     };
     let (c1, c2) = (centre(&both, &only2), centre(&both, &only1));
     let mid = |b: usize| {
         let bond = s.lattice.bonds[b];
-        let (p, q) = (s.lattice.site(bond.p as usize), s.lattice.site(bond.q as usize));
-        ((p[0] + q[0]) / 2.0 / s.lattice.spacing, (p[1] + q[1]) / 2.0 / s.lattice.spacing)
+        let (p, q) = (
+            s.lattice.site(bond.p as usize),
+            s.lattice.site(bond.q as usize),
+        );
+        (
+            (p[0] + q[0]) / 2.0 / s.lattice.spacing,
+            (p[1] + q[1]) / 2.0 / s.lattice.spacing,
+        )
     };
     let (m1, m2) = (mid(b1), mid(b2));
-    eprintln!("pixel offset ({}, {}), expected ({}, {})", c2.0 - c1.0, c2.1 - c1.1, (m2.0 - m1.0) * 10.0, (m2.1 - m1.1) * 10.0);
+    eprintln!(
+        "pixel offset ({}, {}), expected ({}, {})",
+        c2.0 - c1.0,
+        c2.1 - c1.1,
+        (m2.0 - m1.0) * 10.0,
+        (m2.1 - m1.1) * 10.0
+    );
     let px = 10.0;
-    assert!(((c2.0 - c1.0) - (m2.0 - m1.0) * px).abs() < 3.0, "x offset {} vs {}", c2.0 - c1.0, (m2.0 - m1.0) * px);
-    assert!(((c2.1 - c1.1) - (m2.1 - m1.1) * px).abs() < 3.0, "y offset {} vs {}", c2.1 - c1.1, (m2.1 - m1.1) * px);
+    assert!(
+        ((c2.0 - c1.0) - (m2.0 - m1.0) * px).abs() < 3.0,
+        "x offset {} vs {}",
+        c2.0 - c1.0,
+        (m2.0 - m1.0) * px
+    );
+    assert!(
+        ((c2.1 - c1.1) - (m2.1 - m1.1) * px).abs() < 3.0,
+        "y offset {} vs {}",
+        c2.1 - c1.1,
+        (m2.1 - m1.1) * px
+    );
     // A bond broken after the map's step is not drawn.
     let mut bs = intact.clone();
     bs[b1] = 50;
@@ -156,14 +230,43 @@ fn pictures_are_deterministic() {
     let (a, b) = (tmp("det-a"), tmp("det-b"));
     for d in [&a, &b] {
         let o = Command::new(env!("CARGO_BIN_EXE_brittle"))
-            .args(["run", "--out", d.to_str().unwrap(), "--set", "lattice.nx=30", "--set", "lattice.ny=30"])
-            .args(["--set", "run.steps=500", "--set", "impact.f_max=0.75", "--frames", "250,500", "--fields", "speed,syy"])
+            .args([
+                "run",
+                "--out",
+                d.to_str().unwrap(),
+                "--set",
+                "lattice.nx=30",
+                "--set",
+                "lattice.ny=30",
+            ])
+            .args([
+                "--set",
+                "run.steps=500",
+                "--set",
+                "impact.f_max=0.75",
+                "--frames",
+                "250,500",
+                "--fields",
+                "speed,syy",
+            ])
             .args(["--gif", "--color-by", "step"])
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    for f in ["crack.png", "crack_panel.png", "crack_steps.png", "crack.gif", "fields/speed_000250.png", "fields/syy_000500.png", "frames/crack_000500.png"] {
-        assert_eq!(std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap(), "{f} differs");
+    for f in [
+        "crack.png",
+        "crack_panel.png",
+        "crack_steps.png",
+        "crack.gif",
+        "fields/speed_000250.png",
+        "fields/syy_000500.png",
+        "frames/crack_000500.png",
+    ] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f} differs"
+        );
     }
 }

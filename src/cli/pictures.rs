@@ -34,9 +34,17 @@ impl PictureArgs {
     pub fn extras(&self, sample: &Sample) -> Result<Extras> {
         let mut e = Extras {
             frames: self.frames.clone(),
-            fields: self.fields.iter().map(|f| f.parse()).collect::<Result<_>>()?,
+            fields: self
+                .fields
+                .iter()
+                .map(|f| f.parse())
+                .collect::<Result<_>>()?,
             magnify: self.magnify,
-            exports: self.export.iter().map(|f| f.parse()).collect::<Result<_>>()?,
+            exports: self
+                .export
+                .iter()
+                .map(|f| f.parse())
+                .collect::<Result<_>>()?,
             gif: self.gif,
             color_by: self.color_by.parse()?,
         };

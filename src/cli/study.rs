@@ -6,10 +6,10 @@ use std::sync::Arc;
 
 use clap::Args;
 
+use super::pictures::PictureArgs;
 use super::run::EngineChoice;
 use crate::config::Precision;
 use crate::engine::gpu::Gpu;
-use super::pictures::PictureArgs;
 use crate::experiments::ensemble::{cpu_engine, open_gpu};
 use crate::experiments::single::run_and_write;
 
@@ -81,7 +81,13 @@ pub fn study(args: StudyArgs) -> Result<()> {
         })?;
         let sample = Sample::build(&spec.config)?;
         let extras = args.pictures.extras(&sample)?;
-        let s = run_and_write(&sample, cpu_engine(&sample).as_mut(), &extras, &args.out, &mut |_| {})?;
+        let s = run_and_write(
+            &sample,
+            cpu_engine(&sample).as_mut(),
+            &extras,
+            &args.out,
+            &mut |_| {},
+        )?;
         println!(
             "run {n} (condition {}, replica {}, seed {}): N_d = {}, N_t = {}; outputs in {}",
             spec.condition,
@@ -93,7 +99,10 @@ pub fn study(args: StudyArgs) -> Result<()> {
         );
         return Ok(());
     }
-    let f32_only = study.runs.iter().all(|r| r.config.precision == Precision::F32);
+    let f32_only = study
+        .runs
+        .iter()
+        .all(|r| r.config.precision == Precision::F32);
     let opts = StudyOptions {
         gpu: open_engine(args.engine, args.adapter.as_deref(), f32_only)?,
         gpu_batch: args.gpu_batch,
@@ -102,11 +111,24 @@ pub fn study(args: StudyArgs) -> Result<()> {
     let n = run_study(&study, &args.out, &opts)?;
     if args.maps {
         for c in &study.conditions {
-            let spec = study.runs.iter().find(|r| r.condition == c.index).expect("a condition has runs");
+            let spec = study
+                .runs
+                .iter()
+                .find(|r| r.condition == c.index)
+                .expect("a condition has runs");
             let sample = Sample::build(&spec.config)?;
             let extras = args.pictures.extras(&sample)?;
-            let dir = args.out.join("maps").join(format!("condition_{:04}", c.index));
-            run_and_write(&sample, cpu_engine(&sample).as_mut(), &extras, &dir, &mut |_| {})?;
+            let dir = args
+                .out
+                .join("maps")
+                .join(format!("condition_{:04}", c.index));
+            run_and_write(
+                &sample,
+                cpu_engine(&sample).as_mut(),
+                &extras,
+                &dir,
+                &mut |_| {},
+            )?;
         }
     }
     let what = match args.shard {
@@ -155,11 +177,19 @@ pub struct PaperArgs {
 
 /// Opens the GPU the engine choice asks for (`None` for the CPU); `f32_only` says whether
 /// every run is in f32, which the GPU engine needs.
-fn open_engine(engine: EngineChoice, adapter: Option<&str>, f32_only: bool) -> Result<Option<Arc<Gpu>>> {
+fn open_engine(
+    engine: EngineChoice,
+    adapter: Option<&str>,
+    f32_only: bool,
+) -> Result<Option<Arc<Gpu>>> {
     if engine == EngineChoice::Cpu {
         return Ok(None);
     }
-    let precision = if f32_only { Precision::F32 } else { Precision::F64 };
+    let precision = if f32_only {
+        Precision::F32
+    } else {
+        Precision::F64
+    };
     Ok(open_gpu(engine == EngineChoice::Gpu, precision, adapter)?.map(Arc::new))
 }
 

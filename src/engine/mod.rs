@@ -145,7 +145,7 @@ pub fn run_with_frames(
         }
         engine.advance(target - step)?;
         let now = engine.step();
-        if now % sample.observe_every == 0 || now == sample.steps {
+        if now.is_multiple_of(sample.observe_every) || now == sample.steps {
             observations.push(engine.observe()?);
         }
         while frames.peek() == Some(&now) {

@@ -72,7 +72,12 @@ pub struct StudyOptions {
 impl StudyOptions {
     /// CPU threads only.
     pub fn cpu(threads: usize, shard: Option<Shard>) -> Self {
-        StudyOptions { threads, shard, gpu: None, gpu_batch: 512 }
+        StudyOptions {
+            threads,
+            shard,
+            gpu: None,
+            gpu_batch: 512,
+        }
     }
 }
 
@@ -247,8 +252,17 @@ fn execute_gpu(
         .map_err(|e| Error::Other(format!("could not start {} threads: {e}", opts.threads)))?;
     let key = |s: &RunSpec| {
         let c = &s.config;
-        serde_json::json!([c.lattice, c.material, c.run, c.precision, c.impact.width, c.impact.center, c.impact.rise_steps, c.impact.fall_steps])
-            .to_string()
+        serde_json::json!([
+            c.lattice,
+            c.material,
+            c.run,
+            c.precision,
+            c.impact.width,
+            c.impact.center,
+            c.impact.rise_steps,
+            c.impact.fall_steps
+        ])
+        .to_string()
     };
     let mut groups: Vec<(String, Vec<&RunSpec>)> = Vec::new();
     for &spec in pending {
@@ -261,10 +275,20 @@ fn execute_gpu(
     let mut out = Vec::new();
     for (_, specs) in groups {
         for chunk in specs.chunks(opts.gpu_batch.max(1)) {
-            let samples: Vec<Sample> = pool.install(|| chunk.par_iter().map(|s| Sample::build(&s.config)).collect::<Result<_>>())?;
+            let samples: Vec<Sample> = pool.install(|| {
+                chunk
+                    .par_iter()
+                    .map(|s| Sample::build(&s.config))
+                    .collect::<Result<_>>()
+            })?;
             let records = run_batch(gpu, &samples, Some(opts.gpu_batch), &mut |_, _| {})?;
             for ((spec, sample), record) in chunk.iter().zip(&samples).zip(&records) {
-                let row = RunRow::new(spec, &study.conditions[spec.condition].params, sample, record);
+                let row = RunRow::new(
+                    spec,
+                    &study.conditions[spec.condition].params,
+                    sample,
+                    record,
+                );
                 sink(&row)?;
                 out.push(row);
             }

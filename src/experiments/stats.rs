@@ -48,8 +48,11 @@ impl Stat {
     }
 }
 
-/// The quantities summarised per condition: (column prefix, value of a record).
-pub const QUANTITIES: [(&str, fn(&RunRow) -> u32); 4] = [
+/// A summarised quantity: its column prefix and its value in a record.
+pub type Quantity = (&'static str, fn(&RunRow) -> u32);
+
+/// The quantities summarised per condition.
+pub const QUANTITIES: [Quantity; 4] = [
     ("n_d", |r| r.n_broken),
     ("n_t", |r| r.n_broken_total),
     ("gb", |r| r.n_broken_gb),

@@ -55,7 +55,10 @@ impl std::str::FromStr for ColorBy {
         match s {
             "class" => Ok(ColorBy::Class),
             "step" => Ok(ColorBy::Step),
-            o => Err(Error::config("--color-by", format!("must be class or step, got {o:?}"))),
+            o => Err(Error::config(
+                "--color-by",
+                format!("must be class or step, got {o:?}"),
+            )),
         }
     }
 }
@@ -271,20 +274,30 @@ pub fn render_rgb(
         layer("pre-broken", PRE, &|b| break_steps[b] == PREBROKEN)?;
         match opts.color_by {
             ColorBy::Class => {
-                layer("broken, matrix", MATRIX, &|b| during(b) && kind(b) == ClassKind::Matrix)?;
-                layer("broken, grain boundary", GB, &|b| during(b) && kind(b) == ClassKind::Boundary)?;
+                layer("broken, matrix", MATRIX, &|b| {
+                    during(b) && kind(b) == ClassKind::Matrix
+                })?;
+                layer("broken, grain boundary", GB, &|b| {
+                    during(b) && kind(b) == ClassKind::Boundary
+                })?;
             }
             ColorBy::Step => {
                 let steps = sample.steps;
                 let n = (0..l.n_bonds()).filter(|&b| during(b)).count();
                 chart
                     .draw_series((0..l.n_bonds()).filter(|&b| during(b)).map(|b| {
-                        PathElement::new(segment(b), step_color(break_steps[b], steps).stroke_width(width))
+                        PathElement::new(
+                            segment(b),
+                            step_color(break_steps[b], steps).stroke_width(width),
+                        )
                     }))
                     .map_err(|e| draw_err(e.to_string()))?
                     .label(format!("broken during the run ({n})"))
                     .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 14, y)], step_color(steps / 2, steps).stroke_width(3))
+                        PathElement::new(
+                            vec![(x, y), (x + 14, y)],
+                            step_color(steps / 2, steps).stroke_width(3),
+                        )
                     });
             }
         }
@@ -294,12 +307,22 @@ pub fn render_rgb(
         chart
             .draw_series([
                 PathElement::new(vec![(x0, y0), (x0 + bar, y0)], BLACK.stroke_width(3)),
-                PathElement::new(vec![(x0, y0 - 0.01 * sy), (x0, y0 + 0.01 * sy)], BLACK.stroke_width(2)),
-                PathElement::new(vec![(x0 + bar, y0 - 0.01 * sy), (x0 + bar, y0 + 0.01 * sy)], BLACK.stroke_width(2)),
+                PathElement::new(
+                    vec![(x0, y0 - 0.01 * sy), (x0, y0 + 0.01 * sy)],
+                    BLACK.stroke_width(2),
+                ),
+                PathElement::new(
+                    vec![(x0 + bar, y0 - 0.01 * sy), (x0 + bar, y0 + 0.01 * sy)],
+                    BLACK.stroke_width(2),
+                ),
             ])
             .map_err(|e| draw_err(e.to_string()))?;
         chart
-            .draw_series(std::iter::once(Text::new("100 µm", (x0 + 0.2 * bar, y0 - 0.035 * sy), (FONT, 13))))
+            .draw_series(std::iter::once(Text::new(
+                "100 µm",
+                (x0 + 0.2 * bar, y0 - 0.035 * sy),
+                (FONT, 13),
+            )))
             .map_err(|e| draw_err(e.to_string()))?;
         chart
             .configure_series_labels()
@@ -311,21 +334,33 @@ pub fn render_rgb(
             .map_err(|e| draw_err(e.to_string()))?;
         if opts.color_by == ColorBy::Step {
             // Colour bar of break time in the right margin, in pixels.
-            let (bx, by0, by1) = (w as i32 - mr as i32 + 35, mt as i32 + 20, (h - mb) as i32 - 20);
+            let (bx, by0, by1) = (
+                w as i32 - mr as i32 + 35,
+                mt as i32 + 20,
+                (h - mb) as i32 - 20,
+            );
             let n = (by1 - by0).max(1);
             for i in 0..n {
                 let s = ((n - 1 - i) as f64 / (n - 1).max(1) as f64 * sample.steps as f64) as u32;
-                root.draw(&Rectangle::new([(bx, by0 + i), (bx + 16, by0 + i + 1)], step_color(s, sample.steps).filled()))
-                    .map_err(|e| draw_err(e.to_string()))?;
+                root.draw(&Rectangle::new(
+                    [(bx, by0 + i), (bx + 16, by0 + i + 1)],
+                    step_color(s, sample.steps).filled(),
+                ))
+                .map_err(|e| draw_err(e.to_string()))?;
             }
             for k in 0..=4 {
                 let frac = k as f64 / 4.0;
                 let t_ns = frac * sample.steps as f64 * sample.dt * 1e9;
                 let y = by1 - (frac * (n - 1) as f64) as i32;
-                root.draw(&Text::new(format!("{t_ns:.0} ns"), (bx + 20, y - 6), (FONT, 12)))
-                    .map_err(|e| draw_err(e.to_string()))?;
+                root.draw(&Text::new(
+                    format!("{t_ns:.0} ns"),
+                    (bx + 20, y - 6),
+                    (FONT, 12),
+                ))
+                .map_err(|e| draw_err(e.to_string()))?;
             }
-            root.draw(&Text::new("break time", (bx - 10, by0 - 18), (FONT, 12))).map_err(|e| draw_err(e.to_string()))?;
+            root.draw(&Text::new("break time", (bx - 10, by0 - 18), (FONT, 12)))
+                .map_err(|e| draw_err(e.to_string()))?;
         }
         root.present().map_err(|e| draw_err(e.to_string()))?;
     }

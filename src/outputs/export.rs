@@ -78,7 +78,7 @@ pub fn xyz_frame(out: &mut String, sample: &Sample, f: &Frame) {
         f.step as f64 * sample.dt * 1e9,
         f.step
     );
-    for p in 0..n {
+    for (p, nbp) in nb.iter().enumerate() {
         let x = position(sample, f, p);
         let _ = writeln!(
             out,
@@ -90,7 +90,7 @@ pub fn xyz_frame(out: &mut String, sample: &Sample, f: &Frame) {
             f.state.uy[p] * UM,
             f.state.vx[p],
             f.state.vy[p],
-            nb[p],
+            nbp,
             grain(sample, p)
         );
     }
@@ -121,7 +121,7 @@ pub fn dump_frame(out: &mut String, sample: &Sample, f: &Frame) {
         out,
         "ITEM: ATOMS id type x y z dx dy vx vy broken_bonds grain"
     );
-    for p in 0..n {
+    for (p, nbp) in nb.iter().enumerate() {
         let x = position(sample, f, p);
         let _ = writeln!(
             out,
@@ -133,7 +133,7 @@ pub fn dump_frame(out: &mut String, sample: &Sample, f: &Frame) {
             f.state.uy[p] * UM,
             f.state.vx[p],
             f.state.vy[p],
-            nb[p],
+            nbp,
             grain(sample, p)
         );
     }

@@ -126,11 +126,24 @@ impl Extras {
             save_png(&panel(&imgs), &dir.join("crack_panel.png"))?;
         }
         if self.color_by == ColorBy::Step {
-            let img = crack_at(sample, &record.break_steps, sample.steps, 8.0, ColorBy::Step)?;
+            let img = crack_at(
+                sample,
+                &record.break_steps,
+                sample.steps,
+                8.0,
+                ColorBy::Step,
+            )?;
             save_png(&img, &dir.join("crack_steps.png"))?;
         }
         if self.gif {
-            crack_gif(sample, &record.break_steps, 50, 80, self.color_by, &dir.join("crack.gif"))?;
+            crack_gif(
+                sample,
+                &record.break_steps,
+                50,
+                80,
+                self.color_by,
+                &dir.join("crack.gif"),
+            )?;
         }
         if self.exports.contains(&Format::Xyz) {
             write_atomic(&dir.join("trajectory.xyz"), traj.xyz.as_bytes())?;
