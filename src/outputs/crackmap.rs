@@ -5,11 +5,11 @@
 use std::sync::Once;
 
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::engine::{INTACT, PREBROKEN};
 use crate::error::{Error, Result};
 use crate::model::ClassKind;
+use crate::outputs::canvas::{sample_chart, SampleFrame};
 use crate::sample::Sample;
 
 /// Font family name under which the bundled DejaVu Sans is registered.
@@ -145,9 +145,6 @@ pub fn encode_png(w: u32, h: u32, rgb: Vec<u8>) -> Result<Vec<u8>> {
     Ok(out.into_inner())
 }
 
-/// Margins of the plot area, in pixels: left, right, top, bottom.
-pub const MARGINS: [u32; 4] = [70, 20, 60, 55];
-
 /// Renders into an RGB buffer; returns (width, height, pixels). The plot area maps X in
 /// micrometres to the right and depth below the impacted surface downwards.
 pub fn render_rgb(
@@ -157,50 +154,20 @@ pub fn render_rgb(
 ) -> Result<(u32, u32, Vec<u8>)> {
     register_font();
     let l = &sample.lattice;
-    let [ext_x, ext_y] = l.extent();
     let um = 1e6;
-    let (sx, sy) = (ext_x * um, ext_y * um);
-    let px_per_um = opts.pixels_per_spacing / (l.spacing * um);
-    let pad = l.spacing * um; // one spacing around the sample
-    let plot_w = ((sx + 2.0 * pad) * px_per_um).ceil() as u32;
-    let plot_h = ((sy + 2.0 * pad) * px_per_um).ceil() as u32;
-    let [ml, mut mr, mt, mb] = MARGINS;
-    if opts.color_by == ColorBy::Step {
-        mr += 95; // room for the colour bar
-    }
-    let (w, h) = (plot_w + ml + mr, plot_h + mt + mb);
-    let mut buf = vec![255u8; (w * h * 3) as usize];
+    let extra = if opts.color_by == ColorBy::Step {
+        95
+    } else {
+        0
+    }; // room for the colour bar
+    let frame = SampleFrame::new(l, opts.pixels_per_spacing, 1.0, extra);
+    let (w, h, [_, mr, mt, mb]) = (frame.w, frame.h, frame.margins);
+    let ([sx, sy], pad) = (frame.size_um, frame.pad_um);
+    let mut buf = frame.buffer();
     let draw_err = |e: String| Error::Other(format!("drawing the crack map failed: {e}"));
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        // The title goes in the top margin, so the plot area is exactly plot_w x plot_h and
-        // x and y share one scale.
-        let (title_area, body) = root.split_vertically(mt);
-        title_area
-            .draw(&Text::new(
-                opts.title.clone(),
-                (w as i32 / 2, mt as i32 / 2 - 4),
-                TextStyle::from((FONT, 18).into_font()).pos(Pos::new(HPos::Center, VPos::Center)),
-            ))
-            .map_err(|e| draw_err(e.to_string()))?;
-        let mut chart = ChartBuilder::on(&body)
-            .margin_left(5)
-            .margin_right(mr)
-            .margin_top(0)
-            .margin_bottom(10)
-            .x_label_area_size(mb - 10)
-            .y_label_area_size(ml - 5)
-            .build_cartesian_2d(-pad..sx + pad, sy + pad..-pad)
-            .map_err(|e| draw_err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("x (µm)")
-            .y_desc("depth below impact surface (µm)")
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
-            .draw()
-            .map_err(|e| draw_err(e.to_string()))?;
+        let mut chart = sample_chart(&root, &frame, &opts.title)?;
         // Sample outline.
         chart
             .draw_series(std::iter::once(Rectangle::new(

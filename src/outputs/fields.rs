@@ -8,6 +8,7 @@ use crate::engine::{Frame, INTACT};
 use crate::error::{Error, Result};
 use crate::model::bond_law::{bond_energy, strain_measure};
 use crate::observers::stress::particle_virial;
+use crate::outputs::canvas::{sample_chart, SampleFrame};
 use crate::outputs::crackmap::{encode_png, register_font, FONT};
 use crate::sample::Sample;
 
@@ -145,40 +146,23 @@ pub fn render_png(sample: &Sample, frame: &Frame, field: Field, magnify: f64) ->
     };
     let l = &sample.lattice;
     let um = 1e6;
-    let [ex, ey] = l.extent();
-    let pad = 2.0 * l.spacing * um;
-    let px_per_um = 8.0 / (l.spacing * um);
-    let plot_w = ((ex * um + 2.0 * pad) * px_per_um) as u32;
-    let plot_h = ((ey * um + 2.0 * pad) * px_per_um) as u32;
-    let (w, h) = (plot_w + 200, plot_h + 110);
-    let mut buf = vec![255u8; (w * h * 3) as usize];
+    // 130 px on the right for the colour bar.
+    let picture = SampleFrame::new(l, 8.0, 2.0, 130);
+    let (w, h) = (picture.w, picture.h);
+    let mut buf = picture.buffer();
     register_font();
     let e = |e: String| Error::Other(format!("drawing a field picture failed: {e}"));
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        let (main, bar) = root.split_horizontally(w - 130);
+        let [_, _, mt, mb] = picture.margins;
+        let bar = root.clone().shrink((w - 125, mt), (125, h - mt - mb));
         let title = format!(
             "{} at step {} ({:.1} ns), displacements × {magnify}",
             field.label(),
             frame.step,
             frame.step as f64 * sample.dt * 1e9
         );
-        let mut chart = ChartBuilder::on(&main)
-            .caption(title, (FONT, 17))
-            .margin(8)
-            .x_label_area_size(45)
-            .y_label_area_size(60)
-            .build_cartesian_2d(-pad..ex * um + pad, ey * um + pad..-pad)
-            .map_err(|x| e(x.to_string()))?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("x (µm)")
-            .y_desc("depth below impact surface (µm)")
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
-            .draw()
-            .map_err(|x| e(x.to_string()))?;
+        let mut chart = sample_chart(&root, &picture, &title)?;
         let radius = (0.45 * 8.0) as i32;
         chart
             .draw_series((0..l.n_particles()).map(|p| {
@@ -192,11 +176,11 @@ pub fn render_png(sample: &Sample, frame: &Frame, field: Field, magnify: f64) ->
             .map_err(|x| e(x.to_string()))?;
         // Colour bar.
         let mut cb = ChartBuilder::on(&bar)
-            .margin_top(60)
-            .margin_bottom(60)
-            .margin_right(45)
+            .margin_top(20)
+            .margin_bottom(20)
+            .margin_right(10)
             .margin_left(5)
-            .y_label_area_size(75)
+            .y_label_area_size(70)
             .build_cartesian_2d(0.0..1.0, lo..hi)
             .map_err(|x| e(x.to_string()))?;
         cb.configure_mesh()

@@ -11,7 +11,8 @@ use crate::error::{Error, Result};
 use crate::microstructure::grains::grain_colour;
 use crate::microstructure::GrainInfo;
 use crate::model::ClassKind;
-use crate::outputs::crackmap::{boundary_edge, encode_png, register_font, FONT, MARGINS};
+use crate::outputs::canvas::{sample_chart, SampleFrame};
+use crate::outputs::crackmap::{boundary_edge, encode_png, register_font, FONT};
 use crate::outputs::write_atomic;
 use crate::sample::Sample;
 
@@ -24,39 +25,15 @@ pub fn render_png(sample: &Sample, title: &str, pixels_per_spacing: f64) -> Resu
         .grain_of_particle
         .as_ref()
         .ok_or_else(|| Error::Other("the sample has no grains".into()))?;
-    let [ext_x, ext_y] = l.extent();
     let um = 1e6;
-    let (sx, sy) = (ext_x * um, ext_y * um);
     let r0 = l.spacing * um;
-    let px_per_um = pixels_per_spacing / r0;
-    let pad = r0;
-    let plot_w = ((sx + 2.0 * pad) * px_per_um).ceil() as u32;
-    let plot_h = ((sy + 2.0 * pad) * px_per_um).ceil() as u32;
-    let [ml, mr, mt, mb] = MARGINS;
-    let (w, h) = (plot_w + ml + mr, plot_h + mt + mb);
-    let mut buf = vec![255u8; (w * h * 3) as usize];
+    let frame = SampleFrame::new(l, pixels_per_spacing, 1.0, 0);
+    let (w, h) = (frame.w, frame.h);
+    let mut buf = frame.buffer();
     let draw_err = |e: String| Error::Other(format!("drawing the grain map failed: {e}"));
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, (FONT, 18))
-            .margin_left(5)
-            .margin_right(mr)
-            .margin_top(5)
-            .margin_bottom(5)
-            .x_label_area_size(mb - 10)
-            .y_label_area_size(ml - 5)
-            .build_cartesian_2d(-pad..sx + pad, sy + pad..-pad)
-            .map_err(|e| draw_err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("x (µm)")
-            .y_desc("depth below impact surface (µm)")
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
-            .draw()
-            .map_err(|e| draw_err(e.to_string()))?;
+        let mut chart = sample_chart(&root, &frame, title)?;
         // Each site's Voronoi cell, a hexagon of circumradius r0 / sqrt 3.
         let rad = r0 / 3f64.sqrt();
         let corners: Vec<(f64, f64)> = (0..6)
