@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! brittle: dynamic fracture of impact-loaded brittle solids on a triangular bond lattice.
 //!
 //! The pipeline, one module a stage: [`lattice`] -> [`microstructure`] -> [`sample`] (the
