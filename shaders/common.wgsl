@@ -6,6 +6,17 @@ const INTACT: u32 = 0xffffffffu;
 const PREBROKEN: u32 = 0u;
 const NO_BOND: u32 = 0xffffffffu;
 
+// Slot states: per replica, per particle, a vec2<u32> of three 10-bit fields, slots 0..2
+// in .x and 3..5 in .y (field of slot s at bit 10 (s % 3)): class index in bits 0-7,
+// BROKEN, and NEW (set by the gather on slots 0..2 in the step the bond breaks, cleared
+// by the break check once it has recorded the step).
+const FIELD_BITS: u32 = 10u;
+const FIELD_MASK: u32 = 0x3ffu;
+const CLASS_MASK: u32 = 0xffu;
+const BROKEN: u32 = 0x100u;
+const NEW: u32 = 0x200u;
+const NEW_ANY: u32 = 0x20080200u;
+
 // Counters per replica in the `counts` buffer: total, matrix, gb, by orientation (3), pad.
 const COUNTS_PER_REPLICA: u32 = 8u;
 

@@ -8,7 +8,7 @@
 @group(0) @binding(11) var<storage, read> bonds: array<vec4<u32>>;
 @group(0) @binding(13) var<storage, read_write> counts: array<atomic<u32>>;
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let b = gid.x;
     let r = gid.y;

@@ -1,56 +1,91 @@
-// Stages 4-5: bond forces gathered per particle over its 6 slots (no atomics, fixed
-// order), the external force at t_{n+1}, then the second half kick v += h f.
+// Stages 3-5 (forces): bond forces gathered per particle over its 6 slots (no atomics,
+// fixed order), the external force at t_{n+1}, then the second half kick v += h f.
 //
 // Slots are summed in the order 4, 5, 0, 3, 1, 2: the order in which the CPU engine's bond
 // runs reach a particle, so the sums agree with the CPU term by term. For a slot s >= 3
 // the reference vector and the displacement difference are the exact negatives of the
 // bond's own, so eps is bitwise the bond's and the force its exact negative.
+//
+// The break test of stage 3 (eps > eps_c on the new positions) is evaluated here, on the
+// same eps the force uses, before the force: both ends of a bond see the same eps, so
+// both mark their slot BROKEN in the same step, and slots 0..2 also get NEW for the break
+// check (break_check.wgsl) to record the step. Each invocation writes only its own
+// particle's slot states.
 
 @group(0) @binding(1) var<storage, read> ctrl: array<u32>;
 @group(0) @binding(2) var<storage, read> u: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read_write> v: array<vec2<f32>>;
 @group(0) @binding(4) var<storage, read_write> f: array<vec2<f32>>;
-@group(0) @binding(5) var<storage, read> break_step: array<u32>;
-@group(0) @binding(6) var<storage, read> bond_class: array<u32>;
-@group(0) @binding(7) var<storage, read> classes: array<BondClass>;
 @group(0) @binding(8) var<storage, read> replicas: array<Replica>;
-@group(0) @binding(9) var<storage, read> slots: array<u32>;
 @group(0) @binding(10) var<storage, read> neighbours: array<u32>;
+@group(0) @binding(15) var<storage, read_write> slot_state: array<vec2<u32>>;
+// (k12, inv_r0sq, eps0, eps_c) of every class of every replica.
+@group(0) @binding(16) var<storage, read> laws: array<vec4<f32>>;
 
-fn slot_force(p: u32, r: u32, s: u32, up: vec2<f32>) -> vec2<f32> {
-    let b = slots[p * 6u + s];
-    if (b == NO_BOND) {
-        return vec2<f32>(0.0, 0.0);
-    }
-    let q = neighbours[p * 6u + s];
-    let d = u[r * params.n_particles + q] - up;
-    let k = r * params.n_bonds + b;
-    let c = classes[replicas[r].class_base + bond_class[k]];
-    let rv = params.refs[s].xy;
-    let eps = strain_measure(rv, d, c.eps0, c.inv_r0sq);
-    var coef = force_coefficient(eps, c.k12);
-    // A broken bond only resists compression.
-    if (break_step[k] != INTACT && eps > 0.0) {
-        coef = 0.0;
-    }
-    return coef * (rv + d);
+struct SlotOut {
+    force: vec2<f32>,
+    field: u32,
 }
 
-@compute @workgroup_size(64)
+fn slot_force(p: u32, base: u32, cb: u32, s: u32, field: u32, up: vec2<f32>) -> SlotOut {
+    let q = neighbours[p * 6u + s];
+    if (q == NO_BOND) {
+        return SlotOut(vec2<f32>(0.0, 0.0), field);
+    }
+    let d = u[base + q] - up;
+    let law = laws[cb + (field & CLASS_MASK)];
+    let rv = params.refs[s].xy;
+    let eps = strain_measure(rv, d, law.z, law.y);
+    var coef = force_coefficient(eps, law.x);
+    var out = field;
+    if ((field & BROKEN) == 0u && eps > law.w) {
+        out = field | BROKEN;
+        if (s < 3u) {
+            out = out | NEW;
+        }
+    }
+    // A broken bond only resists compression.
+    if ((out & BROKEN) != 0u && eps > 0.0) {
+        coef = 0.0;
+    }
+    return SlotOut(coef * (rv + d), out);
+}
+
+fn field_of(w: u32, s: u32) -> u32 {
+    return (w >> (FIELD_BITS * (s % 3u))) & FIELD_MASK;
+}
+
+@compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let p = gid.x;
     let r = gid.y;
     if (p >= params.n_particles) {
         return;
     }
-    let i = r * params.n_particles + p;
+    let base = r * params.n_particles;
+    let i = base + p;
+    let cb = replicas[r].class_base;
     let up = u[i];
-    var acc = slot_force(p, r, 4u, up);
-    acc = acc + slot_force(p, r, 5u, up);
-    acc = acc + slot_force(p, r, 0u, up);
-    acc = acc + slot_force(p, r, 3u, up);
-    acc = acc + slot_force(p, r, 1u, up);
-    acc = acc + slot_force(p, r, 2u, up);
+    let w = slot_state[i];
+    let o4 = slot_force(p, base, cb, 4u, field_of(w.y, 4u), up);
+    let o5 = slot_force(p, base, cb, 5u, field_of(w.y, 5u), up);
+    let o0 = slot_force(p, base, cb, 0u, field_of(w.x, 0u), up);
+    let o3 = slot_force(p, base, cb, 3u, field_of(w.y, 3u), up);
+    let o1 = slot_force(p, base, cb, 1u, field_of(w.x, 1u), up);
+    let o2 = slot_force(p, base, cb, 2u, field_of(w.x, 2u), up);
+    var acc = o4.force;
+    acc = acc + o5.force;
+    acc = acc + o0.force;
+    acc = acc + o3.force;
+    acc = acc + o1.force;
+    acc = acc + o2.force;
+    let nw = vec2<u32>(
+        o0.field | (o1.field << FIELD_BITS) | (o2.field << (2u * FIELD_BITS)),
+        o3.field | (o4.field << FIELD_BITS) | (o5.field << (2u * FIELD_BITS)),
+    );
+    if (any(nw != w)) {
+        slot_state[i] = nw;
+    }
     if (is_impacted(p)) {
         acc.y = acc.y + pulse(replicas[r].f_max, ctrl[0] + 1u);
     }

@@ -7,7 +7,7 @@
 @group(0) @binding(4) var<storage, read> f: array<vec2<f32>>;
 @group(0) @binding(12) var<storage, read_write> ext_v: array<f32>;
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let p = gid.x;
     let r = gid.y;

@@ -8,7 +8,7 @@ use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
 use super::context::GpuContext;
-use super::kernels::{binding, BoundKernel, Extent, Kernels, WORKGROUP};
+use super::kernels::{binding, BoundKernel, Extent, Kernels, ENERGY_WORKGROUP, WORKGROUP};
 use crate::engine::{initial_break_steps, State};
 use crate::error::{Error, Result};
 use crate::lattice::{Orientation, NO_BOND, SLOTS};
@@ -17,12 +17,20 @@ use crate::observers::{BrokenCounts, Observation};
 use crate::sample::Sample;
 
 /// Steps recorded into one command buffer at most.
-const STEPS_PER_SUBMISSION: u32 = 250;
+const STEPS_PER_SUBMISSION: u32 = 500;
+/// Bytes of observation records (counts and energy partials) kept on the GPU between
+/// read-backs, at most (but always room for one observation).
+const OBSERVATION_BYTES: u64 = 16 << 20;
+/// Bits of a slot-state field (see `shaders/common.wgsl`).
+const FIELD_BITS: u32 = 10;
+/// Broken flag of a slot-state field.
+const FIELD_BROKEN: u32 = 0x100;
 /// Counters per replica in the counts buffer (see `shaders/common.wgsl`).
 const COUNTS_PER_REPLICA: usize = 8;
 
-/// Storage bytes per particle per replica: `u`, `v`, `f` as `vec2<f32>`.
-pub const BYTES_PER_PARTICLE: u64 = 24;
+/// Storage bytes per particle per replica: `u`, `v`, `f` as `vec2<f32>`, and the slot
+/// states (`vec2<u32>`).
+pub const BYTES_PER_PARTICLE: u64 = 32;
 /// Storage bytes per bond per replica: break step and class index, `u32` each.
 pub const BYTES_PER_BOND: u64 = 8;
 /// Shared topology bytes per particle (slot bonds and slot neighbours, 6 `u32` each).
@@ -123,10 +131,11 @@ pub fn check_compatible(samples: &[&Sample]) -> Result<()> {
 pub fn max_replicas(limits: &wgpu::Limits, sample: &Sample) -> Result<usize> {
     let n = sample.lattice.n_particles() as u64;
     let b = sample.lattice.n_bonds() as u64;
-    let groups = n.max(b).div_ceil(WORKGROUP as u64);
-    if groups > limits.max_compute_workgroups_per_dimension as u64 {
+    let groups = n.max(b).div_ceil(ENERGY_WORKGROUP as u64);
+    let most = groups.max(n.div_ceil(WORKGROUP as u64));
+    if most > limits.max_compute_workgroups_per_dimension as u64 {
         return Err(Error::Gpu(format!(
-            "lattice too large for one dispatch: {groups} workgroups of {WORKGROUP} > max_compute_workgroups_per_dimension {}",
+            "lattice too large for one dispatch: {most} workgroups > max_compute_workgroups_per_dimension {}",
             limits.max_compute_workgroups_per_dimension
         )));
     }
@@ -175,6 +184,10 @@ pub struct Batch {
     ext_v: wgpu::Buffer,
     counts: wgpu::Buffer,
     partials: wgpu::Buffer,
+    /// Observation records: counts and energy partials of up to `obs_window` observations.
+    obs_counts: wgpu::Buffer,
+    obs_partials: wgpu::Buffer,
+    obs_window: u32,
     energy_groups: u32,
     kick_drift: BoundKernel,
     break_check: BoundKernel,
@@ -204,7 +217,7 @@ impl Batch {
         );
         let width = s0.impact.width as u32;
         let ext_steps = ext_steps(s0);
-        let energy_groups = n.max(nb).div_ceil(WORKGROUP);
+        let energy_groups = n.max(nb).div_ceil(ENERGY_WORKGROUP);
         let mut refs = [[0f32; 4]; 6];
         for (s, o) in Orientation::ALL.iter().enumerate() {
             let v = l.reference_vector(*o);
@@ -229,7 +242,9 @@ impl Batch {
         };
         // Per-replica tables.
         let mut classes = Vec::new();
+        let mut laws: Vec<[f32; 4]> = Vec::new();
         let mut replicas = Vec::new();
+        let mut slot_state: Vec<[u32; 2]> = Vec::with_capacity(samples.len() * n as usize);
         let mut bond_class: Vec<u32> = Vec::with_capacity(samples.len() * nb as usize);
         let mut break_init: Vec<u32> = Vec::with_capacity(samples.len() * nb as usize);
         for s in samples {
@@ -240,16 +255,18 @@ impl Batch {
             });
             for c in &s.microstructure.classes {
                 let k = c.constants::<f32>(l.spacing, s.breaking);
+                // WGSL may assume finite values: "never breaks" is the largest f32.
+                let eps_c = if k.eps_c.is_finite() {
+                    k.eps_c
+                } else {
+                    f32::MAX
+                };
+                laws.push([k.k12, k.inv_r0sq, k.eps0, eps_c]);
                 classes.push(GpuClass {
                     k12: k.k12,
                     inv_r0sq: k.inv_r0sq,
                     eps0: k.eps0,
-                    // WGSL may assume finite values: "never breaks" is the largest f32.
-                    eps_c: if k.eps_c.is_finite() {
-                        k.eps_c
-                    } else {
-                        f32::MAX
-                    },
+                    eps_c,
                     a: k.a,
                     kind: match c.kind {
                         ClassKind::Matrix => 0,
@@ -260,9 +277,28 @@ impl Batch {
             }
             bond_class.extend(s.microstructure.bond_class.iter().map(|&c| c as u32));
             break_init.extend(initial_break_steps(s));
+            let prebroken = &s.microstructure.prebroken;
+            for p in 0..n as usize {
+                let mut w = [0u32; 2];
+                for slot in 0..SLOTS {
+                    let b = l.slots[p * SLOTS + slot];
+                    if b == NO_BOND {
+                        continue;
+                    }
+                    let class = s.microstructure.bond_class[b as usize] as u32;
+                    let field = class
+                        | if prebroken[b as usize] {
+                            FIELD_BROKEN
+                        } else {
+                            0
+                        };
+                    w[slot / 3] |= field << (FIELD_BITS * (slot % 3) as u32);
+                }
+                slot_state.push(w);
+            }
         }
         // Shared topology.
-        let mut neighbours = vec![0u32; l.slots.len()];
+        let mut neighbours = vec![NO_BOND; l.slots.len()];
         for (i, &b) in l.slots.iter().enumerate() {
             if b != NO_BOND {
                 neighbours[i] = l.other(b as usize, (i / SLOTS) as u32);
@@ -316,6 +352,8 @@ impl Batch {
                 zeros("ext_v", ext_steps as u64 * r as u64 * width as u64 * 4),
                 zeros("counts", r as u64 * COUNTS_PER_REPLICA as u64 * 4),
                 zeros("partials", r as u64 * energy_groups as u64 * 16),
+                init("slot_state", bytemuck::cast_slice(&slot_state), storage),
+                init("laws", bytemuck::cast_slice(&laws), storage),
             )
         })?;
         let table: Vec<Option<&wgpu::Buffer>> = vec![
@@ -334,16 +372,39 @@ impl Batch {
             Some(&bufs.12),
             Some(&bufs.13),
             Some(&bufs.14),
+            Some(&bufs.15),
+            Some(&bufs.16),
         ];
-        debug_assert_eq!(table.len(), binding::PARTIALS as usize + 1);
+        debug_assert_eq!(table.len(), binding::LAWS as usize + 1);
         let bind = |k, e| BoundKernel::new(&ctx, k, &table, e, n, nb, r);
         let kick_drift = bind(&kernels.kick_drift, Extent::Particles)?;
-        let break_check = bind(&kernels.break_check, Extent::Bonds)?;
+        let break_check = bind(&kernels.break_check, Extent::Particles)?;
         let gather = bind(&kernels.gather, Extent::Particles)?;
         let advance_step = bind(&kernels.advance_step, Extent::Single)?;
         let count_broken = bind(&kernels.count_broken, Extent::Bonds)?;
         let energy = bind(&kernels.energy, Extent::ParticlesAndBonds)?;
         debug_assert_eq!(energy.groups_x(), energy_groups);
+        // Observation records, read back once per submission.
+        let counts_size = r as u64 * COUNTS_PER_REPLICA as u64 * 4;
+        let partials_size = r as u64 * energy_groups as u64 * 16;
+        let obs_window = (OBSERVATION_BYTES / (counts_size + partials_size))
+            .min((STEPS_PER_SUBMISSION / s0.observe_every.max(1) + 1) as u64)
+            .min((s0.steps / s0.observe_every.max(1) + 2) as u64)
+            .max(1) as u32;
+        let records = |label: &str, size: u64| {
+            dev.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size * obs_window as u64,
+                usage: wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let (obs_counts, obs_partials) = ctx.scoped("buffer creation", || {
+            (
+                records("obs_counts", counts_size),
+                records("obs_partials", partials_size),
+            )
+        })?;
         let hosts = samples
             .iter()
             .map(|s| Host {
@@ -369,6 +430,9 @@ impl Batch {
             ext_v: bufs.12,
             counts: bufs.13,
             partials: bufs.14,
+            obs_counts,
+            obs_partials,
+            obs_window,
             energy_groups,
             kick_drift,
             break_check,
@@ -398,8 +462,8 @@ impl Batch {
     /// Records one full step (stages 1-5 of [`crate::engine`]) into `pass`.
     fn record_step(&self, pass: &mut wgpu::ComputePass<'_>) {
         self.kick_drift.dispatch(pass);
-        self.break_check.dispatch(pass);
         self.gather.dispatch(pass);
+        self.break_check.dispatch(pass);
         self.advance_step.dispatch(pass);
     }
 
@@ -409,25 +473,11 @@ impl Batch {
         let mut left = n;
         while left > 0 {
             let chunk = left.min(STEPS_PER_SUBMISSION);
-            let mut enc = self
-                .ctx
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("steps"),
-                });
-            {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("steps"),
-                    timestamp_writes: None,
-                });
-                for _ in 0..chunk {
-                    self.record_step(&mut pass);
-                }
-            }
+            let mut enc = self.encoder("steps");
+            self.record_steps(&mut enc, chunk);
             self.ctx.queue.submit([enc.finish()]);
             self.ctx.check()?;
             left -= chunk;
-            self.step += chunk;
         }
         Ok(())
     }
@@ -481,13 +531,97 @@ impl Batch {
 
     /// Counts and energies of every replica at the current step.
     pub fn observe(&mut self) -> Result<Vec<Observation>> {
+        let at = [self.step];
+        Ok(self
+            .advance_observing(&at, &mut |_| {})?
+            .into_iter()
+            .map(|mut o| o.swap_remove(0))
+            .collect())
+    }
+
+    /// Advances to each step of `at` in turn (ascending, none before the current step) and
+    /// observes every replica there; returns each replica's observations, in order.
+    ///
+    /// The observations' counts and energy partials are recorded into GPU buffers, indexed
+    /// by observation, and read back together: once per submission of up to
+    /// [`STEPS_PER_SUBMISSION`] steps (fewer when the records would pass
+    /// [`OBSERVATION_BYTES`]). `progress` gets the step after each submission.
+    pub fn advance_observing(
+        &mut self,
+        at: &[u32],
+        progress: &mut dyn FnMut(u32),
+    ) -> Result<Vec<Vec<Observation>>> {
         let r = self.n_replicas as usize;
-        let mut enc = self
-            .ctx
+        let mut out: Vec<Vec<Observation>> = (0..r).map(|_| Vec::with_capacity(at.len())).collect();
+        let mut j = 0;
+        while j < at.len() {
+            let mut enc = self.encoder("steps");
+            let mut recorded = 0;
+            let mut taken: Vec<u32> = Vec::new();
+            while j < at.len() && taken.len() < self.obs_window as usize {
+                let t = at[j];
+                if t < self.step {
+                    return Err(Error::Other(format!(
+                        "GPU batch: observation at step {t} requested at step {}",
+                        self.step
+                    )));
+                }
+                let k = (t - self.step).min(STEPS_PER_SUBMISSION - recorded);
+                self.record_steps(&mut enc, k);
+                recorded += k;
+                if self.step < t {
+                    break;
+                }
+                self.record_observation(&mut enc, taken.len() as u64);
+                taken.push(t);
+                j += 1;
+            }
+            if taken.is_empty() {
+                self.ctx.queue.submit([enc.finish()]);
+                self.ctx.check()?;
+            } else {
+                let obs = self.read_observations(enc, &taken)?;
+                for (o, v) in out.iter_mut().zip(obs) {
+                    o.extend(v);
+                }
+            }
+            progress(self.step);
+        }
+        Ok(out)
+    }
+
+    fn encoder(&self, label: &str) -> wgpu::CommandEncoder {
+        self.ctx
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("observe"),
-            });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) })
+    }
+
+    /// Records `n` steps in one compute pass.
+    fn record_steps(&mut self, enc: &mut wgpu::CommandEncoder, n: u32) {
+        if n == 0 {
+            return;
+        }
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("steps"),
+            timestamp_writes: None,
+        });
+        for _ in 0..n {
+            self.record_step(&mut pass);
+        }
+        self.step += n;
+    }
+
+    fn counts_size(&self) -> u64 {
+        self.n_replicas as u64 * COUNTS_PER_REPLICA as u64 * 4
+    }
+
+    fn partials_size(&self) -> u64 {
+        self.n_replicas as u64 * self.energy_groups as u64 * 16
+    }
+
+    /// Records the counts and energy partials of the current step into observation record
+    /// `slot`.
+    fn record_observation(&self, enc: &mut wgpu::CommandEncoder, slot: u64) {
         enc.clear_buffer(&self.counts, 0, None);
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -497,19 +631,29 @@ impl Batch {
             self.count_broken.dispatch(&mut pass);
             self.energy.dispatch(&mut pass);
         }
+        let (cs, ps) = (self.counts_size(), self.partials_size());
+        enc.copy_buffer_to_buffer(&self.counts, 0, &self.obs_counts, slot * cs, cs);
+        enc.copy_buffer_to_buffer(&self.partials, 0, &self.obs_partials, slot * ps, ps);
+    }
+
+    /// Submits `enc`, reads back the observation records of the steps `steps` and the
+    /// recorded impact velocities, and turns them into observations.
+    fn read_observations(
+        &mut self,
+        enc: wgpu::CommandEncoder,
+        steps: &[u32],
+    ) -> Result<Vec<Vec<Observation>>> {
+        let m = steps.len() as u64;
+        let (cs, ps) = (self.counts_size(), self.partials_size());
+        let e0 = self.ext_done;
         let hi = self.step.min(self.ext_steps);
         let row = self.n_replicas as u64 * self.width as u64 * 4;
-        let ext_range = (
-            self.ext_done as u64 * row,
-            (hi - self.ext_done.min(hi)) as u64 * row,
-        );
-        let counts_size = (r * COUNTS_PER_REPLICA * 4) as u64;
-        let partials_size = r as u64 * self.energy_groups as u64 * 16;
+        let ext_range = (e0 as u64 * row, (hi - e0.min(hi)) as u64 * row);
         let data = self.read(
             enc,
             &[
-                (&self.counts, 0, counts_size),
-                (&self.partials, 0, partials_size),
+                (&self.obs_counts, 0, m * cs),
+                (&self.obs_partials, 0, m * ps),
                 (&self.ext_v, ext_range.0, ext_range.1),
             ],
         )?;
@@ -517,13 +661,44 @@ impl Batch {
         let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&data[0]);
         let partials: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&data[1]);
         let ext_v: Vec<f32> = bytemuck::pod_collect_to_vec(&data[2]);
+        let (nc, np) = ((cs / 4) as usize, (ps / 16) as usize);
+        let mut out: Vec<Vec<Observation>> = (0..self.n_replicas as usize)
+            .map(|_| Vec::with_capacity(steps.len()))
+            .collect();
+        for (k, &step) in steps.iter().enumerate() {
+            let obs = self.finish_observation(
+                step,
+                &counts[k * nc..(k + 1) * nc],
+                &partials[k * np..(k + 1) * np],
+                &ext_v,
+                e0,
+            )?;
+            for (o, x) in out.iter_mut().zip(obs) {
+                o.push(x);
+            }
+        }
+        Ok(out)
+    }
+
+    /// One observation of every replica at `step` from its records; `ext_v` holds the
+    /// impact velocities from step `e0` on.
+    fn finish_observation(
+        &mut self,
+        step: u32,
+        counts: &[u32],
+        partials: &[[f32; 4]],
+        ext_v: &[f32],
+        e0: u32,
+    ) -> Result<Vec<Observation>> {
+        let r = self.n_replicas as usize;
+        let hi = step.min(self.ext_steps);
         // External work, in f64 and in the CPU engine's order.
         let w = self.width as usize;
         for (i, h) in self.hosts.iter_mut().enumerate() {
             for n in self.ext_done..hi {
                 let f_mean = 0.5 * (h.impact.force_at(n) + h.impact.force_at(n + 1));
                 if f_mean != 0.0 {
-                    let at = ((n - self.ext_done) as usize * r + i) * w;
+                    let at = ((n - e0) as usize * r + i) * w;
                     let sum_v: f64 = ext_v[at..at + w].iter().map(|&x| x as f64).sum();
                     h.external_work += f_mean * self.dt32 * sum_v;
                 }
@@ -542,7 +717,7 @@ impl Batch {
             let kinetic = 0.5 * h.mass * v2;
             if !kinetic.is_finite() || !u2.is_finite() || !pot.is_finite() {
                 return Err(Error::NonFinite {
-                    step: self.step,
+                    step,
                     last_finite: self.last_finite_step,
                 });
             }
@@ -554,14 +729,14 @@ impl Batch {
                 by_orientation: [c[3], c[4], c[5]],
             };
             out.push(Observation {
-                step: self.step,
+                step,
                 broken,
                 kinetic,
                 potential: pot,
                 external_work: h.external_work,
             });
         }
-        self.last_finite_step = self.step;
+        self.last_finite_step = step;
         Ok(out)
     }
 

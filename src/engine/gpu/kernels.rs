@@ -5,8 +5,12 @@
 use super::context::GpuContext;
 use crate::error::Result;
 
-/// Invocations per workgroup of the per-particle and per-bond kernels.
+/// Invocations per workgroup of the per-particle and per-bond kernels (`WG` in the
+/// shaders).
 pub const WORKGROUP: u32 = 64;
+/// Invocations per workgroup of the energy kernel: fixed, since its partial sums (and so
+/// the energies, to the last bit) depend on it.
+pub const ENERGY_WORKGROUP: u32 = 64;
 
 /// Binding numbers shared by all kernels (`shaders/*.wgsl`).
 pub mod binding {
@@ -40,6 +44,10 @@ pub mod binding {
     pub const COUNTS: u32 = 13;
     /// Energy partial sums.
     pub const PARTIALS: u32 = 14;
+    /// Slot states (class index, broken, new) per particle per replica.
+    pub const SLOT_STATE: u32 = 15;
+    /// `(k12, inv_r0sq, eps0, eps_c)` of every class of every replica.
+    pub const LAWS: u32 = 16;
 }
 
 /// One kernel: pipeline and the bindings its bind group must hold.
@@ -49,6 +57,8 @@ pub struct Kernel {
     pub(crate) pipeline: wgpu::ComputePipeline,
     /// Bindings of group 0 the kernel uses.
     pub bindings: &'static [u32],
+    /// Invocations per workgroup.
+    pub workgroup: u32,
 }
 
 /// What a kernel's dispatch covers.
@@ -68,9 +78,9 @@ pub enum Extent {
 pub struct Kernels {
     /// Stages 1-2.
     pub kick_drift: Kernel,
-    /// Stage 3.
+    /// Stage 3: records the step of the bonds the gather found broken.
     pub break_check: Kernel,
-    /// Stages 4-5.
+    /// Stages 3 (break test), 4 and 5.
     pub gather: Kernel,
     /// Step counter.
     pub advance_step: Kernel,
@@ -87,12 +97,19 @@ impl Kernels {
     pub fn new(ctx: &GpuContext) -> Result<Self> {
         use binding::*;
         let k = |name: &'static str, src: &str, bindings: &'static [u32]| -> Result<Kernel> {
+            let workgroup = if name == "energy" {
+                ENERGY_WORKGROUP
+            } else {
+                WORKGROUP
+            };
             let pipeline = ctx.scoped(&format!("kernel {name}"), || {
                 let module = ctx
                     .device
                     .create_shader_module(wgpu::ShaderModuleDescriptor {
                         label: Some(name),
-                        source: wgpu::ShaderSource::Wgsl(format!("{COMMON}\n{src}").into()),
+                        source: wgpu::ShaderSource::Wgsl(
+                            format!("const WG: u32 = {WORKGROUP}u;\n{COMMON}\n{src}").into(),
+                        ),
                     });
                 ctx.device
                     .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -108,6 +125,7 @@ impl Kernels {
                 name,
                 pipeline,
                 bindings,
+                workgroup,
             })
         };
         Ok(Kernels {
@@ -119,16 +137,13 @@ impl Kernels {
             break_check: k(
                 "break_check",
                 include_str!("../../../shaders/break_check.wgsl"),
-                &[
-                    PARAMS, CTRL, U, BREAK_STEP, BOND_CLASS, CLASSES, REPLICAS, BONDS,
-                ],
+                &[PARAMS, CTRL, BREAK_STEP, SLOTS, SLOT_STATE],
             )?,
             gather: k(
                 "gather",
                 include_str!("../../../shaders/gather.wgsl"),
                 &[
-                    PARAMS, CTRL, U, V, F, BREAK_STEP, BOND_CLASS, CLASSES, REPLICAS, SLOTS,
-                    NEIGHBOURS,
+                    PARAMS, CTRL, U, V, F, REPLICAS, NEIGHBOURS, SLOT_STATE, LAWS,
                 ],
             )?,
             advance_step: k(
@@ -191,7 +206,7 @@ impl BoundKernel {
                 entries: &entries,
             })
         })?;
-        let per = |n: u32| n.div_ceil(WORKGROUP);
+        let per = |n: u32| n.div_ceil(kernel.workgroup);
         let groups = match extent {
             Extent::Particles => [per(n_particles), n_replicas, 1],
             Extent::Bonds => [per(n_bonds), n_replicas, 1],

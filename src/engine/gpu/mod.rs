@@ -1,6 +1,6 @@
 //! The GPU engine: the step of [`crate::engine`] in WGSL compute kernels (wgpu), in f32.
 //!
-//! * [`GpuEngine`]: one sample, behind the [`Engine`] trait, so [`run_to_end`] and every
+//! * [`GpuEngine`]: one sample, behind the [`Engine`] trait, so [`run_to_end`](crate::engine::run_to_end) and every
 //!   output work unchanged.
 //! * [`run_batch`]: many samples of the same lattice size and load timing (each with its
 //!   own pre-broken bonds, bond classes, class table and `F_max`) advanced together in the
@@ -30,7 +30,7 @@ pub use batch::Batch;
 pub use context::{list_adapters, AdapterSummary, GpuContext};
 pub use kernels::Kernels;
 
-use crate::engine::{run_to_end, Engine, EngineInfo, RunRecord, State};
+use crate::engine::{Engine, EngineInfo, RunRecord, State};
 use crate::error::Result;
 use crate::observers::Observation;
 use crate::sample::Sample;
@@ -112,16 +112,38 @@ impl Engine for GpuEngine {
     }
 }
 
-/// Runs one sample to the end on the GPU.
+/// Runs one sample to the end on the GPU, with the observations of [`run_to_end`](crate::engine::run_to_end)
+/// (read back in blocks, see [`Batch::advance_observing`]). `progress` gets the step after
+/// each block.
 pub fn run_one(gpu: &Gpu, sample: &Sample, progress: &mut dyn FnMut(u32)) -> Result<RunRecord> {
-    let mut engine = GpuEngine::new(gpu, sample)?;
-    run_to_end(&mut engine, sample, progress)
+    let start = Instant::now();
+    let mut batch = Batch::new(gpu.ctx.clone(), &gpu.kernels, &[sample])?;
+    let observations = batch
+        .advance_observing(&observation_steps(sample), progress)?
+        .swap_remove(0);
+    let break_steps = batch.break_steps()?.swap_remove(0);
+    Ok(RunRecord {
+        info: gpu.info(),
+        observations,
+        break_steps,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The steps [`run_to_end`](crate::engine::run_to_end) observes `sample` at: 0, every `observe_every` steps, and the
+/// last step.
+pub fn observation_steps(sample: &Sample) -> Vec<u32> {
+    let every = sample.observe_every.max(1);
+    let mut at: Vec<u32> = (0..sample.steps).step_by(every as usize).collect();
+    at.push(sample.steps);
+    at
 }
 
 /// Runs every sample to the end, as many replicas per batch as fit (at most `max_batch`
-/// when given), with the observation cadence of [`run_to_end`]. Records come back in input
+/// when given), with the observation cadence of [`run_to_end`](crate::engine::run_to_end). Records come back in input
 /// order; a record's `wall_seconds` is the wall time of the batch it ran in.
-/// `progress` gets (samples finished, step of the current batch).
+/// `progress` gets (samples finished, step of the current batch), after each block of
+/// steps whose observations are read back together.
 pub fn run_batch(
     gpu: &Gpu,
     samples: &[Sample],
@@ -140,17 +162,10 @@ pub fn run_batch(
         let refs: Vec<&Sample> = chunk.iter().collect();
         let start = Instant::now();
         let mut batch = Batch::new(gpu.ctx.clone(), &gpu.kernels, &refs)?;
-        let s0 = chunk[0].clone();
-        let mut observations: Vec<Vec<Observation>> =
-            batch.observe()?.into_iter().map(|o| vec![o]).collect();
-        while batch.step() < s0.steps {
-            let n = s0.observe_every.min(s0.steps - batch.step());
-            batch.advance(n)?;
-            for (obs, o) in observations.iter_mut().zip(batch.observe()?) {
-                obs.push(o);
-            }
-            progress(records.len(), batch.step());
-        }
+        let done = records.len();
+        let observations = batch.advance_observing(&observation_steps(&chunk[0]), &mut |step| {
+            progress(done, step)
+        })?;
         let breaks = batch.break_steps()?;
         let wall = start.elapsed().as_secs_f64();
         for (observations, break_steps) in observations.into_iter().zip(breaks) {
