@@ -1,11 +1,14 @@
-// Stages 1-2: half kick with f(t_n), then drift: v += h f; u += dt v (the CPU's kick_drift).
-// Also records v_y of the impacted particles for the external work (step-major layout).
+// Stages 1-2 of the first step after upload (the gather does them for every later step):
+// half kick with f(t_n), then drift, into the other displacement buffer:
+// u_next = u + dt (v + h f), with v and u left as they are (the state at step n). Also
+// records the half-kick v_y of the impacted particles for the external work (step-major
+// layout).
 
 @group(0) @binding(1) var<storage, read> ctrl: array<u32>;
-@group(0) @binding(2) var<storage, read_write> u: array<vec2<f32>>;
-@group(0) @binding(3) var<storage, read_write> v: array<vec2<f32>>;
+@group(0) @binding(2) var<storage, read> u: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read> v: array<vec2<f32>>;
 @group(0) @binding(4) var<storage, read> f: array<vec2<f32>>;
-@group(0) @binding(12) var<storage, read_write> ext_v: array<f32>;
+@group(0) @binding(17) var<storage, read_write> u_next: array<vec2<f32>>;
 
 @compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -16,10 +19,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let i = r * params.n_particles + p;
     let vi = v[i] + params.half_dt_over_m * f[i];
-    v[i] = vi;
-    u[i] = u[i] + params.dt * vi;
-    let step = ctrl[0];
-    if (is_impacted(p) && step < params.ext_steps) {
-        ext_v[(step * params.n_replicas + r) * params.impact_width + (p - params.impact_first)] = vi.y;
-    }
+    u_next[i] = u[i] + params.dt * vi;
+    record_impact_velocity(p, r, ctrl[0], vi.y);
 }

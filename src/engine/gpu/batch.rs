@@ -178,7 +178,8 @@ pub struct Batch {
     /// Last observed step with a finite state.
     last_finite_step: u32,
     hosts: Vec<Host>,
-    u: wgpu::Buffer,
+    /// Displacements: the state at step n is in `u[n % 2]`; the other holds u_{n+1}.
+    u: [wgpu::Buffer; 2],
     v: wgpu::Buffer,
     break_step: wgpu::Buffer,
     ext_v: wgpu::Buffer,
@@ -191,10 +192,12 @@ pub struct Batch {
     energy_groups: u32,
     kick_drift: BoundKernel,
     break_check: BoundKernel,
-    gather: BoundKernel,
+    /// Bound to read `u[c]` and drift into `u[1 - c]`, for c = 0, 1.
+    gather: [BoundKernel; 2],
     advance_step: BoundKernel,
     count_broken: BoundKernel,
-    energy: BoundKernel,
+    /// Bound to `u[c]`, for c = 0, 1.
+    energy: [BoundKernel; 2],
 }
 
 impl Batch {
@@ -339,7 +342,7 @@ impl Batch {
                     wgpu::BufferUsages::UNIFORM,
                 ),
                 zeros("ctrl", 4),
-                zeros("u", rn * 8),
+                zeros("u0", rn * 8),
                 zeros("v", rn * 8),
                 zeros("f", rn * 8),
                 init("break_step", bytemuck::cast_slice(&break_init), storage),
@@ -354,36 +357,50 @@ impl Batch {
                 zeros("partials", r as u64 * energy_groups as u64 * 16),
                 init("slot_state", bytemuck::cast_slice(&slot_state), storage),
                 init("laws", bytemuck::cast_slice(&laws), storage),
+                zeros("u1", rn * 8),
             )
         })?;
-        let table: Vec<Option<&wgpu::Buffer>> = vec![
-            Some(&bufs.0),
-            Some(&bufs.1),
-            Some(&bufs.2),
-            Some(&bufs.3),
-            Some(&bufs.4),
-            Some(&bufs.5),
-            Some(&bufs.6),
-            Some(&bufs.7),
-            Some(&bufs.8),
-            Some(&bufs.9),
-            Some(&bufs.10),
-            Some(&bufs.11),
-            Some(&bufs.12),
-            Some(&bufs.13),
-            Some(&bufs.14),
-            Some(&bufs.15),
-            Some(&bufs.16),
+        // Displacements: the state at step n is in `us[n % 2]`, and the gather drifts from
+        // it into the other.
+        let us = [&bufs.2, &bufs.17];
+        let table = |cur: usize| -> Vec<Option<&wgpu::Buffer>> {
+            vec![
+                Some(&bufs.0),
+                Some(&bufs.1),
+                Some(us[cur]),
+                Some(&bufs.3),
+                Some(&bufs.4),
+                Some(&bufs.5),
+                Some(&bufs.6),
+                Some(&bufs.7),
+                Some(&bufs.8),
+                Some(&bufs.9),
+                Some(&bufs.10),
+                Some(&bufs.11),
+                Some(&bufs.12),
+                Some(&bufs.13),
+                Some(&bufs.14),
+                Some(&bufs.15),
+                Some(&bufs.16),
+                Some(us[1 - cur]),
+            ]
+        };
+        debug_assert_eq!(table(0).len(), binding::U_NEXT as usize + 1);
+        let (even, odd) = (table(0), table(1));
+        let bind = |k, e, t: &[Option<&wgpu::Buffer>]| BoundKernel::new(&ctx, k, t, e, n, nb, r);
+        let kick_drift = bind(&kernels.kick_drift, Extent::Particles, &even)?;
+        let break_check = bind(&kernels.break_check, Extent::Particles, &even)?;
+        let gather = [
+            bind(&kernels.gather, Extent::Particles, &even)?,
+            bind(&kernels.gather, Extent::Particles, &odd)?,
         ];
-        debug_assert_eq!(table.len(), binding::LAWS as usize + 1);
-        let bind = |k, e| BoundKernel::new(&ctx, k, &table, e, n, nb, r);
-        let kick_drift = bind(&kernels.kick_drift, Extent::Particles)?;
-        let break_check = bind(&kernels.break_check, Extent::Particles)?;
-        let gather = bind(&kernels.gather, Extent::Particles)?;
-        let advance_step = bind(&kernels.advance_step, Extent::Single)?;
-        let count_broken = bind(&kernels.count_broken, Extent::Bonds)?;
-        let energy = bind(&kernels.energy, Extent::ParticlesAndBonds)?;
-        debug_assert_eq!(energy.groups_x(), energy_groups);
+        let advance_step = bind(&kernels.advance_step, Extent::Single, &even)?;
+        let count_broken = bind(&kernels.count_broken, Extent::Bonds, &even)?;
+        let energy = [
+            bind(&kernels.energy, Extent::ParticlesAndBonds, &even)?,
+            bind(&kernels.energy, Extent::ParticlesAndBonds, &odd)?,
+        ];
+        debug_assert_eq!(energy[0].groups_x(), energy_groups);
         // Observation records, read back once per submission.
         let counts_size = r as u64 * COUNTS_PER_REPLICA as u64 * 4;
         let partials_size = r as u64 * energy_groups as u64 * 16;
@@ -413,7 +430,7 @@ impl Batch {
                 external_work: 0.0,
             })
             .collect();
-        Ok(Batch {
+        let batch = Batch {
             n_particles: n,
             n_bonds: nb,
             n_replicas: r,
@@ -424,7 +441,7 @@ impl Batch {
             step: 0,
             last_finite_step: 0,
             hosts,
-            u: bufs.2,
+            u: [bufs.2, bufs.17],
             v: bufs.3,
             break_step: bufs.5,
             ext_v: bufs.12,
@@ -441,7 +458,19 @@ impl Batch {
             count_broken,
             energy,
             ctx,
-        })
+        };
+        // Stages 1-2 of step 0 -> 1; every later step drifts in the gather.
+        let mut enc = batch.encoder("first drift");
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("first drift"),
+                timestamp_writes: None,
+            });
+            batch.kick_drift.dispatch(&mut pass);
+        }
+        batch.ctx.queue.submit([enc.finish()]);
+        batch.ctx.check()?;
+        Ok(batch)
     }
 
     /// Replicas in the batch.
@@ -459,10 +488,10 @@ impl Batch {
         self.step
     }
 
-    /// Records one full step (stages 1-5 of [`crate::engine`]) into `pass`.
-    fn record_step(&self, pass: &mut wgpu::ComputePass<'_>) {
-        self.kick_drift.dispatch(pass);
-        self.gather.dispatch(pass);
+    /// Records step `n` -> `n + 1` into `pass`: stages 3-5 of [`crate::engine`] and 1-2 of
+    /// the next step in the gather, then the break records and the step counter.
+    fn record_step(&self, pass: &mut wgpu::ComputePass<'_>, n: u32) {
+        self.gather[((n + 1) % 2) as usize].dispatch(pass);
         self.break_check.dispatch(pass);
         self.advance_step.dispatch(pass);
     }
@@ -605,8 +634,8 @@ impl Batch {
             label: Some("steps"),
             timestamp_writes: None,
         });
-        for _ in 0..n {
-            self.record_step(&mut pass);
+        for k in 0..n {
+            self.record_step(&mut pass, self.step + k);
         }
         self.step += n;
     }
@@ -629,7 +658,7 @@ impl Batch {
                 timestamp_writes: None,
             });
             self.count_broken.dispatch(&mut pass);
-            self.energy.dispatch(&mut pass);
+            self.energy[(self.step % 2) as usize].dispatch(&mut pass);
         }
         let (cs, ps) = (self.counts_size(), self.partials_size());
         enc.copy_buffer_to_buffer(&self.counts, 0, &self.obs_counts, slot * cs, cs);
@@ -756,7 +785,8 @@ impl Batch {
     pub fn states(&self) -> Result<Vec<State>> {
         let enc = self.ctx.device.create_command_encoder(&Default::default());
         let size = self.n_replicas as u64 * self.n_particles as u64 * 8;
-        let data = self.read(enc, &[(&self.u, 0, size), (&self.v, 0, size)])?;
+        let u = &self.u[(self.step % 2) as usize];
+        let data = self.read(enc, &[(u, 0, size), (&self.v, 0, size)])?;
         let u: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&data[0]);
         let v: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&data[1]);
         let n = self.n_particles as usize;

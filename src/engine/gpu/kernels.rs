@@ -48,6 +48,8 @@ pub mod binding {
     pub const SLOT_STATE: u32 = 15;
     /// `(k12, inv_r0sq, eps0, eps_c)` of every class of every replica.
     pub const LAWS: u32 = 16;
+    /// The other displacement buffer: the gather drifts into it.
+    pub const U_NEXT: u32 = 17;
 }
 
 /// One kernel: pipeline and the bindings its bind group must hold.
@@ -76,11 +78,11 @@ pub enum Extent {
 
 /// All kernels of the engine.
 pub struct Kernels {
-    /// Stages 1-2.
+    /// Stages 1-2 of the first step (the gather does them for the later ones).
     pub kick_drift: Kernel,
     /// Stage 3: records the step of the bonds the gather found broken.
     pub break_check: Kernel,
-    /// Stages 3 (break test), 4 and 5.
+    /// Stages 3 (break test), 4 and 5 of a step, and 1-2 of the next.
     pub gather: Kernel,
     /// Step counter.
     pub advance_step: Kernel,
@@ -91,6 +93,8 @@ pub struct Kernels {
 }
 
 const COMMON: &str = include_str!("../../../shaders/common.wgsl");
+/// Included by the kernels that drift.
+const IMPACT_VELOCITY: &str = include_str!("../../../shaders/impact_velocity.wgsl");
 
 impl Kernels {
     /// Compiles every kernel; a shader or pipeline error is an [`crate::Error::Gpu`].
@@ -131,8 +135,11 @@ impl Kernels {
         Ok(Kernels {
             kick_drift: k(
                 "kick_drift",
-                include_str!("../../../shaders/kick_drift.wgsl"),
-                &[PARAMS, CTRL, U, V, F, EXT_V],
+                &format!(
+                    "{IMPACT_VELOCITY}\n{}",
+                    include_str!("../../../shaders/kick_drift.wgsl")
+                ),
+                &[PARAMS, CTRL, U, V, F, EXT_V, U_NEXT],
             )?,
             break_check: k(
                 "break_check",
@@ -141,9 +148,12 @@ impl Kernels {
             )?,
             gather: k(
                 "gather",
-                include_str!("../../../shaders/gather.wgsl"),
+                &format!(
+                    "{IMPACT_VELOCITY}\n{}",
+                    include_str!("../../../shaders/gather.wgsl")
+                ),
                 &[
-                    PARAMS, CTRL, U, V, F, REPLICAS, NEIGHBOURS, SLOT_STATE, LAWS,
+                    PARAMS, CTRL, U, V, F, REPLICAS, NEIGHBOURS, SLOT_STATE, LAWS, EXT_V, U_NEXT,
                 ],
             )?,
             advance_step: k(
