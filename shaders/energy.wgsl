@@ -1,6 +1,11 @@
-// Observation: per-workgroup partial sums, per replica, of |v|^2 and |u|^2 over particles
-// and of the bond energy over bonds (broken bonds count only in compression). The CPU adds
-// the partials in f64.
+// Observation: partial sums, per replica, of |v|^2 and |u|^2 over particles and of the bond
+// energy over bonds (broken bonds count only in compression), one per chunk of
+// ENERGY_CHUNK (64) consecutive indices i (particle i and bond i). The CPU adds the
+// partials in f64.
+//
+// One invocation per chunk adds its 64 terms by the pairwise tree a 64-wide workgroup
+// reduction would use (strides 32, 16, ..., 1), in the same order, but in private memory
+// and with no barriers (which are slow on CPU drivers such as lavapipe).
 
 @group(0) @binding(2) var<storage, read> u: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read> v: array<vec2<f32>>;
@@ -11,16 +16,9 @@
 @group(0) @binding(11) var<storage, read> bonds: array<vec4<u32>>;
 @group(0) @binding(14) var<storage, read_write> partials: array<vec4<f32>>;
 
-var<workgroup> sums: array<vec4<f32>, 64>;
+const ENERGY_CHUNK: u32 = 64u;
 
-@compute @workgroup_size(64)
-fn main(
-    @builtin(global_invocation_id) gid: vec3<u32>,
-    @builtin(local_invocation_index) li: u32,
-    @builtin(workgroup_id) wid: vec3<u32>,
-) {
-    let i = gid.x;
-    let r = gid.y;
+fn term(i: u32, r: u32) -> vec4<f32> {
     let base = r * params.n_particles;
     var acc = vec4<f32>(0.0, 0.0, 0.0, 0.0);
     if (i < params.n_particles) {
@@ -39,15 +37,24 @@ fn main(
             acc.z = bond_energy(eps, c.a);
         }
     }
-    sums[li] = acc;
-    workgroupBarrier();
+    return acc;
+}
+
+@compute @workgroup_size(WG)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let g = gid.x;
+    let r = gid.y;
+    if (g >= params.energy_groups) {
+        return;
+    }
+    var sums: array<vec4<f32>, 64>;
+    for (var li = 0u; li < ENERGY_CHUNK; li = li + 1u) {
+        sums[li] = term(g * ENERGY_CHUNK + li, r);
+    }
     for (var stride = 32u; stride > 0u; stride = stride / 2u) {
-        if (li < stride) {
+        for (var li = 0u; li < stride; li = li + 1u) {
             sums[li] = sums[li] + sums[li + stride];
         }
-        workgroupBarrier();
     }
-    if (li == 0u) {
-        partials[r * params.energy_groups + wid.x] = sums[0];
-    }
+    partials[r * params.energy_groups + g] = sums[0];
 }

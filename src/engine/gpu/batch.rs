@@ -8,7 +8,7 @@ use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
 use super::context::GpuContext;
-use super::kernels::{binding, BoundKernel, Extent, Kernels, ENERGY_WORKGROUP, WORKGROUP};
+use super::kernels::{binding, BoundKernel, Extent, Kernels, ENERGY_CHUNK, WORKGROUP};
 use crate::engine::{initial_break_steps, State};
 use crate::error::{Error, Result};
 use crate::lattice::{Orientation, NO_BOND, SLOTS};
@@ -131,8 +131,8 @@ pub fn check_compatible(samples: &[&Sample]) -> Result<()> {
 pub fn max_replicas(limits: &wgpu::Limits, sample: &Sample) -> Result<usize> {
     let n = sample.lattice.n_particles() as u64;
     let b = sample.lattice.n_bonds() as u64;
-    let groups = n.max(b).div_ceil(ENERGY_WORKGROUP as u64);
-    let most = groups.max(n.div_ceil(WORKGROUP as u64));
+    let groups = n.max(b).div_ceil(ENERGY_CHUNK as u64);
+    let most = n.max(b).div_ceil(WORKGROUP as u64);
     if most > limits.max_compute_workgroups_per_dimension as u64 {
         return Err(Error::Gpu(format!(
             "lattice too large for one dispatch: {most} workgroups > max_compute_workgroups_per_dimension {}",
@@ -220,7 +220,7 @@ impl Batch {
         );
         let width = s0.impact.width as u32;
         let ext_steps = ext_steps(s0);
-        let energy_groups = n.max(nb).div_ceil(ENERGY_WORKGROUP);
+        let energy_groups = n.max(nb).div_ceil(ENERGY_CHUNK);
         let mut refs = [[0f32; 4]; 6];
         for (s, o) in Orientation::ALL.iter().enumerate() {
             let v = l.reference_vector(*o);
@@ -397,10 +397,9 @@ impl Batch {
         let advance_step = bind(&kernels.advance_step, Extent::Single, &even)?;
         let count_broken = bind(&kernels.count_broken, Extent::Bonds, &even)?;
         let energy = [
-            bind(&kernels.energy, Extent::ParticlesAndBonds, &even)?,
-            bind(&kernels.energy, Extent::ParticlesAndBonds, &odd)?,
+            bind(&kernels.energy, Extent::EnergyChunks, &even)?,
+            bind(&kernels.energy, Extent::EnergyChunks, &odd)?,
         ];
-        debug_assert_eq!(energy[0].groups_x(), energy_groups);
         // Observation records, read back once per submission.
         let counts_size = r as u64 * COUNTS_PER_REPLICA as u64 * 4;
         let partials_size = r as u64 * energy_groups as u64 * 16;

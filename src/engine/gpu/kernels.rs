@@ -8,9 +8,9 @@ use crate::error::Result;
 /// Invocations per workgroup of the per-particle and per-bond kernels (`WG` in the
 /// shaders).
 pub const WORKGROUP: u32 = 64;
-/// Invocations per workgroup of the energy kernel: fixed, since its partial sums (and so
-/// the energies, to the last bit) depend on it.
-pub const ENERGY_WORKGROUP: u32 = 64;
+/// Terms per partial sum of the energy kernel (`ENERGY_CHUNK` in `shaders/energy.wgsl`):
+/// fixed, since the partial sums (and so the energies, to the last bit) depend on it.
+pub const ENERGY_CHUNK: u32 = 64;
 
 /// Binding numbers shared by all kernels (`shaders/*.wgsl`).
 pub mod binding {
@@ -70,8 +70,8 @@ pub enum Extent {
     Particles,
     /// One invocation per bond per replica.
     Bonds,
-    /// One invocation per particle or bond (the larger) per replica.
-    ParticlesAndBonds,
+    /// One invocation per [`ENERGY_CHUNK`] particles or bonds (the larger) per replica.
+    EnergyChunks,
     /// One invocation in all.
     Single,
 }
@@ -101,11 +101,6 @@ impl Kernels {
     pub fn new(ctx: &GpuContext) -> Result<Self> {
         use binding::*;
         let k = |name: &'static str, src: &str, bindings: &'static [u32]| -> Result<Kernel> {
-            let workgroup = if name == "energy" {
-                ENERGY_WORKGROUP
-            } else {
-                WORKGROUP
-            };
             let pipeline = ctx.scoped(&format!("kernel {name}"), || {
                 let module = ctx
                     .device
@@ -129,7 +124,7 @@ impl Kernels {
                 name,
                 pipeline,
                 bindings,
-                workgroup,
+                workgroup: WORKGROUP,
             })
         };
         Ok(Kernels {
@@ -220,7 +215,11 @@ impl BoundKernel {
         let groups = match extent {
             Extent::Particles => [per(n_particles), n_replicas, 1],
             Extent::Bonds => [per(n_bonds), n_replicas, 1],
-            Extent::ParticlesAndBonds => [per(n_particles.max(n_bonds)), n_replicas, 1],
+            Extent::EnergyChunks => [
+                per(n_particles.max(n_bonds).div_ceil(ENERGY_CHUNK)),
+                n_replicas,
+                1,
+            ],
             Extent::Single => [1, 1, 1],
         };
         Ok(BoundKernel {
