@@ -1,31 +1,25 @@
 // Stage 3 (records): every intact bond longer than its rc at the new positions breaks,
 // irreversibly, and records the step n + 1. The test itself is made in the gather
-// (gather.wgsl), on the eps the force uses, which marks the bond's slots BROKEN and its
-// slot on particle p (slots 0..2) NEW; this kernel, one invocation per particle, writes
-// the step of each NEW slot's bond into break_step and clears NEW. A particle with no NEW
-// slot (almost all, almost always) costs one load.
+// (gather.wgsl), on the eps the force uses; it marks the bond's slots BROKEN and appends
+// the bond (replica * n_bonds + bond) to `break_list`. This kernel, dispatched
+// indirectly over that list (no workgroups in a step without breaks), writes the step.
+// Entries past this step's count are stale ones of earlier steps (their bonds are
+// already recorded, so the INTACT test skips them) or NO_BOND.
 
 @group(0) @binding(1) var<storage, read> ctrl: array<u32>;
 @group(0) @binding(5) var<storage, read_write> break_step: array<u32>;
-@group(0) @binding(9) var<storage, read> slots: array<u32>;
-@group(0) @binding(15) var<storage, read_write> slot_state: array<vec2<u32>>;
+@group(0) @binding(19) var<storage, read> break_list: array<u32>;
+
+// The gather caps the dispatch at MAX_GROUPS workgroups; past that (a break list of
+// millions) each invocation strides through the rest.
+const MAX_GROUPS: u32 = 65535u;
 
 @compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let p = gid.x;
-    let r = gid.y;
-    if (p >= params.n_particles) {
-        return;
-    }
-    let i = r * params.n_particles + p;
-    let w = slot_state[i].x;
-    if ((w & NEW_ANY) == 0u) {
-        return;
-    }
-    for (var s = 0u; s < 3u; s = s + 1u) {
-        if (((w >> (FIELD_BITS * s)) & NEW) != 0u) {
-            break_step[r * params.n_bonds + slots[p * 6u + s]] = ctrl[0] + 1u;
+    for (var e = gid.x; e < arrayLength(&break_list); e = e + MAX_GROUPS * WG) {
+        let k = break_list[e];
+        if (k != NO_BOND && break_step[k] == INTACT) {
+            break_step[k] = ctrl[0] + 1u;
         }
     }
-    slot_state[i].x = w & ~NEW_ANY;
 }

@@ -8,14 +8,17 @@ const NO_BOND: u32 = 0xffffffffu;
 
 // Slot states: per replica, per particle, a vec2<u32> of three 10-bit fields, slots 0..2
 // in .x and 3..5 in .y (field of slot s at bit 10 (s % 3)): class index in bits 0-7,
-// BROKEN, and NEW (set by the gather on slots 0..2 in the step the bond breaks, cleared
-// by the break check once it has recorded the step).
+// BROKEN, PRESENT (the slot has a bond); bit 30 of .x: the particle's row is odd.
 const FIELD_BITS: u32 = 10u;
 const FIELD_MASK: u32 = 0x3ffu;
 const CLASS_MASK: u32 = 0xffu;
 const BROKEN: u32 = 0x100u;
-const NEW: u32 = 0x200u;
-const NEW_ANY: u32 = 0x20080200u;
+const PRESENT: u32 = 0x200u;
+const ODD_ROW_BIT: u32 = 30u;
+
+// `break_args`: the break check's indirect dispatch (x, y, z) and, at index 3, the length
+// of `break_list` in this step.
+const BREAK_COUNT: u32 = 3u;
 
 // Counters per replica in the `counts` buffer: total, matrix, gb, by orientation (3), pad.
 const COUNTS_PER_REPLICA: u32 = 8u;
@@ -34,7 +37,8 @@ struct Params {
     dt: f32,
     // Workgroups per replica of the energy kernel.
     energy_groups: u32,
-    _pad: u32,
+    // Particles per row.
+    nx: u32,
     // Reference vector of slot s (60 s degrees) in .xy; slots 3..5 are exact negatives of 0..2.
     refs: array<vec4<f32>, 6>,
 }
@@ -42,7 +46,8 @@ struct Params {
 struct Replica {
     f_max: f32,
     class_base: u32,
-    _p0: u32,
+    // 1 when the replica has a single bond class.
+    single_class: u32,
     _p1: u32,
 }
 

@@ -12,35 +12,65 @@
 // the reference vector and the displacement difference are the exact negatives of the
 // bond's own, so eps is bitwise the bond's and the force its exact negative.
 //
-// The break test of stage 3 (eps > eps_c on the new positions) is evaluated here, on the
-// same eps the force uses, before the force: both ends of a bond see the same eps, so
-// both mark their slot BROKEN in the same step, and slots 0..2 also get NEW for the break
-// check (break_check.wgsl) to record the step. Each invocation writes only its own
+// The break test of stage 3 (eps > eps_c on the new positions) is made here, on the eps
+// the force uses, before the force: both ends of a bond see the same eps, so both mark
+// their slot BROKEN in the same step. The end for which the bond is in slot 0..2 appends
+// the bond to `break_list` (and grows the break check's indirect dispatch to cover it),
+// for break_check.wgsl to record the step. Each invocation writes only its own
 // particle's slot states.
 
 @group(0) @binding(1) var<storage, read> ctrl: array<u32>;
 @group(0) @binding(2) var<storage, read> u: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read_write> v: array<vec2<f32>>;
 @group(0) @binding(4) var<storage, read_write> f: array<vec2<f32>>;
-@group(0) @binding(17) var<storage, read_write> u_next: array<vec2<f32>>;
 @group(0) @binding(8) var<storage, read> replicas: array<Replica>;
-@group(0) @binding(10) var<storage, read> neighbours: array<u32>;
+@group(0) @binding(9) var<storage, read> slots: array<u32>;
 @group(0) @binding(15) var<storage, read_write> slot_state: array<vec2<u32>>;
 // (k12, inv_r0sq, eps0, eps_c) of every class of every replica.
 @group(0) @binding(16) var<storage, read> laws: array<vec4<f32>>;
+@group(0) @binding(17) var<storage, read_write> u_next: array<vec2<f32>>;
+@group(0) @binding(18) var<storage, read_write> break_args: array<atomic<u32>>;
+@group(0) @binding(19) var<storage, read_write> break_list: array<u32>;
 
 struct SlotOut {
     force: vec2<f32>,
     field: u32,
 }
 
-fn slot_force(p: u32, base: u32, cb: u32, s: u32, field: u32, up: vec2<f32>) -> SlotOut {
-    let q = neighbours[p * 6u + s];
-    if (q == NO_BOND) {
+// The particle in slot s of p, on a row of parity `odd` (see src/lattice: odd rows are
+// shifted right by half a spacing).
+fn neighbour(p: u32, s: u32, odd: u32) -> u32 {
+    let nx = params.nx;
+    switch s {
+        case 0u: { return p + 1u; }
+        case 1u: { return p + nx + odd; }
+        case 2u: { return p + nx - 1u + odd; }
+        case 3u: { return p - 1u; }
+        case 4u: { return p + odd - nx - 1u; }
+        default: { return p + odd - nx; }
+    }
+}
+
+fn slot_force(
+    p: u32,
+    r: u32,
+    s: u32,
+    field: u32,
+    odd: u32,
+    up: vec2<f32>,
+    law0: vec4<f32>,
+    cb: u32,
+    single: bool,
+) -> SlotOut {
+    if ((field & PRESENT) == 0u) {
         return SlotOut(vec2<f32>(0.0, 0.0), field);
     }
-    let d = u[base + q] - up;
-    let law = laws[cb + (field & CLASS_MASK)];
+    let base = r * params.n_particles;
+    let d = u[base + neighbour(p, s, odd)] - up;
+    var law = law0;
+    if (!single) {
+        law = laws[cb + (field & CLASS_MASK)];
+    }
     let rv = params.refs[s].xy;
     let eps = strain_measure(rv, d, law.z, law.y);
     var coef = force_coefficient(eps, law.x);
@@ -48,7 +78,9 @@ fn slot_force(p: u32, base: u32, cb: u32, s: u32, field: u32, up: vec2<f32>) -> 
     if ((field & BROKEN) == 0u && eps > law.w) {
         out = field | BROKEN;
         if (s < 3u) {
-            out = out | NEW;
+            let at = atomicAdd(&break_args[BREAK_COUNT], 1u);
+            break_list[at] = r * params.n_bonds + slots[p * 6u + s];
+            atomicMax(&break_args[0], min(at / WG + 1u, 65535u));
         }
     }
     // A broken bond only resists compression.
@@ -69,17 +101,20 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (p >= params.n_particles) {
         return;
     }
-    let base = r * params.n_particles;
-    let i = base + p;
-    let cb = replicas[r].class_base;
+    let i = r * params.n_particles + p;
+    let rep = replicas[r];
+    let cb = rep.class_base;
+    let single = rep.single_class != 0u;
+    let law0 = laws[cb];
     let up = u[i];
     let w = slot_state[i];
-    let o4 = slot_force(p, base, cb, 4u, field_of(w.y, 4u), up);
-    let o5 = slot_force(p, base, cb, 5u, field_of(w.y, 5u), up);
-    let o0 = slot_force(p, base, cb, 0u, field_of(w.x, 0u), up);
-    let o3 = slot_force(p, base, cb, 3u, field_of(w.y, 3u), up);
-    let o1 = slot_force(p, base, cb, 1u, field_of(w.x, 1u), up);
-    let o2 = slot_force(p, base, cb, 2u, field_of(w.x, 2u), up);
+    let odd = (w.x >> ODD_ROW_BIT) & 1u;
+    let o4 = slot_force(p, r, 4u, field_of(w.y, 4u), odd, up, law0, cb, single);
+    let o5 = slot_force(p, r, 5u, field_of(w.y, 5u), odd, up, law0, cb, single);
+    let o0 = slot_force(p, r, 0u, field_of(w.x, 0u), odd, up, law0, cb, single);
+    let o3 = slot_force(p, r, 3u, field_of(w.y, 3u), odd, up, law0, cb, single);
+    let o1 = slot_force(p, r, 1u, field_of(w.x, 1u), odd, up, law0, cb, single);
+    let o2 = slot_force(p, r, 2u, field_of(w.x, 2u), odd, up, law0, cb, single);
     var acc = o4.force;
     acc = acc + o5.force;
     acc = acc + o0.force;
@@ -87,7 +122,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     acc = acc + o1.force;
     acc = acc + o2.force;
     let nw = vec2<u32>(
-        o0.field | (o1.field << FIELD_BITS) | (o2.field << (2u * FIELD_BITS)),
+        o0.field | (o1.field << FIELD_BITS) | (o2.field << (2u * FIELD_BITS)) | (odd << ODD_ROW_BIT),
         o3.field | (o4.field << FIELD_BITS) | (o5.field << (2u * FIELD_BITS)),
     );
     if (any(nw != w)) {
@@ -95,7 +130,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let step = ctrl[0];
     if (is_impacted(p)) {
-        acc.y = acc.y + pulse(replicas[r].f_max, step + 1u);
+        acc.y = acc.y + pulse(rep.f_max, step + 1u);
     }
     let h = params.half_dt_over_m;
     let v1 = (v[i] + h * f[i]) + h * acc;

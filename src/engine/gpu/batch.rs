@@ -25,6 +25,24 @@ const OBSERVATION_BYTES: u64 = 16 << 20;
 const FIELD_BITS: u32 = 10;
 /// Broken flag of a slot-state field.
 const FIELD_BROKEN: u32 = 0x100;
+/// Bond-present flag of a slot-state field.
+const FIELD_PRESENT: u32 = 0x200;
+/// Bit of the first slot-state word that marks an odd row.
+const ODD_ROW_BIT: u32 = 30;
+
+/// Index offset from a particle to the one in its slot `slot` (`shaders/gather.wgsl`):
+/// odd rows are shifted right by half a spacing.
+fn slot_offset(slot: usize, nx: usize, odd: bool) -> i64 {
+    let (nx, odd) = (nx as i64, odd as i64);
+    match slot {
+        0 => 1,
+        1 => nx + odd,
+        2 => nx - 1 + odd,
+        3 => -1,
+        4 => odd - nx - 1,
+        _ => odd - nx,
+    }
+}
 /// Counters per replica in the counts buffer (see `shaders/common.wgsl`).
 const COUNTS_PER_REPLICA: usize = 8;
 
@@ -33,8 +51,8 @@ const COUNTS_PER_REPLICA: usize = 8;
 pub const BYTES_PER_PARTICLE: u64 = 32;
 /// Storage bytes per bond per replica: break step and class index, `u32` each.
 pub const BYTES_PER_BOND: u64 = 8;
-/// Shared topology bytes per particle (slot bonds and slot neighbours, 6 `u32` each).
-pub const SHARED_BYTES_PER_PARTICLE: u64 = 48;
+/// Shared topology bytes per particle (slot bonds, 6 `u32`).
+pub const SHARED_BYTES_PER_PARTICLE: u64 = 24;
 /// Shared topology bytes per bond (`vec4<u32>`: p, q, orientation).
 pub const SHARED_BYTES_PER_BOND: u64 = 16;
 
@@ -52,7 +70,7 @@ struct Params {
     half_dt_over_m: f32,
     dt: f32,
     energy_groups: u32,
-    _pad: u32,
+    nx: u32,
     refs: [[f32; 4]; 6],
 }
 
@@ -61,7 +79,8 @@ struct Params {
 struct GpuReplica {
     f_max: f32,
     class_base: u32,
-    _pad: [u32; 2],
+    single_class: u32,
+    _pad: u32,
 }
 
 #[repr(C)]
@@ -185,6 +204,8 @@ pub struct Batch {
     ext_v: wgpu::Buffer,
     counts: wgpu::Buffer,
     partials: wgpu::Buffer,
+    /// The break check's indirect dispatch.
+    break_args: wgpu::Buffer,
     /// Observation records: counts and energy partials of up to `obs_window` observations.
     obs_counts: wgpu::Buffer,
     obs_partials: wgpu::Buffer,
@@ -240,7 +261,7 @@ impl Batch {
             half_dt_over_m: (0.5 * s0.dt / s0.material.mass) as f32,
             dt: s0.dt as f32,
             energy_groups,
-            _pad: 0,
+            nx: l.nx as u32,
             refs,
         };
         // Per-replica tables.
@@ -254,7 +275,8 @@ impl Batch {
             replicas.push(GpuReplica {
                 f_max: s.impact.f_max as f32,
                 class_base: classes.len() as u32,
-                _pad: [0; 2],
+                single_class: (s.microstructure.classes.len() == 1) as u32,
+                _pad: 0,
             });
             for c in &s.microstructure.classes {
                 let k = c.constants::<f32>(l.spacing, s.breaking);
@@ -290,6 +312,7 @@ impl Batch {
                     }
                     let class = s.microstructure.bond_class[b as usize] as u32;
                     let field = class
+                        | FIELD_PRESENT
                         | if prebroken[b as usize] {
                             FIELD_BROKEN
                         } else {
@@ -297,14 +320,23 @@ impl Batch {
                         };
                     w[slot / 3] |= field << (FIELD_BITS * (slot % 3) as u32);
                 }
+                if (p / l.nx) % 2 == 1 {
+                    w[0] |= 1 << ODD_ROW_BIT;
+                }
                 slot_state.push(w);
             }
         }
-        // Shared topology.
-        let mut neighbours = vec![NO_BOND; l.slots.len()];
+        // The gather finds the particle in slot s from p and the row parity: check the
+        // offsets against the lattice.
         for (i, &b) in l.slots.iter().enumerate() {
             if b != NO_BOND {
-                neighbours[i] = l.other(b as usize, (i / SLOTS) as u32);
+                let (p, slot) = (i / SLOTS, i % SLOTS);
+                let q = l.other(b as usize, p as u32) as i64;
+                if p as i64 + slot_offset(slot, l.nx, (p / l.nx) % 2 == 1) != q {
+                    return Err(Error::Gpu(format!(
+                        "lattice layout: slot {slot} of particle {p} is not where the gather looks"
+                    )));
+                }
             }
         }
         let bonds: Vec<[u32; 4]> = l
@@ -333,63 +365,94 @@ impl Batch {
                 mapped_at_creation: false,
             })
         };
-        let bufs = ctx.scoped("buffer creation", || {
+        let mut break_args_init = [0u32; 4];
+        break_args_init[1] = 1;
+        break_args_init[2] = 1;
+        let break_list = vec![NO_BOND; samples.len() * nb as usize];
+        // Indexed by binding number (see `kernels::binding`); the displacements of the two
+        // steps in flight are `u` (binding U) and `u_next` (binding U_NEXT).
+        let mut bufs: Vec<Option<wgpu::Buffer>> = ctx.scoped("buffer creation", || {
+            use binding::*;
             let rn = r as u64 * n as u64;
-            (
+            let mut v: Vec<Option<wgpu::Buffer>> = (0..=BREAK_LIST).map(|_| None).collect();
+            let mut put = |b: u32, buf| v[b as usize] = Some(buf);
+            put(
+                PARAMS,
                 init(
                     "params",
                     bytemuck::bytes_of(&params),
                     wgpu::BufferUsages::UNIFORM,
                 ),
-                zeros("ctrl", 4),
-                zeros("u0", rn * 8),
-                zeros("v", rn * 8),
-                zeros("f", rn * 8),
+            );
+            put(CTRL, zeros("ctrl", 4));
+            put(U, zeros("u0", rn * 8));
+            put(V, zeros("v", rn * 8));
+            put(F, zeros("f", rn * 8));
+            put(
+                BREAK_STEP,
                 init("break_step", bytemuck::cast_slice(&break_init), storage),
+            );
+            put(
+                BOND_CLASS,
                 init("bond_class", bytemuck::cast_slice(&bond_class), storage),
+            );
+            put(
+                CLASSES,
                 init("classes", bytemuck::cast_slice(&classes), storage),
+            );
+            put(
+                REPLICAS,
                 init("replicas", bytemuck::cast_slice(&replicas), storage),
+            );
+            put(
+                SLOTS,
                 init("slots", bytemuck::cast_slice(&l.slots), storage),
-                init("neighbours", bytemuck::cast_slice(&neighbours), storage),
-                init("bonds", bytemuck::cast_slice(&bonds), storage),
+            );
+            put(BONDS, init("bonds", bytemuck::cast_slice(&bonds), storage));
+            put(
+                EXT_V,
                 zeros("ext_v", ext_steps as u64 * r as u64 * width as u64 * 4),
+            );
+            put(
+                COUNTS,
                 zeros("counts", r as u64 * COUNTS_PER_REPLICA as u64 * 4),
+            );
+            put(
+                PARTIALS,
                 zeros("partials", r as u64 * energy_groups as u64 * 16),
+            );
+            put(
+                SLOT_STATE,
                 init("slot_state", bytemuck::cast_slice(&slot_state), storage),
-                init("laws", bytemuck::cast_slice(&laws), storage),
-                zeros("u1", rn * 8),
-            )
+            );
+            put(LAWS, init("laws", bytemuck::cast_slice(&laws), storage));
+            put(U_NEXT, zeros("u1", rn * 8));
+            put(
+                BREAK_ARGS,
+                init(
+                    "break_args",
+                    bytemuck::cast_slice(&break_args_init),
+                    storage | wgpu::BufferUsages::INDIRECT,
+                ),
+            );
+            put(
+                BREAK_LIST,
+                init("break_list", bytemuck::cast_slice(&break_list), storage),
+            );
+            v
         })?;
-        // Displacements: the state at step n is in `us[n % 2]`, and the gather drifts from
-        // it into the other.
-        let us = [&bufs.2, &bufs.17];
+        // The state at step n is in `us[n % 2]`, and the gather drifts from it into the other.
         let table = |cur: usize| -> Vec<Option<&wgpu::Buffer>> {
-            vec![
-                Some(&bufs.0),
-                Some(&bufs.1),
-                Some(us[cur]),
-                Some(&bufs.3),
-                Some(&bufs.4),
-                Some(&bufs.5),
-                Some(&bufs.6),
-                Some(&bufs.7),
-                Some(&bufs.8),
-                Some(&bufs.9),
-                Some(&bufs.10),
-                Some(&bufs.11),
-                Some(&bufs.12),
-                Some(&bufs.13),
-                Some(&bufs.14),
-                Some(&bufs.15),
-                Some(&bufs.16),
-                Some(us[1 - cur]),
-            ]
+            let mut t: Vec<Option<&wgpu::Buffer>> = bufs.iter().map(|b| b.as_ref()).collect();
+            if cur == 1 {
+                t.swap(binding::U as usize, binding::U_NEXT as usize);
+            }
+            t
         };
-        debug_assert_eq!(table(0).len(), binding::U_NEXT as usize + 1);
         let (even, odd) = (table(0), table(1));
         let bind = |k, e, t: &[Option<&wgpu::Buffer>]| BoundKernel::new(&ctx, k, t, e, n, nb, r);
         let kick_drift = bind(&kernels.kick_drift, Extent::Particles, &even)?;
-        let break_check = bind(&kernels.break_check, Extent::Particles, &even)?;
+        let break_check = bind(&kernels.break_check, Extent::Single, &even)?;
         let gather = [
             bind(&kernels.gather, Extent::Particles, &even)?,
             bind(&kernels.gather, Extent::Particles, &odd)?,
@@ -429,6 +492,7 @@ impl Batch {
                 external_work: 0.0,
             })
             .collect();
+        let mut take = |b: u32| bufs[b as usize].take().expect("created above");
         let batch = Batch {
             n_particles: n,
             n_bonds: nb,
@@ -440,12 +504,13 @@ impl Batch {
             step: 0,
             last_finite_step: 0,
             hosts,
-            u: [bufs.2, bufs.17],
-            v: bufs.3,
-            break_step: bufs.5,
-            ext_v: bufs.12,
-            counts: bufs.13,
-            partials: bufs.14,
+            u: [take(binding::U), take(binding::U_NEXT)],
+            v: take(binding::V),
+            break_step: take(binding::BREAK_STEP),
+            ext_v: take(binding::EXT_V),
+            counts: take(binding::COUNTS),
+            partials: take(binding::PARTIALS),
+            break_args: take(binding::BREAK_ARGS),
             obs_counts,
             obs_partials,
             obs_window,
@@ -491,7 +556,7 @@ impl Batch {
     /// the next step in the gather, then the break records and the step counter.
     fn record_step(&self, pass: &mut wgpu::ComputePass<'_>, n: u32) {
         self.gather[((n + 1) % 2) as usize].dispatch(pass);
-        self.break_check.dispatch(pass);
+        self.break_check.dispatch_indirect(pass, &self.break_args);
         self.advance_step.dispatch(pass);
     }
 

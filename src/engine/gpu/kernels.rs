@@ -34,8 +34,6 @@ pub mod binding {
     pub const REPLICAS: u32 = 8;
     /// Bond of each of a particle's 6 slots (shared).
     pub const SLOTS: u32 = 9;
-    /// Particle at the other end of each slot (shared).
-    pub const NEIGHBOURS: u32 = 10;
     /// `(p, q, orientation, 0)` per bond (shared).
     pub const BONDS: u32 = 11;
     /// `v_y` of the impacted particles per recorded step.
@@ -50,6 +48,10 @@ pub mod binding {
     pub const LAWS: u32 = 16;
     /// The other displacement buffer: the gather drifts into it.
     pub const U_NEXT: u32 = 17;
+    /// The break check's indirect dispatch and the break list's length.
+    pub const BREAK_ARGS: u32 = 18;
+    /// Bonds (replica * bonds + bond) the gather found broken in this step.
+    pub const BREAK_LIST: u32 = 19;
 }
 
 /// One kernel: pipeline and the bindings its bind group must hold.
@@ -139,7 +141,7 @@ impl Kernels {
             break_check: k(
                 "break_check",
                 include_str!("../../../shaders/break_check.wgsl"),
-                &[PARAMS, CTRL, BREAK_STEP, SLOTS, SLOT_STATE],
+                &[CTRL, BREAK_STEP, BREAK_LIST],
             )?,
             gather: k(
                 "gather",
@@ -148,13 +150,14 @@ impl Kernels {
                     include_str!("../../../shaders/gather.wgsl")
                 ),
                 &[
-                    PARAMS, CTRL, U, V, F, REPLICAS, NEIGHBOURS, SLOT_STATE, LAWS, EXT_V, U_NEXT,
+                    PARAMS, CTRL, U, V, F, REPLICAS, SLOTS, SLOT_STATE, LAWS, EXT_V, U_NEXT,
+                    BREAK_ARGS, BREAK_LIST,
                 ],
             )?,
             advance_step: k(
                 "advance_step",
                 include_str!("../../../shaders/advance_step.wgsl"),
-                &[CTRL],
+                &[CTRL, BREAK_ARGS],
             )?,
             count_broken: k(
                 "count_broken",
@@ -234,6 +237,13 @@ impl BoundKernel {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.dispatch_workgroups(self.groups[0], self.groups[1], self.groups[2]);
+    }
+
+    /// Records an indirect dispatch (arguments at the start of `args`) into `pass`.
+    pub fn dispatch_indirect(&self, pass: &mut wgpu::ComputePass<'_>, args: &wgpu::Buffer) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.dispatch_workgroups_indirect(args, 0);
     }
 
     /// Workgroups along x (per replica).
