@@ -10,13 +10,9 @@
 @group(0) @binding(5) var<storage, read_write> break_step: array<u32>;
 @group(0) @binding(19) var<storage, read> break_list: array<u32>;
 
-// The gather caps the dispatch at MAX_GROUPS workgroups; past that (a break list of
-// millions) each invocation strides through the rest.
-const MAX_GROUPS: u32 = 65535u;
-
 @compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    for (var e = gid.x; e < arrayLength(&break_list); e = e + MAX_GROUPS * WG) {
+    for (var e = gid.x; e < arrayLength(&break_list); e = e + MAX_BREAK_GROUPS * WG) {
         let k = break_list[e];
         if (k != NO_BOND && break_step[k] == INTACT) {
             break_step[k] = ctrl[0] + 1u;

@@ -19,6 +19,9 @@ const ODD_ROW_BIT: u32 = 30u;
 // `break_args`: the break check's indirect dispatch (x, y, z) and, at index 3, the length
 // of `break_list` in this step.
 const BREAK_COUNT: u32 = 3u;
+// Largest indirect dispatch over the break list (the WebGPU minimum of
+// max_compute_workgroups_per_dimension); past it, invocations stride through the list.
+const MAX_BREAK_GROUPS: u32 = 65535u;
 
 // Counters per replica in the `counts` buffer: total, matrix, gb, by orientation (3), pad.
 const COUNTS_PER_REPLICA: u32 = 8u;

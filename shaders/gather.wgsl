@@ -80,7 +80,7 @@ fn slot_force(
         if (s < 3u) {
             let at = atomicAdd(&break_args[BREAK_COUNT], 1u);
             break_list[at] = r * params.n_bonds + slots[p * 6u + s];
-            atomicMax(&break_args[0], min(at / WG + 1u, 65535u));
+            atomicMax(&break_args[0], min(at / WG + 1u, MAX_BREAK_GROUPS));
         }
     }
     // A broken bond only resists compression.

@@ -458,7 +458,7 @@ impl Batch {
             bind(&kernels.gather, Extent::Particles, &odd)?,
         ];
         let advance_step = bind(&kernels.advance_step, Extent::Single, &even)?;
-        let count_broken = bind(&kernels.count_broken, Extent::Bonds, &even)?;
+        let count_broken = bind(&kernels.count_broken, Extent::Single, &even)?;
         let energy = [
             bind(&kernels.energy, Extent::EnergyChunks, &even)?,
             bind(&kernels.energy, Extent::EnergyChunks, &odd)?,
@@ -557,6 +557,7 @@ impl Batch {
     fn record_step(&self, pass: &mut wgpu::ComputePass<'_>, n: u32) {
         self.gather[((n + 1) % 2) as usize].dispatch(pass);
         self.break_check.dispatch_indirect(pass, &self.break_args);
+        self.count_broken.dispatch_indirect(pass, &self.break_args);
         self.advance_step.dispatch(pass);
     }
 
@@ -715,13 +716,11 @@ impl Batch {
     /// Records the counts and energy partials of the current step into observation record
     /// `slot`.
     fn record_observation(&self, enc: &mut wgpu::CommandEncoder, slot: u64) {
-        enc.clear_buffer(&self.counts, 0, None);
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("observe"),
                 timestamp_writes: None,
             });
-            self.count_broken.dispatch(&mut pass);
             self.energy[(self.step % 2) as usize].dispatch(&mut pass);
         }
         let (cs, ps) = (self.counts_size(), self.partials_size());

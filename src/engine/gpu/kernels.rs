@@ -88,7 +88,7 @@ pub struct Kernels {
     pub gather: Kernel,
     /// Step counter.
     pub advance_step: Kernel,
-    /// Observation: broken-bond counts.
+    /// Running broken-bond counts.
     pub count_broken: Kernel,
     /// Observation: energy partial sums.
     pub energy: Kernel,
@@ -163,7 +163,8 @@ impl Kernels {
                 "count_broken",
                 include_str!("../../../shaders/count_broken.wgsl"),
                 &[
-                    PARAMS, BREAK_STEP, BOND_CLASS, CLASSES, REPLICAS, BONDS, COUNTS,
+                    PARAMS, CTRL, BREAK_STEP, BOND_CLASS, CLASSES, REPLICAS, BONDS, COUNTS,
+                    BREAK_LIST,
                 ],
             )?,
             energy: k(
