@@ -1,11 +1,11 @@
 // One step n -> n+1 per particle, on the displacements u_{n+1} that the previous step
-// (or kick_drift.wgsl, for the first) drifted to: the half kick v_n + h f_n again (the
-// same arithmetic, so the same value as the drift used), stage 3's break test, the bond
-// forces gathered over the particle's 6 slots (no atomics, fixed order) with the external
-// force at t_{n+1}, the second half kick v_{n+1} = v_n + h f_n + h f_{n+1}, and then
-// stages 1-2 of the next step: u_{n+2} = u_{n+1} + dt (v_{n+1} + h f_{n+1}), written to
-// the other displacement buffer (`u_next`, which held u_n: no invocation reads it here).
-// `v` and `f` hold the state at step n+1 afterwards.
+// (or kick_drift.wgsl, for the first) drifted to with the half-kicked velocity
+// v_half = v_n + h f_n: stage 3's break test, the bond forces gathered over the
+// particle's 6 slots (no atomics, fixed order) with the external force at t_{n+1}, the
+// second half kick v_{n+1} = v_half + h f_{n+1}, and then stages 1-2 of the next step:
+// v_half' = v_{n+1} + h f_{n+1}, u_{n+2} = u_{n+1} + dt v_half', written to the other
+// displacement buffer (`u_next`, which held u_n: no invocation reads it here). `v` holds
+// the state at step n+1 afterwards (for observations), `v_half` the next half kick.
 //
 // Slots are summed in the order 4, 5, 0, 3, 1, 2: the order in which the CPU engine's bond
 // runs reach a particle, so the sums agree with the CPU term by term. For a slot s >= 3
@@ -22,7 +22,7 @@
 @group(0) @binding(1) var<storage, read> ctrl: array<u32>;
 @group(0) @binding(2) var<storage, read> u: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read_write> v: array<vec2<f32>>;
-@group(0) @binding(4) var<storage, read_write> f: array<vec2<f32>>;
+@group(0) @binding(4) var<storage, read_write> v_half: array<vec2<f32>>;
 @group(0) @binding(8) var<storage, read> replicas: array<Replica>;
 @group(0) @binding(9) var<storage, read> slots: array<u32>;
 @group(0) @binding(15) var<storage, read_write> slot_state: array<vec2<u32>>;
@@ -133,10 +133,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         acc.y = acc.y + pulse(rep.f_max, step + 1u);
     }
     let h = params.half_dt_over_m;
-    let v1 = (v[i] + h * f[i]) + h * acc;
-    f[i] = acc;
+    let v1 = v_half[i] + h * acc;
     v[i] = v1;
     let vh = v1 + h * acc;
+    v_half[i] = vh;
     u_next[i] = up + params.dt * vh;
     record_impact_velocity(p, r, step + 1u, vh.y);
 }

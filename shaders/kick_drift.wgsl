@@ -1,13 +1,13 @@
 // Stages 1-2 of the first step after upload (the gather does them for every later step):
-// half kick with f(t_n), then drift, into the other displacement buffer:
-// u_next = u + dt (v + h f), with v and u left as they are (the state at step n). Also
-// records the half-kick v_y of the impacted particles for the external work (step-major
-// layout).
+// half kick with f(t_0), which is zero as on the CPU engine (a run starts from rest with
+// no forces recorded), then drift into the other displacement buffer:
+// v_half = v + h f; u_next = u + dt v_half, with v and u left as they are (the state at
+// step 0). Also records v_half.y of the impacted particles for the external work.
 
 @group(0) @binding(1) var<storage, read> ctrl: array<u32>;
 @group(0) @binding(2) var<storage, read> u: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read> v: array<vec2<f32>>;
-@group(0) @binding(4) var<storage, read> f: array<vec2<f32>>;
+@group(0) @binding(4) var<storage, read_write> v_half: array<vec2<f32>>;
 @group(0) @binding(17) var<storage, read_write> u_next: array<vec2<f32>>;
 
 @compute @workgroup_size(WG)
@@ -18,7 +18,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let i = r * params.n_particles + p;
-    let vi = v[i] + params.half_dt_over_m * f[i];
+    let f0 = vec2<f32>(0.0, 0.0);
+    let vi = v[i] + params.half_dt_over_m * f0;
+    v_half[i] = vi;
     u_next[i] = u[i] + params.dt * vi;
     record_impact_velocity(p, r, ctrl[0], vi.y);
 }

@@ -46,11 +46,12 @@ fn slot_offset(slot: usize, nx: usize, odd: bool) -> i64 {
 /// Counters per replica in the counts buffer (see `shaders/common.wgsl`).
 const COUNTS_PER_REPLICA: usize = 8;
 
-/// Storage bytes per particle per replica: `u`, `v`, `f` as `vec2<f32>`, and the slot
-/// states (`vec2<u32>`).
-pub const BYTES_PER_PARTICLE: u64 = 32;
-/// Storage bytes per bond per replica: break step and class index, `u32` each.
-pub const BYTES_PER_BOND: u64 = 8;
+/// Storage bytes per particle per replica: `u` (two buffers: this step and the next),
+/// `v`, `v_half` as `vec2<f32>`, and the slot states (`vec2<u32>`).
+pub const BYTES_PER_PARTICLE: u64 = 40;
+/// Storage bytes per bond per replica: break step, class index and break-list entry, `u32`
+/// each.
+pub const BYTES_PER_BOND: u64 = 12;
 /// Shared topology bytes per particle (slot bonds, 6 `u32`).
 pub const SHARED_BYTES_PER_PARTICLE: u64 = 24;
 /// Shared topology bytes per bond (`vec4<u32>`: p, q, orientation).
@@ -387,7 +388,7 @@ impl Batch {
             put(CTRL, zeros("ctrl", 4));
             put(U, zeros("u0", rn * 8));
             put(V, zeros("v", rn * 8));
-            put(F, zeros("f", rn * 8));
+            put(V_HALF, zeros("v_half", rn * 8));
             put(
                 BREAK_STEP,
                 init("break_step", bytemuck::cast_slice(&break_init), storage),

@@ -22,8 +22,8 @@ pub mod binding {
     pub const U: u32 = 2;
     /// Velocities.
     pub const V: u32 = 3;
-    /// Forces of the last gather.
-    pub const F: u32 = 4;
+    /// Velocities after the next step's first half kick, `v + (dt / 2m) f`.
+    pub const V_HALF: u32 = 4;
     /// Break state per bond per replica.
     pub const BREAK_STEP: u32 = 5;
     /// Class index per bond per replica.
@@ -136,7 +136,7 @@ impl Kernels {
                     "{IMPACT_VELOCITY}\n{}",
                     include_str!("../../../shaders/kick_drift.wgsl")
                 ),
-                &[PARAMS, CTRL, U, V, F, EXT_V, U_NEXT],
+                &[PARAMS, CTRL, U, V, V_HALF, EXT_V, U_NEXT],
             )?,
             break_check: k(
                 "break_check",
@@ -150,7 +150,7 @@ impl Kernels {
                     include_str!("../../../shaders/gather.wgsl")
                 ),
                 &[
-                    PARAMS, CTRL, U, V, F, REPLICAS, SLOTS, SLOT_STATE, LAWS, EXT_V, U_NEXT,
+                    PARAMS, CTRL, U, V, V_HALF, REPLICAS, SLOTS, SLOT_STATE, LAWS, EXT_V, U_NEXT,
                     BREAK_ARGS, BREAK_LIST,
                 ],
             )?,
