@@ -107,6 +107,11 @@ fn reference_displacements_match_cpu_f32() {
             d <= 1e-5,
             "step {at}: relative displacement difference {d:e}"
         );
+        // lavapipe does not contract a * b + c into FMAs: there the GPU is the CPU, bit
+        // for bit (docs/gpu.md).
+        if g.adapter_name().contains("llvmpipe") {
+            assert_eq!(d, 0.0, "step {at}: lavapipe must match the CPU bitwise");
+        }
     }
     // Observations agree too.
     let (oc, og) = (cpu.observe().unwrap(), gpu.observe().unwrap());
