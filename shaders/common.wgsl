@@ -49,8 +49,7 @@ struct Params {
 struct Replica {
     f_max: f32,
     class_base: u32,
-    // 1 when the replica has a single bond class.
-    single_class: u32,
+    _p0: u32,
     _p1: u32,
 }
 

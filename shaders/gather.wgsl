@@ -18,6 +18,10 @@
 // the bond to `break_list` (and grows the break check's indirect dispatch to cover it),
 // for break_check.wgsl to record the step. Each invocation writes only its own
 // particle's slot states.
+//
+// SINGLE_CLASS (a constant prepended at pipeline creation) is true in the variant for
+// batches whose replicas all have one bond class: the class constants of the replica are
+// then loaded once per particle.
 
 @group(0) @binding(1) var<storage, read> ctrl: array<u32>;
 @group(0) @binding(2) var<storage, read> u: array<vec2<f32>>;
@@ -60,7 +64,6 @@ fn slot_force(
     up: vec2<f32>,
     law0: vec4<f32>,
     cb: u32,
-    single: bool,
 ) -> SlotOut {
     if ((field & PRESENT) == 0u) {
         return SlotOut(vec2<f32>(0.0, 0.0), field);
@@ -68,7 +71,7 @@ fn slot_force(
     let base = r * params.n_particles;
     let d = u[base + neighbour(p, s, odd)] - up;
     var law = law0;
-    if (!single) {
+    if (!SINGLE_CLASS) {
         law = laws[cb + (field & CLASS_MASK)];
     }
     let rv = params.refs[s].xy;
@@ -104,17 +107,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = r * params.n_particles + p;
     let rep = replicas[r];
     let cb = rep.class_base;
-    let single = rep.single_class != 0u;
     let law0 = laws[cb];
     let up = u[i];
     let w = slot_state[i];
     let odd = (w.x >> ODD_ROW_BIT) & 1u;
-    let o4 = slot_force(p, r, 4u, field_of(w.y, 4u), odd, up, law0, cb, single);
-    let o5 = slot_force(p, r, 5u, field_of(w.y, 5u), odd, up, law0, cb, single);
-    let o0 = slot_force(p, r, 0u, field_of(w.x, 0u), odd, up, law0, cb, single);
-    let o3 = slot_force(p, r, 3u, field_of(w.y, 3u), odd, up, law0, cb, single);
-    let o1 = slot_force(p, r, 1u, field_of(w.x, 1u), odd, up, law0, cb, single);
-    let o2 = slot_force(p, r, 2u, field_of(w.x, 2u), odd, up, law0, cb, single);
+    let o4 = slot_force(p, r, 4u, field_of(w.y, 4u), odd, up, law0, cb);
+    let o5 = slot_force(p, r, 5u, field_of(w.y, 5u), odd, up, law0, cb);
+    let o0 = slot_force(p, r, 0u, field_of(w.x, 0u), odd, up, law0, cb);
+    let o3 = slot_force(p, r, 3u, field_of(w.y, 3u), odd, up, law0, cb);
+    let o1 = slot_force(p, r, 1u, field_of(w.x, 1u), odd, up, law0, cb);
+    let o2 = slot_force(p, r, 2u, field_of(w.x, 2u), odd, up, law0, cb);
     var acc = o4.force;
     acc = acc + o5.force;
     acc = acc + o0.force;

@@ -80,8 +80,7 @@ struct Params {
 struct GpuReplica {
     f_max: f32,
     class_base: u32,
-    single_class: u32,
-    _pad: u32,
+    _pad: [u32; 2],
 }
 
 #[repr(C)]
@@ -276,8 +275,7 @@ impl Batch {
             replicas.push(GpuReplica {
                 f_max: s.impact.f_max as f32,
                 class_base: classes.len() as u32,
-                single_class: (s.microstructure.classes.len() == 1) as u32,
-                _pad: 0,
+                _pad: [0; 2],
             });
             for c in &s.microstructure.classes {
                 let k = c.constants::<f32>(l.spacing, s.breaking);
@@ -454,9 +452,14 @@ impl Batch {
         let bind = |k, e, t: &[Option<&wgpu::Buffer>]| BoundKernel::new(&ctx, k, t, e, n, nb, r);
         let kick_drift = bind(&kernels.kick_drift, Extent::Particles, &even)?;
         let break_check = bind(&kernels.break_check, Extent::Single, &even)?;
+        let gather_kernel = if samples.iter().all(|s| s.microstructure.classes.len() == 1) {
+            &kernels.gather_single_class
+        } else {
+            &kernels.gather
+        };
         let gather = [
-            bind(&kernels.gather, Extent::Particles, &even)?,
-            bind(&kernels.gather, Extent::Particles, &odd)?,
+            bind(gather_kernel, Extent::Particles, &even)?,
+            bind(gather_kernel, Extent::Particles, &odd)?,
         ];
         let advance_step = bind(&kernels.advance_step, Extent::Single, &even)?;
         let count_broken = bind(&kernels.count_broken, Extent::Single, &even)?;

@@ -86,6 +86,9 @@ pub struct Kernels {
     pub break_check: Kernel,
     /// Stages 3 (break test), 4 and 5 of a step, and 1-2 of the next.
     pub gather: Kernel,
+    /// [`Kernels::gather`] for batches whose replicas all have one bond class: the class
+    /// constants are loaded once per particle, not per slot.
+    pub gather_single_class: Kernel,
     /// Step counter.
     pub advance_step: Kernel,
     /// Running broken-bond counts.
@@ -146,7 +149,18 @@ impl Kernels {
             gather: k(
                 "gather",
                 &format!(
-                    "{IMPACT_VELOCITY}\n{}",
+                    "const SINGLE_CLASS: bool = false;\n{IMPACT_VELOCITY}\n{}",
+                    include_str!("../../../shaders/gather.wgsl")
+                ),
+                &[
+                    PARAMS, CTRL, U, V, V_HALF, REPLICAS, SLOTS, SLOT_STATE, LAWS, EXT_V, U_NEXT,
+                    BREAK_ARGS, BREAK_LIST,
+                ],
+            )?,
+            gather_single_class: k(
+                "gather (single class)",
+                &format!(
+                    "const SINGLE_CLASS: bool = true;\n{IMPACT_VELOCITY}\n{}",
                     include_str!("../../../shaders/gather.wgsl")
                 ),
                 &[
