@@ -6,6 +6,23 @@ const INTACT: u32 = 0xffffffffu;
 const PREBROKEN: u32 = 0u;
 const NO_BOND: u32 = 0xffffffffu;
 
+// Slot states: per replica, per particle, a vec2<u32> of three 10-bit fields, slots 0..2
+// in .x and 3..5 in .y (field of slot s at bit 10 (s % 3)): class index in bits 0-7,
+// BROKEN, PRESENT (the slot has a bond); bit 30 of .x: the particle's row is odd.
+const FIELD_BITS: u32 = 10u;
+const FIELD_MASK: u32 = 0x3ffu;
+const CLASS_MASK: u32 = 0xffu;
+const BROKEN: u32 = 0x100u;
+const PRESENT: u32 = 0x200u;
+const ODD_ROW_BIT: u32 = 30u;
+
+// `break_args`: the break check's indirect dispatch (x, y, z) and, at index 3, the length
+// of `break_list` in this step.
+const BREAK_COUNT: u32 = 3u;
+// Largest indirect dispatch over the break list (the WebGPU minimum of
+// max_compute_workgroups_per_dimension); past it, invocations stride through the list.
+const MAX_BREAK_GROUPS: u32 = 65535u;
+
 // Counters per replica in the `counts` buffer: total, matrix, gb, by orientation (3), pad.
 const COUNTS_PER_REPLICA: u32 = 8u;
 
@@ -23,7 +40,8 @@ struct Params {
     dt: f32,
     // Workgroups per replica of the energy kernel.
     energy_groups: u32,
-    _pad: u32,
+    // Particles per row.
+    nx: u32,
     // Reference vector of slot s (60 s degrees) in .xy; slots 3..5 are exact negatives of 0..2.
     refs: array<vec4<f32>, 6>,
 }

@@ -1,42 +1,103 @@
-// Stages 4-5: bond forces gathered per particle over its 6 slots (no atomics, fixed
-// order), the external force at t_{n+1}, then the second half kick v += h f.
+// One step n -> n+1 per particle, on the displacements u_{n+1} that the previous step
+// (or kick_drift.wgsl, for the first) drifted to with the half-kicked velocity
+// v_half = v_n + h f_n: stage 3's break test, the bond forces gathered over the
+// particle's 6 slots (no atomics, fixed order) with the external force at t_{n+1}, the
+// second half kick v_{n+1} = v_half + h f_{n+1}, and then stages 1-2 of the next step:
+// v_half' = v_{n+1} + h f_{n+1}, u_{n+2} = u_{n+1} + dt v_half', written to the other
+// displacement buffer (`u_next`, which held u_n: no invocation reads it here). `v` holds
+// the state at step n+1 afterwards (for observations), `v_half` the next half kick.
 //
 // Slots are summed in the order 4, 5, 0, 3, 1, 2: the order in which the CPU engine's bond
 // runs reach a particle, so the sums agree with the CPU term by term. For a slot s >= 3
 // the reference vector and the displacement difference are the exact negatives of the
 // bond's own, so eps is bitwise the bond's and the force its exact negative.
+//
+// The break test of stage 3 (eps > eps_c on the new positions) is made here, on the eps
+// the force uses, before the force: both ends of a bond see the same eps, so both mark
+// their slot BROKEN in the same step. The end for which the bond is in slot 0..2 appends
+// the bond to `break_list` (and grows the break check's indirect dispatch to cover it),
+// for break_check.wgsl to record the step. Each invocation writes only its own
+// particle's slot states.
+//
+// SINGLE_CLASS (a constant prepended at pipeline creation) is true in the variant for
+// batches whose replicas all have one bond class: the class constants of the replica are
+// then loaded once per particle.
 
 @group(0) @binding(1) var<storage, read> ctrl: array<u32>;
 @group(0) @binding(2) var<storage, read> u: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read_write> v: array<vec2<f32>>;
-@group(0) @binding(4) var<storage, read_write> f: array<vec2<f32>>;
-@group(0) @binding(5) var<storage, read> break_step: array<u32>;
-@group(0) @binding(6) var<storage, read> bond_class: array<u32>;
-@group(0) @binding(7) var<storage, read> classes: array<BondClass>;
+@group(0) @binding(4) var<storage, read_write> v_half: array<vec2<f32>>;
 @group(0) @binding(8) var<storage, read> replicas: array<Replica>;
 @group(0) @binding(9) var<storage, read> slots: array<u32>;
-@group(0) @binding(10) var<storage, read> neighbours: array<u32>;
+@group(0) @binding(15) var<storage, read_write> slot_state: array<vec2<u32>>;
+// (k12, inv_r0sq, eps0, eps_c) of every class of every replica.
+@group(0) @binding(16) var<storage, read> laws: array<vec4<f32>>;
+@group(0) @binding(17) var<storage, read_write> u_next: array<vec2<f32>>;
+@group(0) @binding(18) var<storage, read_write> break_args: array<atomic<u32>>;
+@group(0) @binding(19) var<storage, read_write> break_list: array<u32>;
 
-fn slot_force(p: u32, r: u32, s: u32, up: vec2<f32>) -> vec2<f32> {
-    let b = slots[p * 6u + s];
-    if (b == NO_BOND) {
-        return vec2<f32>(0.0, 0.0);
-    }
-    let q = neighbours[p * 6u + s];
-    let d = u[r * params.n_particles + q] - up;
-    let k = r * params.n_bonds + b;
-    let c = classes[replicas[r].class_base + bond_class[k]];
-    let rv = params.refs[s].xy;
-    let eps = strain_measure(rv, d, c.eps0, c.inv_r0sq);
-    var coef = force_coefficient(eps, c.k12);
-    // A broken bond only resists compression.
-    if (break_step[k] != INTACT && eps > 0.0) {
-        coef = 0.0;
-    }
-    return coef * (rv + d);
+struct SlotOut {
+    force: vec2<f32>,
+    field: u32,
 }
 
-@compute @workgroup_size(64)
+// The particle in slot s of p, on a row of parity `odd` (see src/lattice: odd rows are
+// shifted right by half a spacing).
+fn neighbour(p: u32, s: u32, odd: u32) -> u32 {
+    let nx = params.nx;
+    switch s {
+        case 0u: { return p + 1u; }
+        case 1u: { return p + nx + odd; }
+        case 2u: { return p + nx - 1u + odd; }
+        case 3u: { return p - 1u; }
+        case 4u: { return p + odd - nx - 1u; }
+        default: { return p + odd - nx; }
+    }
+}
+
+fn slot_force(
+    p: u32,
+    r: u32,
+    s: u32,
+    field: u32,
+    odd: u32,
+    up: vec2<f32>,
+    law0: vec4<f32>,
+    cb: u32,
+) -> SlotOut {
+    if ((field & PRESENT) == 0u) {
+        return SlotOut(vec2<f32>(0.0, 0.0), field);
+    }
+    let base = r * params.n_particles;
+    let d = u[base + neighbour(p, s, odd)] - up;
+    var law = law0;
+    if (!SINGLE_CLASS) {
+        law = laws[cb + (field & CLASS_MASK)];
+    }
+    let rv = params.refs[s].xy;
+    let eps = strain_measure(rv, d, law.z, law.y);
+    var coef = force_coefficient(eps, law.x);
+    var out = field;
+    if ((field & BROKEN) == 0u && eps > law.w) {
+        out = field | BROKEN;
+        if (s < 3u) {
+            let at = atomicAdd(&break_args[BREAK_COUNT], 1u);
+            break_list[at] = r * params.n_bonds + slots[p * 6u + s];
+            atomicMax(&break_args[0], min(at / WG + 1u, MAX_BREAK_GROUPS));
+        }
+    }
+    // A broken bond only resists compression.
+    if ((out & BROKEN) != 0u && eps > 0.0) {
+        coef = 0.0;
+    }
+    return SlotOut(coef * (rv + d), out);
+}
+
+fn field_of(w: u32, s: u32) -> u32 {
+    return (w >> (FIELD_BITS * (s % 3u))) & FIELD_MASK;
+}
+
+@compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let p = gid.x;
     let r = gid.y;
@@ -44,16 +105,40 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let i = r * params.n_particles + p;
+    let rep = replicas[r];
+    let cb = rep.class_base;
+    let law0 = laws[cb];
     let up = u[i];
-    var acc = slot_force(p, r, 4u, up);
-    acc = acc + slot_force(p, r, 5u, up);
-    acc = acc + slot_force(p, r, 0u, up);
-    acc = acc + slot_force(p, r, 3u, up);
-    acc = acc + slot_force(p, r, 1u, up);
-    acc = acc + slot_force(p, r, 2u, up);
-    if (is_impacted(p)) {
-        acc.y = acc.y + pulse(replicas[r].f_max, ctrl[0] + 1u);
+    let w = slot_state[i];
+    let odd = (w.x >> ODD_ROW_BIT) & 1u;
+    let o4 = slot_force(p, r, 4u, field_of(w.y, 4u), odd, up, law0, cb);
+    let o5 = slot_force(p, r, 5u, field_of(w.y, 5u), odd, up, law0, cb);
+    let o0 = slot_force(p, r, 0u, field_of(w.x, 0u), odd, up, law0, cb);
+    let o3 = slot_force(p, r, 3u, field_of(w.y, 3u), odd, up, law0, cb);
+    let o1 = slot_force(p, r, 1u, field_of(w.x, 1u), odd, up, law0, cb);
+    let o2 = slot_force(p, r, 2u, field_of(w.x, 2u), odd, up, law0, cb);
+    var acc = o4.force;
+    acc = acc + o5.force;
+    acc = acc + o0.force;
+    acc = acc + o3.force;
+    acc = acc + o1.force;
+    acc = acc + o2.force;
+    let nw = vec2<u32>(
+        o0.field | (o1.field << FIELD_BITS) | (o2.field << (2u * FIELD_BITS)) | (odd << ODD_ROW_BIT),
+        o3.field | (o4.field << FIELD_BITS) | (o5.field << (2u * FIELD_BITS)),
+    );
+    if (any(nw != w)) {
+        slot_state[i] = nw;
     }
-    f[i] = acc;
-    v[i] = v[i] + params.half_dt_over_m * acc;
+    let step = ctrl[0];
+    if (is_impacted(p)) {
+        acc.y = acc.y + pulse(rep.f_max, step + 1u);
+    }
+    let h = params.half_dt_over_m;
+    let v1 = v_half[i] + h * acc;
+    v[i] = v1;
+    let vh = v1 + h * acc;
+    v_half[i] = vh;
+    u_next[i] = up + params.dt * vh;
+    record_impact_velocity(p, r, step + 1u, vh.y);
 }

@@ -1,13 +1,16 @@
-// Stages 1-2: half kick with f(t_n), then drift: v += h f; u += dt v (the CPU's kick_drift).
-// Also records v_y of the impacted particles for the external work (step-major layout).
+// Stages 1-2 of the first step after upload (the gather does them for every later step):
+// half kick with f(t_0), which is zero as on the CPU engine (a run starts from rest with
+// no forces recorded), then drift into the other displacement buffer:
+// v_half = v + h f; u_next = u + dt v_half, with v and u left as they are (the state at
+// step 0). Also records v_half.y of the impacted particles for the external work.
 
 @group(0) @binding(1) var<storage, read> ctrl: array<u32>;
-@group(0) @binding(2) var<storage, read_write> u: array<vec2<f32>>;
-@group(0) @binding(3) var<storage, read_write> v: array<vec2<f32>>;
-@group(0) @binding(4) var<storage, read> f: array<vec2<f32>>;
-@group(0) @binding(12) var<storage, read_write> ext_v: array<f32>;
+@group(0) @binding(2) var<storage, read> u: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read> v: array<vec2<f32>>;
+@group(0) @binding(4) var<storage, read_write> v_half: array<vec2<f32>>;
+@group(0) @binding(17) var<storage, read_write> u_next: array<vec2<f32>>;
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let p = gid.x;
     let r = gid.y;
@@ -15,11 +18,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let i = r * params.n_particles + p;
-    let vi = v[i] + params.half_dt_over_m * f[i];
-    v[i] = vi;
-    u[i] = u[i] + params.dt * vi;
-    let step = ctrl[0];
-    if (is_impacted(p) && step < params.ext_steps) {
-        ext_v[(step * params.n_replicas + r) * params.impact_width + (p - params.impact_first)] = vi.y;
-    }
+    let f0 = vec2<f32>(0.0, 0.0);
+    let vi = v[i] + params.half_dt_over_m * f0;
+    v_half[i] = vi;
+    u_next[i] = u[i] + params.dt * vi;
+    record_impact_velocity(p, r, ctrl[0], vi.y);
 }

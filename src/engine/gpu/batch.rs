@@ -8,7 +8,7 @@ use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
 use super::context::GpuContext;
-use super::kernels::{binding, BoundKernel, Extent, Kernels, WORKGROUP};
+use super::kernels::{binding, BoundKernel, Extent, Kernels, ENERGY_CHUNK, WORKGROUP};
 use crate::engine::{initial_break_steps, State};
 use crate::error::{Error, Result};
 use crate::lattice::{Orientation, NO_BOND, SLOTS};
@@ -17,16 +17,43 @@ use crate::observers::{BrokenCounts, Observation};
 use crate::sample::Sample;
 
 /// Steps recorded into one command buffer at most.
-const STEPS_PER_SUBMISSION: u32 = 250;
+const STEPS_PER_SUBMISSION: u32 = 500;
+/// Bytes of observation records (counts and energy partials) kept on the GPU between
+/// read-backs, at most (but always room for one observation).
+const OBSERVATION_BYTES: u64 = 16 << 20;
+/// Bits of a slot-state field (see `shaders/common.wgsl`).
+const FIELD_BITS: u32 = 10;
+/// Broken flag of a slot-state field.
+const FIELD_BROKEN: u32 = 0x100;
+/// Bond-present flag of a slot-state field.
+const FIELD_PRESENT: u32 = 0x200;
+/// Bit of the first slot-state word that marks an odd row.
+const ODD_ROW_BIT: u32 = 30;
+
+/// Index offset from a particle to the one in its slot `slot` (`shaders/gather.wgsl`):
+/// odd rows are shifted right by half a spacing.
+fn slot_offset(slot: usize, nx: usize, odd: bool) -> i64 {
+    let (nx, odd) = (nx as i64, odd as i64);
+    match slot {
+        0 => 1,
+        1 => nx + odd,
+        2 => nx - 1 + odd,
+        3 => -1,
+        4 => odd - nx - 1,
+        _ => odd - nx,
+    }
+}
 /// Counters per replica in the counts buffer (see `shaders/common.wgsl`).
 const COUNTS_PER_REPLICA: usize = 8;
 
-/// Storage bytes per particle per replica: `u`, `v`, `f` as `vec2<f32>`.
-pub const BYTES_PER_PARTICLE: u64 = 24;
-/// Storage bytes per bond per replica: break step and class index, `u32` each.
-pub const BYTES_PER_BOND: u64 = 8;
-/// Shared topology bytes per particle (slot bonds and slot neighbours, 6 `u32` each).
-pub const SHARED_BYTES_PER_PARTICLE: u64 = 48;
+/// Storage bytes per particle per replica: `u` (two buffers: this step and the next),
+/// `v`, `v_half` as `vec2<f32>`, and the slot states (`vec2<u32>`).
+pub const BYTES_PER_PARTICLE: u64 = 40;
+/// Storage bytes per bond per replica: break step, class index and break-list entry, `u32`
+/// each.
+pub const BYTES_PER_BOND: u64 = 12;
+/// Shared topology bytes per particle (slot bonds, 6 `u32`).
+pub const SHARED_BYTES_PER_PARTICLE: u64 = 24;
 /// Shared topology bytes per bond (`vec4<u32>`: p, q, orientation).
 pub const SHARED_BYTES_PER_BOND: u64 = 16;
 
@@ -44,7 +71,7 @@ struct Params {
     half_dt_over_m: f32,
     dt: f32,
     energy_groups: u32,
-    _pad: u32,
+    nx: u32,
     refs: [[f32; 4]; 6],
 }
 
@@ -123,10 +150,11 @@ pub fn check_compatible(samples: &[&Sample]) -> Result<()> {
 pub fn max_replicas(limits: &wgpu::Limits, sample: &Sample) -> Result<usize> {
     let n = sample.lattice.n_particles() as u64;
     let b = sample.lattice.n_bonds() as u64;
-    let groups = n.max(b).div_ceil(WORKGROUP as u64);
-    if groups > limits.max_compute_workgroups_per_dimension as u64 {
+    let groups = n.max(b).div_ceil(ENERGY_CHUNK as u64);
+    let most = n.max(b).div_ceil(WORKGROUP as u64);
+    if most > limits.max_compute_workgroups_per_dimension as u64 {
         return Err(Error::Gpu(format!(
-            "lattice too large for one dispatch: {groups} workgroups of {WORKGROUP} > max_compute_workgroups_per_dimension {}",
+            "lattice too large for one dispatch: {most} workgroups > max_compute_workgroups_per_dimension {}",
             limits.max_compute_workgroups_per_dimension
         )));
     }
@@ -169,19 +197,28 @@ pub struct Batch {
     /// Last observed step with a finite state.
     last_finite_step: u32,
     hosts: Vec<Host>,
-    u: wgpu::Buffer,
+    /// Displacements: the state at step n is in `u[n % 2]`; the other holds u_{n+1}.
+    u: [wgpu::Buffer; 2],
     v: wgpu::Buffer,
     break_step: wgpu::Buffer,
     ext_v: wgpu::Buffer,
     counts: wgpu::Buffer,
     partials: wgpu::Buffer,
+    /// The break check's indirect dispatch.
+    break_args: wgpu::Buffer,
+    /// Observation records: counts and energy partials of up to `obs_window` observations.
+    obs_counts: wgpu::Buffer,
+    obs_partials: wgpu::Buffer,
+    obs_window: u32,
     energy_groups: u32,
     kick_drift: BoundKernel,
     break_check: BoundKernel,
-    gather: BoundKernel,
+    /// Bound to read `u[c]` and drift into `u[1 - c]`, for c = 0, 1.
+    gather: [BoundKernel; 2],
     advance_step: BoundKernel,
     count_broken: BoundKernel,
-    energy: BoundKernel,
+    /// Bound to `u[c]`, for c = 0, 1.
+    energy: [BoundKernel; 2],
 }
 
 impl Batch {
@@ -204,7 +241,7 @@ impl Batch {
         );
         let width = s0.impact.width as u32;
         let ext_steps = ext_steps(s0);
-        let energy_groups = n.max(nb).div_ceil(WORKGROUP);
+        let energy_groups = n.max(nb).div_ceil(ENERGY_CHUNK);
         let mut refs = [[0f32; 4]; 6];
         for (s, o) in Orientation::ALL.iter().enumerate() {
             let v = l.reference_vector(*o);
@@ -224,12 +261,14 @@ impl Batch {
             half_dt_over_m: (0.5 * s0.dt / s0.material.mass) as f32,
             dt: s0.dt as f32,
             energy_groups,
-            _pad: 0,
+            nx: l.nx as u32,
             refs,
         };
         // Per-replica tables.
         let mut classes = Vec::new();
+        let mut laws: Vec<[f32; 4]> = Vec::new();
         let mut replicas = Vec::new();
+        let mut slot_state: Vec<[u32; 2]> = Vec::with_capacity(samples.len() * n as usize);
         let mut bond_class: Vec<u32> = Vec::with_capacity(samples.len() * nb as usize);
         let mut break_init: Vec<u32> = Vec::with_capacity(samples.len() * nb as usize);
         for s in samples {
@@ -240,16 +279,18 @@ impl Batch {
             });
             for c in &s.microstructure.classes {
                 let k = c.constants::<f32>(l.spacing, s.breaking);
+                // WGSL may assume finite values: "never breaks" is the largest f32.
+                let eps_c = if k.eps_c.is_finite() {
+                    k.eps_c
+                } else {
+                    f32::MAX
+                };
+                laws.push([k.k12, k.inv_r0sq, k.eps0, eps_c]);
                 classes.push(GpuClass {
                     k12: k.k12,
                     inv_r0sq: k.inv_r0sq,
                     eps0: k.eps0,
-                    // WGSL may assume finite values: "never breaks" is the largest f32.
-                    eps_c: if k.eps_c.is_finite() {
-                        k.eps_c
-                    } else {
-                        f32::MAX
-                    },
+                    eps_c,
                     a: k.a,
                     kind: match c.kind {
                         ClassKind::Matrix => 0,
@@ -260,12 +301,41 @@ impl Batch {
             }
             bond_class.extend(s.microstructure.bond_class.iter().map(|&c| c as u32));
             break_init.extend(initial_break_steps(s));
+            let prebroken = &s.microstructure.prebroken;
+            for p in 0..n as usize {
+                let mut w = [0u32; 2];
+                for slot in 0..SLOTS {
+                    let b = l.slots[p * SLOTS + slot];
+                    if b == NO_BOND {
+                        continue;
+                    }
+                    let class = s.microstructure.bond_class[b as usize] as u32;
+                    let field = class
+                        | FIELD_PRESENT
+                        | if prebroken[b as usize] {
+                            FIELD_BROKEN
+                        } else {
+                            0
+                        };
+                    w[slot / 3] |= field << (FIELD_BITS * (slot % 3) as u32);
+                }
+                if (p / l.nx) % 2 == 1 {
+                    w[0] |= 1 << ODD_ROW_BIT;
+                }
+                slot_state.push(w);
+            }
         }
-        // Shared topology.
-        let mut neighbours = vec![0u32; l.slots.len()];
+        // The gather finds the particle in slot s from p and the row parity: check the
+        // offsets against the lattice.
         for (i, &b) in l.slots.iter().enumerate() {
             if b != NO_BOND {
-                neighbours[i] = l.other(b as usize, (i / SLOTS) as u32);
+                let (p, slot) = (i / SLOTS, i % SLOTS);
+                let q = l.other(b as usize, p as u32) as i64;
+                if p as i64 + slot_offset(slot, l.nx, (p / l.nx) % 2 == 1) != q {
+                    return Err(Error::Gpu(format!(
+                        "lattice layout: slot {slot} of particle {p} is not where the gather looks"
+                    )));
+                }
             }
         }
         let bonds: Vec<[u32; 4]> = l
@@ -294,56 +364,130 @@ impl Batch {
                 mapped_at_creation: false,
             })
         };
-        let bufs = ctx.scoped("buffer creation", || {
+        let mut break_args_init = [0u32; 4];
+        break_args_init[1] = 1;
+        break_args_init[2] = 1;
+        let break_list = vec![NO_BOND; samples.len() * nb as usize];
+        // Indexed by binding number (see `kernels::binding`); the displacements of the two
+        // steps in flight are `u` (binding U) and `u_next` (binding U_NEXT).
+        let mut bufs: Vec<Option<wgpu::Buffer>> = ctx.scoped("buffer creation", || {
+            use binding::*;
             let rn = r as u64 * n as u64;
-            (
+            let mut v: Vec<Option<wgpu::Buffer>> = (0..=BREAK_LIST).map(|_| None).collect();
+            let mut put = |b: u32, buf| v[b as usize] = Some(buf);
+            put(
+                PARAMS,
                 init(
                     "params",
                     bytemuck::bytes_of(&params),
                     wgpu::BufferUsages::UNIFORM,
                 ),
-                zeros("ctrl", 4),
-                zeros("u", rn * 8),
-                zeros("v", rn * 8),
-                zeros("f", rn * 8),
+            );
+            put(CTRL, zeros("ctrl", 4));
+            put(U, zeros("u0", rn * 8));
+            put(V, zeros("v", rn * 8));
+            put(V_HALF, zeros("v_half", rn * 8));
+            put(
+                BREAK_STEP,
                 init("break_step", bytemuck::cast_slice(&break_init), storage),
+            );
+            put(
+                BOND_CLASS,
                 init("bond_class", bytemuck::cast_slice(&bond_class), storage),
+            );
+            put(
+                CLASSES,
                 init("classes", bytemuck::cast_slice(&classes), storage),
+            );
+            put(
+                REPLICAS,
                 init("replicas", bytemuck::cast_slice(&replicas), storage),
+            );
+            put(
+                SLOTS,
                 init("slots", bytemuck::cast_slice(&l.slots), storage),
-                init("neighbours", bytemuck::cast_slice(&neighbours), storage),
-                init("bonds", bytemuck::cast_slice(&bonds), storage),
+            );
+            put(BONDS, init("bonds", bytemuck::cast_slice(&bonds), storage));
+            put(
+                EXT_V,
                 zeros("ext_v", ext_steps as u64 * r as u64 * width as u64 * 4),
+            );
+            put(
+                COUNTS,
                 zeros("counts", r as u64 * COUNTS_PER_REPLICA as u64 * 4),
+            );
+            put(
+                PARTIALS,
                 zeros("partials", r as u64 * energy_groups as u64 * 16),
+            );
+            put(
+                SLOT_STATE,
+                init("slot_state", bytemuck::cast_slice(&slot_state), storage),
+            );
+            put(LAWS, init("laws", bytemuck::cast_slice(&laws), storage));
+            put(U_NEXT, zeros("u1", rn * 8));
+            put(
+                BREAK_ARGS,
+                init(
+                    "break_args",
+                    bytemuck::cast_slice(&break_args_init),
+                    storage | wgpu::BufferUsages::INDIRECT,
+                ),
+            );
+            put(
+                BREAK_LIST,
+                init("break_list", bytemuck::cast_slice(&break_list), storage),
+            );
+            v
+        })?;
+        // The state at step n is in `us[n % 2]`, and the gather drifts from it into the other.
+        let table = |cur: usize| -> Vec<Option<&wgpu::Buffer>> {
+            let mut t: Vec<Option<&wgpu::Buffer>> = bufs.iter().map(|b| b.as_ref()).collect();
+            if cur == 1 {
+                t.swap(binding::U as usize, binding::U_NEXT as usize);
+            }
+            t
+        };
+        let (even, odd) = (table(0), table(1));
+        let bind = |k, e, t: &[Option<&wgpu::Buffer>]| BoundKernel::new(&ctx, k, t, e, n, nb, r);
+        let kick_drift = bind(&kernels.kick_drift, Extent::Particles, &even)?;
+        let break_check = bind(&kernels.break_check, Extent::Single, &even)?;
+        let gather_kernel = if samples.iter().all(|s| s.microstructure.classes.len() == 1) {
+            &kernels.gather_single_class
+        } else {
+            &kernels.gather
+        };
+        let gather = [
+            bind(gather_kernel, Extent::Particles, &even)?,
+            bind(gather_kernel, Extent::Particles, &odd)?,
+        ];
+        let advance_step = bind(&kernels.advance_step, Extent::Single, &even)?;
+        let count_broken = bind(&kernels.count_broken, Extent::Single, &even)?;
+        let energy = [
+            bind(&kernels.energy, Extent::EnergyChunks, &even)?,
+            bind(&kernels.energy, Extent::EnergyChunks, &odd)?,
+        ];
+        // Observation records, read back once per submission.
+        let counts_size = r as u64 * COUNTS_PER_REPLICA as u64 * 4;
+        let partials_size = r as u64 * energy_groups as u64 * 16;
+        let obs_window = (OBSERVATION_BYTES / (counts_size + partials_size))
+            .min((STEPS_PER_SUBMISSION / s0.observe_every.max(1) + 1) as u64)
+            .min((s0.steps / s0.observe_every.max(1) + 2) as u64)
+            .max(1) as u32;
+        let records = |label: &str, size: u64| {
+            dev.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size * obs_window as u64,
+                usage: wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let (obs_counts, obs_partials) = ctx.scoped("buffer creation", || {
+            (
+                records("obs_counts", counts_size),
+                records("obs_partials", partials_size),
             )
         })?;
-        let table: Vec<Option<&wgpu::Buffer>> = vec![
-            Some(&bufs.0),
-            Some(&bufs.1),
-            Some(&bufs.2),
-            Some(&bufs.3),
-            Some(&bufs.4),
-            Some(&bufs.5),
-            Some(&bufs.6),
-            Some(&bufs.7),
-            Some(&bufs.8),
-            Some(&bufs.9),
-            Some(&bufs.10),
-            Some(&bufs.11),
-            Some(&bufs.12),
-            Some(&bufs.13),
-            Some(&bufs.14),
-        ];
-        debug_assert_eq!(table.len(), binding::PARTIALS as usize + 1);
-        let bind = |k, e| BoundKernel::new(&ctx, k, &table, e, n, nb, r);
-        let kick_drift = bind(&kernels.kick_drift, Extent::Particles)?;
-        let break_check = bind(&kernels.break_check, Extent::Bonds)?;
-        let gather = bind(&kernels.gather, Extent::Particles)?;
-        let advance_step = bind(&kernels.advance_step, Extent::Single)?;
-        let count_broken = bind(&kernels.count_broken, Extent::Bonds)?;
-        let energy = bind(&kernels.energy, Extent::ParticlesAndBonds)?;
-        debug_assert_eq!(energy.groups_x(), energy_groups);
         let hosts = samples
             .iter()
             .map(|s| Host {
@@ -352,7 +496,8 @@ impl Batch {
                 external_work: 0.0,
             })
             .collect();
-        Ok(Batch {
+        let mut take = |b: u32| bufs[b as usize].take().expect("created above");
+        let batch = Batch {
             n_particles: n,
             n_bonds: nb,
             n_replicas: r,
@@ -363,12 +508,16 @@ impl Batch {
             step: 0,
             last_finite_step: 0,
             hosts,
-            u: bufs.2,
-            v: bufs.3,
-            break_step: bufs.5,
-            ext_v: bufs.12,
-            counts: bufs.13,
-            partials: bufs.14,
+            u: [take(binding::U), take(binding::U_NEXT)],
+            v: take(binding::V),
+            break_step: take(binding::BREAK_STEP),
+            ext_v: take(binding::EXT_V),
+            counts: take(binding::COUNTS),
+            partials: take(binding::PARTIALS),
+            break_args: take(binding::BREAK_ARGS),
+            obs_counts,
+            obs_partials,
+            obs_window,
             energy_groups,
             kick_drift,
             break_check,
@@ -377,7 +526,19 @@ impl Batch {
             count_broken,
             energy,
             ctx,
-        })
+        };
+        // Stages 1-2 of step 0 -> 1; every later step drifts in the gather.
+        let mut enc = batch.encoder("first drift");
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("first drift"),
+                timestamp_writes: None,
+            });
+            batch.kick_drift.dispatch(&mut pass);
+        }
+        batch.ctx.queue.submit([enc.finish()]);
+        batch.ctx.check()?;
+        Ok(batch)
     }
 
     /// Replicas in the batch.
@@ -395,11 +556,12 @@ impl Batch {
         self.step
     }
 
-    /// Records one full step (stages 1-5 of [`crate::engine`]) into `pass`.
-    fn record_step(&self, pass: &mut wgpu::ComputePass<'_>) {
-        self.kick_drift.dispatch(pass);
-        self.break_check.dispatch(pass);
-        self.gather.dispatch(pass);
+    /// Records step `n` -> `n + 1` into `pass`: stages 3-5 of [`crate::engine`] and 1-2 of
+    /// the next step in the gather, then the break records and the step counter.
+    fn record_step(&self, pass: &mut wgpu::ComputePass<'_>, n: u32) {
+        self.gather[((n + 1) % 2) as usize].dispatch(pass);
+        self.break_check.dispatch_indirect(pass, &self.break_args);
+        self.count_broken.dispatch_indirect(pass, &self.break_args);
         self.advance_step.dispatch(pass);
     }
 
@@ -409,25 +571,11 @@ impl Batch {
         let mut left = n;
         while left > 0 {
             let chunk = left.min(STEPS_PER_SUBMISSION);
-            let mut enc = self
-                .ctx
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("steps"),
-                });
-            {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("steps"),
-                    timestamp_writes: None,
-                });
-                for _ in 0..chunk {
-                    self.record_step(&mut pass);
-                }
-            }
+            let mut enc = self.encoder("steps");
+            self.record_steps(&mut enc, chunk);
             self.ctx.queue.submit([enc.finish()]);
             self.ctx.check()?;
             left -= chunk;
-            self.step += chunk;
         }
         Ok(())
     }
@@ -481,35 +629,127 @@ impl Batch {
 
     /// Counts and energies of every replica at the current step.
     pub fn observe(&mut self) -> Result<Vec<Observation>> {
+        let at = [self.step];
+        Ok(self
+            .advance_observing(&at, &mut |_| {})?
+            .into_iter()
+            .map(|mut o| o.swap_remove(0))
+            .collect())
+    }
+
+    /// Advances to each step of `at` in turn (ascending, none before the current step) and
+    /// observes every replica there; returns each replica's observations, in order.
+    ///
+    /// The observations' counts and energy partials are recorded into GPU buffers, indexed
+    /// by observation, and read back together: once per submission of up to
+    /// [`STEPS_PER_SUBMISSION`] steps (fewer when the records would pass
+    /// [`OBSERVATION_BYTES`]). `progress` gets the step after each submission.
+    pub fn advance_observing(
+        &mut self,
+        at: &[u32],
+        progress: &mut dyn FnMut(u32),
+    ) -> Result<Vec<Vec<Observation>>> {
         let r = self.n_replicas as usize;
-        let mut enc = self
-            .ctx
+        let mut out: Vec<Vec<Observation>> = (0..r).map(|_| Vec::with_capacity(at.len())).collect();
+        let mut j = 0;
+        while j < at.len() {
+            let mut enc = self.encoder("steps");
+            let mut recorded = 0;
+            let mut taken: Vec<u32> = Vec::new();
+            while j < at.len() && taken.len() < self.obs_window as usize {
+                let t = at[j];
+                if t < self.step {
+                    return Err(Error::Other(format!(
+                        "GPU batch: observation at step {t} requested at step {}",
+                        self.step
+                    )));
+                }
+                let k = (t - self.step).min(STEPS_PER_SUBMISSION - recorded);
+                self.record_steps(&mut enc, k);
+                recorded += k;
+                if self.step < t {
+                    break;
+                }
+                self.record_observation(&mut enc, taken.len() as u64);
+                taken.push(t);
+                j += 1;
+            }
+            if taken.is_empty() {
+                self.ctx.queue.submit([enc.finish()]);
+                self.ctx.check()?;
+            } else {
+                let obs = self.read_observations(enc, &taken)?;
+                for (o, v) in out.iter_mut().zip(obs) {
+                    o.extend(v);
+                }
+            }
+            progress(self.step);
+        }
+        Ok(out)
+    }
+
+    fn encoder(&self, label: &str) -> wgpu::CommandEncoder {
+        self.ctx
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("observe"),
-            });
-        enc.clear_buffer(&self.counts, 0, None);
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) })
+    }
+
+    /// Records `n` steps in one compute pass.
+    fn record_steps(&mut self, enc: &mut wgpu::CommandEncoder, n: u32) {
+        if n == 0 {
+            return;
+        }
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("steps"),
+            timestamp_writes: None,
+        });
+        for k in 0..n {
+            self.record_step(&mut pass, self.step + k);
+        }
+        self.step += n;
+    }
+
+    fn counts_size(&self) -> u64 {
+        self.n_replicas as u64 * COUNTS_PER_REPLICA as u64 * 4
+    }
+
+    fn partials_size(&self) -> u64 {
+        self.n_replicas as u64 * self.energy_groups as u64 * 16
+    }
+
+    /// Records the counts and energy partials of the current step into observation record
+    /// `slot`.
+    fn record_observation(&self, enc: &mut wgpu::CommandEncoder, slot: u64) {
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("observe"),
                 timestamp_writes: None,
             });
-            self.count_broken.dispatch(&mut pass);
-            self.energy.dispatch(&mut pass);
+            self.energy[(self.step % 2) as usize].dispatch(&mut pass);
         }
+        let (cs, ps) = (self.counts_size(), self.partials_size());
+        enc.copy_buffer_to_buffer(&self.counts, 0, &self.obs_counts, slot * cs, cs);
+        enc.copy_buffer_to_buffer(&self.partials, 0, &self.obs_partials, slot * ps, ps);
+    }
+
+    /// Submits `enc`, reads back the observation records of the steps `steps` and the
+    /// recorded impact velocities, and turns them into observations.
+    fn read_observations(
+        &mut self,
+        enc: wgpu::CommandEncoder,
+        steps: &[u32],
+    ) -> Result<Vec<Vec<Observation>>> {
+        let m = steps.len() as u64;
+        let (cs, ps) = (self.counts_size(), self.partials_size());
+        let e0 = self.ext_done;
         let hi = self.step.min(self.ext_steps);
         let row = self.n_replicas as u64 * self.width as u64 * 4;
-        let ext_range = (
-            self.ext_done as u64 * row,
-            (hi - self.ext_done.min(hi)) as u64 * row,
-        );
-        let counts_size = (r * COUNTS_PER_REPLICA * 4) as u64;
-        let partials_size = r as u64 * self.energy_groups as u64 * 16;
+        let ext_range = (e0 as u64 * row, (hi - e0.min(hi)) as u64 * row);
         let data = self.read(
             enc,
             &[
-                (&self.counts, 0, counts_size),
-                (&self.partials, 0, partials_size),
+                (&self.obs_counts, 0, m * cs),
+                (&self.obs_partials, 0, m * ps),
                 (&self.ext_v, ext_range.0, ext_range.1),
             ],
         )?;
@@ -517,13 +757,44 @@ impl Batch {
         let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&data[0]);
         let partials: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&data[1]);
         let ext_v: Vec<f32> = bytemuck::pod_collect_to_vec(&data[2]);
+        let (nc, np) = ((cs / 4) as usize, (ps / 16) as usize);
+        let mut out: Vec<Vec<Observation>> = (0..self.n_replicas as usize)
+            .map(|_| Vec::with_capacity(steps.len()))
+            .collect();
+        for (k, &step) in steps.iter().enumerate() {
+            let obs = self.finish_observation(
+                step,
+                &counts[k * nc..(k + 1) * nc],
+                &partials[k * np..(k + 1) * np],
+                &ext_v,
+                e0,
+            )?;
+            for (o, x) in out.iter_mut().zip(obs) {
+                o.push(x);
+            }
+        }
+        Ok(out)
+    }
+
+    /// One observation of every replica at `step` from its records; `ext_v` holds the
+    /// impact velocities from step `e0` on.
+    fn finish_observation(
+        &mut self,
+        step: u32,
+        counts: &[u32],
+        partials: &[[f32; 4]],
+        ext_v: &[f32],
+        e0: u32,
+    ) -> Result<Vec<Observation>> {
+        let r = self.n_replicas as usize;
+        let hi = step.min(self.ext_steps);
         // External work, in f64 and in the CPU engine's order.
         let w = self.width as usize;
         for (i, h) in self.hosts.iter_mut().enumerate() {
             for n in self.ext_done..hi {
                 let f_mean = 0.5 * (h.impact.force_at(n) + h.impact.force_at(n + 1));
                 if f_mean != 0.0 {
-                    let at = ((n - self.ext_done) as usize * r + i) * w;
+                    let at = ((n - e0) as usize * r + i) * w;
                     let sum_v: f64 = ext_v[at..at + w].iter().map(|&x| x as f64).sum();
                     h.external_work += f_mean * self.dt32 * sum_v;
                 }
@@ -542,7 +813,7 @@ impl Batch {
             let kinetic = 0.5 * h.mass * v2;
             if !kinetic.is_finite() || !u2.is_finite() || !pot.is_finite() {
                 return Err(Error::NonFinite {
-                    step: self.step,
+                    step,
                     last_finite: self.last_finite_step,
                 });
             }
@@ -554,14 +825,14 @@ impl Batch {
                 by_orientation: [c[3], c[4], c[5]],
             };
             out.push(Observation {
-                step: self.step,
+                step,
                 broken,
                 kinetic,
                 potential: pot,
                 external_work: h.external_work,
             });
         }
-        self.last_finite_step = self.step;
+        self.last_finite_step = step;
         Ok(out)
     }
 
@@ -581,7 +852,8 @@ impl Batch {
     pub fn states(&self) -> Result<Vec<State>> {
         let enc = self.ctx.device.create_command_encoder(&Default::default());
         let size = self.n_replicas as u64 * self.n_particles as u64 * 8;
-        let data = self.read(enc, &[(&self.u, 0, size), (&self.v, 0, size)])?;
+        let u = &self.u[(self.step % 2) as usize];
+        let data = self.read(enc, &[(u, 0, size), (&self.v, 0, size)])?;
         let u: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&data[0]);
         let v: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&data[1]);
         let n = self.n_particles as usize;
