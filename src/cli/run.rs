@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::config::RunConfig;
 use crate::error::Result;
 use crate::experiments::ensemble::{cpu_engine, open_gpu};
-use crate::experiments::single::run_and_write;
+use crate::experiments::single::{run_and_write, run_and_write_gpu};
 use crate::sample::Sample;
 
 /// Arguments of `brittle run`.
@@ -64,13 +64,17 @@ pub fn run(args: RunArgs) -> Result<()> {
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let mut engine: Box<dyn crate::engine::Engine + '_> = match &gpu {
-        Some(g) => Box::new(crate::engine::gpu::GpuEngine::new(g, &sample)?),
-        None => cpu_engine(&sample),
+    let mut progress = |step: u32| bar.set_position(step as u64);
+    let s = match &gpu {
+        Some(g) => run_and_write_gpu(&sample, g, &extras, &args.out, &mut progress)?,
+        None => run_and_write(
+            &sample,
+            cpu_engine(&sample).as_mut(),
+            &extras,
+            &args.out,
+            &mut progress,
+        )?,
     };
-    let s = run_and_write(&sample, engine.as_mut(), &extras, &args.out, &mut |step| {
-        bar.set_position(step as u64)
-    })?;
     bar.finish_and_clear();
     println!(
         "{} {}: {} particles, {} bonds; broken during the run N_d = {} (matrix {}, GB {}), pre-broken {}, N_t = {}; first break at step {}; {:.2} s ({:.3e} particle-steps/s). Outputs in {}",

@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use crate::engine::gpu::{run_one, Gpu, GpuEngine};
 use crate::engine::{run_with_frames, Engine};
 use crate::error::{Error, Result};
 use crate::outputs::extras::{Extras, Trajectories};
@@ -17,8 +18,7 @@ pub fn run_and_write(
     dir: &Path,
     progress: &mut dyn FnMut(u32),
 ) -> Result<Summary> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    clear_finished_marker(dir)?;
+    start_dir(dir)?;
     let mut traj = Trajectories::default();
     let record = run_with_frames(
         engine,
@@ -29,4 +29,33 @@ pub fn run_and_write(
     )?;
     extras.finish(dir, sample, &record, traj)?;
     write_run(dir, sample, &record)
+}
+
+/// [`run_and_write`] on the GPU. Without frames that need the state, observations are
+/// read back in blocks rather than one by one, which is faster.
+pub fn run_and_write_gpu(
+    sample: &Sample,
+    gpu: &Gpu,
+    extras: &Extras,
+    dir: &Path,
+    progress: &mut dyn FnMut(u32),
+) -> Result<Summary> {
+    if !extras.state_steps().is_empty() {
+        return run_and_write(
+            sample,
+            &mut GpuEngine::new(gpu, sample)?,
+            extras,
+            dir,
+            progress,
+        );
+    }
+    start_dir(dir)?;
+    let record = run_one(gpu, sample, progress)?;
+    extras.finish(dir, sample, &record, Trajectories::default())?;
+    write_run(dir, sample, &record)
+}
+
+fn start_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    clear_finished_marker(dir)
 }
