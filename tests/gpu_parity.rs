@@ -283,3 +283,47 @@ fn a_study_on_the_gpu_matches_the_cpu_study() {
         );
     }
 }
+
+/// Polycrystals (grain-boundary classes) in one batch, each replica with its own grains,
+/// break the same bonds as on the CPU.
+#[test]
+fn polycrystal_replicas_match_cpu() {
+    let Some(g) = gpu("polycrystal_replicas_match_cpu") else {
+        return;
+    };
+    let samples: Vec<Sample> = [(1, "0.163"), (2, "0.497")]
+        .iter()
+        .map(|(seed, ratio)| {
+            sample(&[
+                &format!("seed={seed}"),
+                "microstructure.grains.radius=10",
+                &format!("microstructure.grains.gb_energy_ratio={ratio}"),
+                "impact.f_max=0.5",
+                "run.steps=700",
+            ])
+        })
+        .collect();
+    assert!(samples
+        .iter()
+        .all(|s| s.microstructure.n_boundary_bonds() > 0));
+    assert_ne!(
+        samples[0].microstructure.bond_class,
+        samples[1].microstructure.bond_class
+    );
+    let records = run_batch(&g, &samples, None, &mut |_, _| {}).unwrap();
+    for (s, rec) in samples.iter().zip(&records) {
+        let cpu =
+            brittle::engine::run_to_end(&mut CpuEngine::<f32>::new(s), s, &mut |_| {}).unwrap();
+        let (a, b) = (broken_set(&rec.break_steps), broken_set(&cpu.break_steps));
+        assert!(!b.is_empty(), "the pulse breaks bonds");
+        let iou = a.intersection(&b).count() as f64 / a.union(&b).count() as f64;
+        assert!(iou >= 0.98, "IoU {iou}");
+        assert_eq!(
+            first_break_step(&rec.break_steps),
+            first_break_step(&cpu.break_steps)
+        );
+        let gb = |r: &brittle::engine::RunRecord| r.observations.last().unwrap().broken.gb;
+        assert!(gb(&cpu) > 0);
+        assert_eq!(gb(rec), gb(&cpu));
+    }
+}
