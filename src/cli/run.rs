@@ -25,7 +25,7 @@ pub struct RunArgs {
     out: PathBuf,
     #[command(flatten)]
     pictures: super::pictures::PictureArgs,
-    /// Engine: cpu, gpu (f32 only), or auto (the GPU if an adapter is found, else the CPU).
+    /// Engine: cpu, gpu (f32 only), or auto (a hardware GPU if one is found, else the CPU).
     #[arg(long, value_enum, default_value_t = EngineChoice::Cpu)]
     engine: EngineChoice,
     /// GPU adapter: the first whose name contains this (case-insensitive); see `brittle info`.

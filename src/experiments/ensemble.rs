@@ -78,6 +78,15 @@ pub fn open_gpu(
         return Ok(None);
     }
     match crate::engine::gpu::Gpu::new(adapter) {
+        // `auto` means "faster if there is a GPU": a software adapter (lavapipe) is slower
+        // than the CPU engine, so auto takes it only when named with --adapter.
+        Ok(g) if !required && adapter.is_none() && g.ctx.adapter.device_type == "Cpu" => {
+            eprintln!(
+                "note: only a software GPU adapter ({}) was found; running on the faster CPU engine (use --engine gpu to run on it)",
+                g.adapter_name()
+            );
+            Ok(None)
+        }
         Ok(g) => Ok(Some(g)),
         Err(e) if !required => {
             eprintln!("note: no usable GPU ({e}); running on the CPU engine");
