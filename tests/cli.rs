@@ -230,15 +230,28 @@ fn engine_choice_without_an_adapter_is_an_error_or_a_fallback_never_a_panic() {
     };
     let o = run("gpu");
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("no GPU adapter") && !stderr(&o).contains("panicked"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("no GPU adapter") && !stderr(&o).contains("panicked"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!out.join("summary.json").exists());
     let o = run("auto");
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("running on the CPU engine"));
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["engine"], "cpu");
     // The GPU engine is f32 only: f64 with --engine gpu names the key.
-    let o = brittle(&["run", "--engine", "gpu", "--set", "precision=f64", "--out", out.to_str().unwrap()]);
+    let o = brittle(&[
+        "run",
+        "--engine",
+        "gpu",
+        "--set",
+        "precision=f64",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("precision"));
 }

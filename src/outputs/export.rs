@@ -63,11 +63,38 @@ fn position(sample: &Sample, f: &Frame, p: usize) -> [f64; 2] {
     [(x[0] + f.state.ux[p]) * UM, (x[1] + f.state.uy[p]) * UM]
 }
 
+/// What the particle exports hold for one particle, in their units.
+struct ParticleRow {
+    /// 1-based id.
+    id: usize,
+    /// Current position, um.
+    pos: [f64; 2],
+    /// Displacement, um.
+    disp: [f64; 2],
+    /// Velocity, m/s.
+    vel: [f64; 2],
+    /// Broken bonds touching it.
+    broken: u32,
+    /// Grain id (0 without grains).
+    grain: u32,
+}
+
+fn particle_rows<'a>(sample: &'a Sample, f: &'a Frame) -> impl Iterator<Item = ParticleRow> + 'a {
+    let nb = broken_per_particle(sample, &f.break_steps);
+    (0..sample.lattice.n_particles()).map(move |p| ParticleRow {
+        id: p + 1,
+        pos: position(sample, f, p),
+        disp: [f.state.ux[p] * UM, f.state.uy[p] * UM],
+        vel: [f.state.vx[p], f.state.vy[p]],
+        broken: nb[p],
+        grain: grain(sample, p),
+    })
+}
+
 /// Appends one frame of an extended-XYZ trajectory (OVITO: File > Load File).
 pub fn xyz_frame(out: &mut String, sample: &Sample, f: &Frame) {
     let n = sample.lattice.n_particles();
     let [ex, ey] = sample.lattice.extent();
-    let nb = broken_per_particle(sample, &f.break_steps);
     let _ = writeln!(out, "{n}");
     let _ = writeln!(
         out,
@@ -78,20 +105,11 @@ pub fn xyz_frame(out: &mut String, sample: &Sample, f: &Frame) {
         f.step as f64 * sample.dt * 1e9,
         f.step
     );
-    for (p, nbp) in nb.iter().enumerate() {
-        let x = position(sample, f, p);
+    for r in particle_rows(sample, f) {
         let _ = writeln!(
             out,
             "{} {:.6} {:.6} 0 {:.6e} {:.6e} 0 {:.6e} {:.6e} 0 {} {}",
-            p + 1,
-            x[0],
-            x[1],
-            f.state.ux[p] * UM,
-            f.state.uy[p] * UM,
-            f.state.vx[p],
-            f.state.vy[p],
-            nbp,
-            grain(sample, p)
+            r.id, r.pos[0], r.pos[1], r.disp[0], r.disp[1], r.vel[0], r.vel[1], r.broken, r.grain
         );
     }
 }
@@ -101,7 +119,6 @@ pub fn dump_frame(out: &mut String, sample: &Sample, f: &Frame) {
     let n = sample.lattice.n_particles();
     let [ex, ey] = sample.lattice.extent();
     let s = sample.lattice.spacing * UM;
-    let nb = broken_per_particle(sample, &f.break_steps);
     let _ = writeln!(
         out,
         "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{n}",
@@ -121,20 +138,11 @@ pub fn dump_frame(out: &mut String, sample: &Sample, f: &Frame) {
         out,
         "ITEM: ATOMS id type x y z dx dy vx vy broken_bonds grain"
     );
-    for (p, nbp) in nb.iter().enumerate() {
-        let x = position(sample, f, p);
+    for r in particle_rows(sample, f) {
         let _ = writeln!(
             out,
             "{} 1 {:.6} {:.6} 0 {:.6e} {:.6e} {:.6e} {:.6e} {} {}",
-            p + 1,
-            x[0],
-            x[1],
-            f.state.ux[p] * UM,
-            f.state.uy[p] * UM,
-            f.state.vx[p],
-            f.state.vy[p],
-            nbp,
-            grain(sample, p)
+            r.id, r.pos[0], r.pos[1], r.disp[0], r.disp[1], r.vel[0], r.vel[1], r.broken, r.grain
         );
     }
 }
