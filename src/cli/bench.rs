@@ -46,7 +46,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut rows: Vec<BenchRow> = Vec::new();
     println!(
-        "reference case (100 x 101, 5000-step pulse), {} steps per run; {all} hardware threads",
+        "reference case (100 x 101, 500-step pulse), {} steps per run; {all} hardware threads",
         args.steps
     );
     println!(
