@@ -102,3 +102,15 @@ pub fn sample_chart<'a>(
         .map_err(|e| err(e.to_string()))?;
     Ok(chart)
 }
+
+/// Draws the legend of a sample picture's labelled series, in the lower right.
+pub fn draw_legend(chart: &mut SampleChart<'_>) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, 13))
+        .draw()
+        .map_err(|e| draw_err("a legend")(e.to_string()))
+}

@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use crate::engine::{INTACT, PREBROKEN};
 use crate::error::{Error, Result};
 use crate::model::ClassKind;
-use crate::outputs::canvas::{sample_chart, SampleFrame};
+use crate::outputs::canvas::{draw_legend, sample_chart, SampleFrame};
 use crate::sample::Sample;
 
 /// Font family name under which the bundled DejaVu Sans is registered.
@@ -291,14 +291,7 @@ pub fn render_rgb(
                 (FONT, 13),
             )))
             .map_err(|e| draw_err(e.to_string()))?;
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .draw()
-            .map_err(|e| draw_err(e.to_string()))?;
+        draw_legend(&mut chart)?;
         if opts.color_by == ColorBy::Step {
             // Colour bar of break time in the right margin, in pixels.
             let (bx, by0, by1) = (

@@ -11,8 +11,8 @@ use crate::error::{Error, Result};
 use crate::microstructure::grains::grain_colour;
 use crate::microstructure::GrainInfo;
 use crate::model::ClassKind;
-use crate::outputs::canvas::{sample_chart, SampleFrame};
-use crate::outputs::crackmap::{boundary_edge, encode_png, register_font, FONT};
+use crate::outputs::canvas::{draw_legend, sample_chart, SampleFrame};
+use crate::outputs::crackmap::{boundary_edge, encode_png, register_font};
 use crate::outputs::write_atomic;
 use crate::sample::Sample;
 
@@ -75,14 +75,7 @@ pub fn render_png(sample: &Sample, title: &str, pixels_per_spacing: f64) -> Resu
             .map_err(|e| draw_err(e.to_string()))?
             .label(format!("grain-boundary bonds ({n})"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], BLACK.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .draw()
-            .map_err(|e| draw_err(e.to_string()))?;
+        draw_legend(&mut chart)?;
         root.present().map_err(|e| draw_err(e.to_string()))?;
     }
     encode_png(w, h, buf)
