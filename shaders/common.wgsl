@@ -99,8 +99,9 @@ fn pulse(f_max: f32, n: u32) -> f32 {
         }
         return f_max * f32(n) / f32(r);
     }
-    if (n < r + f) {
-        return f_max * f32(r + f - n) / f32(f);
+    // n - r, not r + f, which can overflow (as in model/impact.rs).
+    if (n - r < f) {
+        return f_max * f32(f - (n - r)) / f32(f);
     }
     return 0.0;
 }

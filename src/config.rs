@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::error::{Error, Result};
+use crate::error::{num, Error, Result};
 use crate::model::MaterialSpec;
 
 /// Working precision of an engine.
@@ -210,7 +210,8 @@ pub struct RunConfig {
     pub run: RunSettings,
     /// Engine precision.
     pub precision: Precision,
-    /// Seed of every random choice (microcracks, grains).
+    /// Seed of every random choice (microcracks, grains); written as a string.
+    #[serde(with = "crate::json::seed")]
     pub seed: u64,
     /// Pre-broken bonds and grains.
     pub microstructure: MicrostructureConfig,
@@ -234,8 +235,7 @@ impl RunConfig {
     /// Parses a config from JSON text and applies `key=value` overrides.
     pub fn from_json_with_overrides(text: Option<&str>, overrides: &[String]) -> Result<Self> {
         let mut value = match text {
-            Some(t) => serde_json::from_str(t)
-                .map_err(|e| Error::config("<config file>", format!("is not valid JSON: {e}")))?,
+            Some(t) => crate::json::parse_strict(t, "--config")?,
             None => Value::Object(Default::default()),
         };
         if !value.is_object() {
@@ -277,7 +277,7 @@ impl RunConfig {
         if !(r.dt.is_finite() && r.dt > 0.0) {
             return Err(Error::config(
                 "run.dt",
-                format!("must be a finite time step > 0 s, got {}", r.dt),
+                format!("must be a finite time step > 0 s, got {}", num(r.dt)),
             ));
         }
         if r.observe_every == 0 || r.observe_every > r.steps {
@@ -300,7 +300,7 @@ impl RunConfig {
             if !(p.is_finite() && (0.0..1.0).contains(&p)) {
                 return Err(Error::config(
                     "microstructure.microcracks.fraction",
-                    format!("must be in [0, 1), got {p}"),
+                    format!("must be in [0, 1), got {}", num(p)),
                 ));
             }
         }
@@ -328,7 +328,7 @@ impl MicrostructureConfig {
             if !(r.is_finite() && r >= 1.0) {
                 return Err(Error::config(
                     "microstructure.grains.radius",
-                    format!("must be a mean grain radius >= 1 (units of r0), got {r}"),
+                    format!("must be a mean grain radius >= 1 (units of r0), got {}", num(r)),
                 ));
             }
         }
@@ -336,7 +336,7 @@ impl MicrostructureConfig {
         if !(ratio.is_finite() && ratio > 0.0 && ratio <= 1.0) {
             return Err(Error::config(
                 "microstructure.grains.gb_energy_ratio",
-                format!("must be in (0, 1], got {ratio}"),
+                format!("must be in (0, 1], got {}", num(ratio)),
             ));
         }
         if let Some(q) = g.q {
@@ -373,7 +373,12 @@ pub fn apply_override(root: &mut Value, assignment: &str) -> Result<()> {
             "is not a dotted key such as impact.f_max",
         ));
     }
-    let value: Value = serde_json::from_str(raw).unwrap_or_else(|_| Value::String(raw.to_string()));
+    let value: Value = match crate::json::parse_strict(raw, key) {
+        Ok(v) => v,
+        // Valid JSON that repeats a key is an error; anything else that is not JSON is a string.
+        Err(e) if serde_json::from_str::<Value>(raw).is_ok() => return Err(e),
+        Err(_) => Value::String(raw.to_string()),
+    };
     set_path(root, key, value)
 }
 

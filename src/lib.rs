@@ -10,12 +10,14 @@ pub mod config;
 pub mod engine;
 pub mod error;
 pub mod experiments;
+pub mod json;
 pub mod lattice;
 pub mod microstructure;
 pub mod model;
 pub mod observers;
 pub mod outputs;
 pub mod real;
+pub mod resources;
 pub mod sample;
 
 pub use config::RunConfig;

@@ -3,9 +3,10 @@
 
 use crate::config::RunConfig;
 use crate::engine::stability;
-use crate::error::{Error, Result};
+use crate::error::{num, Error, Result};
 use crate::lattice::Lattice;
-use crate::microstructure::{microcracks, Microstructure};
+use crate::microstructure::grains::GrainMap;
+use crate::microstructure::{microcracks, phases, Microstructure};
 use crate::model::{Impact, Material};
 
 /// Everything an engine needs, in SI units.
@@ -36,27 +37,13 @@ pub struct Sample {
 impl Sample {
     /// Builds and checks the sample a config describes.
     pub fn build(config: &RunConfig) -> Result<Self> {
-        let (material, lattice, impact) = Self::basics(config)?;
+        let plan = Plan::of(config)?;
+        let material = plan.material;
+        let lattice = Lattice::new(config.lattice.nx, config.lattice.ny, material.r0)?;
         let mut microstructure = Microstructure::homogeneous(&material, lattice.n_bonds());
-        let mc = &config.microstructure.microcracks;
-        let n_pre = match (mc.fraction, mc.count) {
-            (Some(p), _) => microcracks::count_for_fraction(p, lattice.n_bonds()),
-            (None, Some(c)) => {
-                if c >= lattice.n_bonds() {
-                    return Err(Error::config(
-                        "microstructure.microcracks.count",
-                        format!(
-                            "must be below the number of bonds {}, got {c}",
-                            lattice.n_bonds()
-                        ),
-                    ));
-                }
-                c
-            }
-            (None, None) => 0,
-        };
-        if n_pre > 0 {
-            microstructure.prebroken = microcracks::choose(lattice.n_bonds(), n_pre, config.seed);
+        if plan.n_prebroken > 0 {
+            microstructure.prebroken =
+                microcracks::choose(lattice.n_bonds(), plan.n_prebroken, config.seed);
         }
         microstructure.add_grains(&lattice, &material, &config.microstructure, config.seed)?;
         let dt_critical = stability::critical_time_step(&microstructure.classes, material.mass);
@@ -69,7 +56,7 @@ impl Sample {
             material,
             lattice,
             microstructure,
-            impact,
+            impact: plan.impact,
             dt,
             dt_critical,
             steps: config.run.steps,
@@ -78,32 +65,41 @@ impl Sample {
         })
     }
 
-    /// Checks everything about a config that needs no microstructure generated (material,
-    /// lattice size, load, time step against the matrix), cheaply.
+    /// Checks everything [`Sample::build`] checks, without building the sample: the
+    /// memory it needs, the load, the microcrack count, the grain radius, a grain map file
+    /// (read), the time step against every bond class the phases can form. Grains are not
+    /// grown, so this is cheap.
     pub fn check(config: &RunConfig) -> Result<()> {
-        Self::basics(config).map(|_| ())
+        let plan = Plan::of(config)?;
+        if let Some(path) = &config.microstructure.grains.map {
+            let lattice = Lattice::new(config.lattice.nx, config.lattice.ny, plan.material.r0)?;
+            GrainMap::read(
+                &lattice,
+                std::path::Path::new(path),
+                "microstructure.grains.map",
+            )?;
+        }
+        Ok(())
     }
 
-    fn basics(config: &RunConfig) -> Result<(Material, Lattice, Impact)> {
-        config.validate()?;
-        let material = config.material.resolve()?;
-        let lattice = Lattice::new(config.lattice.nx, config.lattice.ny, material.r0)?;
-        let ic = &config.impact;
-        let impact = Impact::new(
-            lattice.nx,
-            ic.f_max,
-            ic.width,
-            ic.center,
-            ic.rise_steps,
-            ic.fall_steps,
-        )?;
-        let matrix = crate::microstructure::matrix_class(&material);
-        let dt_critical =
-            stability::critical_time_step(std::slice::from_ref(&matrix), material.mass);
-        if config.run.dt >= dt_critical {
-            return Err(dt_error(dt_critical, config.run.dt));
-        }
-        Ok((material, lattice, impact))
+    /// Memory a run of `config` needs at its peak, bytes: the lattice, microstructure and
+    /// grain growth, the engine's per-particle and per-bond arrays, the record, and the
+    /// outputs written from memory (`bonds.csv`, the crack map at 8 pixels per r0).
+    pub fn memory_estimate(config: &RunConfig) -> u64 {
+        let (nx, ny) = (config.lattice.nx as u64, config.lattice.ny as u64);
+        let n = nx * ny;
+        let b = (Lattice::bond_count(config.lattice.nx, config.lattice.ny)) as u64;
+        let real = match config.precision {
+            crate::config::Precision::F32 => 4,
+            crate::config::Precision::F64 => 8,
+        };
+        // Bond: topology 12, class and pre-broken flag 2, engine constants 5 reals and a
+        // break step 4, the record's break step 4, its bonds.csv line about 40.
+        let per_bond = 12 + 2 + 5 * real + 4 + 4 + 40;
+        // Particle: neighbour slots 24, grain id 4, grain growth about 40, state, forces and
+        // scratch 8 reals, crack-map pixels (8 x 7 px of RGB, and the PNG's copy) 340.
+        let per_particle = 24 + 4 + 40 + 8 * real + 340;
+        n * per_particle + b * per_bond + (16 << 20)
     }
 
     /// The reference case of MODEL.md.
@@ -112,9 +108,59 @@ impl Sample {
     }
 }
 
+/// What a config asks for, checked without building anything of the lattice's size.
+struct Plan {
+    material: Material,
+    impact: Impact,
+    n_prebroken: usize,
+}
+
+impl Plan {
+    fn of(config: &RunConfig) -> Result<Self> {
+        config.validate()?;
+        let material = config.material.resolve()?;
+        let (nx, ny) = (config.lattice.nx, config.lattice.ny);
+        Lattice::check_size(nx, ny)?;
+        crate::resources::check_memory(
+            Sample::memory_estimate(config),
+            "lattice",
+            &format!("a {nx} x {ny} run"),
+            "use a smaller lattice.nx x lattice.ny",
+        )?;
+        let ic = &config.impact;
+        let impact = Impact::new(
+            nx,
+            ic.f_max,
+            ic.width,
+            ic.center,
+            ic.rise_steps,
+            ic.fall_steps,
+        )?;
+        let n_bonds = Lattice::bond_count(nx, ny);
+        let n_prebroken = microcracks::prebroken_count(&config.microstructure.microcracks, n_bonds)?;
+        if let Some(r) = config.microstructure.grains.radius {
+            crate::microstructure::grains::check_radius(nx, ny, r)?;
+        }
+        let classes = if config.microstructure.grains.enabled() {
+            phases::possible_classes(&config.microstructure, &material)?
+        } else {
+            vec![crate::microstructure::matrix_class(&material)]
+        };
+        let dt_critical = stability::critical_time_step(&classes, material.mass);
+        if config.run.dt >= dt_critical {
+            return Err(dt_error(dt_critical, config.run.dt));
+        }
+        Ok(Plan {
+            material,
+            impact,
+            n_prebroken,
+        })
+    }
+}
+
 fn dt_error(dt_critical: f64, dt: f64) -> Error {
     Error::config(
         "run.dt",
-        format!("must be below the stability limit of velocity Verlet for this lattice, {dt_critical:.4e} s (2 / omega_max), got {dt:e} s"),
+        format!("must be below the stability limit of velocity Verlet for this lattice, {dt_critical:.4e} s (2 / omega_max), got {} s", num(dt)),
     )
 }

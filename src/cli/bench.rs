@@ -10,16 +10,16 @@ use crate::experiments::bench::{bench_cpu, bench_gpu, BenchRow};
 #[derive(Args, Debug)]
 pub struct BenchArgs {
     /// Steps per run.
-    #[arg(long, default_value_t = 5000)]
+    #[arg(long, default_value_t = 5000, value_parser = clap::value_parser!(u32).range(1..=100_000_000))]
     steps: u32,
     /// Runs in the ensemble rows.
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, default_value_t = 16, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1024))]
     ensemble: usize,
     /// Engines to measure: cpu, gpu, or all.
     #[arg(long, value_enum, default_value_t = BenchEngine::Cpu)]
     engine: BenchEngine,
     /// Steps per run in the GPU rows (software adapters are slow).
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..=100_000_000))]
     gpu_steps: u32,
     /// GPU adapter name substring.
     #[arg(long)]

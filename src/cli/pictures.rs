@@ -2,9 +2,20 @@
 
 use clap::Args;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
+use crate::outputs::crackmap::ColorBy;
+use crate::outputs::export::Format;
 use crate::outputs::extras::Extras;
-use crate::sample::Sample;
+use crate::outputs::fields::Field;
+
+/// Parses one option value with the output type's own parser, so that clap refuses a bad
+/// value (exit 2, naming the option) before anything runs.
+fn parse<T: std::str::FromStr<Err = Error>>(s: &str) -> std::result::Result<T, String> {
+    s.parse::<T>().map_err(|e| match e {
+        Error::Config { msg, .. } => msg,
+        e => e.to_string(),
+    })
+}
 
 /// Crack-map frames, field pictures, animation and exports.
 #[derive(Args, Debug, Clone)]
@@ -13,42 +24,59 @@ pub struct PictureArgs {
     #[arg(long, value_delimiter = ',')]
     frames: Vec<u32>,
     /// Field pictures at each frame: speed, energy, sxx, syy, sxy.
-    #[arg(long, value_delimiter = ',')]
-    fields: Vec<String>,
-    /// Displacement magnification of the field pictures.
-    #[arg(long, default_value_t = 50.0)]
-    magnify: f64,
+    #[arg(long, value_delimiter = ',', value_parser = parse::<Field>)]
+    fields: Vec<Field>,
+    /// Displacement magnification of the field pictures [default: 50].
+    #[arg(long)]
+    magnify: Option<f64>,
     /// Exports at each frame: xyz (extended XYZ, OVITO), dump (LAMMPS text dump), vtk (ParaView).
-    #[arg(long, value_delimiter = ',')]
-    export: Vec<String>,
+    #[arg(long, value_delimiter = ',', value_parser = parse::<Format>)]
+    export: Vec<Format>,
     /// Also write crack.gif, an animation of crack growth.
     #[arg(long)]
     gif: bool,
-    /// Colour frames and the GIF by bond class or by break step (with a colour bar).
-    #[arg(long, default_value = "class")]
-    color_by: String,
+    /// Colour frames and the GIF by bond class or by break step (with a colour bar) [default: class].
+    #[arg(long, value_parser = parse::<ColorBy>)]
+    color_by: Option<ColorBy>,
 }
 
 impl PictureArgs {
-    /// The checked outputs for `sample`.
-    pub fn extras(&self, sample: &Sample) -> Result<Extras> {
+    /// The checked outputs for a run of `steps` steps; a value given twice counts once.
+    pub fn extras(&self, steps: u32) -> Result<Extras> {
         let mut e = Extras {
             frames: self.frames.clone(),
-            fields: self
-                .fields
-                .iter()
-                .map(|f| f.parse())
-                .collect::<Result<_>>()?,
-            magnify: self.magnify,
-            exports: self
-                .export
-                .iter()
-                .map(|f| f.parse())
-                .collect::<Result<_>>()?,
+            fields: dedup(&self.fields),
+            magnify: self.magnify.unwrap_or(50.0),
+            exports: dedup(&self.export),
             gif: self.gif,
-            color_by: self.color_by.parse()?,
+            color_by: self.color_by.unwrap_or_default(),
         };
-        e.check(sample)?;
+        e.check(steps)?;
         Ok(e)
     }
+
+    /// The first picture option given, if any (for commands where they do nothing).
+    pub fn first_given(&self) -> Option<&'static str> {
+        [
+            (!self.frames.is_empty(), "--frames"),
+            (!self.fields.is_empty(), "--fields"),
+            (self.magnify.is_some(), "--magnify"),
+            (!self.export.is_empty(), "--export"),
+            (self.gif, "--gif"),
+            (self.color_by.is_some(), "--color-by"),
+        ]
+        .into_iter()
+        .find_map(|(given, name)| given.then_some(name))
+    }
+}
+
+/// `v` without repeats, in first-seen order.
+fn dedup<T: PartialEq + Clone>(v: &[T]) -> Vec<T> {
+    let mut out: Vec<T> = Vec::with_capacity(v.len());
+    for x in v {
+        if !out.contains(x) {
+            out.push(x.clone());
+        }
+    }
+    out
 }

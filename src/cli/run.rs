@@ -5,10 +5,11 @@ use std::path::PathBuf;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::config::RunConfig;
-use crate::error::Result;
+use crate::config::{Precision, RunConfig};
+use crate::error::{Error, Result};
 use crate::experiments::ensemble::{cpu_engine, open_gpu};
 use crate::experiments::single::{run_and_write, run_and_write_gpu};
+use crate::outputs::lock::{check_writable, lock_dir};
 use crate::sample::Sample;
 
 /// Arguments of `brittle run`.
@@ -31,6 +32,10 @@ pub struct RunArgs {
     /// GPU adapter: the first whose name contains this (case-insensitive); see `brittle info`.
     #[arg(long)]
     adapter: Option<String>,
+    /// Check the config, the options and the output directory, then stop: nothing runs
+    /// and nothing is written (exit 0 if the run would start, 2 if not).
+    #[arg(long)]
+    check: bool,
 }
 
 /// Which engine `brittle run` uses.
@@ -44,20 +49,41 @@ pub enum EngineChoice {
     Auto,
 }
 
+/// The GPU engine computes in f32: `--engine gpu` with f64 is refused, naming `precision`.
+pub fn check_engine_precision(engine: EngineChoice, precision: Precision) -> Result<()> {
+    if engine == EngineChoice::Gpu && precision != Precision::F32 {
+        return Err(Error::config(
+            "precision",
+            format!(
+                "the GPU engine computes in f32, got {}; set precision=f32 or use --engine cpu",
+                precision.name()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Builds the sample, runs it with a progress bar and writes the outputs.
 pub fn run(args: RunArgs) -> Result<()> {
     let text = super::read_config(args.config.as_deref())?;
     let config = RunConfig::from_json_with_overrides(text.as_deref(), &args.set)?;
-    let sample = Sample::build(&config)?;
-    let extras = args.pictures.extras(&sample)?;
+    Sample::check(&config)?;
+    let extras = args.pictures.extras(config.run.steps)?;
+    check_engine_precision(args.engine, config.precision)?;
+    check_writable(&args.out, "--out")?;
+    if args.check {
+        println!(
+            "config OK: a {} x {} run of {} steps; nothing was run or written",
+            config.lattice.nx, config.lattice.ny, config.run.steps
+        );
+        return Ok(());
+    }
+    let _lock = lock_dir(&args.out, "--out")?;
     let gpu = match args.engine {
         EngineChoice::Cpu => None,
-        e => open_gpu(
-            e == EngineChoice::Gpu,
-            sample.config.precision,
-            args.adapter.as_deref(),
-        )?,
+        e => open_gpu(e == EngineChoice::Gpu, config.precision, args.adapter.as_deref())?,
     };
+    let sample = Sample::build(&config)?;
     // Hidden automatically when stderr is not a terminal.
     let bar = ProgressBar::new(sample.steps as u64).with_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] step {pos}/{len} ({eta} left)")

@@ -7,15 +7,19 @@ use std::sync::Arc;
 use clap::Args;
 
 use super::pictures::PictureArgs;
-use super::run::EngineChoice;
+use super::run::{check_engine_precision, EngineChoice};
 use crate::config::Precision;
 use crate::engine::gpu::Gpu;
 use crate::experiments::ensemble::{cpu_engine, open_gpu};
 use crate::experiments::single::run_and_write;
 
 use crate::error::{Error, Result};
-use crate::experiments::runner::{merge, run_study, Shard, StudyOptions};
-use crate::experiments::study::Study;
+use crate::experiments::runner::{
+    check_study_dir, check_study_resources, merge, run_study, Shard, StudyOptions,
+};
+use crate::experiments::study::{describe, Study};
+use crate::outputs::lock::{check_writable, lock_dir};
+use crate::resources::worker_threads;
 use crate::sample::Sample;
 
 /// Arguments of `brittle study`.
@@ -39,7 +43,7 @@ pub struct StudyArgs {
     #[arg(long)]
     adapter: Option<String>,
     /// Most replicas per GPU batch.
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = 512, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=65536))]
     gpu_batch: usize,
     /// Redo run N of the study alone and write its full run outputs (crack map, bonds, and the
     /// picture options below) to --out.
@@ -51,6 +55,10 @@ pub struct StudyArgs {
     maps: bool,
     #[command(flatten)]
     pictures: PictureArgs,
+    /// Check the study file, every condition, the options, the memory and the output
+    /// directory, then stop: nothing runs and nothing is written (exit 0 or 2).
+    #[arg(long)]
+    check: bool,
 }
 
 /// Arguments of `brittle merge`.
@@ -64,72 +72,76 @@ pub struct MergeArgs {
     out: PathBuf,
 }
 
-/// Runs or resumes a study, or redoes one of its runs.
+/// Runs or resumes a study, or redoes one of its runs. Everything (the study file, every
+/// condition's run config, the picture options, the output directory, the memory) is
+/// checked before anything is written.
 pub fn study(args: StudyArgs) -> Result<()> {
     let text = std::fs::read_to_string(&args.file)
         .map_err(|e| Error::config("study", format!("cannot read {}: {e}", args.file.display())))?;
     let study = Study::from_json(&text)?;
-    if let Some(n) = args.single {
-        let spec = study.runs.get(n).ok_or_else(|| {
-            Error::config(
-                "--single",
-                format!(
-                    "must be a run index between 0 and {}, got {n}",
-                    study.runs.len() - 1
-                ),
-            )
-        })?;
-        let sample = Sample::build(&spec.config)?;
-        let extras = args.pictures.extras(&sample)?;
-        let s = run_and_write(
-            &sample,
-            cpu_engine(&sample).as_mut(),
-            &extras,
-            &args.out,
-            &mut |_| {},
-        )?;
-        println!(
-            "run {n} (condition {}, replica {}, seed {}): N_d = {}, N_t = {}; outputs in {}",
-            spec.condition,
-            spec.replica,
-            spec.seed,
-            s.n_broken,
-            s.n_broken_total,
-            args.out.display()
-        );
-        return Ok(());
+    let (threads, note) = worker_threads(args.threads);
+    if let Some(n) = note {
+        eprintln!("{n}");
     }
+    if let Some(n) = args.single {
+        return single(&args, &study, n);
+    }
+    let map_extras = if args.maps {
+        study
+            .conditions
+            .iter()
+            .map(|c| {
+                let spec = first_run(&study, c.index);
+                let extras = args.pictures.extras(spec.config.run.steps);
+                extras.map_err(|e| in_condition(&study, c.index, e))
+            })
+            .collect::<Result<Vec<_>>>()?
+    } else {
+        if let Some(opt) = args.pictures.first_given() {
+            return Err(Error::config(
+                opt,
+                "applies to the pictured runs of --maps or --single; a study alone writes no pictures",
+            ));
+        }
+        vec![]
+    };
     let f32_only = study
         .runs
         .iter()
         .all(|r| r.config.precision == Precision::F32);
-    let opts = StudyOptions {
-        gpu: open_engine(args.engine, args.adapter.as_deref(), f32_only)?,
+    if !f32_only {
+        check_engine_precision(args.engine, Precision::F64)?;
+    }
+    check_writable(&args.out, "--out")?;
+    let mut opts = StudyOptions {
         gpu_batch: args.gpu_batch,
-        ..StudyOptions::cpu(args.threads, args.shard)
+        ..StudyOptions::cpu(threads, args.shard)
     };
+    if args.check {
+        check_study_resources(&study, &opts, args.engine == EngineChoice::Gpu)?;
+        check_study_dir(&study, &args.out, args.shard)?;
+        println!(
+            "study OK: {} conditions, {} runs; nothing was run or written",
+            study.conditions.len(),
+            study.runs.len()
+        );
+        return Ok(());
+    }
+    opts.gpu = open_engine(args.engine, args.adapter.as_deref(), f32_only)?;
     let n = run_study(&study, &args.out, &opts)?;
-    if args.maps {
-        for c in &study.conditions {
-            let spec = study
-                .runs
-                .iter()
-                .find(|r| r.condition == c.index)
-                .expect("a condition has runs");
-            let sample = Sample::build(&spec.config)?;
-            let extras = args.pictures.extras(&sample)?;
-            let dir = args
-                .out
-                .join("maps")
-                .join(format!("condition_{:04}", c.index));
-            run_and_write(
-                &sample,
-                cpu_engine(&sample).as_mut(),
-                &extras,
-                &dir,
-                &mut |_| {},
-            )?;
-        }
+    for (c, extras) in study.conditions.iter().zip(&map_extras) {
+        let sample = Sample::build(&first_run(&study, c.index).config)?;
+        let dir = args
+            .out
+            .join("maps")
+            .join(format!("condition_{:04}", c.index));
+        run_and_write(
+            &sample,
+            cpu_engine(&sample).as_mut(),
+            extras,
+            &dir,
+            &mut |_| {},
+        )?;
     }
     let what = match args.shard {
         Some(s) => format!("shard {}/{}", s.index, s.count),
@@ -142,6 +154,70 @@ pub fn study(args: StudyArgs) -> Result<()> {
         args.out.display()
     );
     Ok(())
+}
+
+/// `brittle study --single N`: run N alone with its full run outputs.
+fn single(args: &StudyArgs, study: &Study, n: usize) -> Result<()> {
+    let spec = study.runs.get(n).ok_or_else(|| {
+        Error::config(
+            "--single",
+            format!(
+                "must be a run index between 0 and {}, got {n}",
+                study.runs.len() - 1
+            ),
+        )
+    })?;
+    let extras = args
+        .pictures
+        .extras(spec.config.run.steps)
+        .map_err(|e| in_condition(study, spec.condition, e))?;
+    check_writable(&args.out, "--out")?;
+    if args.check {
+        println!("run {n} OK; nothing was run or written");
+        return Ok(());
+    }
+    let _lock = lock_dir(&args.out, "--out")?;
+    let sample = Sample::build(&spec.config)?;
+    let s = run_and_write(
+        &sample,
+        cpu_engine(&sample).as_mut(),
+        &extras,
+        &args.out,
+        &mut |_| {},
+    )?;
+    println!(
+        "run {n} (condition {}, replica {}, seed {}): N_d = {}, N_t = {}; outputs in {}",
+        spec.condition,
+        spec.replica,
+        spec.seed,
+        s.n_broken,
+        s.n_broken_total,
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// The first run of condition `c`.
+fn first_run(study: &Study, c: usize) -> &crate::experiments::study::RunSpec {
+    study
+        .runs
+        .iter()
+        .find(|r| r.condition == c)
+        .expect("a condition has runs")
+}
+
+/// A picture-option error for the run of condition `c`, naming the condition.
+fn in_condition(study: &Study, c: usize, e: Error) -> Error {
+    match e {
+        Error::Config { key, msg } => Error::config(
+            format!(
+                "{key} (for condition {c}: {})",
+                describe(&study.conditions[c].params)
+            ),
+            msg,
+        ),
+        e => e,
+    }
 }
 
 /// Merges shard directories.
@@ -196,12 +272,17 @@ fn open_engine(
 /// Runs the source study of MODEL.md section 7 and writes its figures and report.
 pub fn paper(args: PaperArgs) -> Result<()> {
     let start = std::time::Instant::now();
+    let (threads, note) = worker_threads(args.threads);
+    if let Some(n) = note {
+        eprintln!("{n}");
+    }
+    check_writable(&args.out, "--out")?;
     crate::experiments::paper::run_paper(
         &args.out,
         args.quick,
         &StudyOptions {
             gpu: open_engine(args.engine, args.adapter.as_deref(), true)?,
-            ..StudyOptions::cpu(args.threads, None)
+            ..StudyOptions::cpu(threads, None)
         },
     )?;
     println!(

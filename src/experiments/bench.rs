@@ -44,6 +44,13 @@ pub fn bench_cpu(
     threads: usize,
     steps: u32,
 ) -> Result<BenchRow> {
+    let one = reference_sample(precision, steps, 1)?;
+    crate::resources::check_memory(
+        runs as u64 * Sample::memory_estimate(&one.config),
+        "--ensemble",
+        &format!("an ensemble of {runs} reference runs"),
+        "use a smaller --ensemble",
+    )?;
     let samples: Vec<Sample> = (0..runs)
         .map(|s| reference_sample(precision, steps, s as u64 + 1))
         .collect::<Result<_>>()?;

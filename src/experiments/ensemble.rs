@@ -88,6 +88,8 @@ pub fn open_gpu(
             Ok(None)
         }
         Ok(g) => Ok(Some(g)),
+        // A bad --adapter is the user's mistake, not a missing GPU: never fall back.
+        Err(e @ Error::Config { .. }) => Err(e),
         Err(e) if !required => {
             eprintln!("note: no usable GPU ({e}); running on the CPU engine");
             Ok(None)

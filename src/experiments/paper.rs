@@ -9,7 +9,7 @@ use std::path::Path;
 use serde_json::{json, Map, Value};
 
 use crate::error::{Error, Result};
-use crate::experiments::records::{read_and_repair, RunRow};
+use crate::experiments::records::{read_records, RunRow};
 use crate::experiments::runner::{run_study, StudyOptions};
 use crate::experiments::stats::{by_condition, stat};
 use crate::experiments::study::{Study, StudyFile};
@@ -399,8 +399,8 @@ pub fn run_paper(out: &Path, quick: bool, opts: &StudyOptions) -> Result<()> {
         run_study(study, &out.join(sub), opts)?;
     }
     let wall = start.elapsed().as_secs_f64();
-    let mc_rows = read_and_repair(&out.join("microcracks/runs.jsonl"))?;
-    let pc_rows = read_and_repair(&out.join("polycrystals/runs.jsonl"))?;
+    let mc_rows = read_records(&out.join("microcracks/runs.jsonl"))?;
+    let pc_rows = read_records(&out.join("polycrystals/runs.jsonl"))?;
     let figs = figures(&mc, &mc_rows, &pc, &pc_rows);
     let fig_dir = out.join("figures");
     std::fs::create_dir_all(&fig_dir).map_err(|e| Error::io(&fig_dir, e))?;

@@ -1,7 +1,7 @@
 //! `runs.jsonl`: one JSON record per finished run, appended whole, read back on resume.
 
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -36,7 +36,8 @@ pub struct RunRow {
     pub condition: usize,
     /// Replica index within the condition.
     pub replica: u32,
-    /// The run's seed (its config's `seed`).
+    /// The run's seed (its config's `seed`); written as a string.
+    #[serde(with = "crate::json::seed")]
     pub seed: u64,
     /// The condition's settings.
     pub params: Map<String, Value>,
@@ -100,49 +101,123 @@ impl RunRow {
     }
 }
 
-/// Reads the whole records of a `runs.jsonl`. A last line without its newline or that does
-/// not parse (a write cut short by a kill) is dropped and cut off the file, so appending can
-/// go on from the last whole record.
-pub fn read_and_repair(path: &Path) -> Result<Vec<RunRow>> {
-    let file = match File::open(path) {
-        Ok(f) => f,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(vec![]),
+/// One line of a `runs.jsonl` as read back: its 1-based line number and its record, or
+/// why it is not one.
+#[derive(Debug)]
+pub struct LogLine {
+    /// 1-based line number.
+    pub line: usize,
+    /// The record, or what is wrong with the line.
+    pub record: std::result::Result<RunRow, String>,
+}
+
+/// Reads every line of a `runs.jsonl` without changing the file. The second value says
+/// whether the last line was cut short (no newline: a write interrupted by a kill); that
+/// line is left out. A missing file has no lines.
+pub fn read_lines(path: &Path) -> Result<(Vec<LogLine>, bool)> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((vec![], false)),
         Err(e) => return Err(Error::io(path, e)),
     };
-    let mut rows = Vec::new();
-    let mut good_len = 0u64;
-    let mut reader = BufReader::new(file);
-    let mut line = String::new();
-    loop {
-        line.clear();
-        let n = reader
-            .read_line(&mut line)
-            .map_err(|e| Error::io(path, e))?;
-        if n == 0 {
-            break;
-        }
-        if !line.ends_with('\n') {
-            break; // cut short
-        }
-        match serde_json::from_str::<RunRow>(line.trim_end()) {
-            Ok(r) => {
-                rows.push(r);
-                good_len += n as u64;
-            }
-            Err(_) => break,
-        }
+    let cut_short = !bytes.is_empty() && !bytes.ends_with(b"\n");
+    let mut lines = Vec::new();
+    let mut parts: Vec<&[u8]> = bytes.split(|&b| b == b'\n').collect();
+    parts.pop(); // after the last newline: empty, or the cut-short line
+    for (i, raw) in parts.into_iter().enumerate() {
+        let record = std::str::from_utf8(raw)
+            .map_err(|_| "is not UTF-8 text".to_string())
+            .and_then(|t| {
+                serde_json::from_str::<RunRow>(t.trim_end())
+                    .map_err(|e| format!("is not a run record: {e}"))
+            })
+            .and_then(|r| r.check_shape().map(|()| r));
+        lines.push(LogLine {
+            line: i + 1,
+            record,
+        });
     }
-    let len = std::fs::metadata(path)
-        .map_err(|e| Error::io(path, e))?
-        .len();
-    if len != good_len {
-        let f = OpenOptions::new()
-            .write(true)
-            .open(path)
-            .map_err(|e| Error::io(path, e))?;
-        f.set_len(good_len).map_err(|e| Error::io(path, e))?;
+    Ok((lines, cut_short))
+}
+
+/// The records of a finished `runs.jsonl` (a cut-short last line left out); a line that
+/// is not a whole record is an error naming the file and the line.
+pub fn read_records(path: &Path) -> Result<Vec<RunRow>> {
+    let (lines, _) = read_lines(path)?;
+    lines
+        .into_iter()
+        .map(|l| {
+            l.record.map_err(|why| {
+                Error::Other(format!("{}: line {} {why}", path.display(), l.line))
+            })
+        })
+        .collect()
+}
+
+impl RunRow {
+    /// Checks that the record is whole in itself: its series have one value per
+    /// observation step, in order, and its counts agree with each other.
+    pub fn check_shape(&self) -> std::result::Result<(), String> {
+        let s = &self.series;
+        let n = s.step.len();
+        if n == 0 || s.n_broken.len() != n || s.matrix.len() != n || s.gb.len() != n {
+            return Err(format!(
+                "has series of different lengths (step {}, n_broken {}, matrix {}, gb {})",
+                n,
+                s.n_broken.len(),
+                s.matrix.len(),
+                s.gb.len()
+            ));
+        }
+        if s.step.windows(2).any(|w| w[0] >= w[1]) {
+            return Err("has observation steps out of order".into());
+        }
+        if s.n_broken[n - 1] != self.n_broken
+            || self.n_broken.checked_add(self.n_prebroken) != Some(self.n_broken_total)
+        {
+            return Err(format!(
+                "has counts that disagree (n_broken {}, last of its series {}, n_prebroken {}, n_broken_total {})",
+                self.n_broken,
+                s.n_broken[n - 1],
+                self.n_prebroken,
+                self.n_broken_total
+            ));
+        }
+        Ok(())
     }
-    Ok(rows)
+
+    /// Checks that the record is the record of `spec` (of the condition with `params`):
+    /// the same run, seed and settings, and one observation at each of its steps.
+    pub fn check_belongs(
+        &self,
+        spec: &RunSpec,
+        params: &Map<String, Value>,
+    ) -> std::result::Result<(), String> {
+        if (self.run, self.condition, self.replica, self.seed)
+            != (spec.index, spec.condition, spec.replica, spec.seed)
+            || self.params != *params
+        {
+            return Err(format!(
+                "is not run {} of this study (its condition, replica, seed or settings differ)",
+                spec.index
+            ));
+        }
+        let (steps, every) = (spec.config.run.steps, spec.config.run.observe_every);
+        let expected = steps.div_ceil(every) as usize + 1;
+        let ok = self.series.step.len() == expected
+            && self
+                .series
+                .step
+                .iter()
+                .enumerate()
+                .all(|(i, &st)| st as u64 == (i as u64 * every as u64).min(steps as u64));
+        if !ok {
+            return Err(format!(
+                "does not have one observation every {every} steps up to step {steps}"
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Appends records to a `runs.jsonl`, one whole line per write.

@@ -1,6 +1,7 @@
 //! Running a study: resumable (finished runs are read back from `runs.jsonl` and not
 //! redone), shardable (`--shard K/N` runs a fixed slice), and mergeable.
 
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
@@ -13,9 +14,10 @@ use serde::{Deserialize, Serialize};
 use crate::engine::gpu::{run_batch, Gpu};
 use crate::error::{Error, Result};
 use crate::experiments::ensemble::run_cpu;
-use crate::experiments::records::{read_and_repair, write_sorted, RunLog, RunRow};
+use crate::experiments::records::{read_lines, write_sorted, RunLog, RunRow};
 use crate::experiments::stats::{conditions_csv, mean_timeseries_csv, QUANTITIES};
 use crate::experiments::study::{RunSpec, Study, StudyFile};
+use crate::outputs::lock::lock_dir;
 use crate::outputs::{plots, write_atomic};
 use crate::sample::Sample;
 
@@ -54,6 +56,9 @@ pub struct StudyManifest {
     pub n_runs: usize,
     /// The shard this directory holds, if any.
     pub shard: Option<Shard>,
+    /// Content hashes of the study's input files ([`Study::inputs`]).
+    #[serde(default)]
+    pub inputs: BTreeMap<String, String>,
 }
 
 /// How to run a study.
@@ -82,45 +87,22 @@ impl StudyOptions {
 }
 
 /// Runs (or resumes) a study into `dir`. Returns the number of runs done by this call.
+///
+/// The directory is locked for the whole call; records read back are checked against the
+/// study (a malformed one is dropped with a warning and its run redone, an identical
+/// duplicate dropped, two different records of one run an error).
 pub fn run_study(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<usize> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    check_study_resources(study, opts, opts.gpu.is_some())?;
+    let _lock = lock_dir(dir, "--out")?;
     let manifest = StudyManifest {
         study: study.file.clone(),
         n_runs: study.runs.len(),
         shard: opts.shard,
+        inputs: study.inputs.clone(),
     };
-    let manifest_path = dir.join("study.json");
-    match std::fs::read_to_string(&manifest_path) {
-        Ok(text) => {
-            let old: StudyManifest = serde_json::from_str(&text).map_err(|e| {
-                Error::config(
-                    "--out",
-                    format!(
-                        "{} is not a brittle study.json: {e}",
-                        manifest_path.display()
-                    ),
-                )
-            })?;
-            if old != manifest {
-                return Err(Error::config(
-                    "--out",
-                    format!("{} holds a different study or shard; use a new directory to start this one", dir.display()),
-                ));
-            }
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            write_atomic(
-                &manifest_path,
-                serde_json::to_string_pretty(&manifest)
-                    .expect("serialises")
-                    .as_bytes(),
-            )?;
-        }
-        Err(e) => return Err(Error::io(manifest_path, e)),
-    }
+    check_or_write_manifest(dir, &manifest)?;
     let log_path = dir.join("runs.jsonl");
-    let mut rows = read_and_repair(&log_path)?;
-    check_rows(study, &rows, &log_path)?;
+    let mut rows = resume_records(study, &log_path)?;
     let done: std::collections::HashSet<usize> = rows.iter().map(|r| r.run).collect();
     let mine: Vec<&RunSpec> = study
         .runs
@@ -155,30 +137,156 @@ pub fn run_study(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<usize
     let new_rows = new_rows?;
     let n_new = new_rows.len();
     rows.extend(new_rows);
+    study.check_inputs_unchanged()?;
     if opts.shard.is_none() {
         finalize(study, dir, &rows)?;
     }
     Ok(n_new)
 }
 
-/// Checks that records read back belong to this study.
-fn check_rows(study: &Study, rows: &[RunRow], path: &Path) -> Result<()> {
-    for r in rows {
-        let ok = study.runs.get(r.run).is_some_and(|s| {
-            s.seed == r.seed && s.condition == r.condition && s.replica == r.replica
-        });
-        if !ok {
-            return Err(Error::config(
-                "--out",
-                format!(
-                    "{} holds run {} that is not part of this study",
+/// Checks, before anything is written, that the study's records and the runs it keeps in
+/// memory at once (one per thread, or one GPU batch) fit in memory.
+/// `on_gpu` says whether it will run in GPU batches (`opts.gpu` may not be open yet).
+pub fn check_study_resources(study: &Study, opts: &StudyOptions, on_gpu: bool) -> Result<()> {
+    let most = study.runs.len().max(1);
+    match on_gpu {
+        true => study.check_memory(opts.gpu_batch.clamp(1, most), "--gpu-batch"),
+        false => study.check_memory(
+            crate::resources::worker_threads(opts.threads).0.min(most),
+            "--threads",
+        ),
+    }
+}
+
+/// Checks, writing nothing, that `dir` is new or holds this study (or shard) already.
+pub fn check_study_dir(study: &Study, dir: &Path, shard: Option<Shard>) -> Result<()> {
+    if !dir.join("study.json").exists() {
+        return Ok(());
+    }
+    let manifest = StudyManifest {
+        study: study.file.clone(),
+        n_runs: study.runs.len(),
+        shard,
+        inputs: study.inputs.clone(),
+    };
+    check_or_write_manifest(dir, &manifest)
+}
+
+/// Writes `study.json` into a new study directory, or checks that an existing one is
+/// this study's (the same study file, shard and input-file contents).
+fn check_or_write_manifest(dir: &Path, manifest: &StudyManifest) -> Result<()> {
+    let manifest_path = dir.join("study.json");
+    match std::fs::read_to_string(&manifest_path) {
+        Ok(text) => {
+            let old: StudyManifest = serde_json::from_str(&text).map_err(|e| {
+                Error::config(
+                    "--out",
+                    format!(
+                        "{} is not a brittle study.json: {e}",
+                        manifest_path.display()
+                    ),
+                )
+            })?;
+            if let Some(changed) = changed_input(&old.inputs, &manifest.inputs) {
+                return Err(Error::config(
+                    "--out",
+                    format!("{} was started with other contents of {changed}; its runs would mix two inputs. Restore the file, or use a new directory", dir.display()),
+                ));
+            }
+            if old != *manifest {
+                return Err(Error::config(
+                    "--out",
+                    format!("{} holds a different study or shard; use a new directory to start this one", dir.display()),
+                ));
+            }
+            Ok(())
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => write_atomic(
+            &manifest_path,
+            serde_json::to_string_pretty(manifest)
+                .expect("serialises")
+                .as_bytes(),
+        ),
+        Err(e) => Err(Error::io(manifest_path, e)),
+    }
+}
+
+/// The first input file that both maps name with different content hashes.
+fn changed_input(a: &BTreeMap<String, String>, b: &BTreeMap<String, String>) -> Option<String> {
+    a.iter()
+        .find(|(k, v)| b.get(*k).is_some_and(|w| w != *v))
+        .map(|(k, _)| k.clone())
+}
+
+/// Why a record read back is not a record of `study`, if it is not.
+fn not_of_study(study: &Study, r: &RunRow) -> Option<String> {
+    let Some(spec) = study.runs.get(r.run) else {
+        return Some(format!(
+            "is run {}, but the study has {} runs",
+            r.run,
+            study.runs.len()
+        ));
+    };
+    r.check_belongs(spec, &study.conditions[spec.condition].params)
+        .err()
+}
+
+/// Reads a study directory's records back for resuming: a line that is not a whole
+/// record of this study is dropped with a warning (its run is redone), an identical
+/// repeat is dropped; two different records of one run are an error. When anything was
+/// dropped, the file is rewritten with the records kept, before appending goes on.
+fn resume_records(study: &Study, path: &Path) -> Result<Vec<RunRow>> {
+    let (lines, cut_short) = read_lines(path)?;
+    let mut rewrite = cut_short;
+    let mut kept: Vec<RunRow> = Vec::new();
+    let mut first_line: HashMap<usize, (usize, usize)> = HashMap::new();
+    for l in lines {
+        let record = l
+            .record
+            .and_then(|r| not_of_study(study, &r).map_or(Ok(r), Err));
+        match record {
+            Err(why) => {
+                eprintln!(
+                    "warning: {} line {} {why}; dropped, its run will be redone",
                     path.display(),
-                    r.run
-                ),
-            ));
+                    l.line
+                );
+                rewrite = true;
+            }
+            Ok(r) => match first_line.get(&r.run) {
+                Some(&(line0, k)) if kept[k] == r => {
+                    eprintln!(
+                        "warning: {} line {} repeats the record of run {} (line {line0}); dropped",
+                        path.display(),
+                        l.line,
+                        r.run
+                    );
+                    rewrite = true;
+                }
+                Some(&(line0, _)) => {
+                    return Err(Error::Other(format!(
+                        "{}: run {} has two different records, on lines {line0} and {}; a run gives one record, so one of them is not this study's. Remove the wrong line (or both, to redo the run) and run again",
+                        path.display(),
+                        r.run,
+                        l.line
+                    )));
+                }
+                None => {
+                    first_line.insert(r.run, (l.line, kept.len()));
+                    kept.push(r);
+                }
+            },
         }
     }
-    Ok(())
+    if rewrite {
+        let mut text = String::new();
+        for r in &kept {
+            text.push_str(&serde_json::to_string(r).expect("record serialises"));
+            text.push('\n');
+        }
+        write_atomic(path, text.as_bytes())?;
+    }
+    Ok(kept)
 }
 
 /// Runs one spec of a study alone and returns its record: the same as in the study.
@@ -331,60 +439,81 @@ pub fn finalize(study: &Study, dir: &Path, rows: &[RunRow]) -> Result<()> {
 }
 
 /// Combines shard directories of one study into `out`: exactly the outputs of the study
-/// run unsharded. Every run must be present in some shard.
+/// run unsharded. Every run must be present in some shard; a line of a shard's
+/// `runs.jsonl` that is not a whole record of the study is an error naming file and line.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
-    let mut file: Option<StudyFile> = None;
-    let mut rows: Vec<RunRow> = Vec::new();
+    let first = dirs
+        .first()
+        .ok_or_else(|| Error::config("merge", "give at least one study directory"))?;
+    let mut manifests = Vec::new();
     for d in dirs {
         let p = d.join("study.json");
         let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
         let m: StudyManifest = serde_json::from_str(&text)
             .map_err(|e| Error::config("merge", format!("{}: {e}", p.display())))?;
-        match &file {
-            None => file = Some(m.study),
-            Some(f) if *f != m.study => {
-                return Err(Error::config(
-                    "merge",
-                    format!(
-                        "{} belongs to a different study than {}",
-                        d.display(),
-                        dirs[0].display()
-                    ),
-                ));
-            }
-            Some(_) => {}
-        }
-        rows.extend(read_and_repair(&d.join("runs.jsonl"))?);
+        manifests.push(m);
     }
-    let file = file.ok_or_else(|| Error::config("merge", "give at least one study directory"))?;
-    let study = Study::new(file)?;
-    rows.sort_by_key(|r| r.run);
+    let m0 = &manifests[0];
+    for (d, m) in dirs.iter().zip(&manifests) {
+        if let Some(changed) = changed_input(&m0.inputs, &m.inputs) {
+            return Err(Error::config(
+                "merge",
+                format!(
+                    "{} and {} were run on different contents of {changed}",
+                    first.display(),
+                    d.display()
+                ),
+            ));
+        }
+        if m.study != m0.study || m.inputs != m0.inputs {
+            return Err(Error::config(
+                "merge",
+                format!(
+                    "{} belongs to a different study than {}",
+                    d.display(),
+                    first.display()
+                ),
+            ));
+        }
+    }
+    let study = Study::new(m0.study.clone())?;
+    if let Some(changed) = changed_input(&m0.inputs, &study.inputs) {
+        return Err(Error::config(
+            "merge",
+            format!("{changed} has changed since the shards were run; restore it to merge them"),
+        ));
+    }
+    let rows = read_shard_records(&study, dirs)?;
     let mut unique: Vec<RunRow> = Vec::with_capacity(rows.len());
-    for r in rows {
+    let mut last_at = String::new();
+    for (r, at) in rows {
         match unique.last() {
             Some(last) if last.run == r.run => {
                 if *last != r {
-                    return Err(Error::config(
-                        "merge",
-                        format!("run {} has two different records", r.run),
-                    ));
+                    return Err(Error::Other(format!(
+                        "run {} has two different records ({last_at} and {at})",
+                        r.run
+                    )));
                 }
             }
-            _ => unique.push(r),
+            _ => {
+                unique.push(r);
+                last_at = at;
+            }
         }
     }
-    check_rows(&study, &unique, Path::new("the merged runs"))?;
     if unique.len() != study.runs.len() {
         return Err(Error::config(
             "merge",
             format!("the directories hold {} of the study's {} runs; finish or add the missing shards first", unique.len(), study.runs.len()),
         ));
     }
-    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let _lock = lock_dir(out, "--out")?;
     let manifest = StudyManifest {
         study: study.file.clone(),
         n_runs: study.runs.len(),
         shard: None,
+        inputs: study.inputs.clone(),
     };
     write_atomic(
         &out.join("study.json"),
@@ -393,4 +522,30 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
             .as_bytes(),
     )?;
     finalize(&study, out, &unique)
+}
+
+/// Every record of the shards, sorted by run, each with its file and line; a line that
+/// is not a whole record of `study` is an error naming them.
+fn read_shard_records(study: &Study, dirs: &[PathBuf]) -> Result<Vec<(RunRow, String)>> {
+    let mut rows = Vec::new();
+    for d in dirs {
+        let path = d.join("runs.jsonl");
+        let (lines, cut_short) = read_lines(&path)?;
+        if cut_short {
+            return Err(Error::Other(format!(
+                "{}: the last line is cut short (the shard was interrupted); resume that shard, then merge",
+                path.display()
+            )));
+        }
+        for l in lines {
+            let at = format!("{} line {}", path.display(), l.line);
+            let r = l
+                .record
+                .and_then(|r| not_of_study(study, &r).map_or(Ok(r), Err))
+                .map_err(|why| Error::Other(format!("{at} {why}")))?;
+            rows.push((r, at));
+        }
+    }
+    rows.sort_by_key(|(r, _)| r.run);
+    Ok(rows)
 }

@@ -6,7 +6,7 @@ use crate::engine::gpu::{run_one, Gpu, GpuEngine};
 use crate::engine::{run_with_frames, Engine};
 use crate::error::{Error, Result};
 use crate::outputs::extras::{Extras, Trajectories};
-use crate::outputs::files::clear_finished_marker;
+use crate::outputs::files::clear_run_outputs;
 use crate::outputs::{write_run, Summary};
 use crate::sample::Sample;
 
@@ -57,5 +57,5 @@ pub fn run_and_write_gpu(
 
 fn start_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    clear_finished_marker(dir)
+    clear_run_outputs(dir)
 }

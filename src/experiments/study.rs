@@ -33,8 +33,8 @@ pub struct StudyFile {
     /// Seeds (runs) per condition.
     #[serde(default = "one")]
     pub seeds: u32,
-    /// Study seed, from which every run's seed derives.
-    #[serde(default = "one_u64")]
+    /// Study seed, from which every run's seed derives; written as a string.
+    #[serde(default = "one_u64", with = "crate::json::seed")]
     pub seed: u64,
 }
 
@@ -83,6 +83,13 @@ pub struct Study {
     pub conditions: Vec<Condition>,
     /// Runs in order (condition-major).
     pub runs: Vec<RunSpec>,
+    /// Every input file the runs read (grain maps), path to `sha256:` content hash: part
+    /// of the study's identity, so a changed file is never mixed into one study.
+    pub inputs: BTreeMap<String, String>,
+    /// Memory the records of all runs take, bytes.
+    pub records_bytes: u64,
+    /// Memory of the largest run, bytes ([`crate::sample::Sample::memory_estimate`]).
+    pub max_run_bytes: u64,
 }
 
 /// 64-bit FNV-1a, a fixed hash for deriving seeds.
@@ -109,22 +116,23 @@ pub fn derive_seed(study_seed: u64, params: &Map<String, Value>, replica: u32) -
 impl Study {
     /// Parses and expands a study file; every run config is checked before anything runs.
     pub fn from_json(text: &str) -> Result<Self> {
-        let file: StudyFile =
-            serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
-                .map_err(|e| {
-                    let path = e.path().to_string();
-                    Error::config(
-                        format!(
-                            "study: {}",
-                            if path == "." { "<file>".into() } else { path }
-                        ),
-                        e.into_inner().to_string(),
-                    )
-                })?;
+        let value = crate::json::parse_strict(text, "study")?;
+        let file: StudyFile = serde_path_to_error::deserialize(value).map_err(|e| {
+            let path = e.path().to_string();
+            Error::config(
+                format!(
+                    "study: {}",
+                    if path == "." { "<file>".into() } else { path }
+                ),
+                e.into_inner().to_string(),
+            )
+        })?;
         Self::new(file)
     }
 
-    /// Expands a parsed study file.
+    /// Expands a parsed study file. Every condition's run config is checked in full
+    /// ([`crate::sample::Sample::check`]) and the records' memory estimated before any run
+    /// config is made for each seed.
     pub fn new(file: StudyFile) -> Result<Self> {
         if !file.base.is_object() {
             return Err(Error::config(
@@ -135,92 +143,38 @@ impl Study {
         if file.seeds == 0 {
             return Err(Error::config("study: seeds", "must be at least 1"));
         }
-        for (k, v) in &file.grid {
-            if v.is_empty() {
-                return Err(Error::config(
-                    format!("study: grid.{k}"),
-                    "is an empty list; give at least one value",
-                ));
-            }
-        }
-        let mut grid_points: Vec<Map<String, Value>> = vec![Map::new()];
-        for (k, values) in &file.grid {
-            check_key(k, &format!("grid.{k}"))?;
-            grid_points = grid_points
-                .into_iter()
-                .flat_map(|p| {
-                    values.iter().map(move |v| {
-                        let mut q = p.clone();
-                        q.insert(k.clone(), v.clone());
-                        q
-                    })
-                })
-                .collect();
-        }
-        let listed: Vec<(Map<String, Value>, u32)> = if file.conditions.is_empty() {
-            vec![(Map::new(), file.seeds)]
-        } else {
-            file.conditions
-                .iter()
-                .enumerate()
-                .map(|(i, c)| {
-                    let mut c = c.clone();
-                    let seeds = match c.remove("seeds") {
-                        None => file.seeds,
-                        Some(v) => match v.as_u64() {
-                            Some(n) if n >= 1 && n <= u32::MAX as u64 => n as u32,
-                            _ => {
-                                return Err(Error::config(
-                                    format!("study: conditions[{i}].seeds"),
-                                    format!("must be a whole number >= 1, got {v}"),
-                                ))
-                            }
-                        },
-                    };
-                    for k in c.keys() {
-                        check_key(k, &format!("conditions[{i}].{k}"))?;
-                    }
-                    Ok((c, seeds))
-                })
-                .collect::<Result<_>>()?
-        };
-        let mut conditions = Vec::new();
-        for (c, seeds) in &listed {
-            for g in &grid_points {
-                let mut params = c.clone();
-                for (k, v) in g {
-                    if params.insert(k.clone(), v.clone()).is_some() {
-                        return Err(Error::config(
-                            format!("study: grid.{k}"),
-                            "is also set in a listed condition; set it in one place",
-                        ));
-                    }
-                }
-                conditions.push(Condition {
-                    index: conditions.len(),
-                    params,
-                    seeds: *seeds,
-                });
-            }
-        }
-        let mut runs = Vec::new();
+        let conditions = expand_conditions(&file)?;
+        let mut total: u64 = 0;
+        let mut records_bytes: u64 = 0;
+        let mut max_run_bytes: u64 = 0;
+        let mut inputs = BTreeMap::new();
+        let mut probes = Vec::with_capacity(conditions.len());
         for c in &conditions {
-            let in_condition = |e: Error| match e {
-                Error::Config { key, msg } => Error::config(
-                    format!(
-                        "study: condition {} ({}): {key}",
-                        c.index,
-                        describe(&c.params)
-                    ),
-                    msg,
-                ),
-                e => e,
-            };
-            let probe = condition_config(&file.base, &c.params, 0).map_err(in_condition)?;
-            crate::sample::Sample::check(&probe).map_err(in_condition)?;
+            let probe = condition_config(&file.base, &c.params, 0)
+                .and_then(|p| crate::sample::Sample::check(&p).map(|()| p))
+                .map_err(|e| in_condition(c, e))?;
+            if let Some(path) = &probe.microstructure.grains.map {
+                if !inputs.contains_key(path) {
+                    inputs.insert(path.clone(), hash_file(path).map_err(|e| in_condition(c, e))?);
+                }
+            }
+            total += c.seeds as u64;
+            records_bytes += c.seeds as u64 * record_bytes(&probe);
+            max_run_bytes = max_run_bytes.max(crate::sample::Sample::memory_estimate(&probe));
+            probes.push(probe);
+        }
+        crate::resources::check_memory(
+            records_bytes,
+            "study: seeds",
+            &format!("keeping the records of the study's {total} runs"),
+            "use fewer seeds or conditions, or split the study into several",
+        )?;
+        let mut runs = Vec::with_capacity(total as usize);
+        for (c, probe) in conditions.iter().zip(probes) {
             for replica in 0..c.seeds {
                 let seed = derive_seed(file.seed, &c.params, replica);
-                let config = condition_config(&file.base, &c.params, seed).map_err(in_condition)?;
+                let mut config = probe.clone();
+                config.seed = seed;
                 runs.push(RunSpec {
                     index: runs.len(),
                     condition: c.index,
@@ -234,7 +188,36 @@ impl Study {
             file,
             conditions,
             runs,
+            inputs,
+            records_bytes,
+            max_run_bytes,
         })
+    }
+
+    /// Refuses a study whose records and `concurrent` runs at once would not fit in memory.
+    pub fn check_memory(&self, concurrent: usize, key: &str) -> Result<()> {
+        crate::resources::check_memory(
+            self.records_bytes + concurrent as u64 * self.max_run_bytes,
+            key,
+            &format!(
+                "running {concurrent} of this study's runs at once (with the records of all {})",
+                self.runs.len()
+            ),
+            "use fewer --threads (or a smaller --gpu-batch)",
+        )
+    }
+
+    /// Checks that every input file still has the content hashed when the study was read.
+    pub fn check_inputs_unchanged(&self) -> Result<()> {
+        for (path, hash) in &self.inputs {
+            if hash_file(path)? != *hash {
+                return Err(Error::config(
+                    "microstructure.grains.map",
+                    format!("{path} changed while the study ran; its runs would mix two maps. Restore it, or start a new study directory"),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Keys that take more than one value across the conditions, in sorted order.
@@ -269,6 +252,148 @@ impl Study {
         keys.dedup();
         keys
     }
+}
+
+/// The study's conditions: each listed condition with each grid point. Refuses a grid
+/// key given twice, a value listed twice, and two conditions with the same settings.
+fn expand_conditions(file: &StudyFile) -> Result<Vec<Condition>> {
+    for (k, v) in &file.grid {
+        check_key(k, &format!("grid.{k}"))?;
+        if v.is_empty() {
+            return Err(Error::config(
+                format!("study: grid.{k}"),
+                "is an empty list; give at least one value",
+            ));
+        }
+        if let Some(dup) = v.iter().enumerate().find(|(i, x)| v[..*i].contains(x)) {
+            return Err(Error::config(
+                format!("study: grid.{k}"),
+                format!("lists {} twice; each value once", dup.1),
+            ));
+        }
+    }
+    let mut grid_points: Vec<Map<String, Value>> = vec![Map::new()];
+    for (k, values) in &file.grid {
+        let n = grid_points.len().saturating_mul(values.len());
+        if n > MAX_CONDITIONS {
+            return Err(too_many(n));
+        }
+        grid_points = grid_points
+            .into_iter()
+            .flat_map(|p| {
+                values.iter().map(move |v| {
+                    let mut q = p.clone();
+                    q.insert(k.clone(), v.clone());
+                    q
+                })
+            })
+            .collect();
+    }
+    let listed: Vec<(Map<String, Value>, u32)> = if file.conditions.is_empty() {
+        vec![(Map::new(), file.seeds)]
+    } else {
+        file.conditions
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let mut c = c.clone();
+                let seeds = match c.remove("seeds") {
+                    None => file.seeds,
+                    Some(v) => match v.as_u64() {
+                        Some(n) if n >= 1 && n <= u32::MAX as u64 => n as u32,
+                        _ => {
+                            return Err(Error::config(
+                                format!("study: conditions[{i}].seeds"),
+                                format!("must be a whole number from 1 to {}, got {v}", u32::MAX),
+                            ))
+                        }
+                    },
+                };
+                for k in c.keys() {
+                    check_key(k, &format!("conditions[{i}].{k}"))?;
+                }
+                Ok((c, seeds))
+            })
+            .collect::<Result<_>>()?
+    };
+    let n = listed.len().saturating_mul(grid_points.len());
+    if n > MAX_CONDITIONS {
+        return Err(too_many(n));
+    }
+    let mut conditions: Vec<Condition> = Vec::new();
+    for (c, seeds) in &listed {
+        for g in &grid_points {
+            let mut params = c.clone();
+            for (k, v) in g {
+                if params.insert(k.clone(), v.clone()).is_some() {
+                    return Err(Error::config(
+                        format!("study: grid.{k}"),
+                        "is also set in a listed condition; set it in one place",
+                    ));
+                }
+            }
+            if let Some(twin) = conditions.iter().find(|o| o.params == params) {
+                return Err(Error::config(
+                    "study: conditions",
+                    format!(
+                        "conditions {} and {} have the same settings ({}); list each condition once (give it more \"seeds\" instead)",
+                        twin.index,
+                        conditions.len(),
+                        describe(&params)
+                    ),
+                ));
+            }
+            conditions.push(Condition {
+                index: conditions.len(),
+                params,
+                seeds: *seeds,
+            });
+        }
+    }
+    Ok(conditions)
+}
+
+/// Most conditions a study may have.
+pub const MAX_CONDITIONS: usize = 100_000;
+
+fn too_many(n: usize) -> Error {
+    Error::config(
+        "study: grid",
+        format!("makes {n} conditions; at most {MAX_CONDITIONS} are allowed"),
+    )
+}
+
+/// A config error of one condition, named by its index and settings.
+fn in_condition(c: &Condition, e: Error) -> Error {
+    match e {
+        Error::Config { key, msg } => Error::config(
+            format!("study: condition {} ({}): {key}", c.index, describe(&c.params)),
+            msg,
+        ),
+        e => e,
+    }
+}
+
+/// Memory one run's record takes in a study, bytes: its series of four counts per
+/// observation, its settings and its spec.
+fn record_bytes(config: &RunConfig) -> u64 {
+    let r = &config.run;
+    let observations = (r.steps / r.observe_every) as u64 + 2;
+    4 * 4 * observations + 2048
+}
+
+/// `sha256:<hex>` of a file's content.
+pub fn hash_file(path: &str) -> Result<String> {
+    use sha2::{Digest, Sha256};
+    let bytes = std::fs::read(path).map_err(|e| {
+        Error::config(
+            "microstructure.grains.map",
+            format!("cannot read {path}: {e}"),
+        )
+    })?;
+    let digest = Sha256::digest(&bytes);
+    let hex: String = digest.iter().map(|b| format!("{b:02x}")).collect();
+    Ok(format!("sha256:{hex}"))
 }
 
 fn check_key(key: &str, at: &str) -> Result<()> {

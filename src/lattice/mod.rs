@@ -82,6 +82,9 @@ pub const NO_BOND: u32 = u32::MAX;
 /// slots `s` and `s + 3` are opposite.
 pub const SLOTS: usize = 6;
 
+/// Most sites per row and most rows.
+pub const MAX_SIDE: usize = 1 << 14;
+
 /// The undeformed triangular lattice and its bond topology.
 #[derive(Clone, Debug)]
 pub struct Lattice {
@@ -102,19 +105,7 @@ pub struct Lattice {
 impl Lattice {
     /// Builds an `nx` x `ny` lattice (at least 2 x 2) of spacing `spacing`.
     pub fn new(nx: usize, ny: usize, spacing: f64) -> Result<Self> {
-        const MAX_SIDE: usize = 1 << 14;
-        if !(2..=MAX_SIDE).contains(&nx) {
-            return Err(Error::config(
-                "lattice.nx",
-                format!("must be between 2 and {MAX_SIDE}, got {nx}"),
-            ));
-        }
-        if !(2..=MAX_SIDE).contains(&ny) {
-            return Err(Error::config(
-                "lattice.ny",
-                format!("must be between 2 and {MAX_SIDE}, got {ny}"),
-            ));
-        }
+        Self::check_size(nx, ny)?;
         let mut bonds = Vec::with_capacity(3 * nx * ny);
         let mut runs = Vec::with_capacity(3 * ny);
         let mut push_run =
@@ -165,6 +156,25 @@ impl Lattice {
             runs,
             slots,
         })
+    }
+
+    /// Checks the side lengths without building anything.
+    pub fn check_size(nx: usize, ny: usize) -> Result<()> {
+        for (key, n) in [("lattice.nx", nx), ("lattice.ny", ny)] {
+            if !(2..=MAX_SIDE).contains(&n) {
+                return Err(Error::config(
+                    key,
+                    format!("must be between 2 and {MAX_SIDE}, got {n}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Bonds of an `nx` x `ny` lattice without building it: `nx - 1` along each row and
+    /// `2 nx - 1` between each pair of neighbouring rows.
+    pub fn bond_count(nx: usize, ny: usize) -> usize {
+        ny * (nx - 1) + (ny - 1) * (2 * nx - 1)
     }
 
     /// Number of particles.
@@ -220,6 +230,10 @@ mod tests {
         let l = Lattice::new(100, 101, 1e-5).unwrap();
         assert_eq!(l.n_particles(), 10100);
         assert_eq!(l.n_bonds(), 29899);
+        for (nx, ny) in [(100, 101), (2, 2), (3, 7), (40, 41)] {
+            let l = Lattice::new(nx, ny, 1.0).unwrap();
+            assert_eq!(Lattice::bond_count(nx, ny), l.n_bonds(), "{nx} x {ny}");
+        }
     }
 
     #[test]

@@ -462,7 +462,27 @@ impl Potts {
 /// Largest target radius (units of r0) a lattice can hold: mean grain area at most a
 /// quarter of the lattice area.
 pub fn max_radius(lattice: &Lattice) -> f64 {
-    (lattice.n_particles() as f64 * site_area() / 4.0 / std::f64::consts::PI).sqrt()
+    max_radius_for(lattice.nx, lattice.ny)
+}
+
+/// [`max_radius`] of an `nx` x `ny` lattice, without building it.
+pub fn max_radius_for(nx: usize, ny: usize) -> f64 {
+    ((nx * ny) as f64 * site_area() / 4.0 / std::f64::consts::PI).sqrt()
+}
+
+/// Checks a target grain radius against an `nx` x `ny` lattice.
+pub fn check_radius(nx: usize, ny: usize, r: f64) -> Result<()> {
+    let max = max_radius_for(nx, ny);
+    if r > max {
+        return Err(Error::config(
+            "microstructure.grains.radius",
+            format!(
+                "must be between 1 and {max:.2} (units of r0) on this {nx} x {ny} lattice, so that the mean grain area is at most 1/4 of the lattice area; got {}",
+                crate::error::num(r)
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Grows grains from a random start until the mean radius reaches `target` (units of r0),

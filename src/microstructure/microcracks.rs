@@ -21,6 +21,30 @@ pub fn count_for_fraction(p: f64, n_bonds: usize) -> usize {
     (p * n_bonds as f64).round() as usize
 }
 
+/// Pre-broken bonds a microcrack config asks for on a lattice of `n_bonds` bonds: one rule
+/// for `fraction` and `count`, at most all bonds but one.
+pub fn prebroken_count(cfg: &crate::config::MicrocrackConfig, n_bonds: usize) -> crate::Result<usize> {
+    let (key, n) = match (cfg.fraction, cfg.count) {
+        (Some(p), _) => ("microstructure.microcracks.fraction", count_for_fraction(p, n_bonds)),
+        (None, Some(c)) => ("microstructure.microcracks.count", c),
+        (None, None) => return Ok(0),
+    };
+    if n >= n_bonds {
+        let what = match cfg.fraction {
+            Some(p) => format!("{} pre-breaks round(p N) = {n} bonds", crate::error::num(p)),
+            None => format!("{n} bonds"),
+        };
+        return Err(crate::Error::config(
+            key,
+            format!(
+                "{what}, but the lattice has {n_bonds}; at most {} (all but one) may be pre-broken",
+                n_bonds - 1
+            ),
+        ));
+    }
+    Ok(n)
+}
+
 /// Chooses exactly `count` of `n_bonds` bonds uniformly without replacement.
 pub fn choose(n_bonds: usize, count: usize, seed: u64) -> Vec<bool> {
     let mut rng = seeded_rng(seed, MICROCRACK_STREAM);

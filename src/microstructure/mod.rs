@@ -8,7 +8,7 @@ pub mod phases;
 use serde::Serialize;
 
 use crate::config::MicrostructureConfig;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::lattice::Lattice;
 use crate::model::{BondClass, ClassKind, Material};
 
@@ -90,16 +90,7 @@ impl Microstructure {
         let q = g.q.unwrap_or(grains::DEFAULT_Q);
         let (map, source, mc_steps) = match (&g.radius, &g.map) {
             (Some(r), _) => {
-                let max = grains::max_radius(lattice);
-                if *r > max {
-                    return Err(Error::config(
-                        "microstructure.grains.radius",
-                        format!(
-                            "must be between 1 and {max:.2} (units of r0) on this {} x {} lattice, so that the mean grain area is at most 1/4 of the lattice area; got {r}",
-                            lattice.nx, lattice.ny
-                        ),
-                    ));
-                }
+                grains::check_radius(lattice.nx, lattice.ny, *r)?;
                 let growth = grains::grow(lattice, *r, q, seed, &mut |_, _| {})?;
                 (growth.map, "potts".to_string(), Some(growth.mc_steps))
             }

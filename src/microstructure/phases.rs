@@ -12,6 +12,9 @@ use crate::model::{bond_law, BondClass, ClassKind, Material};
 /// Most phases a config may list (so that all classes fit a `u8` index).
 pub const MAX_PHASES: usize = 16;
 
+/// Longest phase name.
+pub const MAX_NAME: usize = 40;
+
 /// Checks `microstructure.phases` and `microstructure.interfaces` on their own.
 pub fn validate(cfg: &MicrostructureConfig) -> Result<()> {
     let phases = &cfg.phases;
@@ -27,25 +30,38 @@ pub fn validate(cfg: &MicrostructureConfig) -> Result<()> {
     let positive = |key: String, v: Option<f64>| match v {
         Some(x) if !(x.is_finite() && x > 0.0) => Err(Error::config(
             key,
-            format!("must be a finite number > 0, got {x}"),
+            format!("must be a finite number > 0, got {}", crate::error::num(x)),
         )),
         _ => Ok(()),
     };
     for (k, p) in phases.iter().enumerate() {
         let key = |f: &str| format!("microstructure.phases[{k}].{f}");
-        if p.name.is_empty() || phases[..k].iter().any(|o| o.name == p.name) {
+        // Interface classes are named `gb:x` and `x/y`: with these characters a phase name
+        // can never equal a class name made from others.
+        let valid = !p.name.is_empty()
+            && p.name.len() <= MAX_NAME
+            && p.name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        if !valid {
             return Err(Error::config(
                 key("name"),
                 format!(
-                    "phase names must be non-empty and distinct, got {:?}",
+                    "a phase name is 1 to {MAX_NAME} letters, digits, '_' or '-' (class names \"gb:NAME\" and \"A/B\" are made from them), got {:?}",
                     p.name
                 ),
+            ));
+        }
+        if phases[..k].iter().any(|o| o.name == p.name) {
+            return Err(Error::config(
+                key("name"),
+                format!("phase names must be distinct; {:?} is given twice", p.name),
             ));
         }
         if !(p.fraction.is_finite() && p.fraction > 0.0 && p.fraction <= 1.0) {
             return Err(Error::config(
                 key("fraction"),
-                format!("must be in (0, 1], got {}", p.fraction),
+                format!("must be in (0, 1], got {}", crate::error::num(p.fraction)),
             ));
         }
         positive(key("a"), p.a)?;
@@ -96,7 +112,7 @@ pub fn validate(cfg: &MicrostructureConfig) -> Result<()> {
             (Some(r), None) if !(r.is_finite() && r > 0.0 && r <= 1.0) => {
                 return Err(Error::config(
                     key("energy_ratio"),
-                    format!("must be in (0, 1], got {r}"),
+                    format!("must be in (0, 1], got {}", crate::error::num(r)),
                 ))
             }
             _ => {}
@@ -223,6 +239,19 @@ fn boundary_class(
         r0,
         rc,
     })
+}
+
+/// Every class the phases can form (each phase's, and the boundary of every pair whether
+/// or not it occurs), checked: what a sample may need, known before any grain exists.
+pub fn possible_classes(cfg: &MicrostructureConfig, material: &Material) -> Result<Vec<BondClass>> {
+    let phases = phase_classes(cfg, material)?;
+    let mut all = phases.clone();
+    for i in 0..phases.len() {
+        for j in i..phases.len() {
+            all.push(boundary_class(cfg, &phases, i, j)?);
+        }
+    }
+    Ok(all)
 }
 
 /// Phase of each grain: grains in a seeded random order, each given the phase whose share

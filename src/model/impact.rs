@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::{num, Error, Result};
 
 /// Resolved impact: which particles of row 0 are loaded and the pulse shape.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -34,7 +34,7 @@ impl Impact {
         if !f_max.is_finite() || f_max < 0.0 {
             return Err(Error::config(
                 "impact.f_max",
-                format!("must be a finite number >= 0 N, got {f_max}"),
+                format!("must be a finite number >= 0 N, got {}", num(f_max)),
             ));
         }
         if width == 0 || width > nx {
@@ -45,20 +45,22 @@ impl Impact {
         }
         let center = center.unwrap_or((nx as f64 - 1.0) / 2.0);
         let first = (center - (width as f64 - 1.0) / 2.0).round();
-        if !center.is_finite() || first < 0.0 || first as usize + width > nx {
+        // Compared as floats: a huge centre must not wrap around as an integer.
+        if !center.is_finite() || first < 0.0 || first + width as f64 > nx as f64 {
             return Err(Error::config(
                 "impact.center",
                 format!(
-                    "puts loaded columns outside the row: with width {width} it must be between {} and {}, got {center}",
+                    "puts loaded columns outside the row: with width {width} it must be between {} and {}, got {}",
                     (width as f64 - 1.0) / 2.0,
-                    nx as f64 - 1.0 - (width as f64 - 1.0) / 2.0
+                    nx as f64 - 1.0 - (width as f64 - 1.0) / 2.0,
+                    num(center)
                 ),
             ));
         }
-        if rise_steps + fall_steps == 0 {
+        if rise_steps == 0 && fall_steps == 0 {
             return Err(Error::config(
                 "impact.rise_steps",
-                "rise_steps + fall_steps must be at least 1",
+                "rise_steps and fall_steps are both 0; at least one must be 1 or more",
             ));
         }
         Ok(Impact {
@@ -79,8 +81,9 @@ impl Impact {
             } else {
                 self.f_max * n as f64 / r as f64
             }
-        } else if n < r + f {
-            self.f_max * (r + f - n) as f64 / f as f64
+        } else if n - r < f {
+            // `n - r` rather than `r + f`, which can overflow u32 (as in shaders/common.wgsl).
+            self.f_max * (f - (n - r)) as f64 / f as f64
         } else {
             0.0
         }
@@ -111,6 +114,19 @@ mod tests {
         assert!((i.force_at(375) - 0.1875).abs() < 1e-15);
         assert_eq!(i.force_at(500), 0.0);
         assert_eq!(i.force_at(4000), 0.0);
+    }
+
+    #[test]
+    fn long_pulses_do_not_overflow() {
+        let i = Impact::new(100, 1.0, 10, None, u32::MAX, 1).unwrap();
+        assert_eq!(i.force_at(u32::MAX), 1.0);
+        let j = Impact::new(100, 1.0, 10, None, u32::MAX, u32::MAX).unwrap();
+        assert_eq!(j.force_at(u32::MAX), 1.0);
+        assert!(j.force_at(10) > 0.0);
+        for c in [1e19, 1.8446744073709552e19, 1e20, 1e300, -1e300] {
+            let e = Impact::new(100, 1.0, 10, Some(c), 250, 250).unwrap_err();
+            assert!(e.to_string().contains("impact.center"), "{c}: {e}");
+        }
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::{num, Error, Result};
 
 /// Resolved material constants (SI units). `A = C`, `B = 2A` in the bond potential.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -75,7 +75,7 @@ impl Material {
             } else {
                 Err(Error::config(
                     key,
-                    format!("must be a finite number > 0, got {v}"),
+                    format!("must be a finite number > 0, got {}", num(v)),
                 ))
             }
         };
@@ -84,6 +84,18 @@ impl Material {
         check("material.surface_energy", surface_energy)?;
         check("material.r0", r0)?;
         let a = potential_depth(bulk_modulus, r0);
+        let mass = particle_mass(density, r0);
+        for (what, v, unit) in [("potential depth A", a, "J"), ("particle mass", mass, "kg")] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::config(
+                    "material",
+                    format!(
+                        "density = {} kg/m^3, bulk_modulus = {} Pa and r0 = {} m give a {what} of {} {unit}, which is not a finite number > 0; use SI values of a real material (r0 is about 1e-5 m)",
+                        num(density), num(bulk_modulus), num(r0), num(v)
+                    ),
+                ));
+            }
+        }
         let rc = griffith_break_length(a, r0, surface_energy).ok_or_else(|| {
             Error::config(
                 "material.surface_energy",
@@ -101,7 +113,7 @@ impl Material {
             r0,
             a,
             rc,
-            mass: particle_mass(density, r0),
+            mass,
         })
     }
 
@@ -141,7 +153,7 @@ impl Material {
             if !(v.is_finite() && v > 0.0) {
                 return Err(Error::config(
                     key,
-                    format!("must be a finite number > 0, got {v}"),
+                    format!("must be a finite number > 0, got {}", num(v)),
                 ));
             }
         }

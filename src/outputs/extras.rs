@@ -38,25 +38,22 @@ pub struct Trajectories {
 }
 
 impl Extras {
-    /// Checks the frame steps against the run; sorts and dedups them.
-    pub fn check(&mut self, sample: &Sample) -> Result<()> {
-        if let Some(&bad) = self.frames.iter().find(|&&f| f > sample.steps) {
+    /// Checks the frame steps against a run of `steps` steps; sorts and dedups them.
+    pub fn check(&mut self, steps: u32) -> Result<()> {
+        if let Some(&bad) = self.frames.iter().find(|&&f| f > steps) {
             return Err(Error::config(
                 "--frames",
-                format!(
-                    "steps must be between 0 and run.steps = {}, got {bad}",
-                    sample.steps
-                ),
+                format!("steps must be between 0 and run.steps = {steps}, got {bad}"),
             ));
         }
         if !(self.magnify.is_finite() && self.magnify >= 0.0) {
             return Err(Error::config(
                 "--magnify",
-                format!("must be a finite factor >= 0, got {}", self.magnify),
+                format!("must be a finite factor >= 0, got {}", crate::error::num(self.magnify)),
             ));
         }
         if (!self.fields.is_empty() || !self.exports.is_empty()) && self.frames.is_empty() {
-            self.frames.push(sample.steps);
+            self.frames.push(steps);
         }
         self.frames.sort_unstable();
         self.frames.dedup();

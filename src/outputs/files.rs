@@ -22,8 +22,50 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Removes the finished-run marker of an earlier run in `dir`, before a new run starts.
 pub fn clear_finished_marker(dir: &Path) -> Result<()> {
-    let p = dir.join("summary.json");
-    match fs::remove_file(&p) {
+    remove_if_there(&dir.join("summary.json"))
+}
+
+/// Files a run writes at the top of its directory.
+const RUN_FILES: [&str; 8] = [
+    "timeseries.csv",
+    "bonds.csv",
+    "crack.png",
+    "crack_panel.png",
+    "crack_steps.png",
+    "crack.gif",
+    "trajectory.xyz",
+    "trajectory.dump",
+];
+
+/// Removes what an earlier run wrote into `dir` (its marker first), so that a new run's
+/// directory never holds another run's frames or trajectories. Only brittle's own file
+/// names are touched: `frames/crack_*.png`, `fields/*_STEP.png`, `vtk/frame_*.vtk`.
+pub fn clear_run_outputs(dir: &Path) -> Result<()> {
+    clear_finished_marker(dir)?;
+    for f in RUN_FILES {
+        remove_if_there(&dir.join(f))?;
+    }
+    for (sub, ours) in [
+        ("frames", (|n: &str| n.starts_with("crack_") && n.ends_with(".png")) as fn(&str) -> bool),
+        ("fields", |n: &str| n.ends_with(".png") && n.contains('_')),
+        ("vtk", |n: &str| n.starts_with("frame_") && n.ends_with(".vtk")),
+    ] {
+        let d = dir.join(sub);
+        let Ok(entries) = fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            if e.file_name().to_str().is_some_and(ours) {
+                remove_if_there(&e.path())?;
+            }
+        }
+        let _ = fs::remove_dir(&d); // only if now empty
+    }
+    Ok(())
+}
+
+fn remove_if_there(p: &Path) -> Result<()> {
+    match fs::remove_file(p) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
         Err(e) => Err(Error::io(p, e)),

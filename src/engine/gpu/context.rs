@@ -115,10 +115,13 @@ impl GpuContext {
                     .ok_or_else(|| {
                         let names: Vec<String> =
                             adapters.iter().map(|a| a.get_info().name).collect();
-                        Error::Gpu(format!(
-                            "no adapter name contains {n:?}; found: {}",
-                            names.join(", ")
-                        ))
+                        Error::config(
+                            "--adapter",
+                            format!(
+                                "no adapter name contains {n:?}; found: {} (see `brittle info`)",
+                                names.join(", ")
+                            ),
+                        )
                     })?
             }
             None => adapters.iter().find(|a| usable(a)).unwrap_or(&adapters[0]),
