@@ -23,7 +23,15 @@ pub fn parse_strict(text: &str, what: &str) -> Result<Value> {
             } else {
                 format!("{what}: {path}")
             };
-            return Err(Error::config(key, format!("is not valid JSON: {inner}")));
+            let msg = inner.to_string();
+            return Err(Error::config(
+                key,
+                if msg.contains("appears twice") {
+                    msg
+                } else {
+                    format!("is not valid JSON: {msg}")
+                },
+            ));
         }
     };
     de.end()

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use brittle::experiments::records::read_and_repair;
+use brittle::experiments::records::read_records;
 use brittle::experiments::runner::{merge, run_one, run_study, Shard, StudyOptions};
 use brittle::experiments::study::Study;
 
@@ -67,7 +67,7 @@ fn conditions_csv_holds_the_statistics_of_the_records() {
     let study = Study::from_json(STUDY).unwrap();
     let dir = tmp("stats");
     run_study(&study, &dir, &opts(2, None)).unwrap();
-    let rows = read_and_repair(&dir.join("runs.jsonl")).unwrap();
+    let rows = read_records(&dir.join("runs.jsonl")).unwrap();
     let csv = String::from_utf8(read(&dir.join("conditions.csv"))).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
@@ -146,12 +146,12 @@ fn a_killed_study_process_resumes() {
     }
     child.kill().unwrap();
     child.wait().unwrap();
-    let before = read_and_repair(&log).unwrap().len();
+    let before = read_records(&log).unwrap().len();
     assert!(before < 10, "the kill came after the study finished");
     assert!(!out.join("conditions.csv").exists());
     let o = Command::new(bin).args(args).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let rows = read_and_repair(&log).unwrap();
+    let rows = read_records(&log).unwrap();
     assert_eq!(rows.len(), 10);
     let mut ids: Vec<usize> = rows.iter().map(|r| r.run).collect();
     ids.dedup();
@@ -164,7 +164,7 @@ fn any_run_redone_alone_gives_its_record() {
     let study = Study::from_json(STUDY).unwrap();
     let dir = tmp("single");
     run_study(&study, &dir, &opts(2, None)).unwrap();
-    let rows = read_and_repair(&dir.join("runs.jsonl")).unwrap();
+    let rows = read_records(&dir.join("runs.jsonl")).unwrap();
     for n in [1, 7] {
         let alone = run_one(&study, &study.runs[n]).unwrap();
         assert_eq!(alone, rows[n]);
@@ -188,7 +188,7 @@ fn any_run_redone_alone_gives_its_record() {
     let s: serde_json::Value = serde_json::from_slice(&read(&out.join("summary.json"))).unwrap();
     assert_eq!(s["n_broken"], rows[7].n_broken);
     assert_eq!(s["n_prebroken"], rows[7].n_prebroken);
-    assert_eq!(s["config"]["seed"], rows[7].seed);
+    assert_eq!(s["config"]["seed"], rows[7].seed.to_string(), "seeds are written as strings");
 }
 
 #[test]

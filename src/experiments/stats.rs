@@ -1,11 +1,10 @@
 //! Statistics per condition: mean, standard deviation and standard error over seeds.
 
-use std::fmt::Write as _;
-
 use serde_json::Value;
 
 use crate::experiments::records::RunRow;
 use crate::experiments::study::Study;
+use crate::outputs::files::CsvText;
 
 /// Mean, sample standard deviation (n - 1) and standard error of the mean.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -88,29 +87,28 @@ fn cell(v: Option<&Value>) -> String {
 /// N_d, N_t, broken GB and matrix bonds.
 pub fn conditions_csv(study: &Study, rows: &[RunRow]) -> String {
     let keys = study.param_keys();
-    let mut s = String::from("condition");
-    for k in &keys {
-        s.push(',');
-        s.push_str(k);
-    }
-    s.push_str(",runs");
+    let mut header = vec!["condition".to_string()];
+    header.extend(keys.iter().cloned());
+    header.push("runs".into());
     for (q, _) in QUANTITIES {
-        let _ = write!(s, ",{q}_mean,{q}_std,{q}_sem");
+        header.extend([format!("{q}_mean"), format!("{q}_std"), format!("{q}_sem")]);
     }
-    s.push('\n');
+    let mut w = CsvText::new(&header);
     for (c, group) in study.conditions.iter().zip(by_condition(study, rows)) {
-        let _ = write!(s, "{}", c.index);
-        for k in &keys {
-            let _ = write!(s, ",{}", cell(c.params.get(k)));
-        }
-        let _ = write!(s, ",{}", group.len());
+        let mut cells = vec![c.index.to_string()];
+        cells.extend(keys.iter().map(|k| cell(c.params.get(k))));
+        cells.push(group.len().to_string());
         for (_, q) in QUANTITIES {
             let st = stat(&group, q);
-            let _ = write!(s, ",{:.6},{:.6},{:.6}", st.mean, st.std, st.sem);
+            cells.extend([
+                format!("{:.6}", st.mean),
+                format!("{:.6}", st.std),
+                format!("{:.6}", st.sem),
+            ]);
         }
-        s.push('\n');
+        w.row(&cells);
     }
-    s
+    w.finish()
 }
 
 /// Mean broken-bond curves of one condition: (steps, N_d mean, N_d std, matrix mean, GB mean).
@@ -140,7 +138,15 @@ pub fn mean_series(group: &[&RunRow]) -> (Vec<u32>, Vec<Stat>, Vec<f64>, Vec<f64
 /// `mean_timeseries.csv`: per condition and observation step, the mean and std of N_d and
 /// the mean broken matrix and GB bonds.
 pub fn mean_timeseries_csv(study: &Study, rows: &[RunRow]) -> String {
-    let mut s = String::from("condition,step,time_ns,n_d_mean,n_d_std,matrix_mean,gb_mean\n");
+    let mut w = CsvText::new(&[
+        "condition",
+        "step",
+        "time_ns",
+        "n_d_mean",
+        "n_d_std",
+        "matrix_mean",
+        "gb_mean",
+    ]);
     for (c, group) in study.conditions.iter().zip(by_condition(study, rows)) {
         let dt = study
             .runs
@@ -149,20 +155,18 @@ pub fn mean_timeseries_csv(study: &Study, rows: &[RunRow]) -> String {
             .map_or(0.0, |r| r.config.run.dt);
         let (steps, nd, m, g) = mean_series(&group);
         for i in 0..steps.len() {
-            let _ = writeln!(
-                s,
-                "{},{},{:.4},{:.6},{:.6},{:.6},{:.6}",
-                c.index,
-                steps[i],
-                steps[i] as f64 * dt * 1e9,
-                nd[i].mean,
-                nd[i].std,
-                m[i],
-                g[i]
-            );
+            w.row(&[
+                c.index.to_string(),
+                steps[i].to_string(),
+                format!("{:.4}", steps[i] as f64 * dt * 1e9),
+                format!("{:.6}", nd[i].mean),
+                format!("{:.6}", nd[i].std),
+                format!("{:.6}", m[i]),
+                format!("{:.6}", g[i]),
+            ]);
         }
     }
-    s
+    w.finish()
 }
 
 #[cfg(test)]

@@ -1,6 +1,5 @@
 //! Writing a run's files atomically.
 
-use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
 
@@ -72,15 +71,39 @@ fn remove_if_there(p: &Path) -> Result<()> {
     }
 }
 
+/// Writes CSV through a real CSV writer (RFC 4180: a value with a comma, quote or newline
+/// is quoted), so that every reader splits the columns as written.
+pub struct CsvText(csv::Writer<Vec<u8>>);
+
+impl CsvText {
+    /// A CSV with this header row.
+    pub fn new<S: AsRef<str>>(header: &[S]) -> Self {
+        let mut w = CsvText(csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new()));
+        w.row(header);
+        w
+    }
+
+    /// Appends one row.
+    pub fn row<S: AsRef<str>>(&mut self, cells: &[S]) {
+        self.0
+            .write_record(cells.iter().map(|c| c.as_ref()))
+            .expect("writing CSV to memory cannot fail");
+    }
+
+    /// The text.
+    pub fn finish(self) -> String {
+        let bytes = self.0.into_inner().expect("writing CSV to memory cannot fail");
+        String::from_utf8(bytes).expect("CSV of UTF-8 cells is UTF-8")
+    }
+}
+
 /// The time series as CSV text.
 pub fn timeseries_csv(sample: &Sample, record: &RunRecord) -> String {
-    let mut s = timeseries_header().join(",");
-    s.push('\n');
+    let mut w = CsvText::new(&timeseries_header());
     for o in &record.observations {
-        s.push_str(&o.row(sample.dt).join(","));
-        s.push('\n');
+        w.row(&o.row(sample.dt));
     }
-    s
+    w.finish()
 }
 
 /// Per-bond table: ends, orientation, class, pre-broken flag and break step (empty if
@@ -88,24 +111,23 @@ pub fn timeseries_csv(sample: &Sample, record: &RunRecord) -> String {
 pub fn bonds_csv(sample: &Sample, break_steps: &[u32]) -> String {
     let l = &sample.lattice;
     let micro = &sample.microstructure;
-    let mut s = String::with_capacity(40 * l.n_bonds());
-    s.push_str("bond,p,q,orientation,class,prebroken,break_step\n");
+    let mut w = CsvText::new(&["bond", "p", "q", "orientation", "class", "prebroken", "break_step"]);
     for (b, bond) in l.bonds.iter().enumerate() {
         let step = match break_steps[b] {
             INTACT | PREBROKEN => String::new(),
             n => n.to_string(),
         };
-        let _ = writeln!(
-            s,
-            "{b},{},{},{},{},{},{step}",
-            bond.p,
-            bond.q,
+        w.row(&[
+            b.to_string().as_str(),
+            &bond.p.to_string(),
+            &bond.q.to_string(),
             bond.orientation.label(),
-            micro.classes[micro.bond_class[b] as usize].name,
-            micro.prebroken[b] as u8,
-        );
+            &micro.classes[micro.bond_class[b] as usize].name,
+            if micro.prebroken[b] { "1" } else { "0" },
+            &step,
+        ]);
     }
-    s
+    w.finish()
 }
 
 /// Writes all outputs of a finished run into `dir`; `summary.json` last.
