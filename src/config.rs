@@ -328,7 +328,10 @@ impl MicrostructureConfig {
             if !(r.is_finite() && r >= 1.0) {
                 return Err(Error::config(
                     "microstructure.grains.radius",
-                    format!("must be a mean grain radius >= 1 (units of r0), got {}", num(r)),
+                    format!(
+                        "must be a mean grain radius >= 1 (units of r0), got {}",
+                        num(r)
+                    ),
                 ));
             }
         }

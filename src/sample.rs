@@ -137,7 +137,8 @@ impl Plan {
             ic.fall_steps,
         )?;
         let n_bonds = Lattice::bond_count(nx, ny);
-        let n_prebroken = microcracks::prebroken_count(&config.microstructure.microcracks, n_bonds)?;
+        let n_prebroken =
+            microcracks::prebroken_count(&config.microstructure.microcracks, n_bonds)?;
         if let Some(r) = config.microstructure.grains.radius {
             crate::microstructure::grains::check_radius(nx, ny, r)?;
         }

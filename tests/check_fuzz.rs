@@ -256,6 +256,9 @@ fn mutated_inputs_through_check_exit_0_or_2_and_write_nothing() {
         .unwrap();
     let (a, r) = (accepted.get(), refused.get());
     println!("{a} mutated inputs accepted, {r} refused");
-    assert!(a * 20 > a + r && r * 20 > a + r, "both outcomes are exercised: {a} accepted, {r} refused");
+    assert!(
+        a * 20 > a + r && r * 20 > a + r,
+        "both outcomes are exercised: {a} accepted, {r} refused"
+    );
     let _ = std::fs::remove_dir_all(d);
 }

@@ -188,7 +188,11 @@ fn any_run_redone_alone_gives_its_record() {
     let s: serde_json::Value = serde_json::from_slice(&read(&out.join("summary.json"))).unwrap();
     assert_eq!(s["n_broken"], rows[7].n_broken);
     assert_eq!(s["n_prebroken"], rows[7].n_prebroken);
-    assert_eq!(s["config"]["seed"], rows[7].seed.to_string(), "seeds are written as strings");
+    assert_eq!(
+        s["config"]["seed"],
+        rows[7].seed.to_string(),
+        "seeds are written as strings"
+    );
 }
 
 #[test]

@@ -99,7 +99,11 @@ fn case_01_resume_drops_identical_duplicates_and_refuses_conflicts() {
         .unwrap();
     let o = run_study(&file, &whole, &[]);
     assert!(o.status.success(), "{}", err(&o));
-    assert!(err(&o).contains("repeats the record of run 5"), "{}", err(&o));
+    assert!(
+        err(&o).contains("repeats the record of run 5"),
+        "{}",
+        err(&o)
+    );
     assert_eq!(lines(&log).len(), 6, "each run once");
     assert_eq!(
         std::fs::read(whole.join("conditions.csv")).unwrap(),
@@ -134,7 +138,11 @@ fn case_01_a_second_invocation_on_a_study_in_use_stops_at_once() {
     let start = std::time::Instant::now();
     let o = run_study(&file, &out, &[]);
     assert_eq!(o.status.code(), Some(1), "{}", err(&o));
-    assert!(err(&o).contains("is in use by another brittle process"), "{}", err(&o));
+    assert!(
+        err(&o).contains("is in use by another brittle process"),
+        "{}",
+        err(&o)
+    );
     assert!(start.elapsed().as_secs() < 20, "refused at once");
     assert!(!out.join("runs.jsonl").exists() && !out.join("study.json").exists());
     drop(held);
@@ -241,9 +249,18 @@ fn case_04_malformed_records_are_redone_and_named() {
     let e = err(&o);
     assert!(e.contains("line 2 has series of different lengths"), "{e}");
     assert!(e.contains("line 3 is not a run record"), "{e}");
-    assert!(String::from_utf8_lossy(&o.stdout).contains("2 run now"), "only those two are redone");
-    assert_eq!(std::fs::read(cut.join("runs.jsonl")).unwrap(), reference_log);
-    assert_eq!(std::fs::read(cut.join("conditions.csv")).unwrap(), reference);
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("2 run now"),
+        "only those two are redone"
+    );
+    assert_eq!(
+        std::fs::read(cut.join("runs.jsonl")).unwrap(),
+        reference_log
+    );
+    assert_eq!(
+        std::fs::read(cut.join("conditions.csv")).unwrap(),
+        reference
+    );
     // Merge names the file and the line.
     let shard = d.join("shard");
     let o = run_study(&file, &shard, &["--shard", "0/1"]);
@@ -255,7 +272,11 @@ fn case_04_malformed_records_are_redone_and_named() {
     write(&shard.join("runs.jsonl"), &(ls.join("\n") + "\n"));
     let o = brittle(&["merge", s(&shard), "--out", s(&d.join("m"))]);
     assert_eq!(o.status.code(), Some(1), "{}", err(&o));
-    assert!(err(&o).contains("runs.jsonl line 4 has series"), "{}", err(&o));
+    assert!(
+        err(&o).contains("runs.jsonl line 4 has series"),
+        "{}",
+        err(&o)
+    );
     assert!(!err(&o).contains("panicked"));
     let _ = std::fs::remove_dir_all(d);
 }
@@ -319,7 +340,10 @@ fn case_06_every_condition_is_checked_before_the_first_run() {
             "microstructure.grains.radius",
         ),
         (
-            format!(r#""microstructure.grains.map": ["{}", "missing.csv"]"#, s(&map)),
+            format!(
+                r#""microstructure.grains.map": ["{}", "missing.csv"]"#,
+                s(&map)
+            ),
             "microstructure.grains.map",
         ),
         (r#""run.dt": [1e-10, 8e-10]"#.into(), "run.dt"),
@@ -328,13 +352,18 @@ fn case_06_every_condition_is_checked_before_the_first_run() {
         let file = d.join("s.json");
         write(
             &file,
-            &format!(r#"{{"base": {{"lattice": {{"nx": 40, "ny": 41}}, "run": {{"steps": 600}}}}, "grid": {{{grid}}}, "seeds": 2}}"#),
+            &format!(
+                r#"{{"base": {{"lattice": {{"nx": 40, "ny": 41}}, "run": {{"steps": 600}}}}, "grid": {{{grid}}}, "seeds": 2}}"#
+            ),
         );
         let out = d.join("out");
         let o = run_study(&file, &out, &[]);
         assert_eq!(o.status.code(), Some(2), "{grid}: {}", err(&o));
         let e = err(&o);
-        assert!(e.contains(key) && e.contains("condition 1 ("), "{grid}: {e}");
+        assert!(
+            e.contains(key) && e.contains("condition 1 ("),
+            "{grid}: {e}"
+        );
         assert!(!out.join("runs.jsonl").exists() && !out.join("study.json").exists());
     }
     let file = d.join("s.json");
@@ -362,30 +391,59 @@ fn case_06_every_condition_is_checked_before_the_first_run() {
 fn case_07_what_does_not_fit_in_memory_is_refused_first() {
     let limit = [("BRITTLE_MEMORY_LIMIT", "8G")];
     let o = brittle_env(
-        &["run", "--set", "lattice.nx=16384", "--set", "lattice.ny=16384", "--out", "/nonexistent-brittle"],
+        &[
+            "run",
+            "--set",
+            "lattice.nx=16384",
+            "--set",
+            "lattice.ny=16384",
+            "--out",
+            "/nonexistent-brittle",
+        ],
         &limit,
     );
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));
     let e = err(&o);
-    assert!(e.contains("lattice") && e.contains("GiB of memory") && e.contains("available"), "{e}");
+    assert!(
+        e.contains("lattice") && e.contains("GiB of memory") && e.contains("available"),
+        "{e}"
+    );
     let d = tmp("memory");
     let file = d.join("s.json");
-    write(&file, &STUDY.replace("\"seeds\": 3", "\"seeds\": 4294967295"));
+    write(
+        &file,
+        &STUDY.replace("\"seeds\": 3", "\"seeds\": 4294967295"),
+    );
     let out = d.join("out");
     let o = brittle_env(&["study", s(&file), "--out", s(&out)], &limit);
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));
-    assert!(err(&o).contains("study: seeds") && err(&o).contains("available"), "{}", err(&o));
+    assert!(
+        err(&o).contains("study: seeds") && err(&o).contains("available"),
+        "{}",
+        err(&o)
+    );
     assert!(!out.exists());
     // A run that does not fit a smaller limit, refused by --check too.
     let o = brittle_env(
-        &["run", "--check", "--set", "lattice.nx=2000", "--set", "lattice.ny=2000"],
+        &[
+            "run",
+            "--check",
+            "--set",
+            "lattice.nx=2000",
+            "--set",
+            "lattice.ny=2000",
+        ],
         &[("BRITTLE_MEMORY_LIMIT", "512M")],
     );
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));
     write(&file, STUDY);
     let o = brittle(&["study", s(&file), "--out", s(&out), "--threads", "100000"]);
     assert!(o.status.success(), "{}", err(&o));
-    assert!(err(&o).contains("--threads 100000 is more than the"), "{}", err(&o));
+    assert!(
+        err(&o).contains("--threads 100000 is more than the"),
+        "{}",
+        err(&o)
+    );
     let _ = std::fs::remove_dir_all(d);
 }
 
@@ -394,24 +452,40 @@ fn case_07_what_does_not_fit_in_memory_is_refused_first() {
 fn case_08_one_rule_true_messages_plain_numbers() {
     let small = ["lattice.nx=40", "lattice.ny=41"];
     let f = check_refused(
-        &[small[0], small[1], "microstructure.microcracks.fraction=0.99999"],
+        &[
+            small[0],
+            small[1],
+            "microstructure.microcracks.fraction=0.99999",
+        ],
         "microstructure.microcracks.fraction",
     );
     let c = check_refused(
         &[small[0], small[1], "microstructure.microcracks.count=4759"],
         "microstructure.microcracks.count",
     );
-    assert!(f.contains("at most 4758") && c.contains("at most 4758"), "{f}\n{c}");
+    assert!(
+        f.contains("at most 4758") && c.contains("at most 4758"),
+        "{f}\n{c}"
+    );
     check_accepted(&["impact.rise_steps=4294967295", "impact.fall_steps=1"]);
-    check_accepted(&["impact.rise_steps=4294967295", "impact.fall_steps=4294967295"]);
-    let e = check_refused(&["impact.rise_steps=0", "impact.fall_steps=0"], "impact.rise_steps");
+    check_accepted(&[
+        "impact.rise_steps=4294967295",
+        "impact.fall_steps=4294967295",
+    ]);
+    let e = check_refused(
+        &["impact.rise_steps=0", "impact.fall_steps=0"],
+        "impact.rise_steps",
+    );
     assert!(e.contains("both 0"), "{e}");
     let e = check_refused(
         &[r#"material={"density": 3800, "bulk_modulus": 350e9, "surface_energy": 4, "r0": 1e300}"#],
         "material",
     );
     assert!(!e.contains("NaN") && e.contains("1e300"), "{e}");
-    let e = check_refused(&["microstructure.grains.radius=1e300"], "microstructure.grains.radius");
+    let e = check_refused(
+        &["microstructure.grains.radius=1e300"],
+        "microstructure.grains.radius",
+    );
     assert!(e.contains("1e300") && !e.contains("00000000000"), "{e}");
 }
 
@@ -453,7 +527,13 @@ fn case_10_out_and_adapter_are_checked_first() {
         return;
     }
     let o = brittle(&[
-        "run", "--engine", "gpu", "--adapter", "no-such-adapter-xyz", "--out", s(&d.join("o")),
+        "run",
+        "--engine",
+        "gpu",
+        "--adapter",
+        "no-such-adapter-xyz",
+        "--out",
+        s(&d.join("o")),
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));
     assert!(err(&o).contains("--adapter"), "{}", err(&o));
@@ -488,10 +568,15 @@ fn case_11_conditions_csv_quotes_values_with_commas() {
     for r in &rows {
         assert_eq!(r.len(), n, "{r:?}");
     }
-    let col = rows[0].iter().position(|h| h == "microstructure.grains.map").unwrap();
+    let col = rows[0]
+        .iter()
+        .position(|h| h == "microstructure.grains.map")
+        .unwrap();
     assert!(rows.iter().any(|r| r[col] == s(&m1)), "{rows:?}");
     let mat = rows[0].iter().position(|h| h == "material").unwrap();
-    assert!(rows.iter().any(|r| r[mat].starts_with('{') && r[mat].contains("3.3e-12")));
+    assert!(rows
+        .iter()
+        .any(|r| r[mat].starts_with('{') && r[mat].contains("3.3e-12")));
     let _ = std::fs::remove_dir_all(d);
 }
 
@@ -516,9 +601,22 @@ fn case_13_duplicates_refused_and_old_outputs_removed() {
     let d = tmp("minor");
     let out = d.join("out");
     let small = [
-        "--set", "lattice.nx=30", "--set", "lattice.ny=30", "--set", "run.steps=200",
+        "--set",
+        "lattice.nx=30",
+        "--set",
+        "lattice.ny=30",
+        "--set",
+        "run.steps=200",
     ];
-    let mut a = vec!["run", "--out", s(&out), "--frames", "100,200", "--export", "xyz,xyz"];
+    let mut a = vec![
+        "run",
+        "--out",
+        s(&out),
+        "--frames",
+        "100,200",
+        "--export",
+        "xyz,xyz",
+    ];
     a.extend(small);
     let o = brittle(&a);
     assert!(o.status.success(), "{}", err(&o));
@@ -536,11 +634,18 @@ fn case_13_duplicates_refused_and_old_outputs_removed() {
     write(&cfg, r#"{"impact": {"f_max": 0.5, "f_max": 0.7}}"#);
     let o = brittle(&["run", "--check", "--config", s(&cfg)]);
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));
-    assert!(err(&o).contains("\"f_max\" appears twice") && err(&o).contains("impact"), "{}", err(&o));
+    assert!(
+        err(&o).contains("\"f_max\" appears twice") && err(&o).contains("impact"),
+        "{}",
+        err(&o)
+    );
     let file = d.join("s.json");
     for (text, what) in [
         (r#"{"seeds": 2, "seeds": 3}"#, "\"seeds\" appears twice"),
-        (r#"{"grid": {"impact.f_max": [0.5, 0.5]}}"#, "lists 0.5 twice"),
+        (
+            r#"{"grid": {"impact.f_max": [0.5, 0.5]}}"#,
+            "lists 0.5 twice",
+        ),
         (
             r#"{"conditions": [{"impact.f_max": 0.5}, {"impact.f_max": 0.5}]}"#,
             "conditions 0 and 1 have the same settings",

@@ -81,7 +81,11 @@ pub fn run(args: RunArgs) -> Result<()> {
     let _lock = lock_dir(&args.out, "--out")?;
     let gpu = match args.engine {
         EngineChoice::Cpu => None,
-        e => open_gpu(e == EngineChoice::Gpu, config.precision, args.adapter.as_deref())?,
+        e => open_gpu(
+            e == EngineChoice::Gpu,
+            config.precision,
+            args.adapter.as_deref(),
+        )?,
     };
     let sample = Sample::build(&config)?;
     // Hidden automatically when stderr is not a terminal.

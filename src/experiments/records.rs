@@ -147,9 +147,8 @@ pub fn read_records(path: &Path) -> Result<Vec<RunRow>> {
     lines
         .into_iter()
         .map(|l| {
-            l.record.map_err(|why| {
-                Error::Other(format!("{}: line {} {why}", path.display(), l.line))
-            })
+            l.record
+                .map_err(|why| Error::Other(format!("{}: line {} {why}", path.display(), l.line)))
         })
         .collect()
 }

@@ -155,7 +155,10 @@ impl Study {
                 .map_err(|e| in_condition(c, e))?;
             if let Some(path) = &probe.microstructure.grains.map {
                 if !inputs.contains_key(path) {
-                    inputs.insert(path.clone(), hash_file(path).map_err(|e| in_condition(c, e))?);
+                    inputs.insert(
+                        path.clone(),
+                        hash_file(path).map_err(|e| in_condition(c, e))?,
+                    );
                 }
             }
             total += c.seeds as u64;
@@ -367,7 +370,11 @@ fn too_many(n: usize) -> Error {
 fn in_condition(c: &Condition, e: Error) -> Error {
     match e {
         Error::Config { key, msg } => Error::config(
-            format!("study: condition {} ({}): {key}", c.index, describe(&c.params)),
+            format!(
+                "study: condition {} ({}): {key}",
+                c.index,
+                describe(&c.params)
+            ),
             msg,
         ),
         e => e,

@@ -23,9 +23,15 @@ pub fn count_for_fraction(p: f64, n_bonds: usize) -> usize {
 
 /// Pre-broken bonds a microcrack config asks for on a lattice of `n_bonds` bonds: one rule
 /// for `fraction` and `count`, at most all bonds but one.
-pub fn prebroken_count(cfg: &crate::config::MicrocrackConfig, n_bonds: usize) -> crate::Result<usize> {
+pub fn prebroken_count(
+    cfg: &crate::config::MicrocrackConfig,
+    n_bonds: usize,
+) -> crate::Result<usize> {
     let (key, n) = match (cfg.fraction, cfg.count) {
-        (Some(p), _) => ("microstructure.microcracks.fraction", count_for_fraction(p, n_bonds)),
+        (Some(p), _) => (
+            "microstructure.microcracks.fraction",
+            count_for_fraction(p, n_bonds),
+        ),
         (None, Some(c)) => ("microstructure.microcracks.count", c),
         (None, None) => return Ok(0),
     };

@@ -49,7 +49,10 @@ impl Extras {
         if !(self.magnify.is_finite() && self.magnify >= 0.0) {
             return Err(Error::config(
                 "--magnify",
-                format!("must be a finite factor >= 0, got {}", crate::error::num(self.magnify)),
+                format!(
+                    "must be a finite factor >= 0, got {}",
+                    crate::error::num(self.magnify)
+                ),
             ));
         }
         if (!self.fields.is_empty() || !self.exports.is_empty()) && self.frames.is_empty() {

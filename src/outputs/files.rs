@@ -45,9 +45,14 @@ pub fn clear_run_outputs(dir: &Path) -> Result<()> {
         remove_if_there(&dir.join(f))?;
     }
     for (sub, ours) in [
-        ("frames", (|n: &str| n.starts_with("crack_") && n.ends_with(".png")) as fn(&str) -> bool),
+        (
+            "frames",
+            (|n: &str| n.starts_with("crack_") && n.ends_with(".png")) as fn(&str) -> bool,
+        ),
         ("fields", |n: &str| n.ends_with(".png") && n.contains('_')),
-        ("vtk", |n: &str| n.starts_with("frame_") && n.ends_with(".vtk")),
+        ("vtk", |n: &str| {
+            n.starts_with("frame_") && n.ends_with(".vtk")
+        }),
     ] {
         let d = dir.join(sub);
         let Ok(entries) = fs::read_dir(&d) else {
@@ -78,7 +83,11 @@ pub struct CsvText(csv::Writer<Vec<u8>>);
 impl CsvText {
     /// A CSV with this header row.
     pub fn new<S: AsRef<str>>(header: &[S]) -> Self {
-        let mut w = CsvText(csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new()));
+        let mut w = CsvText(
+            csv::WriterBuilder::new()
+                .terminator(csv::Terminator::Any(b'\n'))
+                .from_writer(Vec::new()),
+        );
         w.row(header);
         w
     }
@@ -92,7 +101,10 @@ impl CsvText {
 
     /// The text.
     pub fn finish(self) -> String {
-        let bytes = self.0.into_inner().expect("writing CSV to memory cannot fail");
+        let bytes = self
+            .0
+            .into_inner()
+            .expect("writing CSV to memory cannot fail");
         String::from_utf8(bytes).expect("CSV of UTF-8 cells is UTF-8")
     }
 }
@@ -111,7 +123,15 @@ pub fn timeseries_csv(sample: &Sample, record: &RunRecord) -> String {
 pub fn bonds_csv(sample: &Sample, break_steps: &[u32]) -> String {
     let l = &sample.lattice;
     let micro = &sample.microstructure;
-    let mut w = CsvText::new(&["bond", "p", "q", "orientation", "class", "prebroken", "break_step"]);
+    let mut w = CsvText::new(&[
+        "bond",
+        "p",
+        "q",
+        "orientation",
+        "class",
+        "prebroken",
+        "break_step",
+    ]);
     for (b, bond) in l.bonds.iter().enumerate() {
         let step = match break_steps[b] {
             INTACT | PREBROKEN => String::new(),

@@ -25,7 +25,10 @@ pub struct DirLock {
 /// saying so (exit 1).
 pub fn lock_dir(dir: &Path, option: &str) -> Result<DirLock> {
     std::fs::create_dir_all(dir).map_err(|e| {
-        Error::config(option, format!("cannot create directory {}: {e}", dir.display()))
+        Error::config(
+            option,
+            format!("cannot create directory {}: {e}", dir.display()),
+        )
     })?;
     let path = dir.join(LOCK_FILE);
     let mut file = OpenOptions::new()
@@ -34,9 +37,7 @@ pub fn lock_dir(dir: &Path, option: &str) -> Result<DirLock> {
         .create(true)
         .truncate(false)
         .open(&path)
-        .map_err(|e| {
-            Error::config(option, format!("cannot write in {}: {e}", dir.display()))
-        })?;
+        .map_err(|e| Error::config(option, format!("cannot write in {}: {e}", dir.display())))?;
     match file.try_lock() {
         Ok(()) => {}
         Err(TryLockError::WouldBlock) => {
@@ -103,7 +104,10 @@ mod tests {
         let first = lock_dir(&d, "--out").unwrap();
         let e = lock_dir(&d, "--out").unwrap_err().to_string();
         assert!(e.contains("in use by another brittle process"), "{e}");
-        assert!(e.contains(&format!("process {}", std::process::id())), "{e}");
+        assert!(
+            e.contains(&format!("process {}", std::process::id())),
+            "{e}"
+        );
         drop(first);
         lock_dir(&d, "--out").unwrap();
     }

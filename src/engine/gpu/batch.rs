@@ -179,7 +179,10 @@ pub fn max_replicas(limits: &wgpu::Limits, sample: &Sample) -> Result<usize> {
 }
 
 fn ext_steps(s: &Sample) -> u32 {
-    s.impact.rise_steps.saturating_add(s.impact.fall_steps).min(s.steps)
+    s.impact
+        .rise_steps
+        .saturating_add(s.impact.fall_steps)
+        .min(s.steps)
 }
 
 /// Buffers and bound kernels of one batch.
