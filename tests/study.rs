@@ -3,8 +3,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use brittle::experiments::merge::merge;
 use brittle::experiments::records::read_records;
-use brittle::experiments::runner::{merge, run_one, run_study, Shard, StudyOptions};
+use brittle::experiments::runner::{run_one, run_study, Shard, StudyOptions};
 use brittle::experiments::study::Study;
 
 const STUDY: &str = r#"{

@@ -14,8 +14,9 @@ use crate::experiments::ensemble::{cpu_engine, open_gpu};
 use crate::experiments::single::run_and_write;
 
 use crate::error::{Error, Result};
+use crate::experiments::merge::merge;
 use crate::experiments::runner::{
-    check_study_dir, check_study_resources, merge, run_study, Shard, StudyOptions,
+    check_study_dir, check_study_resources, run_study, Shard, StudyOptions,
 };
 use crate::experiments::study::{describe, Study};
 use crate::outputs::lock::{check_writable, lock_dir};

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod ensemble;
+pub mod merge;
 pub mod paper;
 pub mod records;
 pub mod runner;

@@ -1,8 +1,8 @@
 //! Running a study: resumable (finished runs are read back from `runs.jsonl` and not
-//! redone), shardable (`--shard K/N` runs a fixed slice), and mergeable.
+//! redone), shardable (`--shard K/N` runs a fixed slice); `experiments::merge` combines shards.
 
 use std::collections::{BTreeMap, HashMap};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::sync::Arc;
@@ -212,14 +212,17 @@ fn check_or_write_manifest(dir: &Path, manifest: &StudyManifest) -> Result<()> {
 }
 
 /// The first input file that both maps name with different content hashes.
-fn changed_input(a: &BTreeMap<String, String>, b: &BTreeMap<String, String>) -> Option<String> {
+pub(crate) fn changed_input(
+    a: &BTreeMap<String, String>,
+    b: &BTreeMap<String, String>,
+) -> Option<String> {
     a.iter()
         .find(|(k, v)| b.get(*k).is_some_and(|w| w != *v))
         .map(|(k, _)| k.clone())
 }
 
 /// Why a record read back is not a record of `study`, if it is not.
-fn not_of_study(study: &Study, r: &RunRow) -> Option<String> {
+pub(crate) fn not_of_study(study: &Study, r: &RunRow) -> Option<String> {
     let Some(spec) = study.runs.get(r.run) else {
         return Some(format!(
             "is run {}, but the study has {} runs",
@@ -436,116 +439,4 @@ pub fn finalize(study: &Study, dir: &Path, rows: &[RunRow]) -> Result<()> {
         &dir.join("conditions.csv"),
         conditions_csv(study, rows).as_bytes(),
     )
-}
-
-/// Combines shard directories of one study into `out`: exactly the outputs of the study
-/// run unsharded. Every run must be present in some shard; a line of a shard's
-/// `runs.jsonl` that is not a whole record of the study is an error naming file and line.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
-    let first = dirs
-        .first()
-        .ok_or_else(|| Error::config("merge", "give at least one study directory"))?;
-    let mut manifests = Vec::new();
-    for d in dirs {
-        let p = d.join("study.json");
-        let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
-        let m: StudyManifest = serde_json::from_str(&text)
-            .map_err(|e| Error::config("merge", format!("{}: {e}", p.display())))?;
-        manifests.push(m);
-    }
-    let m0 = &manifests[0];
-    for (d, m) in dirs.iter().zip(&manifests) {
-        if let Some(changed) = changed_input(&m0.inputs, &m.inputs) {
-            return Err(Error::config(
-                "merge",
-                format!(
-                    "{} and {} were run on different contents of {changed}",
-                    first.display(),
-                    d.display()
-                ),
-            ));
-        }
-        if m.study != m0.study || m.inputs != m0.inputs {
-            return Err(Error::config(
-                "merge",
-                format!(
-                    "{} belongs to a different study than {}",
-                    d.display(),
-                    first.display()
-                ),
-            ));
-        }
-    }
-    let study = Study::new(m0.study.clone())?;
-    if let Some(changed) = changed_input(&m0.inputs, &study.inputs) {
-        return Err(Error::config(
-            "merge",
-            format!("{changed} has changed since the shards were run; restore it to merge them"),
-        ));
-    }
-    let rows = read_shard_records(&study, dirs)?;
-    let mut unique: Vec<RunRow> = Vec::with_capacity(rows.len());
-    let mut last_at = String::new();
-    for (r, at) in rows {
-        match unique.last() {
-            Some(last) if last.run == r.run => {
-                if *last != r {
-                    return Err(Error::Other(format!(
-                        "run {} has two different records ({last_at} and {at})",
-                        r.run
-                    )));
-                }
-            }
-            _ => {
-                unique.push(r);
-                last_at = at;
-            }
-        }
-    }
-    if unique.len() != study.runs.len() {
-        return Err(Error::config(
-            "merge",
-            format!("the directories hold {} of the study's {} runs; finish or add the missing shards first", unique.len(), study.runs.len()),
-        ));
-    }
-    let _lock = lock_dir(out, "--out")?;
-    let manifest = StudyManifest {
-        study: study.file.clone(),
-        n_runs: study.runs.len(),
-        shard: None,
-        inputs: study.inputs.clone(),
-    };
-    write_atomic(
-        &out.join("study.json"),
-        serde_json::to_string_pretty(&manifest)
-            .expect("serialises")
-            .as_bytes(),
-    )?;
-    finalize(&study, out, &unique)
-}
-
-/// Every record of the shards, sorted by run, each with its file and line; a line that
-/// is not a whole record of `study` is an error naming them.
-fn read_shard_records(study: &Study, dirs: &[PathBuf]) -> Result<Vec<(RunRow, String)>> {
-    let mut rows = Vec::new();
-    for d in dirs {
-        let path = d.join("runs.jsonl");
-        let (lines, cut_short) = read_lines(&path)?;
-        if cut_short {
-            return Err(Error::Other(format!(
-                "{}: the last line is cut short (the shard was interrupted); resume that shard, then merge",
-                path.display()
-            )));
-        }
-        for l in lines {
-            let at = format!("{} line {}", path.display(), l.line);
-            let r = l
-                .record
-                .and_then(|r| not_of_study(study, &r).map_or(Ok(r), Err))
-                .map_err(|why| Error::Other(format!("{at} {why}")))?;
-            rows.push((r, at));
-        }
-    }
-    rows.sort_by_key(|(r, _)| r.run);
-    Ok(rows)
 }
