@@ -281,8 +281,19 @@ fn case_04_malformed_records_are_redone_and_named() {
     let _ = std::fs::remove_dir_all(d);
 }
 
+/// A real `brittle run` of `sets` (on a small, short sample unless `sets` says otherwise)
+/// is refused with exit 2, naming `key`, and writes no result.
 fn check_refused(sets: &[&str], key: &str) -> String {
-    let mut a = vec!["run", "--check"];
+    let out = tmp(&format!("refused-{}", key.replace(['.', '[', ']'], "_")));
+    let mut a = vec!["run", "--out", s(&out)];
+    for x in ["lattice.nx=20", "lattice.ny=21", "run.steps=50"] {
+        if !sets
+            .iter()
+            .any(|y| y.split('=').next() == x.split('=').next())
+        {
+            a.extend(["--set", x]);
+        }
+    }
     for x in sets {
         a.extend(["--set", x]);
     }
@@ -291,6 +302,8 @@ fn check_refused(sets: &[&str], key: &str) -> String {
     let e = err(&o);
     assert!(e.contains(key), "{sets:?}: {e}");
     assert!(!e.contains("panicked"), "{e}");
+    assert!(!out.join("summary.json").exists());
+    let _ = std::fs::remove_dir_all(out);
     e
 }
 
