@@ -65,21 +65,34 @@ impl Sample {
         })
     }
 
-    /// Checks everything [`Sample::build`] checks, without building the sample: the
-    /// memory it needs, the load, the microcrack count, the grain radius, a grain map file
-    /// (read), the time step against every bond class the phases can form. Grains are not
-    /// grown, so this is cheap.
+    /// Checks everything [`Sample::build`] checks, without building the sample:
+    /// [`Sample::check_plan`] and [`Sample::check_map`].
     pub fn check(config: &RunConfig) -> Result<()> {
-        let plan = Plan::of(config)?;
-        if let Some(path) = &config.microstructure.grains.map {
-            let lattice = Lattice::new(config.lattice.nx, config.lattice.ny, plan.material.r0)?;
-            GrainMap::read(
-                &lattice,
-                std::path::Path::new(path),
-                "microstructure.grains.map",
-            )?;
-        }
-        Ok(())
+        Self::check_plan(config)?;
+        Self::check_map(config)
+    }
+
+    /// Checks all but the input files, cheaply (nothing of the lattice's size is built, no
+    /// grains grown): the memory a run needs, the load, the microcrack count, the grain
+    /// radius, the time step against every bond class the phases can form.
+    pub fn check_plan(config: &RunConfig) -> Result<()> {
+        Plan::of(config).map(|_| ())
+    }
+
+    /// Reads the grain-map file of `config`, if it names one, and checks it against the
+    /// lattice.
+    pub fn check_map(config: &RunConfig) -> Result<()> {
+        let Some(path) = &config.microstructure.grains.map else {
+            return Ok(());
+        };
+        let material = config.material.resolve()?;
+        let lattice = Lattice::new(config.lattice.nx, config.lattice.ny, material.r0)?;
+        GrainMap::read(
+            &lattice,
+            std::path::Path::new(path),
+            "microstructure.grains.map",
+        )
+        .map(|_| ())
     }
 
     /// Memory a run of `config` needs at its peak, bytes: the lattice, microstructure and

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::config::{Precision, RunConfig};
-use crate::error::{Error, Result};
+use crate::config::RunConfig;
+use crate::error::Result;
 use crate::experiments::ensemble::{cpu_engine, open_gpu};
 use crate::experiments::single::{run_and_write, run_and_write_gpu};
 use crate::outputs::lock::{check_writable, lock_dir};
@@ -49,27 +49,15 @@ pub enum EngineChoice {
     Auto,
 }
 
-/// The GPU engine computes in f32: `--engine gpu` with f64 is refused, naming `precision`.
-pub fn check_engine_precision(engine: EngineChoice, precision: Precision) -> Result<()> {
-    if engine == EngineChoice::Gpu && precision != Precision::F32 {
-        return Err(Error::config(
-            "precision",
-            format!(
-                "the GPU engine computes in f32, got {}; set precision=f32 or use --engine cpu",
-                precision.name()
-            ),
-        ));
-    }
-    Ok(())
-}
-
 /// Builds the sample, runs it with a progress bar and writes the outputs.
 pub fn run(args: RunArgs) -> Result<()> {
     let text = super::read_config(args.config.as_deref())?;
     let config = RunConfig::from_json_with_overrides(text.as_deref(), &args.set)?;
     Sample::check(&config)?;
     let extras = args.pictures.extras(config.run.steps)?;
-    check_engine_precision(args.engine, config.precision)?;
+    if args.engine == EngineChoice::Gpu {
+        crate::engine::gpu::check_precision(config.precision)?;
+    }
     check_writable(&args.out, "--out")?;
     if args.check {
         println!(

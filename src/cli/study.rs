@@ -7,7 +7,7 @@ use std::sync::Arc;
 use clap::Args;
 
 use super::pictures::PictureArgs;
-use super::run::{check_engine_precision, EngineChoice};
+use super::run::EngineChoice;
 use crate::config::Precision;
 use crate::engine::gpu::Gpu;
 use crate::experiments::ensemble::{cpu_engine, open_gpu};
@@ -18,7 +18,7 @@ use crate::experiments::merge::merge;
 use crate::experiments::runner::{
     check_study_dir, check_study_resources, run_study, Shard, StudyOptions,
 };
-use crate::experiments::study::{describe, Study};
+use crate::experiments::study::{in_condition, Study};
 use crate::outputs::lock::{check_writable, lock_dir};
 use crate::resources::worker_threads;
 use crate::sample::Sample;
@@ -92,9 +92,9 @@ pub fn study(args: StudyArgs) -> Result<()> {
             .conditions
             .iter()
             .map(|c| {
-                let spec = first_run(&study, c.index);
+                let spec = study.first_run(c.index);
                 let extras = args.pictures.extras(spec.config.run.steps);
-                extras.map_err(|e| in_condition(&study, c.index, e))
+                extras.map_err(|e| in_condition(c, e))
             })
             .collect::<Result<Vec<_>>>()?
     } else {
@@ -110,8 +110,8 @@ pub fn study(args: StudyArgs) -> Result<()> {
         .runs
         .iter()
         .all(|r| r.config.precision == Precision::F32);
-    if !f32_only {
-        check_engine_precision(args.engine, Precision::F64)?;
+    if args.engine == EngineChoice::Gpu && !f32_only {
+        crate::engine::gpu::check_precision(Precision::F64)?;
     }
     check_writable(&args.out, "--out")?;
     let mut opts = StudyOptions {
@@ -131,7 +131,7 @@ pub fn study(args: StudyArgs) -> Result<()> {
     opts.gpu = open_engine(args.engine, args.adapter.as_deref(), f32_only)?;
     let n = run_study(&study, &args.out, &opts)?;
     for (c, extras) in study.conditions.iter().zip(&map_extras) {
-        let sample = Sample::build(&first_run(&study, c.index).config)?;
+        let sample = Sample::build(&study.first_run(c.index).config)?;
         let dir = args
             .out
             .join("maps")
@@ -171,7 +171,7 @@ fn single(args: &StudyArgs, study: &Study, n: usize) -> Result<()> {
     let extras = args
         .pictures
         .extras(spec.config.run.steps)
-        .map_err(|e| in_condition(study, spec.condition, e))?;
+        .map_err(|e| in_condition(&study.conditions[spec.condition], e))?;
     check_writable(&args.out, "--out")?;
     if args.check {
         println!("run {n} OK; nothing was run or written");
@@ -196,29 +196,6 @@ fn single(args: &StudyArgs, study: &Study, n: usize) -> Result<()> {
         args.out.display()
     );
     Ok(())
-}
-
-/// The first run of condition `c`.
-fn first_run(study: &Study, c: usize) -> &crate::experiments::study::RunSpec {
-    study
-        .runs
-        .iter()
-        .find(|r| r.condition == c)
-        .expect("a condition has runs")
-}
-
-/// A picture-option error for the run of condition `c`, naming the condition.
-fn in_condition(study: &Study, c: usize, e: Error) -> Error {
-    match e {
-        Error::Config { key, msg } => Error::config(
-            format!(
-                "{key} (for condition {c}: {})",
-                describe(&study.conditions[c].params)
-            ),
-            msg,
-        ),
-        e => e,
-    }
 }
 
 /// Merges shard directories.

@@ -63,13 +63,7 @@ pub fn open_gpu(
 ) -> Result<Option<crate::engine::gpu::Gpu>> {
     if precision != Precision::F32 {
         if required {
-            return Err(Error::config(
-                "precision",
-                format!(
-                    "the GPU engine computes in f32, got {}; set precision=f32 or use --engine cpu",
-                    precision.name()
-                ),
-            ));
+            crate::engine::gpu::check_precision(precision)?;
         }
         eprintln!(
             "note: precision {} runs on the CPU engine (the GPU engine is f32 only)",

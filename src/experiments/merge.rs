@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::experiments::records::{read_lines, RunRow};
+use crate::experiments::records::{read_lines, unique_by_run, RunRow};
 use crate::experiments::runner::{changed_input, finalize, not_of_study, StudyManifest};
 use crate::experiments::study::Study;
 use crate::outputs::lock::lock_dir;
@@ -55,25 +55,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
             format!("{changed} has changed since the shards were run; restore it to merge them"),
         ));
     }
-    let rows = read_shard_records(&study, dirs)?;
-    let mut unique: Vec<RunRow> = Vec::with_capacity(rows.len());
-    let mut last_at = String::new();
-    for (r, at) in rows {
-        match unique.last() {
-            Some(last) if last.run == r.run => {
-                if *last != r {
-                    return Err(Error::Other(format!(
-                        "run {} has two different records ({last_at} and {at})",
-                        r.run
-                    )));
-                }
-            }
-            _ => {
-                unique.push(r);
-                last_at = at;
-            }
-        }
-    }
+    let mut unique = unique_by_run(read_shard_records(&study, dirs)?, &mut |_, _, _| {})?;
+    unique.sort_by_key(|r| r.run);
     if unique.len() != study.runs.len() {
         return Err(Error::config(
             "merge",
@@ -81,23 +64,17 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
         ));
     }
     let _lock = lock_dir(out, "--out")?;
-    let manifest = StudyManifest {
-        study: study.file.clone(),
-        n_runs: study.runs.len(),
-        shard: None,
-        inputs: study.inputs.clone(),
-    };
     write_atomic(
         &out.join("study.json"),
-        serde_json::to_string_pretty(&manifest)
+        serde_json::to_string_pretty(&StudyManifest::of(&study, None))
             .expect("serialises")
             .as_bytes(),
     )?;
     finalize(&study, out, &unique)
 }
 
-/// Every record of the shards, sorted by run, each with its file and line; a line that
-/// is not a whole record of `study` is an error naming them.
+/// Every record of the shards, each with its file and line; a line that is not a whole
+/// record of `study` is an error naming them.
 fn read_shard_records(study: &Study, dirs: &[PathBuf]) -> Result<Vec<(RunRow, String)>> {
     let mut rows = Vec::new();
     for d in dirs {
@@ -118,6 +95,5 @@ fn read_shard_records(study: &Study, dirs: &[PathBuf]) -> Result<Vec<(RunRow, St
             rows.push((r, at));
         }
     }
-    rows.sort_by_key(|(r, _)| r.run);
     Ok(rows)
 }

@@ -254,10 +254,42 @@ impl RunLog {
 pub fn write_sorted(path: &Path, rows: &[RunRow]) -> Result<()> {
     let mut sorted: Vec<&RunRow> = rows.iter().collect();
     sorted.sort_by_key(|r| r.run);
+    write_records(path, sorted)
+}
+
+/// Writes records in the given order as a whole new `runs.jsonl` (atomically).
+pub fn write_records<'a>(path: &Path, rows: impl IntoIterator<Item = &'a RunRow>) -> Result<()> {
     let mut text = String::new();
-    for r in sorted {
+    for r in rows {
         text.push_str(&serde_json::to_string(r).expect("record serialises"));
         text.push('\n');
     }
     crate::outputs::write_atomic(path, text.as_bytes())
+}
+
+/// Records keyed by run index, in first-seen order: an identical repeat is dropped (and
+/// `on_repeat(record, where, where_first)` told), two different records of one run are an
+/// error naming both places. `T` says where each record was read (file and line).
+pub fn unique_by_run<T: std::fmt::Display>(
+    records: Vec<(RunRow, T)>,
+    on_repeat: &mut dyn FnMut(&RunRow, &T, &T),
+) -> Result<Vec<RunRow>> {
+    let mut first: std::collections::HashMap<usize, (usize, T)> = Default::default();
+    let mut kept: Vec<RunRow> = Vec::with_capacity(records.len());
+    for (r, at) in records {
+        match first.get(&r.run) {
+            Some((k, at0)) if kept[*k] == r => on_repeat(&r, &at, at0),
+            Some((_, at0)) => {
+                return Err(Error::Other(format!(
+                    "run {} has two different records ({at0} and {at}); a run gives one record, so one of them is not this study's. Remove the wrong line (or both, to redo the run) and run again",
+                    r.run
+                )))
+            }
+            None => {
+                first.insert(r.run, (kept.len(), at));
+                kept.push(r);
+            }
+        }
+    }
+    Ok(kept)
 }

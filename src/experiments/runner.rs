@@ -1,7 +1,7 @@
 //! Running a study: resumable (finished runs are read back from `runs.jsonl` and not
 //! redone), shardable (`--shard K/N` runs a fixed slice); `experiments::merge` combines shards.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
@@ -14,7 +14,9 @@ use serde::{Deserialize, Serialize};
 use crate::engine::gpu::{run_batch, Gpu};
 use crate::error::{Error, Result};
 use crate::experiments::ensemble::run_cpu;
-use crate::experiments::records::{read_lines, write_sorted, RunLog, RunRow};
+use crate::experiments::records::{
+    read_lines, unique_by_run, write_records, write_sorted, RunLog, RunRow,
+};
 use crate::experiments::stats::{conditions_csv, mean_timeseries_csv, QUANTITIES};
 use crate::experiments::study::{RunSpec, Study, StudyFile};
 use crate::outputs::lock::lock_dir;
@@ -61,6 +63,18 @@ pub struct StudyManifest {
     pub inputs: BTreeMap<String, String>,
 }
 
+impl StudyManifest {
+    /// The manifest of `study` (or of one shard of it).
+    pub fn of(study: &Study, shard: Option<Shard>) -> Self {
+        StudyManifest {
+            study: study.file.clone(),
+            n_runs: study.runs.len(),
+            shard,
+            inputs: study.inputs.clone(),
+        }
+    }
+}
+
 /// How to run a study.
 #[derive(Clone)]
 pub struct StudyOptions {
@@ -94,13 +108,7 @@ impl StudyOptions {
 pub fn run_study(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<usize> {
     check_study_resources(study, opts, opts.gpu.is_some())?;
     let _lock = lock_dir(dir, "--out")?;
-    let manifest = StudyManifest {
-        study: study.file.clone(),
-        n_runs: study.runs.len(),
-        shard: opts.shard,
-        inputs: study.inputs.clone(),
-    };
-    check_or_write_manifest(dir, &manifest)?;
+    check_or_write_manifest(dir, &StudyManifest::of(study, opts.shard))?;
     let log_path = dir.join("runs.jsonl");
     let mut rows = resume_records(study, &log_path)?;
     let done: std::collections::HashSet<usize> = rows.iter().map(|r| r.run).collect();
@@ -149,12 +157,11 @@ pub fn run_study(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<usize
 /// `on_gpu` says whether it will run in GPU batches (`opts.gpu` may not be open yet).
 pub fn check_study_resources(study: &Study, opts: &StudyOptions, on_gpu: bool) -> Result<()> {
     let most = study.runs.len().max(1);
-    match on_gpu {
-        true => study.check_memory(opts.gpu_batch.clamp(1, most), "--gpu-batch"),
-        false => study.check_memory(
-            crate::resources::worker_threads(opts.threads).0.min(most),
-            "--threads",
-        ),
+    if on_gpu {
+        study.check_memory(opts.gpu_batch.clamp(1, most), "--gpu-batch")
+    } else {
+        let threads = crate::resources::worker_threads(opts.threads).0;
+        study.check_memory(threads.min(most), "--threads")
     }
 }
 
@@ -163,13 +170,7 @@ pub fn check_study_dir(study: &Study, dir: &Path, shard: Option<Shard>) -> Resul
     if !dir.join("study.json").exists() {
         return Ok(());
     }
-    let manifest = StudyManifest {
-        study: study.file.clone(),
-        n_runs: study.runs.len(),
-        shard,
-        inputs: study.inputs.clone(),
-    };
-    check_or_write_manifest(dir, &manifest)
+    check_or_write_manifest(dir, &StudyManifest::of(study, shard))
 }
 
 /// Writes `study.json` into a new study directory, or checks that an existing one is
@@ -241,53 +242,29 @@ pub(crate) fn not_of_study(study: &Study, r: &RunRow) -> Option<String> {
 fn resume_records(study: &Study, path: &Path) -> Result<Vec<RunRow>> {
     let (lines, cut_short) = read_lines(path)?;
     let mut rewrite = cut_short;
-    let mut kept: Vec<RunRow> = Vec::new();
-    let mut first_line: HashMap<usize, (usize, usize)> = HashMap::new();
+    let mut found = Vec::with_capacity(lines.len());
     for l in lines {
-        let record = l
+        let at = format!("{} line {}", path.display(), l.line);
+        match l
             .record
-            .and_then(|r| not_of_study(study, &r).map_or(Ok(r), Err));
-        match record {
+            .and_then(|r| not_of_study(study, &r).map_or(Ok(r), Err))
+        {
+            Ok(r) => found.push((r, at)),
             Err(why) => {
-                eprintln!(
-                    "warning: {} line {} {why}; dropped, its run will be redone",
-                    path.display(),
-                    l.line
-                );
+                eprintln!("warning: {at} {why}; dropped, its run will be redone");
                 rewrite = true;
             }
-            Ok(r) => match first_line.get(&r.run) {
-                Some(&(line0, k)) if kept[k] == r => {
-                    eprintln!(
-                        "warning: {} line {} repeats the record of run {} (line {line0}); dropped",
-                        path.display(),
-                        l.line,
-                        r.run
-                    );
-                    rewrite = true;
-                }
-                Some(&(line0, _)) => {
-                    return Err(Error::Other(format!(
-                        "{}: run {} has two different records, on lines {line0} and {}; a run gives one record, so one of them is not this study's. Remove the wrong line (or both, to redo the run) and run again",
-                        path.display(),
-                        r.run,
-                        l.line
-                    )));
-                }
-                None => {
-                    first_line.insert(r.run, (l.line, kept.len()));
-                    kept.push(r);
-                }
-            },
         }
     }
-    if rewrite {
-        let mut text = String::new();
-        for r in &kept {
-            text.push_str(&serde_json::to_string(r).expect("record serialises"));
-            text.push('\n');
-        }
-        write_atomic(path, text.as_bytes())?;
+    let n_found = found.len();
+    let kept = unique_by_run(found, &mut |r, at, first| {
+        eprintln!(
+            "warning: {at} repeats the record of run {} ({first}); dropped",
+            r.run
+        );
+    })?;
+    if rewrite || kept.len() != n_found {
+        write_records(path, &kept)?;
     }
     Ok(kept)
 }

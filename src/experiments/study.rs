@@ -9,6 +9,7 @@ use serde_json::{Map, Value};
 
 use crate::config::{set_path, RunConfig};
 use crate::error::{Error, Result};
+use crate::sample::Sample;
 
 /// A study file (JSON).
 ///
@@ -149,11 +150,16 @@ impl Study {
         let mut max_run_bytes: u64 = 0;
         let mut inputs = BTreeMap::new();
         let mut probes = Vec::with_capacity(conditions.len());
+        // Maps already read, with the lattice size they were read for.
+        let mut maps_read = std::collections::HashSet::new();
         for c in &conditions {
             let probe = condition_config(&file.base, &c.params, 0)
-                .and_then(|p| crate::sample::Sample::check(&p).map(|()| p))
+                .and_then(|p| Sample::check_plan(&p).map(|()| p))
                 .map_err(|e| in_condition(c, e))?;
             if let Some(path) = &probe.microstructure.grains.map {
+                if maps_read.insert((path.clone(), probe.lattice.nx, probe.lattice.ny)) {
+                    Sample::check_map(&probe).map_err(|e| in_condition(c, e))?;
+                }
                 if !inputs.contains_key(path) {
                     inputs.insert(
                         path.clone(),
@@ -163,7 +169,7 @@ impl Study {
             }
             total += c.seeds as u64;
             records_bytes += c.seeds as u64 * record_bytes(&probe);
-            max_run_bytes = max_run_bytes.max(crate::sample::Sample::memory_estimate(&probe));
+            max_run_bytes = max_run_bytes.max(Sample::memory_estimate(&probe));
             probes.push(probe);
         }
         crate::resources::check_memory(
@@ -195,6 +201,14 @@ impl Study {
             records_bytes,
             max_run_bytes,
         })
+    }
+
+    /// The first run of condition `c` (runs are condition-major).
+    pub fn first_run(&self, c: usize) -> &RunSpec {
+        self.runs
+            .iter()
+            .find(|r| r.condition == c)
+            .expect("a condition has runs")
     }
 
     /// Refuses a study whose records and `concurrent` runs at once would not fit in memory.
@@ -324,6 +338,8 @@ fn expand_conditions(file: &StudyFile) -> Result<Vec<Condition>> {
         return Err(too_many(n));
     }
     let mut conditions: Vec<Condition> = Vec::new();
+    // Settings as canonical text (keys sorted) to the condition that has them.
+    let mut seen: std::collections::HashMap<String, usize> = Default::default();
     for (c, seeds) in &listed {
         for g in &grid_points {
             let mut params = c.clone();
@@ -335,17 +351,19 @@ fn expand_conditions(file: &StudyFile) -> Result<Vec<Condition>> {
                     ));
                 }
             }
-            if let Some(twin) = conditions.iter().find(|o| o.params == params) {
+            let key = Value::Object(params.clone()).to_string();
+            if let Some(&twin) = seen.get(&key) {
                 return Err(Error::config(
                     "study: conditions",
                     format!(
                         "conditions {} and {} have the same settings ({}); list each condition once (give it more \"seeds\" instead)",
-                        twin.index,
+                        twin,
                         conditions.len(),
                         describe(&params)
                     ),
                 ));
             }
+            seen.insert(key, conditions.len());
             conditions.push(Condition {
                 index: conditions.len(),
                 params,
@@ -367,7 +385,7 @@ fn too_many(n: usize) -> Error {
 }
 
 /// A config error of one condition, named by its index and settings.
-fn in_condition(c: &Condition, e: Error) -> Error {
+pub fn in_condition(c: &Condition, e: Error) -> Error {
     match e {
         Error::Config { key, msg } => Error::config(
             format!(

@@ -107,15 +107,7 @@ pub fn check_compatible(samples: &[&Sample]) -> Result<()> {
     let Some(a) = samples.first() else {
         return Err(Error::Other("GPU batch: no samples".into()));
     };
-    if a.config.precision != crate::config::Precision::F32 {
-        return Err(Error::config(
-            "precision",
-            format!(
-                "the GPU engine computes in f32, got {}; set precision=f32 or use --engine cpu",
-                a.config.precision.name()
-            ),
-        ));
-    }
+    super::check_precision(a.config.precision)?;
     for (i, b) in samples.iter().enumerate().skip(1) {
         let differs = |what: &str| {
             Err(Error::Other(format!(

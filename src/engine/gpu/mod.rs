@@ -30,8 +30,9 @@ pub use batch::Batch;
 pub use context::{list_adapters, AdapterSummary, GpuContext};
 pub use kernels::Kernels;
 
+use crate::config::Precision;
 use crate::engine::{Engine, EngineInfo, RunRecord, State};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::observers::Observation;
 use crate::sample::Sample;
 
@@ -110,6 +111,21 @@ impl Engine for GpuEngine {
     fn state(&mut self) -> Result<State> {
         Ok(self.batch.states()?.swap_remove(0))
     }
+}
+
+/// The GPU engine computes in f32: any other precision is a config error naming
+/// `precision`.
+pub fn check_precision(precision: Precision) -> Result<()> {
+    if precision != Precision::F32 {
+        return Err(Error::config(
+            "precision",
+            format!(
+                "the GPU engine computes in f32, got {}; set precision=f32 or use --engine cpu",
+                precision.name()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Runs one sample to the end on the GPU, with the observations of [`run_to_end`](crate::engine::run_to_end)
