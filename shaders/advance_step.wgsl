@@ -1,8 +1,8 @@
 // Advances the step counter kept on the GPU, after the last pass of a step, and empties
 // the break list for the next step (its indirect dispatch shrinks to zero workgroups).
 
-@group(0) @binding(1) var<storage, read_write> ctrl: array<u32>;
-@group(0) @binding(18) var<storage, read_write> break_args: array<u32>;
+@group(0) @binding(B_CTRL) var<storage, read_write> ctrl: array<u32>;
+@group(0) @binding(B_BREAK_ARGS) var<storage, read_write> break_args: array<u32>;
 
 @compute @workgroup_size(1)
 fn main() {

@@ -6,9 +6,9 @@
 // Entries past this step's count are stale ones of earlier steps (their bonds are
 // already recorded, so the INTACT test skips them) or NO_BOND.
 
-@group(0) @binding(1) var<storage, read> ctrl: array<u32>;
-@group(0) @binding(5) var<storage, read_write> break_step: array<u32>;
-@group(0) @binding(19) var<storage, read> break_list: array<u32>;
+@group(0) @binding(B_CTRL) var<storage, read> ctrl: array<u32>;
+@group(0) @binding(B_BREAK_STEP) var<storage, read_write> break_step: array<u32>;
+@group(0) @binding(B_BREAK_LIST) var<storage, read> break_list: array<u32>;
 
 @compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {

@@ -2,16 +2,16 @@
 // replica, with u32 atomics (order-independent, so deterministic). Dispatched indirectly
 // over the gather's break list after the break check, so it sees each bond once: in the
 // step its break was recorded (stale list entries of earlier steps carry an older step).
-// An observation copies the counters.
+// An observation copies the counters (layout: model::BrokenCounts::counters).
 
-@group(0) @binding(1) var<storage, read> ctrl: array<u32>;
-@group(0) @binding(5) var<storage, read> break_step: array<u32>;
-@group(0) @binding(6) var<storage, read> bond_class: array<u32>;
-@group(0) @binding(7) var<storage, read> classes: array<BondClass>;
-@group(0) @binding(8) var<storage, read> replicas: array<Replica>;
-@group(0) @binding(11) var<storage, read> bonds: array<vec4<u32>>;
-@group(0) @binding(13) var<storage, read_write> counts: array<atomic<u32>>;
-@group(0) @binding(19) var<storage, read> break_list: array<u32>;
+@group(0) @binding(B_CTRL) var<storage, read> ctrl: array<u32>;
+@group(0) @binding(B_BREAK_STEP) var<storage, read> break_step: array<u32>;
+@group(0) @binding(B_BOND_CLASS) var<storage, read> bond_class: array<u32>;
+@group(0) @binding(B_CLASSES) var<storage, read> classes: array<BondClass>;
+@group(0) @binding(B_REPLICAS) var<storage, read> replicas: array<Replica>;
+@group(0) @binding(B_BONDS) var<storage, read> bonds: array<vec4<u32>>;
+@group(0) @binding(B_COUNTS) var<storage, read_write> counts: array<atomic<u32>>;
+@group(0) @binding(B_BREAK_LIST) var<storage, read> break_list: array<u32>;
 
 @compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -22,9 +22,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             let b = k - r * params.n_bonds;
             let base = r * COUNTS_PER_REPLICA;
             let kind = classes[replicas[r].class_base + bond_class[k]].kind;
-            atomicAdd(&counts[base], 1u);
-            atomicAdd(&counts[base + 1u + min(kind, 1u)], 1u);
-            atomicAdd(&counts[base + 3u + bonds[b].z], 1u);
+            atomicAdd(&counts[base + COUNT_TOTAL], 1u);
+            atomicAdd(&counts[base + COUNT_KIND + min(kind, 1u)], 1u);
+            atomicAdd(&counts[base + COUNT_ORIENTATION + bonds[b].z], 1u);
         }
     }
 }

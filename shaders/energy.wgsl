@@ -1,22 +1,20 @@
 // Observation: partial sums, per replica, of |v|^2 and |u|^2 over particles and of the bond
 // energy over bonds (broken bonds count only in compression), one per chunk of
-// ENERGY_CHUNK (64) consecutive indices i (particle i and bond i). The CPU adds the
+// ENERGY_CHUNK consecutive indices i (particle i and bond i). The CPU adds the
 // partials in f64.
 //
 // One invocation per chunk adds its 64 terms by the pairwise tree a 64-wide workgroup
 // reduction would use (strides 32, 16, ..., 1), in the same order, but in private memory
 // and with no barriers (which are slow on CPU drivers such as lavapipe).
 
-@group(0) @binding(2) var<storage, read> u: array<vec2<f32>>;
-@group(0) @binding(3) var<storage, read> v: array<vec2<f32>>;
-@group(0) @binding(5) var<storage, read> break_step: array<u32>;
-@group(0) @binding(6) var<storage, read> bond_class: array<u32>;
-@group(0) @binding(7) var<storage, read> classes: array<BondClass>;
-@group(0) @binding(8) var<storage, read> replicas: array<Replica>;
-@group(0) @binding(11) var<storage, read> bonds: array<vec4<u32>>;
-@group(0) @binding(14) var<storage, read_write> partials: array<vec4<f32>>;
-
-const ENERGY_CHUNK: u32 = 64u;
+@group(0) @binding(B_U) var<storage, read> u: array<vec2<f32>>;
+@group(0) @binding(B_V) var<storage, read> v: array<vec2<f32>>;
+@group(0) @binding(B_BREAK_STEP) var<storage, read> break_step: array<u32>;
+@group(0) @binding(B_BOND_CLASS) var<storage, read> bond_class: array<u32>;
+@group(0) @binding(B_CLASSES) var<storage, read> classes: array<BondClass>;
+@group(0) @binding(B_REPLICAS) var<storage, read> replicas: array<Replica>;
+@group(0) @binding(B_BONDS) var<storage, read> bonds: array<vec4<u32>>;
+@group(0) @binding(B_PARTIALS) var<storage, read_write> partials: array<vec4<f32>>;
 
 fn term(i: u32, r: u32) -> vec4<f32> {
     let base = r * params.n_particles;
@@ -33,7 +31,7 @@ fn term(i: u32, r: u32) -> vec4<f32> {
         let d = u[base + bond.y] - u[base + bond.x];
         let c = classes[replicas[r].class_base + bond_class[k]];
         let eps = strain_measure(params.refs[bond.z].xy, d, c.eps0, c.inv_r0sq);
-        if (break_step[k] == INTACT || eps <= 0.0) {
+        if (acts(break_step[k] != INTACT, eps)) {
             acc.z = bond_energy(eps, c.a);
         }
     }
@@ -47,11 +45,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (g >= params.energy_groups) {
         return;
     }
-    var sums: array<vec4<f32>, 64>;
+    var sums: array<vec4<f32>, ENERGY_CHUNK>;
     for (var li = 0u; li < ENERGY_CHUNK; li = li + 1u) {
         sums[li] = term(g * ENERGY_CHUNK + li, r);
     }
-    for (var stride = 32u; stride > 0u; stride = stride / 2u) {
+    for (var stride = ENERGY_CHUNK / 2u; stride > 0u; stride = stride / 2u) {
         for (var li = 0u; li < stride; li = li + 1u) {
             sums[li] = sums[li] + sums[li + stride];
         }

@@ -19,40 +19,26 @@
 // for break_check.wgsl to record the step. Each invocation writes only its own
 // particle's slot states.
 //
-// SINGLE_CLASS (a constant prepended at pipeline creation) is true in the variant for
+// SINGLE_CLASS (a constant the kernel's assembly prepends) is true in the variant for
 // batches whose replicas all have one bond class: the class constants of the replica are
 // then loaded once per particle.
 
-@group(0) @binding(1) var<storage, read> ctrl: array<u32>;
-@group(0) @binding(2) var<storage, read> u: array<vec2<f32>>;
-@group(0) @binding(3) var<storage, read_write> v: array<vec2<f32>>;
-@group(0) @binding(4) var<storage, read_write> v_half: array<vec2<f32>>;
-@group(0) @binding(8) var<storage, read> replicas: array<Replica>;
-@group(0) @binding(9) var<storage, read> slots: array<u32>;
-@group(0) @binding(15) var<storage, read_write> slot_state: array<vec2<u32>>;
+@group(0) @binding(B_CTRL) var<storage, read> ctrl: array<u32>;
+@group(0) @binding(B_U) var<storage, read> u: array<vec2<f32>>;
+@group(0) @binding(B_V) var<storage, read_write> v: array<vec2<f32>>;
+@group(0) @binding(B_V_HALF) var<storage, read_write> v_half: array<vec2<f32>>;
+@group(0) @binding(B_REPLICAS) var<storage, read> replicas: array<Replica>;
+@group(0) @binding(B_SLOTS) var<storage, read> slots: array<u32>;
+@group(0) @binding(B_SLOT_STATE) var<storage, read_write> slot_state: array<vec2<u32>>;
 // (k12, inv_r0sq, eps0, eps_c) of every class of every replica.
-@group(0) @binding(16) var<storage, read> laws: array<vec4<f32>>;
-@group(0) @binding(17) var<storage, read_write> u_next: array<vec2<f32>>;
-@group(0) @binding(18) var<storage, read_write> break_args: array<atomic<u32>>;
-@group(0) @binding(19) var<storage, read_write> break_list: array<u32>;
+@group(0) @binding(B_LAWS) var<storage, read> laws: array<vec4<f32>>;
+@group(0) @binding(B_U_NEXT) var<storage, read_write> u_next: array<vec2<f32>>;
+@group(0) @binding(B_BREAK_ARGS) var<storage, read_write> break_args: array<atomic<u32>>;
+@group(0) @binding(B_BREAK_LIST) var<storage, read_write> break_list: array<u32>;
 
 struct SlotOut {
     force: vec2<f32>,
     field: u32,
-}
-
-// The particle in slot s of p, on a row of parity `odd` (see src/lattice: odd rows are
-// shifted right by half a spacing).
-fn neighbour(p: u32, s: u32, odd: u32) -> u32 {
-    let nx = params.nx;
-    switch s {
-        case 0u: { return p + 1u; }
-        case 1u: { return p + nx + odd; }
-        case 2u: { return p + nx - 1u + odd; }
-        case 3u: { return p - 1u; }
-        case 4u: { return p + odd - nx - 1u; }
-        default: { return p + odd - nx; }
-    }
 }
 
 fn slot_force(
@@ -69,7 +55,7 @@ fn slot_force(
         return SlotOut(vec2<f32>(0.0, 0.0), field);
     }
     let base = r * params.n_particles;
-    let d = u[base + neighbour(p, s, odd)] - up;
+    let d = u[base + neighbour(p, s, odd, params.nx)] - up;
     var law = law0;
     if (!SINGLE_CLASS) {
         law = laws[cb + (field & CLASS_MASK)];
@@ -86,8 +72,7 @@ fn slot_force(
             atomicMax(&break_args[0], min(at / WG + 1u, MAX_BREAK_GROUPS));
         }
     }
-    // A broken bond only resists compression.
-    if ((out & BROKEN) != 0u && eps > 0.0) {
+    if (!acts((out & BROKEN) != 0u, eps)) {
         coef = 0.0;
     }
     return SlotOut(coef * (rv + d), out);

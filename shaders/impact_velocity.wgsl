@@ -3,7 +3,7 @@
 // (kick_drift.wgsl, gather.wgsl), after common.wgsl.
 
 // Step-major: [step][replica][impacted column].
-@group(0) @binding(12) var<storage, read_write> ext_v: array<f32>;
+@group(0) @binding(B_EXT_V) var<storage, read_write> ext_v: array<f32>;
 
 fn record_impact_velocity(p: u32, r: u32, n: u32, vy: f32) {
     if (is_impacted(p) && n < params.ext_steps) {

@@ -4,11 +4,11 @@
 // v_half = v + h f; u_next = u + dt v_half, with v and u left as they are (the state at
 // step 0). Also records v_half.y of the impacted particles for the external work.
 
-@group(0) @binding(1) var<storage, read> ctrl: array<u32>;
-@group(0) @binding(2) var<storage, read> u: array<vec2<f32>>;
-@group(0) @binding(3) var<storage, read> v: array<vec2<f32>>;
-@group(0) @binding(4) var<storage, read_write> v_half: array<vec2<f32>>;
-@group(0) @binding(17) var<storage, read_write> u_next: array<vec2<f32>>;
+@group(0) @binding(B_CTRL) var<storage, read> ctrl: array<u32>;
+@group(0) @binding(B_U) var<storage, read> u: array<vec2<f32>>;
+@group(0) @binding(B_V) var<storage, read> v: array<vec2<f32>>;
+@group(0) @binding(B_V_HALF) var<storage, read_write> v_half: array<vec2<f32>>;
+@group(0) @binding(B_U_NEXT) var<storage, read_write> u_next: array<vec2<f32>>;
 
 @compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {

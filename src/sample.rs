@@ -2,7 +2,7 @@
 //! resolved and checked from a [`RunConfig`]. Both engines run a `Sample`.
 
 use crate::config::RunConfig;
-use crate::engine::stability;
+use crate::model::stability;
 use crate::error::{num, Error, Result};
 use crate::lattice::Lattice;
 use crate::microstructure::grains::GrainMap;
@@ -79,6 +79,12 @@ impl Sample {
         Plan::of(config).map(|_| ())
     }
 
+    /// The checked [`Plan`] of `config` (material, load, pre-broken count), cheaply, as in
+    /// [`Sample::check_plan`].
+    pub fn plan(config: &RunConfig) -> Result<Plan> {
+        Plan::of(config)
+    }
+
     /// Reads the grain-map file of `config`, if it names one, and checks it against the
     /// lattice.
     pub fn check_map(config: &RunConfig) -> Result<()> {
@@ -122,10 +128,13 @@ impl Sample {
 }
 
 /// What a config asks for, checked without building anything of the lattice's size.
-struct Plan {
-    material: Material,
-    impact: Impact,
-    n_prebroken: usize,
+pub struct Plan {
+    /// Resolved material constants.
+    pub material: Material,
+    /// The load.
+    pub impact: Impact,
+    /// Bonds to break before the run.
+    pub n_prebroken: usize,
 }
 
 impl Plan {

@@ -327,3 +327,30 @@ fn polycrystal_replicas_match_cpu() {
         assert_eq!(gb(rec), gb(&cpu));
     }
 }
+
+/// The GPU runs the step of its CPU twin (`engine::gpu::twin`): on lavapipe every
+/// observation (energy partial sums included) and break state is the twin's to the bit.
+#[test]
+fn gpu_matches_its_cpu_twin() {
+    let Some(g) = gpu("gpu_matches_its_cpu_twin") else {
+        return;
+    };
+    let s = sample(&[
+        "seed=3",
+        "microstructure.microcracks.fraction=0.02",
+        "impact.f_max=0.6",
+        "run.steps=700",
+    ]);
+    let run = |e: &mut dyn Engine| brittle::engine::run_to_end(e, &s, &mut |_| {}).unwrap();
+    let on_gpu = run(&mut GpuEngine::new(&g, &s).unwrap());
+    let twin = run(&mut brittle::engine::gpu::twin::TwinEngine::new(&s).unwrap());
+    assert!(twin.observations.last().unwrap().broken.total > 0);
+    if g.adapter_name().contains("llvmpipe") {
+        assert_eq!(on_gpu.observations, twin.observations);
+        assert_eq!(on_gpu.break_steps, twin.break_steps);
+    } else {
+        let (a, b) = (broken_set(&on_gpu.break_steps), broken_set(&twin.break_steps));
+        let iou = a.intersection(&b).count() as f64 / a.union(&b).count() as f64;
+        assert!(iou >= 0.98, "IoU {iou}");
+    }
+}

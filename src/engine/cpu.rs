@@ -3,11 +3,11 @@
 //! go to a scratch buffer in one vectorisable loop, then are added to both end particles
 //! in two more, so no loop has a store that aliases a load.
 
-use crate::engine::{initial_break_steps, Engine, EngineInfo, State, INTACT};
+use crate::engine::{initial_break_steps, Engine, EngineInfo, Observation, State, INTACT};
 use crate::error::{Error, Result};
 use crate::model::bond_law::{bond_energy, force_coefficient, strain_measure, BondConstants};
-use crate::model::ClassKind;
-use crate::observers::{BrokenCounts, Observation};
+use crate::model::breaks::acts;
+use crate::model::{BrokenCounts, ClassKind};
 use crate::real::Real;
 use crate::sample::Sample;
 
@@ -209,12 +209,9 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         let micro = &self.sample.microstructure;
         for b in bonds {
             if self.break_step[b] == step {
-                self.broken.total += 1;
-                match self.class_kinds[micro.bond_class[b] as usize] {
-                    ClassKind::Matrix => self.broken.matrix += 1,
-                    ClassKind::Boundary => self.broken.gb += 1,
-                }
-                self.broken.by_orientation[self.sample.lattice.bonds[b].orientation as usize] += 1;
+                let kind = self.class_kinds[micro.bond_class[b] as usize];
+                let orientation = self.sample.lattice.bonds[b].orientation as usize;
+                self.broken.add(kind, orientation);
             }
         }
     }
@@ -246,7 +243,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                     inv_r0sq[t],
                 );
                 let phi = bond_energy(eps, a[t]);
-                out[t] = if bs[t] == INTACT || eps <= T::ZERO {
+                out[t] = if acts(bs[t] != INTACT, eps) {
                     phi
                 } else {
                     T::ZERO
@@ -317,12 +314,7 @@ fn bond_run<T: Real>(
         let s = if breaks { step } else { s };
         break_step[t] = s;
         let c = force_coefficient(eps, k12[t]);
-        // A broken bond only resists compression.
-        let c = if s != INTACT && eps > T::ZERO {
-            T::ZERO
-        } else {
-            c
-        };
+        let c = if acts(s != INTACT, eps) { c } else { T::ZERO };
         out_x[t] = c * (r[0] + dx);
         out_y[t] = c * (r[1] + dy);
     }

@@ -11,24 +11,23 @@
 //! 5. **half kick**: `v += (dt / 2m) f(t_{n+1})`.
 //!
 //! Positions are stored as displacements `u` from the lattice sites. The break state of a
-//! bond is one `u32`: [`INTACT`], [`PREBROKEN`] (0), or the step at which it broke (>= 1).
+//! bond is one `u32`: [`INTACT`], [`PREBROKEN`] (0), or the step at which it broke (>= 1)
+//! (see [`crate::model::breaks`]).
+//!
+//! One driver ([`run_with_frames`]) runs either engine: the observation cadence, frames,
+//! and block read-back where the engine has it ([`Engine::advance_observing`]).
 
 pub mod cpu;
+mod driver;
 pub mod gpu;
-pub mod stability;
-
-use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::error::Result;
-use crate::observers::Observation;
+pub use driver::{observation_steps, run_to_end, run_with_frames, Frame};
+pub use crate::model::breaks::{first_break_step, INTACT, PREBROKEN};
+use crate::error::{Error, Result};
+use crate::model::BrokenCounts;
 use crate::sample::Sample;
-
-/// Break state of a bond that has not broken.
-pub const INTACT: u32 = u32::MAX;
-/// Break state of a bond broken before the run.
-pub const PREBROKEN: u32 = 0;
 
 /// Which engine ran, for outputs.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -64,10 +63,47 @@ pub trait Engine {
     fn advance(&mut self, n: u32) -> Result<()>;
     /// Counts and energies at the current step; an error if the state went non-finite.
     fn observe(&mut self) -> Result<Observation>;
+    /// Advances to each step of `at` in turn (ascending, none before the current step) and
+    /// observes there; `progress` gets the step after each stretch of work. Engines that
+    /// read observations back in blocks (the GPU's) override it.
+    fn advance_observing(
+        &mut self,
+        at: &[u32],
+        progress: &mut dyn FnMut(u32),
+    ) -> Result<Vec<Observation>> {
+        let mut out = Vec::with_capacity(at.len());
+        for &t in at {
+            let now = self.step();
+            if t < now {
+                return Err(Error::Other(format!(
+                    "observation at step {t} requested at step {now}"
+                )));
+            }
+            self.advance(t - now)?;
+            out.push(self.observe()?);
+            progress(t);
+        }
+        Ok(out)
+    }
     /// Break state of every bond (see [`INTACT`], [`PREBROKEN`]).
     fn break_steps(&mut self) -> Result<Vec<u32>>;
     /// Displacements and velocities.
     fn state(&mut self) -> Result<State>;
+}
+
+/// One observation of a run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Observation {
+    /// Step index (time = step * dt).
+    pub step: u32,
+    /// Bonds broken during the run so far.
+    pub broken: BrokenCounts,
+    /// Kinetic energy, J.
+    pub kinetic: f64,
+    /// Potential energy of all bonds, J.
+    pub potential: f64,
+    /// Work done by the external force so far, J.
+    pub external_work: f64,
 }
 
 /// What a finished run produced.
@@ -83,106 +119,7 @@ pub struct RunRecord {
     pub wall_seconds: f64,
 }
 
-/// Runs `sample` to the end on `engine`, observing every `observe_every` steps.
-/// `progress` is called with the number of steps done after each chunk.
-pub fn run_to_end(
-    engine: &mut dyn Engine,
-    sample: &Sample,
-    progress: &mut dyn FnMut(u32),
-) -> Result<RunRecord> {
-    run_with_frames(engine, sample, &[], &mut |_| Ok(()), progress)
-}
-
-/// The state of a run at a chosen step, for pictures and exports.
-#[derive(Clone, Debug)]
-pub struct Frame {
-    /// Step index.
-    pub step: u32,
-    /// Displacements and velocities.
-    pub state: State,
-    /// Break state of every bond at this step.
-    pub break_steps: Vec<u32>,
-}
-
-/// [`run_to_end`], also stopping at each step of `frames` (sorted, within the run) to hand
-/// its [`Frame`] to `on_frame`. Observations keep their cadence.
-pub fn run_with_frames(
-    engine: &mut dyn Engine,
-    sample: &Sample,
-    frames: &[u32],
-    on_frame: &mut dyn FnMut(Frame) -> Result<()>,
-    progress: &mut dyn FnMut(u32),
-) -> Result<RunRecord> {
-    let start = Instant::now();
-    // Time spent in `on_frame` (pictures, exports) is not the engine's.
-    let mut outside = std::time::Duration::ZERO;
-    let mut on_frame = |f: Frame| {
-        let t = Instant::now();
-        let r = on_frame(f);
-        outside += t.elapsed();
-        r
-    };
-    let mut observations = vec![engine.observe()?];
-    let mut frames = frames
-        .iter()
-        .copied()
-        .filter(|&f| f <= sample.steps)
-        .peekable();
-    while frames.peek() == Some(&0) {
-        frames.next();
-        on_frame(Frame {
-            step: 0,
-            state: engine.state()?,
-            break_steps: engine.break_steps()?,
-        })?;
-    }
-    while engine.step() < sample.steps {
-        let step = engine.step();
-        let next_obs = (step / sample.observe_every + 1) * sample.observe_every;
-        let mut target = next_obs.min(sample.steps);
-        if let Some(&f) = frames.peek() {
-            target = target.min(f);
-        }
-        engine.advance(target - step)?;
-        let now = engine.step();
-        if now.is_multiple_of(sample.observe_every) || now == sample.steps {
-            observations.push(engine.observe()?);
-        }
-        while frames.peek() == Some(&now) {
-            frames.next();
-            on_frame(Frame {
-                step: now,
-                state: engine.state()?,
-                break_steps: engine.break_steps()?,
-            })?;
-        }
-        progress(now);
-    }
-    let break_steps = engine.break_steps()?;
-    let wall_seconds = (start.elapsed() - outside).as_secs_f64();
-    Ok(RunRecord {
-        info: engine.info(),
-        observations,
-        break_steps,
-        wall_seconds,
-    })
-}
-
-/// Initial break state: [`PREBROKEN`] for pre-broken bonds, [`INTACT`] otherwise.
+/// Initial break state of `sample`'s bonds: [`PREBROKEN`] or [`INTACT`].
 pub fn initial_break_steps(sample: &Sample) -> Vec<u32> {
-    sample
-        .microstructure
-        .prebroken
-        .iter()
-        .map(|&b| if b { PREBROKEN } else { INTACT })
-        .collect()
-}
-
-/// First step at which a bond broke during the run, if any.
-pub fn first_break_step(break_steps: &[u32]) -> Option<u32> {
-    break_steps
-        .iter()
-        .copied()
-        .filter(|&s| s != INTACT && s != PREBROKEN)
-        .min()
+    crate::model::breaks::initial_states(&sample.microstructure.prebroken)
 }

@@ -10,7 +10,7 @@ use serde_json::{Map, Value};
 use crate::engine::RunRecord;
 use crate::error::{Error, Result};
 use crate::experiments::study::RunSpec;
-use crate::observers::BrokenCounts;
+use crate::observers::broken_counts;
 use crate::sample::Sample;
 
 /// Broken-bond time series of one run, at its observation steps.
@@ -69,7 +69,7 @@ impl RunRow {
         sample: &Sample,
         record: &RunRecord,
     ) -> Self {
-        let c = BrokenCounts::from_break_steps(
+        let c = broken_counts(
             &sample.lattice,
             &sample.microstructure,
             &record.break_steps,

@@ -11,7 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::engine::gpu::{run_batch, Gpu};
+use crate::engine::gpu::{run_batch, BatchKey, Gpu};
 use crate::error::{Error, Result};
 use crate::experiments::ensemble::run_cpu;
 use crate::experiments::records::{
@@ -324,7 +324,7 @@ fn execute(
     }
 }
 
-/// Runs `pending` on the GPU: runs that can share a batch (same lattice, time step, steps,
+/// Runs `pending` on the GPU: runs of one [`BatchKey`] (same lattice, time step, steps,
 /// observation cadence and pulse timing) go together, `opts.gpu_batch` at a time; their
 /// samples are built on CPU threads. Each batch's records go to `sink` when it ends.
 fn execute_gpu(
@@ -338,23 +338,10 @@ fn execute_gpu(
         .num_threads(opts.threads)
         .build()
         .map_err(|e| Error::Other(format!("could not start {} threads: {e}", opts.threads)))?;
-    let key = |s: &RunSpec| {
-        let c = &s.config;
-        serde_json::json!([
-            c.lattice,
-            c.material,
-            c.run,
-            c.precision,
-            c.impact.width,
-            c.impact.center,
-            c.impact.rise_steps,
-            c.impact.fall_steps
-        ])
-        .to_string()
-    };
-    let mut groups: Vec<(String, Vec<&RunSpec>)> = Vec::new();
+    // Runs of one batch key can share a batch (the rule the batch itself checks).
+    let mut groups: Vec<(BatchKey, Vec<&RunSpec>)> = Vec::new();
     for &spec in pending {
-        let k = key(spec);
+        let k = BatchKey::of_config(&spec.config)?;
         match groups.iter_mut().find(|(g, _)| *g == k) {
             Some((_, v)) => v.push(spec),
             None => groups.push((k, vec![spec])),

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use crate::engine::gpu::{run_one, Gpu, GpuEngine};
+use crate::engine::gpu::{Gpu, GpuEngine};
 use crate::engine::{run_with_frames, Engine};
 use crate::error::{Error, Result};
 use crate::outputs::extras::{Extras, Trajectories};
@@ -31,8 +31,7 @@ pub fn run_and_write(
     write_run(dir, sample, &record)
 }
 
-/// [`run_and_write`] on the GPU. Without frames that need the state, observations are
-/// read back in blocks rather than one by one, which is faster.
+/// [`run_and_write`] on the GPU (observations read back in blocks between frames).
 pub fn run_and_write_gpu(
     sample: &Sample,
     gpu: &Gpu,
@@ -40,19 +39,8 @@ pub fn run_and_write_gpu(
     dir: &Path,
     progress: &mut dyn FnMut(u32),
 ) -> Result<Summary> {
-    if !extras.state_steps().is_empty() {
-        return run_and_write(
-            sample,
-            &mut GpuEngine::new(gpu, sample)?,
-            extras,
-            dir,
-            progress,
-        );
-    }
-    start_dir(dir)?;
-    let record = run_one(gpu, sample, progress)?;
-    extras.finish(dir, sample, &record, Trajectories::default())?;
-    write_run(dir, sample, &record)
+    let mut engine = GpuEngine::new(gpu, sample)?;
+    run_and_write(sample, &mut engine, extras, dir, progress)
 }
 
 fn start_dir(dir: &Path) -> Result<()> {

@@ -82,6 +82,38 @@ pub const NO_BOND: u32 = u32::MAX;
 /// slots `s` and `s + 3` are opposite.
 pub const SLOTS: usize = 6;
 
+/// Where the particle in a slot sits relative to `p`, in the index space `p = j nx + i`:
+/// `rows` rows up, `columns` columns right, and one more column right when `p` is on an
+/// odd row and `odd_shift` is set (odd rows are shifted right by half a spacing).
+#[derive(Clone, Copy, Debug)]
+pub struct SlotStep {
+    /// Rows up (-1, 0 or 1).
+    pub rows: i64,
+    /// Columns right (-1, 0 or 1), on an even row.
+    pub columns: i64,
+    /// Whether an odd row adds a column.
+    pub odd_shift: bool,
+}
+
+/// [`SlotStep`] of each slot, 0 to 5 (60 s degrees). The GPU's gather finds neighbours by
+/// these (its WGSL is written from this table).
+#[rustfmt::skip]
+pub const SLOT_STEPS: [SlotStep; SLOTS] = [
+    SlotStep { rows: 0, columns: 1, odd_shift: false },
+    SlotStep { rows: 1, columns: 0, odd_shift: true },
+    SlotStep { rows: 1, columns: -1, odd_shift: true },
+    SlotStep { rows: 0, columns: -1, odd_shift: false },
+    SlotStep { rows: -1, columns: -1, odd_shift: true },
+    SlotStep { rows: -1, columns: 0, odd_shift: true },
+];
+
+/// Index offset from a particle on a row of parity `odd` to the particle in its slot
+/// `slot`, on a lattice `nx` particles wide.
+pub fn slot_offset(slot: usize, nx: usize, odd: bool) -> i64 {
+    let s = SLOT_STEPS[slot];
+    s.rows * nx as i64 + s.columns + (s.odd_shift && odd) as i64
+}
+
 /// Most sites per row and most rows.
 pub const MAX_SIDE: usize = 1 << 14;
 
@@ -288,6 +320,20 @@ mod tests {
             next += r.len;
         }
         assert_eq!(next as usize, l.n_bonds());
+    }
+
+    #[test]
+    fn slot_steps_find_every_neighbour() {
+        for (nx, ny) in [(2, 2), (3, 5), (10, 9), (17, 4)] {
+            let l = Lattice::new(nx, ny, 1.0).unwrap();
+            for (i, &b) in l.slots.iter().enumerate() {
+                if b != NO_BOND {
+                    let (p, slot) = (i / SLOTS, i % SLOTS);
+                    let q = l.other(b as usize, p as u32) as i64;
+                    assert_eq!(p as i64 + slot_offset(slot, nx, (p / nx) % 2 == 1), q);
+                }
+            }
+        }
     }
 
     #[test]

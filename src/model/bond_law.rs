@@ -128,13 +128,6 @@ pub fn bond_energy<T: Real>(eps: T, a: T) -> T {
     a * x * x
 }
 
-/// Whether a bond exerts force: intact bonds always, broken bonds only in compression
-/// (`r <= r0`), so crack faces cannot interpenetrate.
-#[inline(always)]
-pub fn acts(broken: bool, eps: f64) -> bool {
-    !broken || eps <= 0.0
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

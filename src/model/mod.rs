@@ -3,9 +3,12 @@
 //! Everything physical that the engines use is derived here, once.
 
 pub mod bond_law;
+pub mod breaks;
 pub mod impact;
 pub mod material;
+pub mod stability;
 
 pub use bond_law::{BondClass, BondConstants, ClassKind};
+pub use breaks::{BrokenCounts, INTACT, PREBROKEN};
 pub use impact::Impact;
 pub use material::{Material, MaterialSpec};

@@ -2,64 +2,29 @@
 
 pub mod stress;
 
-use serde::Serialize;
-
-use crate::engine::{INTACT, PREBROKEN};
+pub use crate::engine::Observation;
 use crate::lattice::{Lattice, Orientation};
 use crate::microstructure::Microstructure;
-use crate::model::ClassKind;
+use crate::model::breaks::broke_by;
+pub use crate::model::BrokenCounts;
 
-/// Bonds broken during the run (pre-broken ones excluded), split by class kind and
-/// orientation.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
-pub struct BrokenCounts {
-    /// All bonds broken during the run so far (N_d).
-    pub total: u32,
-    /// Of those, bonds of matrix classes.
-    pub matrix: u32,
-    /// Of those, bonds of boundary classes (grain or phase boundaries).
-    pub gb: u32,
-    /// Of those, by orientation (0, +60, -60).
-    pub by_orientation: [u32; 3],
-}
-
-impl BrokenCounts {
-    /// Counts the bonds with a break step in `1..=up_to` (all of them with `u32::MAX - 1`).
-    pub fn from_break_steps(
-        lattice: &Lattice,
-        micro: &Microstructure,
-        break_steps: &[u32],
-        up_to: u32,
-    ) -> Self {
-        let kinds = micro.class_kinds();
-        let mut c = BrokenCounts::default();
-        for (b, &s) in break_steps.iter().enumerate() {
-            if s != INTACT && s != PREBROKEN && s <= up_to {
-                c.total += 1;
-                match kinds[micro.bond_class[b] as usize] {
-                    ClassKind::Matrix => c.matrix += 1,
-                    ClassKind::Boundary => c.gb += 1,
-                }
-                c.by_orientation[lattice.bonds[b].orientation as usize] += 1;
-            }
+/// Counts the bonds of `break_steps` that broke during the run at a step up to `up_to`
+/// (all of them with `u32::MAX - 1`).
+pub fn broken_counts(
+    lattice: &Lattice,
+    micro: &Microstructure,
+    break_steps: &[u32],
+    up_to: u32,
+) -> BrokenCounts {
+    let kinds = micro.class_kinds();
+    let mut c = BrokenCounts::default();
+    for (b, &s) in break_steps.iter().enumerate() {
+        if broke_by(s, up_to) {
+            let kind = kinds[micro.bond_class[b] as usize];
+            c.add(kind, lattice.bonds[b].orientation as usize);
         }
-        c
     }
-}
-
-/// One observation of a run.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Observation {
-    /// Step index (time = step * dt).
-    pub step: u32,
-    /// Bonds broken during the run so far.
-    pub broken: BrokenCounts,
-    /// Kinetic energy, J.
-    pub kinetic: f64,
-    /// Potential energy of all bonds, J.
-    pub potential: f64,
-    /// Work done by the external force so far, J.
-    pub external_work: f64,
+    c
 }
 
 /// Column names of the time series, in the order of [`Observation::row`].

@@ -2,6 +2,7 @@
 
 use crate::engine::{State, INTACT};
 use crate::model::bond_law::{force_coefficient, strain_measure};
+use crate::model::breaks::acts;
 use crate::sample::Sample;
 
 /// Virial stress `[sxx, syy, sxy]` of every particle, Pa, tension positive:
@@ -24,7 +25,7 @@ pub fn particle_virial(sample: &Sample, state: &State, break_steps: &[u32]) -> V
         let r = l.reference_vector(bond.orientation);
         let (dx, dy) = (state.ux[q] - state.ux[p], state.uy[q] - state.uy[p]);
         let eps = strain_measure(r[0], r[1], dx, dy, c.eps0, c.inv_r0sq);
-        if break_steps[b] != INTACT && eps > 0.0 {
+        if !acts(break_steps[b] != INTACT, eps) {
             continue;
         }
         let k = force_coefficient(eps, c.k12);

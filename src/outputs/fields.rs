@@ -5,6 +5,7 @@
 use plotters::prelude::*;
 
 use crate::engine::{Frame, INTACT};
+use crate::model::breaks::acts;
 use crate::error::{Error, Result};
 use crate::model::bond_law::{bond_energy, strain_measure};
 use crate::observers::stress::particle_virial;
@@ -93,7 +94,7 @@ pub fn values(sample: &Sample, frame: &Frame, field: Field) -> Vec<f64> {
                     c.eps0,
                     c.inv_r0sq,
                 );
-                if frame.break_steps[b] == INTACT || eps <= 0.0 {
+                if acts(frame.break_steps[b] != INTACT, eps) {
                     let half = 0.5 * bond_energy(eps, c.a);
                     e[p] += half;
                     e[q] += half;

@@ -7,7 +7,8 @@ use serde::Serialize;
 use crate::engine::{first_break_step, RunRecord};
 use crate::lattice::Orientation;
 use crate::model::Material;
-use crate::observers::BrokenCounts;
+use crate::model::breaks::broke_by;
+use crate::observers::broken_counts;
 use crate::sample::Sample;
 
 /// Final numbers of one run.
@@ -72,7 +73,7 @@ impl Summary {
     pub fn new(sample: &Sample, record: &RunRecord) -> Self {
         let l = &sample.lattice;
         let micro = &sample.microstructure;
-        let counts = BrokenCounts::from_break_steps(l, micro, &record.break_steps, u32::MAX - 1);
+        let counts = broken_counts(l, micro, &record.break_steps, u32::MAX - 1);
         let n_prebroken = micro.n_prebroken();
         let first = first_break_step(&record.break_steps);
         let mut first_break_rows: Vec<usize> = match first {
@@ -92,7 +93,7 @@ impl Summary {
             by_class.insert(c.name.clone(), 0);
         }
         for (b, &s) in record.break_steps.iter().enumerate() {
-            if s != crate::engine::INTACT && s != crate::engine::PREBROKEN {
+            if broke_by(s, u32::MAX - 1) {
                 *by_class
                     .get_mut(&micro.classes[micro.bond_class[b] as usize].name)
                     .expect("class listed") += 1;

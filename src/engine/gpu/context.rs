@@ -6,6 +6,7 @@
 
 use std::sync::{Arc, Mutex};
 
+use super::layout::WORKGROUP;
 use crate::error::{Error, Result};
 
 /// What `brittle info` prints about one adapter.
@@ -52,13 +53,12 @@ fn instance() -> wgpu::Instance {
     wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
 }
 
-/// Storage buffers the largest kernel binds (the force gather).
-const STORAGE_BUFFERS_NEEDED: u32 = 10;
-
-fn usable(a: &wgpu::Adapter) -> bool {
+/// Whether the adapter can run the kernels: `storage_buffers` per stage (the most any
+/// kernel binds, read off the shaders) and workgroups of [`WORKGROUP`] invocations.
+fn usable(a: &wgpu::Adapter, storage_buffers: u32) -> bool {
     let l = a.limits();
-    l.max_storage_buffers_per_shader_stage >= STORAGE_BUFFERS_NEEDED
-        && l.max_compute_invocations_per_workgroup >= 64
+    l.max_storage_buffers_per_shader_stage >= storage_buffers
+        && l.max_compute_invocations_per_workgroup >= WORKGROUP
 }
 
 /// Preference: discrete > integrated > virtual > CPU > other, then Vulkan/Metal/DX12 over GL.
@@ -91,13 +91,16 @@ pub struct GpuContext {
     /// The adapter's description.
     pub adapter: AdapterSummary,
     pub(crate) limits: wgpu::Limits,
+    /// Whether the device has timestamp queries (for per-kernel profiles).
+    pub timestamps: bool,
     error: Arc<Mutex<Option<String>>>,
 }
 
 impl GpuContext {
-    /// Opens the best usable adapter, or the first whose name contains `name`
-    /// (case-insensitive). No adapter is an [`Error::Gpu`], never a panic.
-    pub fn new(name: Option<&str>) -> Result<Self> {
+    /// Opens the best adapter that offers `storage_buffers` storage buffers per shader
+    /// stage, or the first whose name contains `name` (case-insensitive). No adapter is an
+    /// [`Error::Gpu`], never a panic.
+    pub fn new(name: Option<&str>, storage_buffers: u32) -> Result<Self> {
         let inst = instance();
         let mut adapters = pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all()));
         if adapters.is_empty() {
@@ -124,19 +127,31 @@ impl GpuContext {
                         )
                     })?
             }
-            None => adapters.iter().find(|a| usable(a)).unwrap_or(&adapters[0]),
+            None => adapters
+                .iter()
+                .find(|a| usable(a, storage_buffers))
+                .unwrap_or(&adapters[0]),
         };
-        if !usable(adapter) {
+        if !usable(adapter, storage_buffers) {
+            let l = adapter.limits();
             return Err(Error::Gpu(format!(
-                "adapter {:?} offers {} storage buffers per shader stage; the engine needs {STORAGE_BUFFERS_NEEDED}",
+                "adapter {:?} offers {} storage buffers per shader stage and {} invocations per workgroup; the engine needs {storage_buffers} and {WORKGROUP}",
                 adapter.get_info().name,
-                adapter.limits().max_storage_buffers_per_shader_stage
+                l.max_storage_buffers_per_shader_stage,
+                l.max_compute_invocations_per_workgroup
             )));
         }
         let limits = adapter.limits();
+        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let required_features = if timestamps {
+            wgpu::Features::TIMESTAMP_QUERY
+        } else {
+            wgpu::Features::empty()
+        };
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("brittle"),
             required_limits: limits.clone(),
+            required_features,
             ..Default::default()
         }))
         .map_err(|e| {
@@ -161,6 +176,7 @@ impl GpuContext {
             queue,
             adapter: summarise(adapter),
             limits,
+            timestamps,
             error,
         })
     }

@@ -1,268 +1,313 @@
-//! The compute kernels, each wrapped once: shader module, pipeline (with the layout WGSL
-//! reflection gives), the bindings it uses and its workgroup size. A batch binds them to
-//! its buffers as [`BoundKernel`]s, and the step reads as its named passes.
+//! The compute kernels: how each is assembled from `shaders/` (the generated prelude of
+//! [`super::layout`], `common.wgsl`, includes, the kernel), what naga reads off it (its
+//! bindings, storage-buffer count and workgroup size), its pipeline, and its binding to a
+//! batch's buffers. Nothing here needs an adapter but [`Kernels::new`] and
+//! [`BoundKernel::new`].
 
 use super::context::GpuContext;
-use crate::error::Result;
-
-/// Invocations per workgroup of the per-particle and per-bond kernels (`WG` in the
-/// shaders).
-pub const WORKGROUP: u32 = 64;
-/// Terms per partial sum of the energy kernel (`ENERGY_CHUNK` in `shaders/energy.wgsl`):
-/// fixed, since the partial sums (and so the energies, to the last bit) depend on it.
-pub const ENERGY_CHUNK: u32 = 64;
-
-/// Binding numbers shared by all kernels (`shaders/*.wgsl`).
-pub mod binding {
-    /// Uniform `Params`.
-    pub const PARAMS: u32 = 0;
-    /// Step counter.
-    pub const CTRL: u32 = 1;
-    /// Displacements, `vec2<f32>` per particle per replica.
-    pub const U: u32 = 2;
-    /// Velocities.
-    pub const V: u32 = 3;
-    /// Velocities after the next step's first half kick, `v + (dt / 2m) f`.
-    pub const V_HALF: u32 = 4;
-    /// Break state per bond per replica.
-    pub const BREAK_STEP: u32 = 5;
-    /// Class index per bond per replica.
-    pub const BOND_CLASS: u32 = 6;
-    /// Class constants of all replicas.
-    pub const CLASSES: u32 = 7;
-    /// Per-replica constants.
-    pub const REPLICAS: u32 = 8;
-    /// Bond of each of a particle's 6 slots (shared).
-    pub const SLOTS: u32 = 9;
-    /// `(p, q, orientation, 0)` per bond (shared).
-    pub const BONDS: u32 = 11;
-    /// `v_y` of the impacted particles per recorded step.
-    pub const EXT_V: u32 = 12;
-    /// Broken-bond counters.
-    pub const COUNTS: u32 = 13;
-    /// Energy partial sums.
-    pub const PARTIALS: u32 = 14;
-    /// Slot states (class index, broken, new) per particle per replica.
-    pub const SLOT_STATE: u32 = 15;
-    /// `(k12, inv_r0sq, eps0, eps_c)` of every class of every replica.
-    pub const LAWS: u32 = 16;
-    /// The other displacement buffer: the gather drifts into it.
-    pub const U_NEXT: u32 = 17;
-    /// The break check's indirect dispatch and the break list's length.
-    pub const BREAK_ARGS: u32 = 18;
-    /// Bonds (replica * bonds + bond) the gather found broken in this step.
-    pub const BREAK_LIST: u32 = 19;
-}
-
-/// One kernel: pipeline and the bindings its bind group must hold.
-pub struct Kernel {
-    /// Name, for error messages.
-    pub name: &'static str,
-    pub(crate) pipeline: wgpu::ComputePipeline,
-    /// Bindings of group 0 the kernel uses.
-    pub bindings: &'static [u32],
-    /// Invocations per workgroup.
-    pub workgroup: u32,
-}
-
-/// What a kernel's dispatch covers.
-#[derive(Clone, Copy, Debug)]
-pub enum Extent {
-    /// One invocation per particle per replica.
-    Particles,
-    /// One invocation per bond per replica.
-    Bonds,
-    /// One invocation per [`ENERGY_CHUNK`] particles or bonds (the larger) per replica.
-    EnergyChunks,
-    /// One invocation in all.
-    Single,
-}
-
-/// All kernels of the engine.
-pub struct Kernels {
-    /// Stages 1-2 of the first step (the gather does them for the later ones).
-    pub kick_drift: Kernel,
-    /// Stage 3: records the step of the bonds the gather found broken.
-    pub break_check: Kernel,
-    /// Stages 3 (break test), 4 and 5 of a step, and 1-2 of the next.
-    pub gather: Kernel,
-    /// [`Kernels::gather`] for batches whose replicas all have one bond class: the class
-    /// constants are loaded once per particle, not per slot.
-    pub gather_single_class: Kernel,
-    /// Step counter.
-    pub advance_step: Kernel,
-    /// Running broken-bond counts.
-    pub count_broken: Kernel,
-    /// Observation: energy partial sums.
-    pub energy: Kernel,
-}
+use super::layout::{self, Binding, ENERGY_CHUNK, WORKGROUP};
+use crate::error::{Error, Result};
 
 const COMMON: &str = include_str!("../../../shaders/common.wgsl");
 /// Included by the kernels that drift.
 const IMPACT_VELOCITY: &str = include_str!("../../../shaders/impact_velocity.wgsl");
 
-impl Kernels {
-    /// Compiles every kernel; a shader or pipeline error is an [`crate::Error::Gpu`].
-    pub fn new(ctx: &GpuContext) -> Result<Self> {
-        use binding::*;
-        let k = |name: &'static str, src: &str, bindings: &'static [u32]| -> Result<Kernel> {
-            let pipeline = ctx.scoped(&format!("kernel {name}"), || {
-                let module = ctx
-                    .device
-                    .create_shader_module(wgpu::ShaderModuleDescriptor {
-                        label: Some(name),
-                        source: wgpu::ShaderSource::Wgsl(
-                            format!("const WG: u32 = {WORKGROUP}u;\n{COMMON}\n{src}").into(),
-                        ),
-                    });
-                ctx.device
-                    .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                        label: Some(name),
-                        layout: None,
-                        module: &module,
-                        entry_point: Some("main"),
-                        compilation_options: Default::default(),
-                        cache: None,
-                    })
-            })?;
-            Ok(Kernel {
-                name,
-                pipeline,
-                bindings,
-                workgroup: WORKGROUP,
-            })
+/// Every kernel of the engine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KernelId {
+    /// Stages 1-2 of the first step (the gather does them for the later ones).
+    KickDrift,
+    /// Stage 3: records the step of the bonds the gather found broken.
+    BreakCheck,
+    /// Stages 3 (break test), 4 and 5 of a step, and 1-2 of the next.
+    Gather,
+    /// [`KernelId::Gather`] for batches whose replicas all have one bond class: the class
+    /// constants are loaded once per particle, not per slot.
+    GatherSingleClass,
+    /// Step counter, and the break list emptied.
+    AdvanceStep,
+    /// Running broken-bond counts.
+    CountBroken,
+    /// Observation: energy partial sums.
+    Energy,
+}
+
+/// What a kernel's dispatch covers (per replica along y, except [`Extent::Single`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Extent {
+    /// One invocation per particle.
+    Particles,
+    /// One invocation per [`ENERGY_CHUNK`] particles or bonds (the larger).
+    EnergyChunks,
+    /// Indirect, over this step's break list (`break_args`).
+    BreakList,
+    /// One invocation in all.
+    Single,
+}
+
+impl KernelId {
+    /// Every kernel.
+    pub const ALL: [KernelId; 7] = [
+        KernelId::KickDrift,
+        KernelId::BreakCheck,
+        KernelId::Gather,
+        KernelId::GatherSingleClass,
+        KernelId::AdvanceStep,
+        KernelId::CountBroken,
+        KernelId::Energy,
+    ];
+
+    /// Name, as in `shaders/NAME.wgsl` (and in error messages and profiles).
+    pub fn name(self) -> &'static str {
+        match self {
+            KernelId::KickDrift => "kick_drift",
+            KernelId::BreakCheck => "break_check",
+            KernelId::Gather => "gather",
+            KernelId::GatherSingleClass => "gather_single_class",
+            KernelId::AdvanceStep => "advance_step",
+            KernelId::CountBroken => "count_broken",
+            KernelId::Energy => "energy",
+        }
+    }
+
+    /// What its dispatch covers.
+    pub fn extent(self) -> Extent {
+        match self {
+            KernelId::KickDrift | KernelId::Gather | KernelId::GatherSingleClass => {
+                Extent::Particles
+            }
+            KernelId::BreakCheck | KernelId::CountBroken => Extent::BreakList,
+            KernelId::AdvanceStep => Extent::Single,
+            KernelId::Energy => Extent::EnergyChunks,
+        }
+    }
+
+    fn file(self) -> &'static str {
+        match self {
+            KernelId::KickDrift => include_str!("../../../shaders/kick_drift.wgsl"),
+            KernelId::BreakCheck => include_str!("../../../shaders/break_check.wgsl"),
+            KernelId::Gather | KernelId::GatherSingleClass => {
+                include_str!("../../../shaders/gather.wgsl")
+            }
+            KernelId::AdvanceStep => include_str!("../../../shaders/advance_step.wgsl"),
+            KernelId::CountBroken => include_str!("../../../shaders/count_broken.wgsl"),
+            KernelId::Energy => include_str!("../../../shaders/energy.wgsl"),
+        }
+    }
+
+    /// The kernel's whole WGSL source, as compiled.
+    pub fn source(self) -> String {
+        let mut s = layout::prelude();
+        match self {
+            KernelId::Gather => s.push_str("const SINGLE_CLASS: bool = false;\n"),
+            KernelId::GatherSingleClass => s.push_str("const SINGLE_CLASS: bool = true;\n"),
+            _ => {}
+        }
+        s.push_str(COMMON);
+        if matches!(
+            self,
+            KernelId::KickDrift | KernelId::Gather | KernelId::GatherSingleClass
+        ) {
+            s.push_str(IMPACT_VELOCITY);
+        }
+        s.push_str(self.file());
+        s
+    }
+
+    /// Parses and validates the source with naga and reads its interface off it.
+    pub fn reflect(self) -> Result<Reflection> {
+        let src = self.source();
+        let fail = |what: String| Error::Gpu(format!("kernel {}: {what}", self.name()));
+        let module = naga::front::wgsl::parse_str(&src).map_err(|e| fail(e.emit_to_string(&src)))?;
+        let info = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .map_err(|e| fail(e.emit_to_string(&src)))?;
+        let [entry] = &module.entry_points[..] else {
+            return Err(fail("expected exactly one entry point".into()));
         };
-        Ok(Kernels {
-            kick_drift: k(
-                "kick_drift",
-                &format!(
-                    "{IMPACT_VELOCITY}\n{}",
-                    include_str!("../../../shaders/kick_drift.wgsl")
-                ),
-                &[PARAMS, CTRL, U, V, V_HALF, EXT_V, U_NEXT],
-            )?,
-            break_check: k(
-                "break_check",
-                include_str!("../../../shaders/break_check.wgsl"),
-                &[CTRL, BREAK_STEP, BREAK_LIST],
-            )?,
-            gather: k(
-                "gather",
-                &format!(
-                    "const SINGLE_CLASS: bool = false;\n{IMPACT_VELOCITY}\n{}",
-                    include_str!("../../../shaders/gather.wgsl")
-                ),
-                &[
-                    PARAMS, CTRL, U, V, V_HALF, REPLICAS, SLOTS, SLOT_STATE, LAWS, EXT_V, U_NEXT,
-                    BREAK_ARGS, BREAK_LIST,
-                ],
-            )?,
-            gather_single_class: k(
-                "gather (single class)",
-                &format!(
-                    "const SINGLE_CLASS: bool = true;\n{IMPACT_VELOCITY}\n{}",
-                    include_str!("../../../shaders/gather.wgsl")
-                ),
-                &[
-                    PARAMS, CTRL, U, V, V_HALF, REPLICAS, SLOTS, SLOT_STATE, LAWS, EXT_V, U_NEXT,
-                    BREAK_ARGS, BREAK_LIST,
-                ],
-            )?,
-            advance_step: k(
-                "advance_step",
-                include_str!("../../../shaders/advance_step.wgsl"),
-                &[CTRL, BREAK_ARGS],
-            )?,
-            count_broken: k(
-                "count_broken",
-                include_str!("../../../shaders/count_broken.wgsl"),
-                &[
-                    PARAMS, CTRL, BREAK_STEP, BOND_CLASS, CLASSES, REPLICAS, BONDS, COUNTS,
-                    BREAK_LIST,
-                ],
-            )?,
-            energy: k(
-                "energy",
-                include_str!("../../../shaders/energy.wgsl"),
-                &[
-                    PARAMS, U, V, BREAK_STEP, BOND_CLASS, CLASSES, REPLICAS, BONDS, PARTIALS,
-                ],
-            )?,
+        let uses = info.get_entry_point(0);
+        let mut bindings = Vec::new();
+        let mut storage_buffers = 0;
+        for (handle, var) in module.global_variables.iter() {
+            let Some(rb) = &var.binding else { continue };
+            if uses[handle].is_empty() {
+                continue;
+            }
+            let binding = Binding::from_number(rb.binding)
+                .filter(|_| rb.group == 0)
+                .ok_or_else(|| fail(format!("unknown binding @group({}) @binding({})", rb.group, rb.binding)))?;
+            if matches!(var.space, naga::AddressSpace::Storage { .. }) {
+                storage_buffers += 1;
+            }
+            bindings.push(binding);
+        }
+        Ok(Reflection {
+            entry_point: entry.name.clone(),
+            workgroup_size: entry.workgroup_size,
+            bindings,
+            storage_buffers,
         })
     }
 }
 
-/// A kernel bound to one batch's buffers, with its dispatch size.
+/// What naga reads off a kernel.
+#[derive(Clone, Debug)]
+pub struct Reflection {
+    /// Entry point name.
+    pub entry_point: String,
+    /// `@workgroup_size`.
+    pub workgroup_size: [u32; 3],
+    /// The bindings the entry point uses: its bind group's entries.
+    pub bindings: Vec<Binding>,
+    /// Storage buffers among them.
+    pub storage_buffers: u32,
+}
+
+/// Storage buffers per shader stage the engine needs: the most any kernel binds.
+pub fn storage_buffers_needed() -> Result<u32> {
+    let mut most = 0;
+    for k in KernelId::ALL {
+        most = most.max(k.reflect()?.storage_buffers);
+    }
+    Ok(most)
+}
+
+/// One compiled kernel.
+pub struct Kernel {
+    /// Which kernel.
+    pub id: KernelId,
+    pipeline: wgpu::ComputePipeline,
+    /// The bindings of group 0 it uses, as naga found them.
+    pub bindings: Vec<Binding>,
+}
+
+/// All kernels, compiled once per device.
+pub struct Kernels {
+    all: Vec<Kernel>,
+}
+
+impl Kernels {
+    /// Compiles every kernel; a shader or pipeline error is an [`Error::Gpu`].
+    pub fn new(ctx: &GpuContext) -> Result<Self> {
+        let mut all = Vec::with_capacity(KernelId::ALL.len());
+        for id in KernelId::ALL {
+            let r = id.reflect()?;
+            let pipeline = ctx.scoped(&format!("kernel {}", id.name()), || {
+                let module = ctx
+                    .device
+                    .create_shader_module(wgpu::ShaderModuleDescriptor {
+                        label: Some(id.name()),
+                        source: wgpu::ShaderSource::Wgsl(id.source().into()),
+                    });
+                ctx.device
+                    .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                        label: Some(id.name()),
+                        layout: None,
+                        module: &module,
+                        entry_point: Some(&r.entry_point),
+                        compilation_options: Default::default(),
+                        cache: None,
+                    })
+            })?;
+            all.push(Kernel {
+                id,
+                pipeline,
+                bindings: r.bindings,
+            });
+        }
+        Ok(Kernels { all })
+    }
+
+    /// The compiled kernel `id`.
+    pub fn get(&self, id: KernelId) -> &Kernel {
+        self.all
+            .iter()
+            .find(|k| k.id == id)
+            .expect("every kernel is compiled in Kernels::new")
+    }
+}
+
+/// Sizes of a batch that fix the dispatches.
+#[derive(Clone, Copy, Debug)]
+pub struct DispatchSize {
+    /// Particles per replica.
+    pub n_particles: u32,
+    /// Bonds per replica.
+    pub n_bonds: u32,
+    /// Replicas.
+    pub n_replicas: u32,
+}
+
+impl DispatchSize {
+    /// Workgroups of a direct dispatch of `extent`.
+    pub fn groups(&self, extent: Extent) -> [u32; 3] {
+        let per = |n: u32| n.div_ceil(WORKGROUP);
+        match extent {
+            Extent::Particles => [per(self.n_particles), self.n_replicas, 1],
+            Extent::EnergyChunks => [per(self.energy_groups()), self.n_replicas, 1],
+            Extent::BreakList | Extent::Single => [1, 1, 1],
+        }
+    }
+
+    /// Partial sums per replica of the energy kernel.
+    pub fn energy_groups(&self) -> u32 {
+        self.n_particles.max(self.n_bonds).div_ceil(ENERGY_CHUNK)
+    }
+}
+
+/// A kernel bound to one batch's buffers, with its dispatch.
 pub struct BoundKernel {
+    /// Which kernel.
+    pub id: KernelId,
     pipeline: wgpu::ComputePipeline,
     bind_group: wgpu::BindGroup,
     groups: [u32; 3],
 }
 
 impl BoundKernel {
-    /// Binds `kernel` to `buffers` (indexed by binding number) for `n_replicas` replicas of
-    /// `n_particles` particles and `n_bonds` bonds.
-    pub fn new(
+    /// Binds `kernel` to the buffers `buffer` gives for each of its bindings.
+    pub fn new<'a>(
         ctx: &GpuContext,
         kernel: &Kernel,
-        buffers: &[Option<&wgpu::Buffer>],
-        extent: Extent,
-        n_particles: u32,
-        n_bonds: u32,
-        n_replicas: u32,
+        buffer: impl Fn(Binding) -> &'a wgpu::Buffer,
+        size: DispatchSize,
     ) -> Result<Self> {
         let layout = kernel.pipeline.get_bind_group_layout(0);
-        let mut entries = Vec::with_capacity(kernel.bindings.len());
-        for &b in kernel.bindings {
-            let buf = buffers.get(b as usize).copied().flatten().ok_or_else(|| {
-                crate::Error::Gpu(format!("kernel {}: no buffer for binding {b}", kernel.name))
-            })?;
-            entries.push(wgpu::BindGroupEntry {
-                binding: b,
-                resource: buf.as_entire_binding(),
-            });
-        }
-        let bind_group = ctx.scoped(&format!("bind group of {}", kernel.name), || {
+        let entries: Vec<wgpu::BindGroupEntry> = kernel
+            .bindings
+            .iter()
+            .map(|&b| wgpu::BindGroupEntry {
+                binding: b.number(),
+                resource: buffer(b).as_entire_binding(),
+            })
+            .collect();
+        let name = kernel.id.name();
+        let bind_group = ctx.scoped(&format!("bind group of {name}"), || {
             ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(kernel.name),
+                label: Some(name),
                 layout: &layout,
                 entries: &entries,
             })
         })?;
-        let per = |n: u32| n.div_ceil(kernel.workgroup);
-        let groups = match extent {
-            Extent::Particles => [per(n_particles), n_replicas, 1],
-            Extent::Bonds => [per(n_bonds), n_replicas, 1],
-            Extent::EnergyChunks => [
-                per(n_particles.max(n_bonds).div_ceil(ENERGY_CHUNK)),
-                n_replicas,
-                1,
-            ],
-            Extent::Single => [1, 1, 1],
-        };
         Ok(BoundKernel {
+            id: kernel.id,
             pipeline: kernel.pipeline.clone(),
             bind_group,
-            groups,
+            groups: size.groups(kernel.id.extent()),
         })
     }
 
-    /// Records the dispatch into `pass`.
-    pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>) {
+    /// Records the dispatch into `pass`; indirect ones read their size from `args`.
+    pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, args: &wgpu::Buffer) {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &self.bind_group, &[]);
-        pass.dispatch_workgroups(self.groups[0], self.groups[1], self.groups[2]);
-    }
-
-    /// Records an indirect dispatch (arguments at the start of `args`) into `pass`.
-    pub fn dispatch_indirect(&self, pass: &mut wgpu::ComputePass<'_>, args: &wgpu::Buffer) {
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &self.bind_group, &[]);
-        pass.dispatch_workgroups_indirect(args, 0);
-    }
-
-    /// Workgroups along x (per replica).
-    pub fn groups_x(&self) -> u32 {
-        self.groups[0]
+        if self.id.extent() == Extent::BreakList {
+            pass.dispatch_workgroups_indirect(args, 0);
+        } else {
+            pass.dispatch_workgroups(self.groups[0], self.groups[1], self.groups[2]);
+        }
     }
 }

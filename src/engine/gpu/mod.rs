@@ -1,27 +1,28 @@
 //! The GPU engine: the step of [`crate::engine`] in WGSL compute kernels (wgpu), in f32.
 //!
-//! * [`GpuEngine`]: one sample, behind the [`Engine`] trait, so [`run_to_end`](crate::engine::run_to_end) and every
-//!   output work unchanged.
-//! * [`run_batch`]: many samples of the same lattice size and load timing (each with its
-//!   own pre-broken bonds, bond classes, class table and `F_max`) advanced together in the
-//!   same dispatches, split automatically into batches that fit the adapter's limits.
+//! * [`GpuEngine`]: one sample, behind the [`Engine`] trait, so the run driver
+//!   ([`run_to_end`](crate::engine::run_to_end)) and every output work unchanged.
+//! * [`run_batch`]: many samples of one [`BatchKey`] (each with its own pre-broken bonds,
+//!   bond classes, class table and `F_max`) advanced together in the same dispatches,
+//!   split automatically into batches that fit the adapter's limits.
 //!
-//! The kernels (`shaders/`) are: half kick + drift; break check of every intact bond;
-//! force gather over each particle's 6 slots (no float atomics, the CPU's summation order)
-//! with the external force and the second half kick; the step counter. Observations add a
-//! broken-bond count (u32 atomics) and energy partial sums per workgroup, added in f64 on
-//! the host. Steps are recorded many per submission; nothing is read back between
-//! observations.
-//!
-//! Memory: per replica, [`batch::BYTES_PER_PARTICLE`] (24) bytes per particle and
-//! [`batch::BYTES_PER_BOND`] (8) bytes per bond, plus `4 * width` bytes per pulse step for
-//! the external work; shared by the replicas, 48 bytes per particle and 16 per bond of
-//! topology. The reference sample (10,100 particles, 29,899 bonds) takes about 0.5 MB per
-//! replica.
+//! The pipeline, by file: [`layout`] (every fact shared with WGSL, written into each
+//! kernel's prelude), [`kernels`] (assembly, naga reflection, pipelines), [`packing`]
+//! (samples to buffer contents, pure), [`buffers`], [`batch`] (recording the step),
+//! `readback.rs` (observations, states), [`twin`] (the kernels on the CPU, for tests on any
+//! machine) and [`profile`] (per-kernel times). Memory per replica and the step's
+//! regrouping are in `docs/gpu.md`.
 
 pub mod batch;
+pub mod buffers;
 pub mod context;
+pub mod host;
 pub mod kernels;
+pub mod layout;
+pub mod packing;
+pub mod profile;
+mod readback;
+pub mod twin;
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -29,11 +30,11 @@ use std::time::Instant;
 pub use batch::Batch;
 pub use context::{list_adapters, AdapterSummary, GpuContext};
 pub use kernels::Kernels;
+pub use packing::BatchKey;
 
 use crate::config::Precision;
-use crate::engine::{Engine, EngineInfo, RunRecord, State};
+use crate::engine::{observation_steps, Engine, EngineInfo, Observation, RunRecord, State};
 use crate::error::{Error, Result};
-use crate::observers::Observation;
 use crate::sample::Sample;
 
 /// An opened device with its compiled kernels, shared by engines and batches.
@@ -47,7 +48,7 @@ pub struct Gpu {
 impl Gpu {
     /// Opens the best adapter, or the first whose name contains `adapter`.
     pub fn new(adapter: Option<&str>) -> Result<Self> {
-        let ctx = Arc::new(GpuContext::new(adapter)?);
+        let ctx = Arc::new(GpuContext::new(adapter, kernels::storage_buffers_needed()?)?);
         let kernels = Kernels::new(&ctx)?;
         Ok(Gpu { ctx, kernels })
     }
@@ -67,7 +68,7 @@ impl Gpu {
 
     /// Replicas of `sample`'s size that fit one batch on this device.
     pub fn max_replicas(&self, sample: &Sample) -> Result<usize> {
-        batch::max_replicas(&self.ctx.limits, sample)
+        packing::max_replicas(&self.ctx.limits, sample)
     }
 }
 
@@ -104,6 +105,14 @@ impl Engine for GpuEngine {
         Ok(self.batch.observe()?.swap_remove(0))
     }
 
+    fn advance_observing(
+        &mut self,
+        at: &[u32],
+        progress: &mut dyn FnMut(u32),
+    ) -> Result<Vec<Observation>> {
+        Ok(self.batch.advance_observing(at, progress)?.swap_remove(0))
+    }
+
     fn break_steps(&mut self) -> Result<Vec<u32>> {
         Ok(self.batch.break_steps()?.swap_remove(0))
     }
@@ -128,35 +137,8 @@ pub fn check_precision(precision: Precision) -> Result<()> {
     Ok(())
 }
 
-/// Runs one sample to the end on the GPU, with the observations of [`run_to_end`](crate::engine::run_to_end)
-/// (read back in blocks, see [`Batch::advance_observing`]). `progress` gets the step after
-/// each block.
-pub fn run_one(gpu: &Gpu, sample: &Sample, progress: &mut dyn FnMut(u32)) -> Result<RunRecord> {
-    let start = Instant::now();
-    let mut batch = Batch::new(gpu.ctx.clone(), &gpu.kernels, &[sample])?;
-    let observations = batch
-        .advance_observing(&observation_steps(sample), progress)?
-        .swap_remove(0);
-    let break_steps = batch.break_steps()?.swap_remove(0);
-    Ok(RunRecord {
-        info: gpu.info(),
-        observations,
-        break_steps,
-        wall_seconds: start.elapsed().as_secs_f64(),
-    })
-}
-
-/// The steps [`run_to_end`](crate::engine::run_to_end) observes `sample` at: 0, every `observe_every` steps, and the
-/// last step.
-pub fn observation_steps(sample: &Sample) -> Vec<u32> {
-    let every = sample.observe_every.max(1);
-    let mut at: Vec<u32> = (0..sample.steps).step_by(every as usize).collect();
-    at.push(sample.steps);
-    at
-}
-
 /// Runs every sample to the end, as many replicas per batch as fit (at most `max_batch`
-/// when given), with the observation cadence of [`run_to_end`](crate::engine::run_to_end). Records come back in input
+/// when given), observed at [`observation_steps`], as the run driver observes one run. Records come back in input
 /// order; a record's `wall_seconds` is the wall time of the batch it ran in.
 /// `progress` gets (samples finished, step of the current batch), after each block of
 /// steps whose observations are read back together.
@@ -179,9 +161,8 @@ pub fn run_batch(
         let start = Instant::now();
         let mut batch = Batch::new(gpu.ctx.clone(), &gpu.kernels, &refs)?;
         let done = records.len();
-        let observations = batch.advance_observing(&observation_steps(&chunk[0]), &mut |step| {
-            progress(done, step)
-        })?;
+        let at = observation_steps(chunk[0].steps, chunk[0].observe_every);
+        let observations = batch.advance_observing(&at, &mut |step| progress(done, step))?;
         let breaks = batch.break_steps()?;
         let wall = start.elapsed().as_secs_f64();
         for (observations, break_steps) in observations.into_iter().zip(breaks) {

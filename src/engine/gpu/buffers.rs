@@ -1,0 +1,135 @@
+//! A batch's GPU buffers, one named field each, created from its [`Packed`] contents.
+
+use wgpu::util::DeviceExt;
+
+use super::context::GpuContext;
+use super::layout::{Binding, COUNTS_PER_REPLICA};
+use super::packing::Packed;
+use crate::error::Result;
+use crate::lattice::NO_BOND;
+
+/// The buffers of one batch (see [`Binding`] for what each holds).
+pub struct Buffers {
+    /// Uniform `Params`.
+    pub params: wgpu::Buffer,
+    /// Step counter.
+    pub ctrl: wgpu::Buffer,
+    /// Displacements: the state at step n is in `u[n % 2]`; the other holds `u_{n+1}`.
+    pub u: [wgpu::Buffer; 2],
+    /// Velocities.
+    pub v: wgpu::Buffer,
+    /// Half-kicked velocities.
+    pub v_half: wgpu::Buffer,
+    /// Break state per bond per replica.
+    pub break_step: wgpu::Buffer,
+    /// Class index per bond per replica.
+    pub bond_class: wgpu::Buffer,
+    /// Class constants.
+    pub classes: wgpu::Buffer,
+    /// Per-replica constants.
+    pub replicas: wgpu::Buffer,
+    /// Slot bonds (shared).
+    pub slots: wgpu::Buffer,
+    /// Bond ends and orientation (shared).
+    pub bonds: wgpu::Buffer,
+    /// Impacted particles' `v_y` per recorded step.
+    pub ext_v: wgpu::Buffer,
+    /// Broken-bond counters.
+    pub counts: wgpu::Buffer,
+    /// Energy partial sums.
+    pub partials: wgpu::Buffer,
+    /// Slot states.
+    pub slot_state: wgpu::Buffer,
+    /// Bond-law constants.
+    pub laws: wgpu::Buffer,
+    /// The break check's indirect dispatch and the break list's length.
+    pub break_args: wgpu::Buffer,
+    /// This step's new breaks.
+    pub break_list: wgpu::Buffer,
+}
+
+impl Buffers {
+    /// Creates and fills the buffers of `packed`.
+    pub fn new(ctx: &GpuContext, packed: &Packed) -> Result<Self> {
+        let dev = &ctx.device;
+        let p = &packed.params;
+        let r = p.n_replicas as u64;
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
+        let init = |label: &str, contents: &[u8], usage| {
+            dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        let zeros = |label: &str, size: u64| {
+            // wgpu zero-initialises new buffers.
+            dev.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage: storage,
+                mapped_at_creation: false,
+            })
+        };
+        let fill = |label: &str, data: &[u8]| init(label, data, storage);
+        // x = 0 workgroups (no breaks yet), y = z = 1, then the list's length.
+        let break_args = [0u32, 1, 1, 0];
+        let break_list = vec![NO_BOND; packed.break_step.len()];
+        let rn = r * p.n_particles as u64;
+        ctx.scoped("buffer creation", || Buffers {
+            params: init(
+                "params",
+                bytemuck::bytes_of(p),
+                wgpu::BufferUsages::UNIFORM,
+            ),
+            ctrl: zeros("ctrl", 4),
+            u: [zeros("u0", rn * 8), zeros("u1", rn * 8)],
+            v: zeros("v", rn * 8),
+            v_half: zeros("v_half", rn * 8),
+            break_step: fill("break_step", bytemuck::cast_slice(&packed.break_step)),
+            bond_class: fill("bond_class", bytemuck::cast_slice(&packed.bond_class)),
+            classes: fill("classes", bytemuck::cast_slice(&packed.classes)),
+            replicas: fill("replicas", bytemuck::cast_slice(&packed.replicas)),
+            slots: fill("slots", bytemuck::cast_slice(&packed.slots)),
+            bonds: fill("bonds", bytemuck::cast_slice(&packed.bonds)),
+            ext_v: zeros("ext_v", p.ext_steps as u64 * r * p.impact_width as u64 * 4),
+            counts: zeros("counts", r * COUNTS_PER_REPLICA as u64 * 4),
+            partials: zeros("partials", r * p.energy_groups as u64 * 16),
+            slot_state: fill("slot_state", bytemuck::cast_slice(&packed.slot_state)),
+            laws: fill("laws", bytemuck::cast_slice(&packed.laws)),
+            break_args: init(
+                "break_args",
+                bytemuck::cast_slice(&break_args),
+                storage | wgpu::BufferUsages::INDIRECT,
+            ),
+            break_list: fill("break_list", bytemuck::cast_slice(&break_list)),
+        })
+    }
+
+    /// The buffer bound at `binding` when the state is in `u[cur]`.
+    pub fn get(&self, binding: Binding, cur: usize) -> &wgpu::Buffer {
+        match binding {
+            Binding::Params => &self.params,
+            Binding::Ctrl => &self.ctrl,
+            Binding::U => &self.u[cur],
+            Binding::UNext => &self.u[1 - cur],
+            Binding::V => &self.v,
+            Binding::VHalf => &self.v_half,
+            Binding::BreakStep => &self.break_step,
+            Binding::BondClass => &self.bond_class,
+            Binding::Classes => &self.classes,
+            Binding::Replicas => &self.replicas,
+            Binding::Slots => &self.slots,
+            Binding::Bonds => &self.bonds,
+            Binding::ExtV => &self.ext_v,
+            Binding::Counts => &self.counts,
+            Binding::Partials => &self.partials,
+            Binding::SlotState => &self.slot_state,
+            Binding::Laws => &self.laws,
+            Binding::BreakArgs => &self.break_args,
+            Binding::BreakList => &self.break_list,
+        }
+    }
+}

@@ -1,0 +1,337 @@
+//! Every fact the Rust side and the WGSL kernels share, defined once, here: constants,
+//! the structs of the uniform and the per-replica tables, binding numbers and the slot
+//! neighbour offsets. [`prelude`] writes them as WGSL in front of every kernel, so the
+//! shaders cannot drift from Rust; `tests/shaders.rs` parses every assembled kernel with
+//! naga and compares the struct layouts with these types.
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::lattice::{SLOTS, SLOT_STEPS};
+use crate::model::{BrokenCounts, INTACT, PREBROKEN};
+
+/// Invocations per workgroup of the per-particle kernels (`WG`).
+pub const WORKGROUP: u32 = 64;
+/// Terms per partial sum of the energy kernel: fixed, since the partial sums (and so the
+/// energies, to the last bit) depend on it.
+pub const ENERGY_CHUNK: u32 = 64;
+/// Bits of one slot's field in a slot-state word; three fields per `u32`.
+pub const FIELD_BITS: u32 = 10;
+/// Mask of one field.
+pub const FIELD_MASK: u32 = (1 << FIELD_BITS) - 1;
+/// Class index bits of a field: at most 256 classes per replica.
+pub const CLASS_MASK: u32 = 0xff;
+/// Field flag: the bond of this slot is broken.
+pub const BROKEN: u32 = 0x100;
+/// Field flag: the slot has a bond.
+pub const PRESENT: u32 = 0x200;
+/// Bit of the first slot-state word that marks a particle on an odd row.
+pub const ODD_ROW_BIT: u32 = 30;
+/// Index, in `break_args`, of the break list's length (0-2 are the indirect dispatch).
+pub const BREAK_COUNT: u32 = 3;
+/// Largest indirect dispatch over the break list (the WebGPU minimum of
+/// `max_compute_workgroups_per_dimension`); past it, invocations stride through the list.
+pub const MAX_BREAK_GROUPS: u32 = 65535;
+/// `u32` counters per replica in the `counts` buffer (see [`BrokenCounts::counters`]).
+pub const COUNTS_PER_REPLICA: u32 = BrokenCounts::COUNTERS as u32;
+
+/// The `u32` constants of [`prelude`], by their WGSL names.
+pub fn constants() -> Vec<(&'static str, u32)> {
+    vec![
+        ("WG", WORKGROUP),
+        ("ENERGY_CHUNK", ENERGY_CHUNK),
+        ("INTACT", INTACT),
+        ("PREBROKEN", PREBROKEN),
+        ("NO_BOND", crate::lattice::NO_BOND),
+        ("FIELD_BITS", FIELD_BITS),
+        ("FIELD_MASK", FIELD_MASK),
+        ("CLASS_MASK", CLASS_MASK),
+        ("BROKEN", BROKEN),
+        ("PRESENT", PRESENT),
+        ("ODD_ROW_BIT", ODD_ROW_BIT),
+        ("BREAK_COUNT", BREAK_COUNT),
+        ("MAX_BREAK_GROUPS", MAX_BREAK_GROUPS),
+        ("COUNTS_PER_REPLICA", COUNTS_PER_REPLICA),
+        ("COUNT_TOTAL", BrokenCounts::TOTAL as u32),
+        ("COUNT_KIND", BrokenCounts::KIND as u32),
+        ("COUNT_ORIENTATION", BrokenCounts::ORIENTATION as u32),
+    ]
+}
+
+/// Defines a `#[repr(C)]` struct shared with WGSL: the Rust type, its WGSL declaration
+/// (`WGSL`) and its field offsets (`OFFSETS`, for the layout test), from one list.
+macro_rules! gpu_struct {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident as $wgsl:literal {
+            $( $(#[$fmeta:meta])* $field:ident : $ty:ty => $wty:literal ),* $(,)?
+        }
+    ) => {
+        $(#[$meta])*
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+        pub struct $name {
+            $( $(#[$fmeta])* pub $field: $ty ),*
+        }
+        impl $name {
+            /// The WGSL declaration of this struct.
+            pub const WGSL: &'static str =
+                concat!("struct ", $wgsl, " {\n", $( "    ", stringify!($field), ": ", $wty, ",\n", )* "}\n");
+            /// WGSL name, fields and their byte offsets in the Rust type.
+            pub fn layout() -> (&'static str, Vec<(&'static str, usize)>) {
+                ($wgsl, vec![$( (stringify!($field), std::mem::offset_of!($name, $field)) ),*])
+            }
+        }
+    };
+}
+
+gpu_struct! {
+    /// The uniform of every kernel: sizes, load timing and integration constants of a batch.
+    pub struct Params as "Params" {
+        /// Particles per replica.
+        n_particles: u32 => "u32",
+        /// Bonds per replica.
+        n_bonds: u32 => "u32",
+        /// Replicas in the batch.
+        n_replicas: u32 => "u32",
+        /// First impacted particle (top row).
+        impact_first: u32 => "u32",
+        /// Impacted particles.
+        impact_width: u32 => "u32",
+        /// Pulse rise, steps.
+        rise: u32 => "u32",
+        /// Pulse fall, steps.
+        fall: u32 => "u32",
+        /// Steps whose impacted-particle velocities are recorded for the external work.
+        ext_steps: u32 => "u32",
+        /// `dt / 2m`.
+        half_dt_over_m: f32 => "f32",
+        /// Time step.
+        dt: f32 => "f32",
+        /// Workgroups per replica of the energy kernel.
+        energy_groups: u32 => "u32",
+        /// Particles per row.
+        nx: u32 => "u32",
+        /// Reference vector of slot s (60 s degrees) in `.xy`; slots 3..5 are the exact
+        /// negatives of 0..2.
+        refs: [[f32; 4]; 6] => "array<vec4<f32>, 6>",
+    }
+}
+
+gpu_struct! {
+    /// Per-replica constants.
+    pub struct GpuReplica as "Replica" {
+        /// Peak impact force, N.
+        f_max: f32 => "f32",
+        /// Index of the replica's first class in the class tables.
+        class_base: u32 => "u32",
+        /// Padding to 16 bytes.
+        _p0: u32 => "u32",
+        /// Padding to 16 bytes.
+        _p1: u32 => "u32",
+    }
+}
+
+gpu_struct! {
+    /// One bond class of one replica, in f32 (see [`crate::model::BondConstants`]).
+    pub struct GpuClass as "BondClass" {
+        /// `12 A / r0^2`.
+        k12: f32 => "f32",
+        /// `1 / r0^2`.
+        inv_r0sq: f32 => "f32",
+        /// Misfit strain measure of an undisplaced bond.
+        eps0: f32 => "f32",
+        /// Break strain measure (`f32::MAX` for "never").
+        eps_c: f32 => "f32",
+        /// `A`.
+        a: f32 => "f32",
+        /// [`crate::model::breaks::kind_index`] of the class.
+        kind: u32 => "u32",
+        /// Padding to 32 bytes.
+        _p0: u32 => "u32",
+        /// Padding to 32 bytes.
+        _p1: u32 => "u32",
+    }
+}
+
+/// The structs shared with WGSL, as `(WGSL name, size, fields with offsets)`.
+pub fn struct_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
+    let one = |(name, fields): (&'static str, _), size| (name, size, fields);
+    vec![
+        one(Params::layout(), std::mem::size_of::<Params>()),
+        one(GpuReplica::layout(), std::mem::size_of::<GpuReplica>()),
+        one(GpuClass::layout(), std::mem::size_of::<GpuClass>()),
+    ]
+}
+
+/// The storage and uniform buffers of a batch, by binding number in group 0. A kernel's
+/// WGSL names its binding by the constant [`Binding::wgsl_name`] (`@binding(B_U)`), and
+/// its bind group is built from the bindings naga finds it using.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Binding {
+    /// Uniform [`Params`].
+    Params = 0,
+    /// Step counter.
+    Ctrl,
+    /// Displacements at the current step, `vec2<f32>` per particle per replica.
+    U,
+    /// Velocities at the current step.
+    V,
+    /// Velocities after the next step's first half kick, `v + (dt / 2m) f`.
+    VHalf,
+    /// Break state per bond per replica.
+    BreakStep,
+    /// Class index per bond per replica.
+    BondClass,
+    /// [`GpuClass`] of every class of every replica.
+    Classes,
+    /// [`GpuReplica`] per replica.
+    Replicas,
+    /// Bond of each of a particle's 6 slots (shared).
+    Slots,
+    /// `(p, q, orientation, 0)` per bond (shared).
+    Bonds,
+    /// `v_y` of the impacted particles per recorded step.
+    ExtV,
+    /// Broken-bond counters.
+    Counts,
+    /// Energy partial sums.
+    Partials,
+    /// Slot states (class index, broken, present) per particle per replica.
+    SlotState,
+    /// `(k12, inv_r0sq, eps0, eps_c)` of every class of every replica.
+    Laws,
+    /// The other displacement buffer: the gather drifts into it.
+    UNext,
+    /// The break check's indirect dispatch and the break list's length.
+    BreakArgs,
+    /// Bonds (replica * bonds + bond) the gather found broken in this step.
+    BreakList,
+}
+
+impl Binding {
+    /// Every binding, in number order.
+    pub const ALL: [Binding; 19] = [
+        Binding::Params,
+        Binding::Ctrl,
+        Binding::U,
+        Binding::V,
+        Binding::VHalf,
+        Binding::BreakStep,
+        Binding::BondClass,
+        Binding::Classes,
+        Binding::Replicas,
+        Binding::Slots,
+        Binding::Bonds,
+        Binding::ExtV,
+        Binding::Counts,
+        Binding::Partials,
+        Binding::SlotState,
+        Binding::Laws,
+        Binding::UNext,
+        Binding::BreakArgs,
+        Binding::BreakList,
+    ];
+
+    /// Binding number.
+    pub fn number(self) -> u32 {
+        self as u32
+    }
+
+    /// The binding with number `n`, if any.
+    pub fn from_number(n: u32) -> Option<Binding> {
+        Self::ALL.get(n as usize).copied()
+    }
+
+    /// Name of the WGSL constant holding the number: `B_` and the name in upper snake case.
+    pub fn wgsl_name(self) -> String {
+        let mut s = String::from("B");
+        for c in format!("{self:?}").chars() {
+            if c.is_ascii_uppercase() {
+                s.push('_');
+            }
+            s.push(c.to_ascii_uppercase());
+        }
+        s
+    }
+}
+
+/// WGSL `neighbour(p, s, odd, nx)`: the particle in slot `s` of particle `p` on a row of
+/// parity `odd`, from [`SLOT_STEPS`] (u32 arithmetic, which wraps as the index offsets
+/// need).
+fn neighbour_fn() -> String {
+    let mut s = String::from(
+        "fn neighbour(p: u32, s: u32, odd: u32, nx: u32) -> u32 {\n    switch s {\n",
+    );
+    for (slot, step) in SLOT_STEPS.iter().enumerate() {
+        let mut e = String::from("p");
+        if step.odd_shift {
+            e.push_str(" + odd");
+        }
+        match step.rows {
+            1 => e.push_str(" + nx"),
+            -1 => e.push_str(" - nx"),
+            _ => {}
+        }
+        match step.columns {
+            1 => e.push_str(" + 1u"),
+            -1 => e.push_str(" - 1u"),
+            _ => {}
+        }
+        let case = if slot + 1 == SLOTS {
+            "default".to_string()
+        } else {
+            format!("case {slot}u")
+        };
+        s.push_str(&format!("        {case}: {{ return {e}; }}\n"));
+    }
+    s.push_str("    }\n}\n");
+    s
+}
+
+/// The WGSL every kernel starts with: the constants, binding numbers, shared structs and
+/// the slot neighbour function, all written from the Rust definitions above.
+pub fn prelude() -> String {
+    let mut s = String::from("// Generated from src/engine/gpu/layout.rs: do not edit.\n");
+    for (name, value) in constants() {
+        s.push_str(&format!("const {name}: u32 = {value}u;\n"));
+    }
+    for b in Binding::ALL {
+        s.push_str(&format!("const {}: u32 = {}u;\n", b.wgsl_name(), b.number()));
+    }
+    for decl in [Params::WGSL, GpuReplica::WGSL, GpuClass::WGSL] {
+        s.push_str(decl);
+    }
+    s.push_str(&neighbour_fn());
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bindings_are_numbered_in_order_and_named() {
+        for (i, b) in Binding::ALL.iter().enumerate() {
+            assert_eq!(b.number() as usize, i);
+            assert_eq!(Binding::from_number(i as u32), Some(*b));
+        }
+        assert_eq!(Binding::VHalf.wgsl_name(), "B_V_HALF");
+        assert_eq!(Binding::UNext.wgsl_name(), "B_U_NEXT");
+    }
+
+    #[test]
+    fn field_flags_fit_a_field() {
+        assert_eq!(CLASS_MASK & (BROKEN | PRESENT), 0);
+        assert_eq!((CLASS_MASK | BROKEN | PRESENT) & !FIELD_MASK, 0);
+        assert!(3 * FIELD_BITS <= ODD_ROW_BIT);
+    }
+
+    #[test]
+    fn prelude_declares_every_struct() {
+        let p = prelude();
+        assert!(p.contains("struct Params {\n    n_particles: u32,"));
+        assert!(p.contains("refs: array<vec4<f32>, 6>,"));
+        assert!(p.contains("const B_BREAK_LIST: u32 = 18u;"));
+        assert!(p.contains("case 1u: { return p + odd + nx; }"));
+    }
+}

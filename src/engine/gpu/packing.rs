@@ -1,0 +1,373 @@
+//! Packing samples into a batch's buffer contents: pure, no device. Which samples may
+//! share a batch ([`BatchKey`]), how many fit the device ([`max_replicas`]), and the
+//! contents of every buffer ([`Packed`]), which the GPU uploads and the CPU twin
+//! ([`super::twin`]) steps.
+
+use super::layout::{
+    GpuClass, GpuReplica, Params, BROKEN, CLASS_MASK, ENERGY_CHUNK, FIELD_BITS, ODD_ROW_BIT,
+    PRESENT, WORKGROUP,
+};
+use crate::config::Precision;
+use crate::error::{Error, Result};
+use crate::lattice::{Orientation, NO_BOND, SLOTS};
+use crate::model::breaks::{initial_states, kind_index};
+use crate::model::Impact;
+use crate::sample::Sample;
+
+/// What samples of one batch must share: the batch advances them in the same dispatches
+/// with one `Params`. Only the per-replica tables (bond classes, pre-broken bonds, class
+/// constants, `F_max`) may differ. The study runner groups runs by this key too.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BatchKey {
+    precision: Precision,
+    lattice: (usize, usize, f64),
+    dt_and_mass: (f64, f64),
+    steps: (u32, u32),
+    pulse: (usize, usize, u32, u32),
+}
+
+impl BatchKey {
+    /// The key of `sample`.
+    pub fn of(sample: &Sample) -> Self {
+        let l = &sample.lattice;
+        Self::new(
+            sample.config.precision,
+            (l.nx, l.ny, l.spacing),
+            sample.dt,
+            sample.material.mass,
+            (sample.steps, sample.observe_every),
+            &sample.impact,
+        )
+    }
+
+    /// The key of the sample `config` describes, without building it.
+    pub fn of_config(config: &crate::config::RunConfig) -> Result<Self> {
+        let plan = Sample::plan(config)?;
+        Ok(Self::new(
+            config.precision,
+            (config.lattice.nx, config.lattice.ny, plan.material.r0),
+            config.run.dt,
+            plan.material.mass,
+            (config.run.steps, config.run.observe_every),
+            &plan.impact,
+        ))
+    }
+
+    fn new(
+        precision: Precision,
+        lattice: (usize, usize, f64),
+        dt: f64,
+        mass: f64,
+        steps_and_cadence: (u32, u32),
+        impact: &Impact,
+    ) -> Self {
+        BatchKey {
+            precision,
+            lattice,
+            dt_and_mass: (dt, mass),
+            steps: steps_and_cadence,
+            pulse: (
+                impact.first_column,
+                impact.width,
+                impact.rise_steps,
+                impact.fall_steps,
+            ),
+        }
+    }
+
+    /// The first difference from `other`, named as a user would set it.
+    fn difference(&self, other: &BatchKey) -> Option<&'static str> {
+        if self.precision != other.precision {
+            Some("precision")
+        } else if self.lattice != other.lattice {
+            Some("lattice size or spacing")
+        } else if self.dt_and_mass != other.dt_and_mass {
+            Some("run.dt or particle mass")
+        } else if self.steps != other.steps {
+            Some("run.steps or run.observe_every")
+        } else if self.pulse != other.pulse {
+            Some("impact columns or pulse timing (only impact.f_max may differ)")
+        } else {
+            None
+        }
+    }
+}
+
+/// Checks that `samples` can share one batch; the message names the first difference.
+pub fn check_compatible(samples: &[&Sample]) -> Result<()> {
+    let Some(a) = samples.first() else {
+        return Err(Error::Other("GPU batch: no samples".into()));
+    };
+    super::check_precision(a.config.precision)?;
+    let key = BatchKey::of(a);
+    for (i, b) in samples.iter().enumerate().skip(1) {
+        if let Some(what) = key.difference(&BatchKey::of(b)) {
+            return Err(Error::Other(format!(
+                "GPU batch: sample {i} differs from sample 0 in {what}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Steps whose impacted-particle velocities are recorded for the external work.
+pub fn ext_steps(s: &Sample) -> u32 {
+    s.impact
+        .rise_steps
+        .saturating_add(s.impact.fall_steps)
+        .min(s.steps)
+}
+
+/// Replicas of `sample`'s size that fit one batch under the device's limits.
+pub fn max_replicas(limits: &wgpu::Limits, sample: &Sample) -> Result<usize> {
+    let n = sample.lattice.n_particles() as u64;
+    let b = sample.lattice.n_bonds() as u64;
+    let groups = n.max(b).div_ceil(ENERGY_CHUNK as u64);
+    let most = n.max(b).div_ceil(WORKGROUP as u64);
+    if most > limits.max_compute_workgroups_per_dimension as u64 {
+        return Err(Error::Gpu(format!(
+            "lattice too large for one dispatch: {most} workgroups > max_compute_workgroups_per_dimension {}",
+            limits.max_compute_workgroups_per_dimension
+        )));
+    }
+    let binding = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    let ext = ext_steps(sample) as u64 * sample.impact.width as u64 * 4;
+    let per_replica = [n * 8, b * 4, ext, groups * 16];
+    let by_memory = per_replica
+        .iter()
+        .filter(|&&s| s > 0)
+        .map(|&s| binding / s)
+        .min()
+        .unwrap_or(u64::MAX);
+    let r = by_memory.min(limits.max_compute_workgroups_per_dimension as u64);
+    if r == 0 {
+        return Err(Error::Gpu(format!(
+            "one replica of {n} particles exceeds max_storage_buffer_binding_size {binding}"
+        )));
+    }
+    Ok(r as usize)
+}
+
+/// The initial contents of a batch's buffers (all replicas at step 0), and what the host
+/// keeps per replica.
+#[derive(Clone, Debug)]
+pub struct Packed {
+    /// The uniform.
+    pub params: Params,
+    /// Per replica.
+    pub replicas: Vec<GpuReplica>,
+    /// Every class of every replica, replica by replica.
+    pub classes: Vec<GpuClass>,
+    /// `(k12, inv_r0sq, eps0, eps_c)` of each entry of `classes`.
+    pub laws: Vec<[f32; 4]>,
+    /// Slot-state words per particle per replica (see [`slot_state`]).
+    pub slot_state: Vec<[u32; 2]>,
+    /// Class index per bond per replica.
+    pub bond_class: Vec<u32>,
+    /// Break state per bond per replica.
+    pub break_step: Vec<u32>,
+    /// Bond of each slot of each particle (shared).
+    pub slots: Vec<u32>,
+    /// `(p, q, orientation, 0)` per bond (shared).
+    pub bonds: Vec<[u32; 4]>,
+    /// Whether every replica has one bond class (the single-class gather may run).
+    pub single_class: bool,
+}
+
+/// The slot-state words of particle `p` of `sample`: slots 0..2 in the first word, 3..5
+/// in the second, [`FIELD_BITS`] bits each (class index, [`BROKEN`], [`PRESENT`]); bit
+/// [`ODD_ROW_BIT`] of the first word marks an odd row.
+pub fn slot_state(sample: &Sample, p: usize) -> [u32; 2] {
+    let l = &sample.lattice;
+    let m = &sample.microstructure;
+    let mut w = [0u32; 2];
+    for slot in 0..SLOTS {
+        let b = l.slots[p * SLOTS + slot];
+        if b == NO_BOND {
+            continue;
+        }
+        let class = m.bond_class[b as usize] as u32;
+        let broken = if m.prebroken[b as usize] { BROKEN } else { 0 };
+        w[slot / 3] |= (class | PRESENT | broken) << (FIELD_BITS * (slot % 3) as u32);
+    }
+    if (p / l.nx) % 2 == 1 {
+        w[0] |= 1 << ODD_ROW_BIT;
+    }
+    w
+}
+
+impl Packed {
+    /// Packs `samples` (checked with [`check_compatible`]).
+    pub fn new(samples: &[&Sample]) -> Result<Self> {
+        check_compatible(samples)?;
+        let s0 = samples[0];
+        let l = &s0.lattice;
+        let (n, nb) = (l.n_particles(), l.n_bonds());
+        let mut refs = [[0f32; 4]; 6];
+        for (s, o) in Orientation::ALL.iter().enumerate() {
+            let v = l.reference_vector(*o);
+            let (x, y) = (v[0] as f32, v[1] as f32);
+            refs[s] = [x, y, 0.0, 0.0];
+            refs[s + 3] = [-x, -y, 0.0, 0.0];
+        }
+        let params = Params {
+            n_particles: n as u32,
+            n_bonds: nb as u32,
+            n_replicas: samples.len() as u32,
+            impact_first: s0.impact.first_column as u32,
+            impact_width: s0.impact.width as u32,
+            rise: s0.impact.rise_steps,
+            fall: s0.impact.fall_steps,
+            ext_steps: ext_steps(s0),
+            half_dt_over_m: (0.5 * s0.dt / s0.material.mass) as f32,
+            dt: s0.dt as f32,
+            energy_groups: n.max(nb).div_ceil(ENERGY_CHUNK as usize) as u32,
+            nx: l.nx as u32,
+            refs,
+        };
+        let mut p = Packed {
+            params,
+            replicas: Vec::with_capacity(samples.len()),
+            classes: Vec::new(),
+            laws: Vec::new(),
+            slot_state: Vec::with_capacity(samples.len() * n),
+            bond_class: Vec::with_capacity(samples.len() * nb),
+            break_step: Vec::with_capacity(samples.len() * nb),
+            slots: l.slots.clone(),
+            bonds: l
+                .bonds
+                .iter()
+                .map(|b| [b.p, b.q, b.orientation as u32, 0])
+                .collect(),
+            single_class: samples.iter().all(|s| s.microstructure.classes.len() == 1),
+        };
+        for (i, s) in samples.iter().enumerate() {
+            p.add_replica(i, s)?;
+        }
+        Ok(p)
+    }
+
+    fn add_replica(&mut self, i: usize, s: &Sample) -> Result<()> {
+        let classes = &s.microstructure.classes;
+        if classes.len() > CLASS_MASK as usize + 1 {
+            return Err(Error::Gpu(format!(
+                "sample {i} has {} bond classes; the GPU engine holds at most {}",
+                classes.len(),
+                CLASS_MASK + 1
+            )));
+        }
+        self.replicas.push(GpuReplica {
+            f_max: s.impact.f_max as f32,
+            class_base: self.classes.len() as u32,
+            ..Default::default()
+        });
+        for c in classes {
+            let k = c.constants::<f32>(s.lattice.spacing, s.breaking);
+            // WGSL may assume finite values: "never breaks" is the largest f32.
+            let eps_c = if k.eps_c.is_finite() {
+                k.eps_c
+            } else {
+                f32::MAX
+            };
+            self.laws.push([k.k12, k.inv_r0sq, k.eps0, eps_c]);
+            self.classes.push(GpuClass {
+                k12: k.k12,
+                inv_r0sq: k.inv_r0sq,
+                eps0: k.eps0,
+                eps_c,
+                a: k.a,
+                kind: kind_index(c.kind),
+                ..Default::default()
+            });
+        }
+        let m = &s.microstructure;
+        self.bond_class
+            .extend(m.bond_class.iter().map(|&c| c as u32));
+        self.break_step.extend(initial_states(&m.prebroken));
+        for p in 0..s.lattice.n_particles() {
+            self.slot_state.push(slot_state(s, p));
+        }
+        Ok(())
+    }
+
+    /// Replicas packed.
+    pub fn n_replicas(&self) -> usize {
+        self.replicas.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::layout::FIELD_MASK;
+    use super::*;
+    use crate::config::RunConfig;
+
+    fn sample(seed: u64, f_max: f64) -> Sample {
+        let mut c = RunConfig {
+            seed,
+            ..RunConfig::default()
+        };
+        c.lattice.nx = 12;
+        c.lattice.ny = 9;
+        c.impact.width = 4;
+        c.impact.f_max = f_max;
+        c.microstructure.microcracks.fraction = 0.05;
+        Sample::build(&c).unwrap()
+    }
+
+    #[test]
+    fn slot_states_encode_class_broken_present_and_row() {
+        let s = sample(3, 0.5);
+        let l = &s.lattice;
+        for p in 0..l.n_particles() {
+            let w = slot_state(&s, p);
+            assert_eq!((w[0] >> ODD_ROW_BIT) & 1, ((p / l.nx) % 2) as u32);
+            for slot in 0..SLOTS {
+                let f = (w[slot / 3] >> (FIELD_BITS * (slot % 3) as u32)) & FIELD_MASK;
+                let b = l.slots[p * SLOTS + slot];
+                assert_eq!(f & PRESENT != 0, b != NO_BOND);
+                if b != NO_BOND {
+                    let b = b as usize;
+                    assert_eq!(f & BROKEN != 0, s.microstructure.prebroken[b]);
+                    assert_eq!(f & CLASS_MASK, s.microstructure.bond_class[b] as u32);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn replicas_are_packed_one_after_another() {
+        let (a, b) = (sample(1, 0.5), sample(2, 0.25));
+        let p = Packed::new(&[&a, &b]).unwrap();
+        let (n, nb) = (a.lattice.n_particles(), a.lattice.n_bonds());
+        assert_eq!(p.n_replicas(), 2);
+        assert_eq!((p.slot_state.len(), p.break_step.len()), (2 * n, 2 * nb));
+        assert_eq!(p.replicas[1].f_max, 0.25);
+        assert_eq!(p.replicas[1].class_base as usize, a.microstructure.classes.len());
+        assert_eq!(p.break_step[nb..], initial_states(&b.microstructure.prebroken)[..]);
+        assert_eq!(p.slot_state[n + 5], slot_state(&b, 5));
+        assert!(p.single_class);
+        assert_eq!(p.params.refs[4][0], -p.params.refs[1][0]);
+    }
+
+    #[test]
+    fn a_sample_that_differs_is_refused_by_name() {
+        let a = sample(1, 0.5);
+        let mut c = a.config.clone();
+        c.run.observe_every = 7;
+        let b = Sample::build(&c).unwrap();
+        let e = check_compatible(&[&a, &b]).unwrap_err().to_string();
+        assert!(e.contains("sample 1") && e.contains("run.observe_every"), "{e}");
+        assert_eq!(BatchKey::of_config(&c).unwrap(), BatchKey::of(&b));
+    }
+
+    #[test]
+    fn unbreakable_bonds_get_the_largest_finite_threshold() {
+        let mut c = sample(1, 0.5).config;
+        c.run.breaking = false;
+        let p = Packed::new(&[&Sample::build(&c).unwrap()]).unwrap();
+        assert!(p.laws.iter().all(|l| l[3] == f32::MAX));
+    }
+}

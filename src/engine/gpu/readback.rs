@@ -1,0 +1,189 @@
+//! What comes back from a batch: observations (read back in blocks, finished on the host
+//! by [`super::host::HostSide`]), break states and displacements.
+
+use super::batch::{Batch, STEPS_PER_SUBMISSION};
+use crate::engine::{Observation, State};
+use crate::error::{Error, Result};
+
+impl Batch {
+    /// Copies `(buffer, offset, size)` ranges to the host (one submission, one wait).
+    pub(super) fn read(
+        &self,
+        mut enc: wgpu::CommandEncoder,
+        ranges: &[(&wgpu::Buffer, u64, u64)],
+    ) -> Result<Vec<Vec<u8>>> {
+        let total: u64 = ranges.iter().map(|r| r.2).sum();
+        let staging = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("staging"),
+            size: total.max(4),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut at = 0;
+        for &(b, off, size) in ranges {
+            if size > 0 {
+                enc.copy_buffer_to_buffer(b, off, &staging, at, size);
+            }
+            at += size;
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        let slice = staging.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.ctx.wait()?;
+        rx.recv()
+            .map_err(|_| Error::Gpu("read-back never completed".into()))?
+            .map_err(|e| Error::Gpu(format!("read-back failed: {e}")))?;
+        let out = {
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu(format!("read-back failed: {e}")))?;
+            let mut out = Vec::with_capacity(ranges.len());
+            let mut at = 0usize;
+            for &(_, _, size) in ranges {
+                out.push(view[at..at + size as usize].to_vec());
+                at += size as usize;
+            }
+            out
+        };
+        staging.unmap();
+        Ok(out)
+    }
+
+    /// Advances to each step of `at` in turn (ascending, none before the current step) and
+    /// observes every replica there; returns each replica's observations, in order.
+    ///
+    /// The observations' counts and energy partials are recorded into GPU buffers, indexed
+    /// by observation, and read back together: once per submission of up to
+    /// [`STEPS_PER_SUBMISSION`] steps (fewer when the records would not fit the window).
+    /// `progress` gets the step after each submission.
+    pub fn advance_observing(
+        &mut self,
+        at: &[u32],
+        progress: &mut dyn FnMut(u32),
+    ) -> Result<Vec<Vec<Observation>>> {
+        let mut out: Vec<Vec<Observation>> =
+            (0..self.len()).map(|_| Vec::with_capacity(at.len())).collect();
+        let mut j = 0;
+        while j < at.len() {
+            let mut enc = self.encoder("steps");
+            let mut recorded = 0;
+            let mut taken: Vec<u32> = Vec::new();
+            while j < at.len() && taken.len() < self.obs_window as usize {
+                let t = at[j];
+                if t < self.step {
+                    return Err(Error::Other(format!(
+                        "GPU batch: observation at step {t} requested at step {}",
+                        self.step
+                    )));
+                }
+                let k = (t - self.step).min(STEPS_PER_SUBMISSION - recorded);
+                self.record_steps(&mut enc, k);
+                recorded += k;
+                if self.step < t {
+                    break;
+                }
+                self.record_observation(&mut enc, taken.len() as u64);
+                taken.push(t);
+                j += 1;
+            }
+            if taken.is_empty() {
+                self.ctx.queue.submit([enc.finish()]);
+                self.ctx.check()?;
+            } else {
+                let obs = self.read_observations(enc, &taken)?;
+                for (o, v) in out.iter_mut().zip(obs) {
+                    o.extend(v);
+                }
+            }
+            progress(self.step);
+        }
+        Ok(out)
+    }
+
+    /// Counts and energies of every replica at the current step.
+    pub fn observe(&mut self) -> Result<Vec<Observation>> {
+        let at = [self.step];
+        Ok(self
+            .advance_observing(&at, &mut |_| {})?
+            .into_iter()
+            .map(|mut o| o.swap_remove(0))
+            .collect())
+    }
+
+    /// Submits `enc`, reads back the observation records of the steps `steps` and the
+    /// recorded impact velocities, and turns them into observations.
+    fn read_observations(
+        &mut self,
+        enc: wgpu::CommandEncoder,
+        steps: &[u32],
+    ) -> Result<Vec<Vec<Observation>>> {
+        let m = steps.len() as u64;
+        let (cs, ps) = (self.counts_size(), self.partials_size());
+        let (e0, hi) = self.host.ext_pending(self.step);
+        let row = self.size.n_replicas as u64 * self.host.width as u64 * 4;
+        let ext_range = (e0 as u64 * row, (hi - e0.min(hi)) as u64 * row);
+        let data = self.read(
+            enc,
+            &[
+                (&self.obs_counts, 0, m * cs),
+                (&self.obs_partials, 0, m * ps),
+                (&self.buf.ext_v, ext_range.0, ext_range.1),
+            ],
+        )?;
+        // Copied out: the byte vectors carry no alignment guarantee.
+        let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&data[0]);
+        let partials: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&data[1]);
+        let ext_v: Vec<f32> = bytemuck::pod_collect_to_vec(&data[2]);
+        let (nc, np) = ((cs / 4) as usize, (ps / 16) as usize);
+        let mut out: Vec<Vec<Observation>> = (0..self.len())
+            .map(|_| Vec::with_capacity(steps.len()))
+            .collect();
+        for (k, &step) in steps.iter().enumerate() {
+            self.host.add_external_work(step, &ext_v, e0);
+            let obs = self.host.observation(
+                step,
+                &counts[k * nc..(k + 1) * nc],
+                &partials[k * np..(k + 1) * np],
+            )?;
+            for (o, x) in out.iter_mut().zip(obs) {
+                o.push(x);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Break state of every bond of every replica.
+    pub fn break_steps(&self) -> Result<Vec<Vec<u32>>> {
+        let enc = self.encoder("read break steps");
+        let nb = self.size.n_bonds as usize;
+        let size = (self.len() * nb * 4) as u64;
+        let data = self.read(enc, &[(&self.buf.break_step, 0, size)])?;
+        let all: Vec<u32> = bytemuck::pod_collect_to_vec(&data[0]);
+        Ok(all.chunks(nb).map(|c| c.to_vec()).collect())
+    }
+
+    /// Displacements and velocities of every replica.
+    pub fn states(&self) -> Result<Vec<State>> {
+        let enc = self.encoder("read states");
+        let n = self.size.n_particles as usize;
+        let size = (self.len() * n * 8) as u64;
+        let u = &self.buf.u[(self.step % 2) as usize];
+        let data = self.read(enc, &[(u, 0, size), (&self.buf.v, 0, size)])?;
+        let u: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&data[0]);
+        let v: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&data[1]);
+        Ok((0..self.len())
+            .map(|i| {
+                let (u, v) = (&u[i * n..(i + 1) * n], &v[i * n..(i + 1) * n]);
+                State {
+                    ux: u.iter().map(|x| x[0] as f64).collect(),
+                    uy: u.iter().map(|x| x[1] as f64).collect(),
+                    vx: v.iter().map(|x| x[0] as f64).collect(),
+                    vy: v.iter().map(|x| x[1] as f64).collect(),
+                }
+            })
+            .collect())
+    }
+}

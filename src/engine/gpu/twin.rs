@@ -1,0 +1,437 @@
+//! The CPU twin of the GPU engine: every kernel of `shaders/` as a Rust function of the
+//! same name, over the same packed buffers ([`Packed`]), run one invocation after another
+//! in the order of the step (as vello keeps a CPU twin of each of its shaders). A change to
+//! the GPU step can so be checked against [`crate::engine::cpu::CpuEngine`] on any machine,
+//! without an adapter; on one, the twin's buffers can be compared with the GPU's.
+//!
+//! Each function follows its WGSL line by line, in f32, with the bond law of
+//! [`crate::model::bond_law`] and the rule of [`crate::model::breaks::acts`].
+
+use super::host::HostSide;
+use super::layout::{
+    GpuReplica, Params, BREAK_COUNT, BROKEN, CLASS_MASK, COUNTS_PER_REPLICA, ENERGY_CHUNK,
+    FIELD_BITS, FIELD_MASK, MAX_BREAK_GROUPS, ODD_ROW_BIT, PRESENT, WORKGROUP,
+};
+use super::packing::Packed;
+use crate::engine::{Engine, EngineInfo, Observation, State};
+use crate::error::Result;
+use crate::lattice::{slot_offset, NO_BOND};
+use crate::model::bond_law::{bond_energy, force_coefficient, strain_measure};
+use crate::model::breaks::acts;
+use crate::model::{BrokenCounts, INTACT};
+use crate::sample::Sample;
+
+/// A batch's buffers on the host, laid out as on the GPU.
+#[derive(Clone, Debug)]
+pub struct TwinBuffers {
+    /// The packed tables (params, replicas, classes, laws, slot states, bond classes, break
+    /// states, slots, bonds), updated in place as on the GPU.
+    pub packed: Packed,
+    /// Step counter.
+    pub ctrl: u32,
+    /// Displacements; the state at step n is in `u[n % 2]`.
+    pub u: [Vec<[f32; 2]>; 2],
+    /// Velocities.
+    pub v: Vec<[f32; 2]>,
+    /// Half-kicked velocities.
+    pub v_half: Vec<[f32; 2]>,
+    /// Impacted particles' `v_y` per recorded step.
+    pub ext_v: Vec<f32>,
+    /// Broken-bond counters.
+    pub counts: Vec<u32>,
+    /// Energy partial sums.
+    pub partials: Vec<[f32; 4]>,
+    /// Indirect dispatch of the break check and the break list's length.
+    pub break_args: [u32; 4],
+    /// This step's new breaks.
+    pub break_list: Vec<u32>,
+}
+
+fn pulse(p: &Params, f_max: f32, n: u32) -> f32 {
+    let (r, f) = (p.rise, p.fall);
+    if n <= r {
+        if r == 0 {
+            return f_max;
+        }
+        return f_max * n as f32 / r as f32;
+    }
+    if n - r < f {
+        return f_max * (f - (n - r)) as f32 / f as f32;
+    }
+    0.0
+}
+
+fn is_impacted(p: &Params, i: u32) -> bool {
+    i >= p.impact_first && i < p.impact_first + p.impact_width
+}
+
+fn record_impact_velocity(b: &mut TwinBuffers, p: u32, r: u32, n: u32, vy: f32) {
+    let q = &b.packed.params;
+    if is_impacted(q, p) && n < q.ext_steps {
+        let at = (n * q.n_replicas + r) * q.impact_width + (p - q.impact_first);
+        b.ext_v[at as usize] = vy;
+    }
+}
+
+fn field_of(w: u32, s: u32) -> u32 {
+    (w >> (FIELD_BITS * (s % 3))) & FIELD_MASK
+}
+
+/// `kick_drift.wgsl`: stages 1-2 of the first step, reading `u[cur]`.
+pub fn kick_drift(b: &mut TwinBuffers, cur: usize) {
+    let q = b.packed.params;
+    for r in 0..q.n_replicas {
+        for p in 0..q.n_particles {
+            let i = (r * q.n_particles + p) as usize;
+            let f0 = [0.0f32; 2];
+            let vi = [
+                b.v[i][0] + q.half_dt_over_m * f0[0],
+                b.v[i][1] + q.half_dt_over_m * f0[1],
+            ];
+            b.v_half[i] = vi;
+            let up = b.u[cur][i];
+            b.u[1 - cur][i] = [up[0] + q.dt * vi[0], up[1] + q.dt * vi[1]];
+            record_impact_velocity(b, p, r, b.ctrl, vi[1]);
+        }
+    }
+}
+
+/// `gather.wgsl` (either variant: they compute the same): one step on the drifted
+/// displacements in `u[cur]`, drifting into `u[1 - cur]`.
+pub fn gather(b: &mut TwinBuffers, cur: usize) {
+    let q = b.packed.params;
+    let step = b.ctrl;
+    for r in 0..q.n_replicas {
+        let rep: GpuReplica = b.packed.replicas[r as usize];
+        for p in 0..q.n_particles {
+            let i = (r * q.n_particles + p) as usize;
+            let up = b.u[cur][i];
+            let w = b.packed.slot_state[i];
+            let odd = (w[0] >> ODD_ROW_BIT) & 1;
+            let mut acc = [0.0f32; 2];
+            let mut fields = [0u32; 6];
+            for (k, s) in [4u32, 5, 0, 3, 1, 2].into_iter().enumerate() {
+                let field = field_of(w[(s / 3) as usize], s);
+                let at = Slot {
+                    p,
+                    r,
+                    s,
+                    odd: odd == 1,
+                    class_base: rep.class_base,
+                };
+                let (force, out) = slot_force(b, cur, at, field, up);
+                acc = if k == 0 {
+                    force
+                } else {
+                    [acc[0] + force[0], acc[1] + force[1]]
+                };
+                fields[s as usize] = out;
+            }
+            let nw = [
+                fields[0]
+                    | (fields[1] << FIELD_BITS)
+                    | (fields[2] << (2 * FIELD_BITS))
+                    | (odd << ODD_ROW_BIT),
+                fields[3] | (fields[4] << FIELD_BITS) | (fields[5] << (2 * FIELD_BITS)),
+            ];
+            b.packed.slot_state[i] = nw;
+            if is_impacted(&q, p) {
+                acc[1] += pulse(&q, rep.f_max, step + 1);
+            }
+            let h = q.half_dt_over_m;
+            let v1 = [b.v_half[i][0] + h * acc[0], b.v_half[i][1] + h * acc[1]];
+            b.v[i] = v1;
+            let vh = [v1[0] + h * acc[0], v1[1] + h * acc[1]];
+            b.v_half[i] = vh;
+            b.u[1 - cur][i] = [up[0] + q.dt * vh[0], up[1] + q.dt * vh[1]];
+            record_impact_velocity(b, p, r, step + 1, vh[1]);
+        }
+    }
+}
+
+/// Slot `s` of particle `p` (on an odd row or not) of replica `r`, whose classes start at
+/// `class_base`.
+#[derive(Clone, Copy)]
+struct Slot {
+    p: u32,
+    r: u32,
+    s: u32,
+    odd: bool,
+    class_base: u32,
+}
+
+/// The force of a slot, on the displacements `u[cur]`, and the slot's new field
+/// (`slot_force` in `gather.wgsl`), appending a new break to the break list.
+fn slot_force(
+    b: &mut TwinBuffers,
+    cur: usize,
+    at: Slot,
+    field: u32,
+    up: [f32; 2],
+) -> ([f32; 2], u32) {
+    let Slot {
+        p,
+        r,
+        s,
+        odd,
+        class_base,
+    } = at;
+    if field & PRESENT == 0 {
+        return ([0.0, 0.0], field);
+    }
+    let q = b.packed.params;
+    let base = r * q.n_particles;
+    let nb = (p as i64 + slot_offset(s as usize, q.nx as usize, odd)) as u32;
+    let un = b.u[cur][(base + nb) as usize];
+    let d = [un[0] - up[0], un[1] - up[1]];
+    let law = b.packed.laws[(class_base + (field & CLASS_MASK)) as usize];
+    let rv = q.refs[s as usize];
+    let eps = strain_measure(rv[0], rv[1], d[0], d[1], law[2], law[1]);
+    let mut coef = force_coefficient(eps, law[0]);
+    let mut out = field;
+    if field & BROKEN == 0 && eps > law[3] {
+        out = field | BROKEN;
+        if s < 3 {
+            let at = b.break_args[BREAK_COUNT as usize];
+            b.break_args[BREAK_COUNT as usize] += 1;
+            b.break_list[at as usize] =
+                r * q.n_bonds + b.packed.slots[(p * 6 + s) as usize];
+            b.break_args[0] = b.break_args[0].max((at / WORKGROUP + 1).min(MAX_BREAK_GROUPS));
+        }
+    }
+    if !acts(out & BROKEN != 0, eps) {
+        coef = 0.0;
+    }
+    ([coef * (rv[0] + d[0]), coef * (rv[1] + d[1])], out)
+}
+
+/// The entries of the break list the indirect dispatch covers, in invocation order.
+fn break_entries(b: &TwinBuffers) -> Vec<usize> {
+    let len = b.break_list.len();
+    let invocations = (b.break_args[0] * WORKGROUP) as usize;
+    let stride = (MAX_BREAK_GROUPS * WORKGROUP) as usize;
+    (0..invocations.min(len))
+        .flat_map(|g| (g..len).step_by(stride))
+        .collect()
+}
+
+/// `break_check.wgsl`: records the step of this step's new breaks.
+pub fn break_check(b: &mut TwinBuffers) {
+    for e in break_entries(b) {
+        let k = b.break_list[e];
+        if k != NO_BOND && b.packed.break_step[k as usize] == INTACT {
+            b.packed.break_step[k as usize] = b.ctrl + 1;
+        }
+    }
+}
+
+/// `count_broken.wgsl`: adds this step's new breaks to the counters.
+pub fn count_broken(b: &mut TwinBuffers) {
+    let q = b.packed.params;
+    for e in break_entries(b) {
+        let k = b.break_list[e];
+        if k != NO_BOND && b.packed.break_step[k as usize] == b.ctrl + 1 {
+            let r = k / q.n_bonds;
+            let bond = k - r * q.n_bonds;
+            let base = (r * COUNTS_PER_REPLICA) as usize;
+            let class = b.packed.replicas[r as usize].class_base + b.packed.bond_class[k as usize];
+            let kind = b.packed.classes[class as usize].kind;
+            b.counts[base + BrokenCounts::TOTAL] += 1;
+            b.counts[base + BrokenCounts::KIND + kind.min(1) as usize] += 1;
+            let o = b.packed.bonds[bond as usize][2] as usize;
+            b.counts[base + BrokenCounts::ORIENTATION + o] += 1;
+        }
+    }
+}
+
+/// `advance_step.wgsl`: the step counter, and the break list emptied.
+pub fn advance_step(b: &mut TwinBuffers) {
+    b.ctrl += 1;
+    b.break_args[0] = 0;
+    b.break_args[BREAK_COUNT as usize] = 0;
+}
+
+/// `energy.wgsl`: the partial sums of the state in `u[cur]`.
+pub fn energy(b: &mut TwinBuffers, cur: usize) {
+    let q = b.packed.params;
+    let chunk = ENERGY_CHUNK as usize;
+    for r in 0..q.n_replicas {
+        for g in 0..q.energy_groups {
+            let mut sums: Vec<[f32; 4]> = (0..ENERGY_CHUNK)
+                .map(|li| energy_term(b, cur, g * ENERGY_CHUNK + li, r))
+                .collect();
+            let mut stride = chunk / 2;
+            while stride > 0 {
+                for li in 0..stride {
+                    let (a, c) = (sums[li], sums[li + stride]);
+                    sums[li] = [a[0] + c[0], a[1] + c[1], a[2] + c[2], a[3] + c[3]];
+                }
+                stride /= 2;
+            }
+            b.partials[(r * q.energy_groups + g) as usize] = sums[0];
+        }
+    }
+}
+
+fn energy_term(b: &TwinBuffers, cur: usize, i: u32, r: u32) -> [f32; 4] {
+    let q = &b.packed.params;
+    let base = (r * q.n_particles) as usize;
+    let mut acc = [0.0f32; 4];
+    if i < q.n_particles {
+        let (vv, uu) = (b.v[base + i as usize], b.u[cur][base + i as usize]);
+        acc[0] = vv[0] * vv[0] + vv[1] * vv[1];
+        acc[1] = uu[0] * uu[0] + uu[1] * uu[1];
+    }
+    if i < q.n_bonds {
+        let k = (r * q.n_bonds + i) as usize;
+        let bond = b.packed.bonds[i as usize];
+        let (up, uq) = (b.u[cur][base + bond[0] as usize], b.u[cur][base + bond[1] as usize]);
+        let d = [uq[0] - up[0], uq[1] - up[1]];
+        let c = b.packed.classes
+            [(b.packed.replicas[r as usize].class_base + b.packed.bond_class[k]) as usize];
+        let rv = q.refs[bond[2] as usize];
+        let eps = strain_measure(rv[0], rv[1], d[0], d[1], c.eps0, c.inv_r0sq);
+        if acts(b.packed.break_step[k] != INTACT, eps) {
+            acc[2] = bond_energy(eps, c.a);
+        }
+    }
+    acc
+}
+
+impl TwinBuffers {
+    /// The buffers of `packed` at step 0, before the first drift.
+    pub fn new(packed: Packed) -> Self {
+        let q = packed.params;
+        let rn = (q.n_replicas * q.n_particles) as usize;
+        let r = q.n_replicas as usize;
+        TwinBuffers {
+            ctrl: 0,
+            u: [vec![[0.0; 2]; rn], vec![[0.0; 2]; rn]],
+            v: vec![[0.0; 2]; rn],
+            v_half: vec![[0.0; 2]; rn],
+            ext_v: vec![0.0; (q.ext_steps * q.n_replicas * q.impact_width) as usize],
+            counts: vec![0; r * COUNTS_PER_REPLICA as usize],
+            partials: vec![[0.0; 4]; r * q.energy_groups as usize],
+            break_args: [0, 1, 1, 0],
+            break_list: vec![NO_BOND; packed.break_step.len()],
+            packed,
+        }
+    }
+
+    /// One step n -> n + 1, the kernels in the GPU batch's order.
+    pub fn step(&mut self) {
+        let cur = ((self.ctrl + 1) % 2) as usize;
+        gather(self, cur);
+        break_check(self);
+        count_broken(self);
+        advance_step(self);
+    }
+}
+
+/// The twin of a [`super::Batch`]: its buffers and host side, stepped on the CPU.
+pub struct TwinBatch {
+    /// The buffers, as the GPU would hold them.
+    pub buf: TwinBuffers,
+    host: HostSide,
+}
+
+impl TwinBatch {
+    /// `samples` (of one batch key) at step 0, with the first drift done, as
+    /// [`super::Batch::new`] leaves them.
+    pub fn new(samples: &[&Sample]) -> Result<Self> {
+        let packed = Packed::new(samples)?;
+        let host = HostSide::new(samples, packed.params.energy_groups);
+        let mut buf = TwinBuffers::new(packed);
+        kick_drift(&mut buf, 0);
+        Ok(TwinBatch { buf, host })
+    }
+
+    /// Steps done.
+    pub fn step(&self) -> u32 {
+        self.buf.ctrl
+    }
+
+    /// Advances every replica `n` steps.
+    pub fn advance(&mut self, n: u32) {
+        for _ in 0..n {
+            self.buf.step();
+        }
+    }
+
+    /// Counts and energies of every replica at the current step (the energy kernel and the
+    /// host side of the GPU's observation).
+    pub fn observe(&mut self) -> Result<Vec<Observation>> {
+        let step = self.buf.ctrl;
+        energy(&mut self.buf, (step % 2) as usize);
+        let (e0, hi) = self.host.ext_pending(step);
+        let row = (self.buf.packed.params.n_replicas * self.host.width) as usize;
+        let ext = self.buf.ext_v[e0 as usize * row..hi as usize * row].to_vec();
+        self.host.add_external_work(step, &ext, e0);
+        self.host
+            .observation(step, &self.buf.counts, &self.buf.partials)
+    }
+
+    /// Break state of every bond of every replica.
+    pub fn break_steps(&self) -> Vec<Vec<u32>> {
+        let nb = self.buf.packed.params.n_bonds as usize;
+        self.buf.packed.break_step.chunks(nb).map(|c| c.to_vec()).collect()
+    }
+
+    /// Displacements and velocities of every replica.
+    pub fn states(&self) -> Vec<State> {
+        let n = self.buf.packed.params.n_particles as usize;
+        let u = &self.buf.u[(self.buf.ctrl % 2) as usize];
+        (0..self.buf.packed.n_replicas())
+            .map(|i| {
+                let (u, v) = (&u[i * n..(i + 1) * n], &self.buf.v[i * n..(i + 1) * n]);
+                State {
+                    ux: u.iter().map(|x| x[0] as f64).collect(),
+                    uy: u.iter().map(|x| x[1] as f64).collect(),
+                    vx: v.iter().map(|x| x[0] as f64).collect(),
+                    vy: v.iter().map(|x| x[1] as f64).collect(),
+                }
+            })
+            .collect()
+    }
+}
+
+/// The twin of [`super::GpuEngine`]: one sample behind the [`Engine`] trait.
+pub struct TwinEngine(TwinBatch);
+
+impl TwinEngine {
+    /// `sample` at step 0.
+    pub fn new(sample: &Sample) -> Result<Self> {
+        Ok(TwinEngine(TwinBatch::new(&[sample])?))
+    }
+}
+
+impl Engine for TwinEngine {
+    fn info(&self) -> EngineInfo {
+        EngineInfo {
+            engine: "gpu-twin".into(),
+            precision: "f32".into(),
+            adapter: None,
+        }
+    }
+
+    fn step(&self) -> u32 {
+        self.0.step()
+    }
+
+    fn advance(&mut self, n: u32) -> Result<()> {
+        self.0.advance(n);
+        Ok(())
+    }
+
+    fn observe(&mut self) -> Result<Observation> {
+        Ok(self.0.observe()?.swap_remove(0))
+    }
+
+    fn break_steps(&mut self) -> Result<Vec<u32>> {
+        Ok(self.0.break_steps().swap_remove(0))
+    }
+
+    fn state(&mut self) -> Result<State> {
+        Ok(self.0.states().swap_remove(0))
+    }
+}

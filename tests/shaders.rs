@@ -1,0 +1,97 @@
+//! The kernels without an adapter: every assembled kernel is parsed and validated by naga,
+//! and what it shares with Rust (struct layouts, workgroup size, bindings) is compared with
+//! the Rust definitions in `engine::gpu::layout`. Runs on every machine.
+
+use brittle::engine::gpu::kernels::{storage_buffers_needed, Extent, KernelId};
+use brittle::engine::gpu::layout::{self, Binding, WORKGROUP};
+
+fn module(k: KernelId) -> naga::Module {
+    let src = k.source();
+    naga::front::wgsl::parse_str(&src)
+        .unwrap_or_else(|e| panic!("{}: {}", k.name(), e.emit_to_string(&src)))
+}
+
+#[test]
+fn every_kernel_parses_and_validates() {
+    for k in KernelId::ALL {
+        let r = k
+            .reflect()
+            .unwrap_or_else(|e| panic!("{}: {e}", k.name()));
+        assert_eq!(r.entry_point, "main", "{}", k.name());
+        let expected = if k.extent() == Extent::Single {
+            [1, 1, 1]
+        } else {
+            [WORKGROUP, 1, 1]
+        };
+        assert_eq!(r.workgroup_size, expected, "{}", k.name());
+        assert!(!r.bindings.is_empty(), "{}", k.name());
+    }
+}
+
+#[test]
+fn struct_layouts_match_the_rust_types() {
+    for k in KernelId::ALL {
+        let m = module(k);
+        for (name, size, fields) in layout::struct_layouts() {
+            let (_, ty) = m
+                .types
+                .iter()
+                .find(|(_, t)| t.name.as_deref() == Some(name))
+                .unwrap_or_else(|| panic!("{}: no struct {name}", k.name()));
+            let naga::TypeInner::Struct { members, span } = &ty.inner else {
+                panic!("{name} is not a struct");
+            };
+            assert_eq!(*span as usize, size, "{}: size of {name}", k.name());
+            let got: Vec<(String, usize)> = members
+                .iter()
+                .map(|mb| (mb.name.clone().unwrap_or_default(), mb.offset as usize))
+                .collect();
+            let want: Vec<(String, usize)> =
+                fields.iter().map(|(f, o)| (f.to_string(), *o)).collect();
+            assert_eq!(got, want, "{}: fields of {name}", k.name());
+        }
+    }
+}
+
+#[test]
+fn the_gather_binds_the_most_storage_buffers_and_the_count_is_derived() {
+    let need = storage_buffers_needed().unwrap();
+    let gather = KernelId::Gather.reflect().unwrap();
+    assert_eq!(need, gather.storage_buffers);
+    // The uniform is not a storage buffer: all but one of the gather's bindings are.
+    assert!(gather.bindings.contains(&Binding::Params));
+    assert_eq!(gather.storage_buffers as usize, gather.bindings.len() - 1);
+    // More than the 10 the engine used to claim: an adapter with 10 or 11 must be refused.
+    assert!(need > 10, "{need}");
+}
+
+#[test]
+fn kernels_use_only_what_they_need() {
+    let uses = |k: KernelId| KernelId::reflect(k).unwrap().bindings;
+    // The advance kernel touches the counter and the break list's dispatch only.
+    assert_eq!(uses(KernelId::AdvanceStep), vec![Binding::Ctrl, Binding::BreakArgs]);
+    // Only the kernels that drift record the impact velocities.
+    for k in KernelId::ALL {
+        let drifts = matches!(
+            k,
+            KernelId::KickDrift | KernelId::Gather | KernelId::GatherSingleClass
+        );
+        assert_eq!(uses(k).contains(&Binding::ExtV), drifts, "{}", k.name());
+    }
+}
+
+#[test]
+fn the_prelude_carries_the_rust_constants() {
+    let m = module(KernelId::Energy);
+    for (name, value) in layout::constants() {
+        let (_, c) = m
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no constant {name}"));
+        match m.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::U32(v)) => assert_eq!(v, value, "{name}"),
+            ref e => panic!("{name}: {e:?}"),
+        }
+    }
+}

@@ -1,0 +1,108 @@
+//! The GPU step's CPU twin (`engine::gpu::twin`) against the f32 CPU engine, step by step
+//! and to the bit, with no adapter: a change to the GPU's step order, packing or bond law
+//! shows here on any machine.
+
+use brittle::engine::cpu::CpuEngine;
+use brittle::engine::gpu::twin::{TwinBatch, TwinEngine};
+use brittle::engine::{first_break_step, run_to_end, Engine, State};
+use brittle::{RunConfig, Sample};
+
+fn sample(overrides: &[&str]) -> Sample {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Sample::build(&RunConfig::from_json_with_overrides(None, &o).unwrap()).unwrap()
+}
+
+fn bits(s: &State) -> Vec<u64> {
+    [&s.ux, &s.uy, &s.vx, &s.vy]
+        .iter()
+        .flat_map(|v| v.iter().map(|x| x.to_bits()))
+        .collect()
+}
+
+fn close(what: &str, a: f64, b: f64) {
+    assert!(
+        (a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(1e-30),
+        "{what}: twin {a:e} cpu {b:e}"
+    );
+}
+
+/// Steps both engines to each of `checks` and compares states bitwise, break states and
+/// counts exactly, energies to 1e-6 (the twin sums them as the GPU does, in chunks).
+fn compare(s: &Sample, checks: &[u32]) {
+    let mut cpu = CpuEngine::<f32>::new(s);
+    let mut twin = TwinEngine::new(s).unwrap();
+    for &at in checks {
+        cpu.advance(at - cpu.step()).unwrap();
+        twin.advance(at - twin.step()).unwrap();
+        let (a, b) = (twin.state().unwrap(), cpu.state().unwrap());
+        assert!(bits(&a) == bits(&b), "step {at}: states differ");
+        assert_eq!(
+            twin.break_steps().unwrap(),
+            cpu.break_steps().unwrap(),
+            "step {at}"
+        );
+        let (ot, oc) = (twin.observe().unwrap(), cpu.observe().unwrap());
+        assert_eq!(ot.broken, oc.broken, "step {at}");
+        close("kinetic", ot.kinetic, oc.kinetic);
+        close("potential", ot.potential, oc.potential);
+        close("external work", ot.external_work, oc.external_work);
+    }
+}
+
+#[test]
+fn twin_is_the_cpu_engine_bit_for_bit_through_the_first_breaks() {
+    let s = sample(&["impact.f_max=0.75", "run.steps=900"]);
+    let rec = run_to_end(&mut CpuEngine::<f32>::new(&s), &s, &mut |_| {}).unwrap();
+    let fb = first_break_step(&rec.break_steps).expect("this pulse breaks bonds");
+    assert!(fb + 200 < s.steps, "first break {fb}");
+    let mut checks = vec![1, 2, 50, fb - 1, fb, fb + 1, fb + 50, fb + 200, s.steps];
+    checks.sort();
+    checks.dedup();
+    compare(&s, &checks);
+}
+
+#[test]
+fn twin_matches_on_a_microcracked_polycrystal() {
+    // Several classes (grain boundaries), pre-broken bonds, and the fall of the pulse.
+    let s = sample(&[
+        "seed=4",
+        "lattice.nx=60",
+        "lattice.ny=61",
+        "impact.width=20",
+        "microstructure.grains.radius=8",
+        "microstructure.grains.gb_energy_ratio=0.3",
+        "microstructure.microcracks.fraction=0.02",
+        "impact.f_max=0.5",
+        "run.steps=800",
+    ]);
+    assert!(s.microstructure.n_boundary_bonds() > 0 && s.microstructure.n_prebroken() > 0);
+    compare(&s, &[100, 400, 600, 800]);
+}
+
+#[test]
+fn twin_replicas_are_independent() {
+    let make = |seed: &str, f: &str| {
+        sample(&[
+            seed,
+            "lattice.nx=40",
+            "lattice.ny=41",
+            "impact.width=14",
+            "microstructure.microcracks.fraction=0.03",
+            f,
+            "run.steps=400",
+        ])
+    };
+    let (a, b) = (make("seed=1", "impact.f_max=0.6"), make("seed=2", "impact.f_max=0.3"));
+    let mut both = TwinBatch::new(&[&a, &b]).unwrap();
+    both.advance(400);
+    let states = both.states();
+    let breaks = both.break_steps();
+    let obs = both.observe().unwrap();
+    for (i, s) in [&a, &b].into_iter().enumerate() {
+        let mut one = TwinEngine::new(s).unwrap();
+        one.advance(400).unwrap();
+        assert!(bits(&one.state().unwrap()) == bits(&states[i]), "replica {i}");
+        assert_eq!(one.break_steps().unwrap(), breaks[i], "replica {i}");
+        assert_eq!(one.observe().unwrap(), obs[i], "replica {i}");
+    }
+}
