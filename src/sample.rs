@@ -2,11 +2,11 @@
 //! resolved and checked from a [`RunConfig`]. Both engines run a `Sample`.
 
 use crate::config::RunConfig;
-use crate::model::stability;
 use crate::error::{num, Error, Result};
 use crate::lattice::Lattice;
 use crate::microstructure::grains::GrainMap;
 use crate::microstructure::{microcracks, phases, Microstructure};
+use crate::model::stability;
 use crate::model::{Impact, Material};
 
 /// Everything an engine needs, in SI units.

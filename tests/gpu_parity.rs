@@ -349,7 +349,10 @@ fn gpu_matches_its_cpu_twin() {
         assert_eq!(on_gpu.observations, twin.observations);
         assert_eq!(on_gpu.break_steps, twin.break_steps);
     } else {
-        let (a, b) = (broken_set(&on_gpu.break_steps), broken_set(&twin.break_steps));
+        let (a, b) = (
+            broken_set(&on_gpu.break_steps),
+            broken_set(&twin.break_steps),
+        );
         let iou = a.intersection(&b).count() as f64 / a.union(&b).count() as f64;
         assert!(iou >= 0.98, "IoU {iou}");
     }

@@ -14,9 +14,7 @@ fn module(k: KernelId) -> naga::Module {
 #[test]
 fn every_kernel_parses_and_validates() {
     for k in KernelId::ALL {
-        let r = k
-            .reflect()
-            .unwrap_or_else(|e| panic!("{}: {e}", k.name()));
+        let r = k.reflect().unwrap_or_else(|e| panic!("{}: {e}", k.name()));
         assert_eq!(r.entry_point, "main", "{}", k.name());
         let expected = if k.extent() == Extent::Single {
             [1, 1, 1]
@@ -69,7 +67,10 @@ fn the_gather_binds_the_most_storage_buffers_and_the_count_is_derived() {
 fn kernels_use_only_what_they_need() {
     let uses = |k: KernelId| KernelId::reflect(k).unwrap().bindings;
     // The advance kernel touches the counter and the break list's dispatch only.
-    assert_eq!(uses(KernelId::AdvanceStep), vec![Binding::Ctrl, Binding::BreakArgs]);
+    assert_eq!(
+        uses(KernelId::AdvanceStep),
+        vec![Binding::Ctrl, Binding::BreakArgs]
+    );
     // Only the kernels that drift record the impact velocities.
     for k in KernelId::ALL {
         let drifts = matches!(

@@ -92,7 +92,10 @@ fn twin_replicas_are_independent() {
             "run.steps=400",
         ])
     };
-    let (a, b) = (make("seed=1", "impact.f_max=0.6"), make("seed=2", "impact.f_max=0.3"));
+    let (a, b) = (
+        make("seed=1", "impact.f_max=0.6"),
+        make("seed=2", "impact.f_max=0.3"),
+    );
     let mut both = TwinBatch::new(&[&a, &b]).unwrap();
     both.advance(400);
     let states = both.states();
@@ -101,7 +104,10 @@ fn twin_replicas_are_independent() {
     for (i, s) in [&a, &b].into_iter().enumerate() {
         let mut one = TwinEngine::new(s).unwrap();
         one.advance(400).unwrap();
-        assert!(bits(&one.state().unwrap()) == bits(&states[i]), "replica {i}");
+        assert!(
+            bits(&one.state().unwrap()) == bits(&states[i]),
+            "replica {i}"
+        );
         assert_eq!(one.break_steps().unwrap(), breaks[i], "replica {i}");
         assert_eq!(one.observe().unwrap(), obs[i], "replica {i}");
     }

@@ -49,7 +49,11 @@ pub fn run_with_frames(
     let start = Instant::now();
     let mut outside = Duration::ZERO;
     let schedule = observation_steps(sample.steps, sample.observe_every);
-    let mut frames = frames.iter().copied().filter(|&f| f <= sample.steps).peekable();
+    let mut frames = frames
+        .iter()
+        .copied()
+        .filter(|&f| f <= sample.steps)
+        .peekable();
     let mut observations = Vec::with_capacity(schedule.len());
     let mut done = 0;
     loop {

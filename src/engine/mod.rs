@@ -23,11 +23,11 @@ pub mod gpu;
 
 use serde::Serialize;
 
-pub use driver::{observation_steps, run_to_end, run_with_frames, Frame};
-pub use crate::model::breaks::{first_break_step, INTACT, PREBROKEN};
 use crate::error::{Error, Result};
+pub use crate::model::breaks::{first_break_step, INTACT, PREBROKEN};
 use crate::model::BrokenCounts;
 use crate::sample::Sample;
+pub use driver::{observation_steps, run_to_end, run_with_frames, Frame};
 
 /// Which engine ran, for outputs.
 #[derive(Clone, Debug, PartialEq, Serialize)]

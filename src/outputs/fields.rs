@@ -5,9 +5,9 @@
 use plotters::prelude::*;
 
 use crate::engine::{Frame, INTACT};
-use crate::model::breaks::acts;
 use crate::error::{Error, Result};
 use crate::model::bond_law::{bond_energy, strain_measure};
+use crate::model::breaks::acts;
 use crate::observers::stress::particle_virial;
 use crate::outputs::canvas::{sample_chart, SampleFrame};
 use crate::outputs::crackmap::{encode_png, register_font, FONT};

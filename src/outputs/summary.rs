@@ -6,8 +6,8 @@ use serde::Serialize;
 
 use crate::engine::{first_break_step, RunRecord};
 use crate::lattice::Orientation;
-use crate::model::Material;
 use crate::model::breaks::broke_by;
+use crate::model::Material;
 use crate::observers::broken_counts;
 use crate::sample::Sample;
 

@@ -79,11 +79,7 @@ impl Buffers {
         let break_list = vec![NO_BOND; packed.break_step.len()];
         let rn = r * p.n_particles as u64;
         ctx.scoped("buffer creation", || Buffers {
-            params: init(
-                "params",
-                bytemuck::bytes_of(p),
-                wgpu::BufferUsages::UNIFORM,
-            ),
+            params: init("params", bytemuck::bytes_of(p), wgpu::BufferUsages::UNIFORM),
             ctrl: zeros("ctrl", 4),
             u: [zeros("u0", rn * 8), zeros("u1", rn * 8)],
             v: zeros("v", rn * 8),

@@ -118,7 +118,8 @@ impl KernelId {
     pub fn reflect(self) -> Result<Reflection> {
         let src = self.source();
         let fail = |what: String| Error::Gpu(format!("kernel {}: {what}", self.name()));
-        let module = naga::front::wgsl::parse_str(&src).map_err(|e| fail(e.emit_to_string(&src)))?;
+        let module =
+            naga::front::wgsl::parse_str(&src).map_err(|e| fail(e.emit_to_string(&src)))?;
         let info = naga::valid::Validator::new(
             naga::valid::ValidationFlags::all(),
             naga::valid::Capabilities::default(),
@@ -138,7 +139,12 @@ impl KernelId {
             }
             let binding = Binding::from_number(rb.binding)
                 .filter(|_| rb.group == 0)
-                .ok_or_else(|| fail(format!("unknown binding @group({}) @binding({})", rb.group, rb.binding)))?;
+                .ok_or_else(|| {
+                    fail(format!(
+                        "unknown binding @group({}) @binding({})",
+                        rb.group, rb.binding
+                    ))
+                })?;
             if matches!(var.space, naga::AddressSpace::Storage { .. }) {
                 storage_buffers += 1;
             }

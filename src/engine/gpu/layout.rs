@@ -259,9 +259,8 @@ impl Binding {
 /// parity `odd`, from [`SLOT_STEPS`] (u32 arithmetic, which wraps as the index offsets
 /// need).
 fn neighbour_fn() -> String {
-    let mut s = String::from(
-        "fn neighbour(p: u32, s: u32, odd: u32, nx: u32) -> u32 {\n    switch s {\n",
-    );
+    let mut s =
+        String::from("fn neighbour(p: u32, s: u32, odd: u32, nx: u32) -> u32 {\n    switch s {\n");
     for (slot, step) in SLOT_STEPS.iter().enumerate() {
         let mut e = String::from("p");
         if step.odd_shift {
@@ -296,7 +295,11 @@ pub fn prelude() -> String {
         s.push_str(&format!("const {name}: u32 = {value}u;\n"));
     }
     for b in Binding::ALL {
-        s.push_str(&format!("const {}: u32 = {}u;\n", b.wgsl_name(), b.number()));
+        s.push_str(&format!(
+            "const {}: u32 = {}u;\n",
+            b.wgsl_name(),
+            b.number()
+        ));
     }
     for decl in [Params::WGSL, GpuReplica::WGSL, GpuClass::WGSL] {
         s.push_str(decl);

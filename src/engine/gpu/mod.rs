@@ -48,7 +48,10 @@ pub struct Gpu {
 impl Gpu {
     /// Opens the best adapter, or the first whose name contains `adapter`.
     pub fn new(adapter: Option<&str>) -> Result<Self> {
-        let ctx = Arc::new(GpuContext::new(adapter, kernels::storage_buffers_needed()?)?);
+        let ctx = Arc::new(GpuContext::new(
+            adapter,
+            kernels::storage_buffers_needed()?,
+        )?);
         let kernels = Kernels::new(&ctx)?;
         Ok(Gpu { ctx, kernels })
     }

@@ -313,7 +313,7 @@ mod tests {
         c.lattice.ny = 9;
         c.impact.width = 4;
         c.impact.f_max = f_max;
-        c.microstructure.microcracks.fraction = 0.05;
+        c.microstructure.microcracks.fraction = Some(0.05);
         Sample::build(&c).unwrap()
     }
 
@@ -345,8 +345,14 @@ mod tests {
         assert_eq!(p.n_replicas(), 2);
         assert_eq!((p.slot_state.len(), p.break_step.len()), (2 * n, 2 * nb));
         assert_eq!(p.replicas[1].f_max, 0.25);
-        assert_eq!(p.replicas[1].class_base as usize, a.microstructure.classes.len());
-        assert_eq!(p.break_step[nb..], initial_states(&b.microstructure.prebroken)[..]);
+        assert_eq!(
+            p.replicas[1].class_base as usize,
+            a.microstructure.classes.len()
+        );
+        assert_eq!(
+            p.break_step[nb..],
+            initial_states(&b.microstructure.prebroken)[..]
+        );
         assert_eq!(p.slot_state[n + 5], slot_state(&b, 5));
         assert!(p.single_class);
         assert_eq!(p.params.refs[4][0], -p.params.refs[1][0]);
@@ -359,7 +365,10 @@ mod tests {
         c.run.observe_every = 7;
         let b = Sample::build(&c).unwrap();
         let e = check_compatible(&[&a, &b]).unwrap_err().to_string();
-        assert!(e.contains("sample 1") && e.contains("run.observe_every"), "{e}");
+        assert!(
+            e.contains("sample 1") && e.contains("run.observe_every"),
+            "{e}"
+        );
         assert_eq!(BatchKey::of_config(&c).unwrap(), BatchKey::of(&b));
     }
 

@@ -64,8 +64,9 @@ impl Batch {
         at: &[u32],
         progress: &mut dyn FnMut(u32),
     ) -> Result<Vec<Vec<Observation>>> {
-        let mut out: Vec<Vec<Observation>> =
-            (0..self.len()).map(|_| Vec::with_capacity(at.len())).collect();
+        let mut out: Vec<Vec<Observation>> = (0..self.len())
+            .map(|_| Vec::with_capacity(at.len()))
+            .collect();
         let mut j = 0;
         while j < at.len() {
             let mut enc = self.encoder("steps");

@@ -194,8 +194,7 @@ fn slot_force(
         if s < 3 {
             let at = b.break_args[BREAK_COUNT as usize];
             b.break_args[BREAK_COUNT as usize] += 1;
-            b.break_list[at as usize] =
-                r * q.n_bonds + b.packed.slots[(p * 6 + s) as usize];
+            b.break_list[at as usize] = r * q.n_bonds + b.packed.slots[(p * 6 + s) as usize];
             b.break_args[0] = b.break_args[0].max((at / WORKGROUP + 1).min(MAX_BREAK_GROUPS));
         }
     }
@@ -285,7 +284,10 @@ fn energy_term(b: &TwinBuffers, cur: usize, i: u32, r: u32) -> [f32; 4] {
     if i < q.n_bonds {
         let k = (r * q.n_bonds + i) as usize;
         let bond = b.packed.bonds[i as usize];
-        let (up, uq) = (b.u[cur][base + bond[0] as usize], b.u[cur][base + bond[1] as usize]);
+        let (up, uq) = (
+            b.u[cur][base + bond[0] as usize],
+            b.u[cur][base + bond[1] as usize],
+        );
         let d = [uq[0] - up[0], uq[1] - up[1]];
         let c = b.packed.classes
             [(b.packed.replicas[r as usize].class_base + b.packed.bond_class[k]) as usize];
@@ -374,7 +376,12 @@ impl TwinBatch {
     /// Break state of every bond of every replica.
     pub fn break_steps(&self) -> Vec<Vec<u32>> {
         let nb = self.buf.packed.params.n_bonds as usize;
-        self.buf.packed.break_step.chunks(nb).map(|c| c.to_vec()).collect()
+        self.buf
+            .packed
+            .break_step
+            .chunks(nb)
+            .map(|c| c.to_vec())
+            .collect()
     }
 
     /// Displacements and velocities of every replica.
