@@ -30,7 +30,7 @@ fn every_kernel_parses_and_validates() {
 fn struct_layouts_match_the_rust_types() {
     for k in KernelId::ALL {
         let m = module(k);
-        for (name, size, fields) in layout::struct_layouts() {
+        for layout::StructLayout { name, size, fields } in layout::struct_layouts() {
             let (_, ty) = m
                 .types
                 .iter()

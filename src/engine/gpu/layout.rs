@@ -31,6 +31,11 @@ pub const BREAK_COUNT: u32 = 3;
 /// Largest indirect dispatch over the break list (the WebGPU minimum of
 /// `max_compute_workgroups_per_dimension`); past it, invocations stride through the list.
 pub const MAX_BREAK_GROUPS: u32 = 65535;
+// A field holds a class index and the two flags; three fields fit below the row bit.
+const _: () = assert!(CLASS_MASK & (BROKEN | PRESENT) == 0);
+const _: () = assert!((CLASS_MASK | BROKEN | PRESENT) & !FIELD_MASK == 0);
+const _: () = assert!(3 * FIELD_BITS <= ODD_ROW_BIT);
+
 /// `u32` counters per replica in the `counts` buffer (see [`BrokenCounts::counters`]).
 pub const COUNTS_PER_REPLICA: u32 = BrokenCounts::COUNTERS as u32;
 
@@ -153,9 +158,20 @@ gpu_struct! {
     }
 }
 
-/// The structs shared with WGSL, as `(WGSL name, size, fields with offsets)`.
-pub fn struct_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
-    let one = |(name, fields): (&'static str, _), size| (name, size, fields);
+/// A struct shared with WGSL as Rust lays it out.
+#[derive(Clone, Debug)]
+pub struct StructLayout {
+    /// WGSL name.
+    pub name: &'static str,
+    /// Size, bytes.
+    pub size: usize,
+    /// Fields and their byte offsets.
+    pub fields: Vec<(&'static str, usize)>,
+}
+
+/// The structs shared with WGSL.
+pub fn struct_layouts() -> Vec<StructLayout> {
+    let one = |(name, fields), size| StructLayout { name, size, fields };
     vec![
         one(Params::layout(), std::mem::size_of::<Params>()),
         one(GpuReplica::layout(), std::mem::size_of::<GpuReplica>()),
@@ -320,13 +336,6 @@ mod tests {
         }
         assert_eq!(Binding::VHalf.wgsl_name(), "B_V_HALF");
         assert_eq!(Binding::UNext.wgsl_name(), "B_U_NEXT");
-    }
-
-    #[test]
-    fn field_flags_fit_a_field() {
-        assert_eq!(CLASS_MASK & (BROKEN | PRESENT), 0);
-        assert_eq!((CLASS_MASK | BROKEN | PRESENT) & !FIELD_MASK, 0);
-        assert!(3 * FIELD_BITS <= ODD_ROW_BIT);
     }
 
     #[test]
