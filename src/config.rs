@@ -7,6 +7,12 @@ use serde_json::Value;
 use crate::error::{num, Error, Result};
 use crate::model::MaterialSpec;
 
+pub mod microstructure;
+
+pub use self::microstructure::{
+    GrainsConfig, InterfaceConfig, MicrocrackConfig, MicrostructureConfig, PhaseConfig,
+};
+
 /// Working precision of an engine.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -95,104 +101,6 @@ impl Default for RunSettings {
             breaking: true,
         }
     }
-}
-
-/// `microstructure.microcracks.*`: give `fraction` or `count`, not both.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct MicrocrackConfig {
-    /// Fraction of all bonds broken before the run, in [0, 1).
-    pub fraction: Option<f64>,
-    /// Exact number of bonds broken before the run.
-    pub count: Option<usize>,
-}
-
-/// `microstructure.grains.*`: give `radius` (Potts grain growth) or `map` (a file), not both.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct GrainsConfig {
-    /// Target mean grain radius `sqrt(mean area / pi)`, in units of r0.
-    pub radius: Option<f64>,
-    /// A grain map to use instead of growing one: `.png` (one colour per grain) or `.csv`
-    /// (ny rows of nx integer ids, row 0 = impacted surface).
-    pub map: Option<String>,
-    /// Break energy of a grain-boundary bond over that of the matrix, in (0, 1].
-    pub gb_energy_ratio: f64,
-    /// Number of Potts states (>= 48); null = 64.
-    pub q: Option<u32>,
-}
-
-impl Default for GrainsConfig {
-    fn default() -> Self {
-        GrainsConfig {
-            radius: None,
-            map: None,
-            gb_energy_ratio: 1.0,
-            q: None,
-        }
-    }
-}
-
-impl GrainsConfig {
-    /// Whether the sample has grains.
-    pub fn enabled(&self) -> bool {
-        self.radius.is_some() || self.map.is_some()
-    }
-}
-
-/// One entry of `microstructure.phases`: grains of this phase get its bond parameters
-/// (each defaults to the material's).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PhaseConfig {
-    /// Name, used for the phase's bond class and in `interfaces`.
-    pub name: String,
-    /// Area fraction of the sample given to this phase, in (0, 1]; all sum to 1.
-    pub fraction: f64,
-    /// Potential depth A, J.
-    #[serde(default)]
-    pub a: Option<f64>,
-    /// Break length, m.
-    #[serde(default)]
-    pub rc: Option<f64>,
-    /// Rest length, m (a misfit when it differs from the lattice spacing).
-    #[serde(default)]
-    pub r0: Option<f64>,
-}
-
-/// One entry of `microstructure.interfaces`: the boundary between grains of two phases
-/// (or two grains of one phase).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct InterfaceConfig {
-    /// The two phase names (equal for the grain boundaries inside one phase).
-    pub phases: [String; 2],
-    /// Break energy over the weaker phase's, in (0, 1]; give this or `rc`.
-    #[serde(default)]
-    pub energy_ratio: Option<f64>,
-    /// Explicit break length, m.
-    #[serde(default)]
-    pub rc: Option<f64>,
-    /// Potential depth A, J; default the mean of the two phases'.
-    #[serde(default)]
-    pub a: Option<f64>,
-    /// Rest length, m; default the mean of the two phases'.
-    #[serde(default)]
-    pub r0: Option<f64>,
-}
-
-/// `microstructure.*`
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct MicrostructureConfig {
-    /// Pre-broken bonds.
-    pub microcracks: MicrocrackConfig,
-    /// Grains: grown or read from a map.
-    pub grains: GrainsConfig,
-    /// Phases given to the grains; empty = one phase, the material.
-    pub phases: Vec<PhaseConfig>,
-    /// Interface properties per pair of phases; unlisted pairs use `grains.gb_energy_ratio`.
-    pub interfaces: Vec<InterfaceConfig>,
 }
 
 /// A whole run. Every key has a default: `RunConfig::default()` is the reference case of
@@ -289,74 +197,12 @@ impl RunConfig {
                 ),
             ));
         }
-        let m = &self.microstructure.microcracks;
-        if m.fraction.is_some() && m.count.is_some() {
-            return Err(Error::config(
-                "microstructure.microcracks",
-                "give fraction or count, not both",
-            ));
-        }
-        if let Some(p) = m.fraction {
-            if !(p.is_finite() && (0.0..1.0).contains(&p)) {
-                return Err(Error::config(
-                    "microstructure.microcracks.fraction",
-                    format!("must be in [0, 1), got {}", num(p)),
-                ));
-            }
-        }
         self.microstructure.validate()
     }
 
     /// The config as JSON with every default filled in.
     pub fn to_value(&self) -> Value {
         serde_json::to_value(self).expect("config serialises")
-    }
-}
-
-impl MicrostructureConfig {
-    /// Range checks of the grain and phase settings that do not need the lattice.
-    pub fn validate(&self) -> Result<()> {
-        use crate::microstructure::grains::{MAX_Q, MIN_Q};
-        let g = &self.grains;
-        if g.radius.is_some() && g.map.is_some() {
-            return Err(Error::config(
-                "microstructure.grains",
-                "give radius (grow grains) or map (read them), not both",
-            ));
-        }
-        if let Some(r) = g.radius {
-            if !(r.is_finite() && r >= 1.0) {
-                return Err(Error::config(
-                    "microstructure.grains.radius",
-                    format!(
-                        "must be a mean grain radius >= 1 (units of r0), got {}",
-                        num(r)
-                    ),
-                ));
-            }
-        }
-        let ratio = g.gb_energy_ratio;
-        if !(ratio.is_finite() && ratio > 0.0 && ratio <= 1.0) {
-            return Err(Error::config(
-                "microstructure.grains.gb_energy_ratio",
-                format!("must be in (0, 1], got {}", num(ratio)),
-            ));
-        }
-        if let Some(q) = g.q {
-            if !(MIN_Q..=MAX_Q).contains(&q) {
-                return Err(Error::config(
-                    "microstructure.grains.q",
-                    format!("must be between {MIN_Q} and {MAX_Q}, got {q}"),
-                ));
-            }
-        }
-        if !g.enabled() && (!self.phases.is_empty() || !self.interfaces.is_empty()) {
-            return Err(Error::config(
-                "microstructure.phases",
-                "phases and interfaces are given to grains: set microstructure.grains.radius or microstructure.grains.map too",
-            ));
-        }
-        crate::microstructure::phases::validate(self)
     }
 }
 

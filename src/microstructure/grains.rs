@@ -19,6 +19,7 @@ use crate::error::{Error, Result};
 use crate::lattice::{Lattice, NO_BOND, SLOTS};
 use crate::microstructure::microcracks::{seeded_rng, SeedRng};
 
+pub use crate::config::microstructure::{MAX_Q, MIN_Q};
 pub use crate::microstructure::grain_map::{
     grain_colour, map_image_size, nearest_site, site_area, GrainMap, UnionFind,
 };
@@ -29,10 +30,6 @@ pub const GRAIN_STREAM: u64 = 2;
 pub const PHASE_STREAM: u64 = 3;
 /// Default number of Potts states.
 pub const DEFAULT_Q: u32 = 64;
-/// Fewest Potts states allowed (fewer states coalesce grains artificially).
-pub const MIN_Q: u32 = 48;
-/// Most Potts states allowed.
-pub const MAX_Q: u32 = 1 << 16;
 /// Growth gives up after this many MCS.
 pub const MAX_MCS: f64 = 200_000.0;
 

@@ -1,6 +1,7 @@
 //! Bond classes of a grained sample: one matrix class per phase, one boundary class per
 //! pair of phases that meet (MODEL.md section 5 and `docs/microstructure.md`).
 
+pub use crate::config::microstructure::{MAX_NAME, MAX_PHASES};
 use crate::config::{InterfaceConfig, MicrostructureConfig, PhaseConfig};
 use crate::error::{Error, Result};
 use crate::lattice::Lattice;
@@ -8,121 +9,6 @@ use crate::microstructure::grains::{GrainMap, PHASE_STREAM};
 use crate::microstructure::microcracks::seeded_rng;
 use crate::model::material::break_length_for_energy;
 use crate::model::{bond_law, BondClass, ClassKind, Material};
-
-/// Most phases a config may list (so that all classes fit a `u8` index).
-pub const MAX_PHASES: usize = 16;
-
-/// Longest phase name.
-pub const MAX_NAME: usize = 40;
-
-/// Checks `microstructure.phases` and `microstructure.interfaces` on their own.
-pub fn validate(cfg: &MicrostructureConfig) -> Result<()> {
-    let phases = &cfg.phases;
-    if phases.len() > MAX_PHASES {
-        return Err(Error::config(
-            "microstructure.phases",
-            format!(
-                "at most {MAX_PHASES} phases are allowed, got {}",
-                phases.len()
-            ),
-        ));
-    }
-    let positive = |key: String, v: Option<f64>| match v {
-        Some(x) if !(x.is_finite() && x > 0.0) => Err(Error::config(
-            key,
-            format!("must be a finite number > 0, got {}", crate::error::num(x)),
-        )),
-        _ => Ok(()),
-    };
-    for (k, p) in phases.iter().enumerate() {
-        let key = |f: &str| format!("microstructure.phases[{k}].{f}");
-        // Interface classes are named `gb:x` and `x/y`: with these characters a phase name
-        // can never equal a class name made from others.
-        let valid = !p.name.is_empty()
-            && p.name.len() <= MAX_NAME
-            && p.name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
-        if !valid {
-            return Err(Error::config(
-                key("name"),
-                format!(
-                    "a phase name is 1 to {MAX_NAME} letters, digits, '_' or '-' (class names \"gb:NAME\" and \"A/B\" are made from them), got {:?}",
-                    p.name
-                ),
-            ));
-        }
-        if phases[..k].iter().any(|o| o.name == p.name) {
-            return Err(Error::config(
-                key("name"),
-                format!("phase names must be distinct; {:?} is given twice", p.name),
-            ));
-        }
-        if !(p.fraction.is_finite() && p.fraction > 0.0 && p.fraction <= 1.0) {
-            return Err(Error::config(
-                key("fraction"),
-                format!("must be in (0, 1], got {}", crate::error::num(p.fraction)),
-            ));
-        }
-        positive(key("a"), p.a)?;
-        positive(key("rc"), p.rc)?;
-        positive(key("r0"), p.r0)?;
-    }
-    if !phases.is_empty() {
-        let sum: f64 = phases.iter().map(|p| p.fraction).sum();
-        if (sum - 1.0).abs() > 1e-6 {
-            return Err(Error::config(
-                "microstructure.phases",
-                format!("the phase fractions must sum to 1, got {sum}"),
-            ));
-        }
-    }
-    let names: Vec<&str> = if phases.is_empty() {
-        vec!["matrix"]
-    } else {
-        phases.iter().map(|p| p.name.as_str()).collect()
-    };
-    let mut seen = Vec::new();
-    for (k, it) in cfg.interfaces.iter().enumerate() {
-        let key = |f: &str| format!("microstructure.interfaces[{k}].{f}");
-        let mut pair = [0usize; 2];
-        for (s, n) in it.phases.iter().enumerate() {
-            pair[s] = names.iter().position(|m| m == n).ok_or_else(|| {
-                Error::config(
-                    key("phases"),
-                    format!("unknown phase {n:?}; allowed: {}", names.join(", ")),
-                )
-            })?;
-        }
-        pair.sort_unstable();
-        if seen.contains(&pair) {
-            return Err(Error::config(
-                key("phases"),
-                "this pair of phases is listed twice",
-            ));
-        }
-        seen.push(pair);
-        match (it.energy_ratio, it.rc) {
-            (Some(_), Some(_)) => {
-                return Err(Error::config(
-                    key("rc"),
-                    "give energy_ratio or rc, not both",
-                ))
-            }
-            (Some(r), None) if !(r.is_finite() && r > 0.0 && r <= 1.0) => {
-                return Err(Error::config(
-                    key("energy_ratio"),
-                    format!("must be in (0, 1], got {}", crate::error::num(r)),
-                ))
-            }
-            _ => {}
-        }
-        positive(key("rc"), it.rc)?;
-        positive(key("a"), it.a)?;
-        positive(key("r0"), it.r0)?;
-    }
-    Ok(())
-}
 
 /// The bond classes and per-bond class index of a grained sample.
 #[derive(Clone, Debug)]
