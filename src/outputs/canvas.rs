@@ -1,5 +1,8 @@
-//! The common frame of every picture of the sample: a title in the top margin, x and depth
-//! axes in micrometres, and a plot area with one scale in x and y.
+//! What every picture shares: the bundled font and PNG encoding, and the common frame of
+//! every picture of the sample (a title in the top margin, x and depth axes in
+//! micrometres, a plot area with one scale in x and y, grain-boundary edges).
+
+use std::sync::Once;
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -8,7 +11,30 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::error::{Error, Result};
 use crate::lattice::Lattice;
-use crate::outputs::crackmap::FONT;
+
+/// Font family name under which the bundled DejaVu Sans is registered.
+pub const FONT: &str = "sans-serif";
+
+/// Registers the bundled font with plotters (once per process).
+pub fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let bytes: &'static [u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+        if plotters::style::register_font(FONT, FontStyle::Normal, bytes).is_err() {
+            panic!("bundled font is not a valid TrueType font");
+        }
+    });
+}
+
+/// Encodes an RGB buffer as PNG.
+pub fn encode_png(w: u32, h: u32, rgb: Vec<u8>) -> Result<Vec<u8>> {
+    let img = image::RgbImage::from_raw(w, h, rgb)
+        .ok_or_else(|| Error::Other("image buffer size mismatch".into()))?;
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png)
+        .map_err(|e| Error::Other(format!("PNG encoding failed: {e}")))?;
+    Ok(out.into_inner())
+}
 
 /// Pixel layout of a sample picture.
 #[derive(Clone, Copy, Debug)]
@@ -113,4 +139,21 @@ pub fn draw_legend(chart: &mut SampleChart<'_>) -> Result<()> {
         .label_font((FONT, 13))
         .draw()
         .map_err(|e| draw_err("a legend")(e.to_string()))
+}
+
+/// The edge between the Voronoi cells of a bond's two sites (its perpendicular bisector,
+/// `r0 / sqrt 3` long), in micrometres: drawn for grain-boundary bonds, these segments
+/// outline the grains.
+pub fn boundary_edge(l: &Lattice, b: usize) -> [(f64, f64); 2] {
+    let um = 1e6;
+    let bond = l.bonds[b];
+    let (p, q) = (l.site(bond.p as usize), l.site(bond.q as usize));
+    let (mx, my) = (0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]));
+    // Perpendicular of (q - p), scaled to half the edge length r0 / (2 sqrt 3).
+    let s = 0.5 / 3f64.sqrt();
+    let (nx, ny) = (-(q[1] - p[1]) * s, (q[0] - p[0]) * s);
+    [
+        ((mx - nx) * um, (my - ny) * um),
+        ((mx + nx) * um, (my + ny) * um),
+    ]
 }

@@ -2,29 +2,15 @@
 //! positions, pre-broken and grain-boundary bonds distinguishable, the impact zone marked.
 //! Rendered offscreen into an RGB buffer; the same inputs give the same bytes.
 
-use std::sync::Once;
-
 use plotters::prelude::*;
 
 use crate::engine::{INTACT, PREBROKEN};
 use crate::error::{Error, Result};
 use crate::model::ClassKind;
-use crate::outputs::canvas::{draw_legend, sample_chart, SampleFrame};
+use crate::outputs::canvas::{
+    boundary_edge, draw_legend, encode_png, register_font, sample_chart, SampleFrame, FONT,
+};
 use crate::sample::Sample;
-
-/// Font family name under which the bundled DejaVu Sans is registered.
-pub const FONT: &str = "sans-serif";
-
-/// Registers the bundled font with plotters (once per process).
-pub fn register_font() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        let bytes: &'static [u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-        if plotters::style::register_font(FONT, FontStyle::Normal, bytes).is_err() {
-            panic!("bundled font is not a valid TrueType font");
-        }
-    });
-}
 
 /// What a crack map shows.
 #[derive(Clone, Debug)]
@@ -112,37 +98,10 @@ const PRE: Rgb = RGBColor(150, 150, 150);
 const IMPACT: Rgb = RGBColor(255, 140, 0);
 const GB_FAINT: Rgb = RGBColor(185, 195, 225);
 
-/// The edge between the Voronoi cells of a bond's two sites (its perpendicular bisector,
-/// `r0 / sqrt 3` long), in micrometres: drawn for grain-boundary bonds, these segments
-/// outline the grains.
-pub fn boundary_edge(l: &crate::lattice::Lattice, b: usize) -> [(f64, f64); 2] {
-    let um = 1e6;
-    let bond = l.bonds[b];
-    let (p, q) = (l.site(bond.p as usize), l.site(bond.q as usize));
-    let (mx, my) = (0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]));
-    // Perpendicular of (q - p), scaled to half the edge length r0 / (2 sqrt 3).
-    let s = 0.5 / 3f64.sqrt();
-    let (nx, ny) = (-(q[1] - p[1]) * s, (q[0] - p[0]) * s);
-    [
-        ((mx - nx) * um, (my - ny) * um),
-        ((mx + nx) * um, (my + ny) * um),
-    ]
-}
-
 /// Renders the crack map as PNG bytes.
 pub fn render_png(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) -> Result<Vec<u8>> {
     let (w, h, rgb) = render_rgb(sample, break_steps, opts)?;
     encode_png(w, h, rgb)
-}
-
-/// Encodes an RGB buffer as PNG.
-pub fn encode_png(w: u32, h: u32, rgb: Vec<u8>) -> Result<Vec<u8>> {
-    let img = image::RgbImage::from_raw(w, h, rgb)
-        .ok_or_else(|| Error::Other("image buffer size mismatch".into()))?;
-    let mut out = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut out, image::ImageFormat::Png)
-        .map_err(|e| Error::Other(format!("PNG encoding failed: {e}")))?;
-    Ok(out.into_inner())
 }
 
 /// Renders into an RGB buffer; returns (width, height, pixels). The plot area maps X in

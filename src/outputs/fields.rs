@@ -8,8 +8,7 @@ use crate::engine::{Frame, INTACT};
 use crate::error::{Error, Result};
 use crate::model::bond_law::{bond_energy, strain_measure};
 use crate::observers::stress::particle_virial;
-use crate::outputs::canvas::{sample_chart, SampleFrame};
-use crate::outputs::crackmap::{encode_png, register_font, FONT};
+use crate::outputs::canvas::{encode_png, register_font, sample_chart, SampleFrame, FONT};
 use crate::sample::Sample;
 
 /// What a field picture colours particles by.

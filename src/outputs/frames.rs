@@ -45,7 +45,7 @@ pub fn panel(images: &[RgbImage]) -> RgbImage {
 /// Encodes `img` as PNG into `path` atomically.
 pub fn save_png(img: &RgbImage, path: &Path) -> Result<()> {
     let bytes =
-        crate::outputs::crackmap::encode_png(img.width(), img.height(), img.as_raw().clone())?;
+        crate::outputs::canvas::encode_png(img.width(), img.height(), img.as_raw().clone())?;
     crate::outputs::write_atomic(path, &bytes)
 }
 

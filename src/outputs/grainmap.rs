@@ -11,8 +11,9 @@ use crate::error::{Error, Result};
 use crate::microstructure::grains::grain_colour;
 use crate::microstructure::GrainInfo;
 use crate::model::ClassKind;
-use crate::outputs::canvas::{draw_legend, sample_chart, SampleFrame};
-use crate::outputs::crackmap::{boundary_edge, encode_png, register_font};
+use crate::outputs::canvas::{
+    boundary_edge, draw_legend, encode_png, register_font, sample_chart, SampleFrame,
+};
 use crate::outputs::write_atomic;
 use crate::sample::Sample;
 

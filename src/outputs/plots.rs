@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::experiments::records::RunRow;
 use crate::experiments::stats::{by_condition, stat};
 use crate::experiments::study::{describe, Study};
-use crate::outputs::crackmap::{encode_png, register_font, FONT};
+use crate::outputs::canvas::{encode_png, register_font, FONT};
 
 /// Axis label, with units, for a dotted config key.
 pub fn key_label(key: &str) -> String {
