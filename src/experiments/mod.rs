@@ -9,3 +9,4 @@ pub mod runner;
 pub mod single;
 pub mod stats;
 pub mod study;
+pub mod study_plots;

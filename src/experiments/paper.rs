@@ -13,7 +13,8 @@ use crate::experiments::records::{read_records, RunRow};
 use crate::experiments::runner::{run_study, StudyOptions};
 use crate::experiments::stats::{by_condition, stat};
 use crate::experiments::study::{Study, StudyFile};
-use crate::outputs::plots::{line_plot, mean_curve_lines, Axes, Line};
+use crate::experiments::study_plots::mean_curve_lines;
+use crate::outputs::plots::{line_plot, Axes, Line};
 use crate::outputs::write_atomic;
 
 /// Pulse heights of the study, N per particle.

@@ -19,8 +19,9 @@ use crate::experiments::records::{
 };
 use crate::experiments::stats::{conditions_csv, mean_timeseries_csv, QUANTITIES};
 use crate::experiments::study::{RunSpec, Study, StudyFile};
+use crate::experiments::study_plots;
 use crate::outputs::lock::lock_dir;
-use crate::outputs::{plots, write_atomic};
+use crate::outputs::write_atomic;
 use crate::sample::Sample;
 
 /// A slice `index` of `count` (0-based): runs whose global index is `index` mod `count`.
@@ -402,7 +403,7 @@ pub fn finalize(study: &Study, dir: &Path, rows: &[RunRow]) -> Result<()> {
             if (q.0 == "gb" || q.0 == "matrix") && !any_gb {
                 continue;
             }
-            if let Some(png) = plots::count_vs_param(study, rows, &key, q)? {
+            if let Some(png) = study_plots::count_vs_param(study, rows, &key, q)? {
                 let name = format!("{}_vs_{}.png", q.0, key.replace('.', "_"));
                 write_atomic(&plot_dir.join(name), &png)?;
             }
@@ -410,7 +411,7 @@ pub fn finalize(study: &Study, dir: &Path, rows: &[RunRow]) -> Result<()> {
     }
     write_atomic(
         &plot_dir.join("n_d_vs_time.png"),
-        &plots::mean_curves(study, rows, 12)?,
+        &study_plots::mean_curves(study, rows, 12)?,
     )?;
     write_atomic(
         &dir.join("conditions.csv"),
