@@ -9,8 +9,7 @@ use crate::error::{Error, Result};
 use crate::model::bond_law::{bond_energy, strain_measure};
 use crate::model::breaks::acts;
 use crate::observers::stress::particle_virial;
-use crate::outputs::canvas::{sample_chart, SampleFrame};
-use crate::outputs::crackmap::{encode_png, register_font, FONT};
+use crate::outputs::canvas::{encode_png, register_font, sample_chart, SampleFrame, FONT};
 use crate::sample::Sample;
 
 /// What a field picture colours particles by.
