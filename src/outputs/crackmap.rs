@@ -4,7 +4,8 @@
 
 use plotters::prelude::*;
 
-use crate::engine::{INTACT, PREBROKEN};
+use crate::model::breaks::broke_by;
+use crate::model::PREBROKEN;
 use crate::error::{Error, Result};
 use crate::model::ClassKind;
 use crate::outputs::canvas::{
@@ -192,10 +193,7 @@ pub fn render_rgb(
                 });
             Ok(())
         };
-        let during = |b: usize| {
-            let s = break_steps[b];
-            s != INTACT && s != PREBROKEN && s <= opts.up_to_step
-        };
+        let during = |b: usize| broke_by(break_steps[b], opts.up_to_step);
         let kind = |b: usize| micro.classes[micro.bond_class[b] as usize].kind;
         layer("pre-broken", PRE, &|b| break_steps[b] == PREBROKEN)?;
         match opts.color_by {
