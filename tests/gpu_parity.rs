@@ -357,3 +357,45 @@ fn gpu_matches_its_cpu_twin() {
         assert!(iou >= 0.98, "IoU {iou}");
     }
 }
+
+/// Per-kernel timing (timestamp queries, one pass per dispatch) times every kernel of the
+/// step and leaves the same state as plain stepping.
+#[test]
+fn profiled_steps_are_the_plain_steps() {
+    let Some(g) = gpu("profiled_steps_are_the_plain_steps") else {
+        return;
+    };
+    let s = sample(&["impact.f_max=0.75", "run.steps=300"]);
+    let mut plain = brittle::engine::gpu::Batch::new(g.ctx.clone(), &g.kernels, &[&s]).unwrap();
+    let mut timed = brittle::engine::gpu::Batch::new(g.ctx.clone(), &g.kernels, &[&s]).unwrap();
+    plain.advance(300).unwrap();
+    let times = timed.profile(300).unwrap();
+    assert_eq!(timed.step(), 300);
+    assert_eq!(plain.states().unwrap(), timed.states().unwrap());
+    assert_eq!(plain.observe().unwrap(), timed.observe().unwrap());
+    match times {
+        None => println!(
+            "profiled_steps_are_the_plain_steps: no TIMESTAMP_QUERY on {}",
+            g.adapter_name()
+        ),
+        Some(t) => {
+            let names: Vec<&str> = t.iter().map(|k| k.kernel.as_str()).collect();
+            for k in [
+                "gather_single_class",
+                "break_check",
+                "count_broken",
+                "advance_step",
+                "energy",
+            ] {
+                assert!(names.contains(&k), "{k} not timed: {names:?}");
+            }
+            let gather = t
+                .iter()
+                .find(|k| k.kernel == "gather_single_class")
+                .unwrap();
+            assert_eq!(gather.dispatches, 300);
+            assert!(t.iter().all(|k| k.seconds_per_dispatch >= 0.0));
+            assert!(gather.seconds_per_dispatch > 0.0);
+        }
+    }
+}

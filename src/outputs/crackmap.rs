@@ -4,10 +4,10 @@
 
 use plotters::prelude::*;
 
-use crate::model::breaks::broke_by;
-use crate::model::PREBROKEN;
 use crate::error::{Error, Result};
+use crate::model::breaks::broke_by;
 use crate::model::ClassKind;
+use crate::model::PREBROKEN;
 use crate::outputs::canvas::{
     boundary_edge, draw_legend, encode_png, register_font, sample_chart, SampleFrame, FONT,
 };

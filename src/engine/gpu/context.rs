@@ -53,12 +53,15 @@ fn instance() -> wgpu::Instance {
     wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
 }
 
-/// Whether the adapter can run the kernels: `storage_buffers` per stage (the most any
+/// Whether limits `l` let the kernels run: `storage_buffers` per stage (the most any
 /// kernel binds, read off the shaders) and workgroups of [`WORKGROUP`] invocations.
-fn usable(a: &wgpu::Adapter, storage_buffers: u32) -> bool {
-    let l = a.limits();
+pub fn meets(l: &wgpu::Limits, storage_buffers: u32) -> bool {
     l.max_storage_buffers_per_shader_stage >= storage_buffers
         && l.max_compute_invocations_per_workgroup >= WORKGROUP
+}
+
+fn usable(a: &wgpu::Adapter, storage_buffers: u32) -> bool {
+    meets(&a.limits(), storage_buffers)
 }
 
 /// Preference: discrete > integrated > virtual > CPU > other, then Vulkan/Metal/DX12 over GL.
@@ -204,6 +207,23 @@ impl GpuContext {
         match pollster::block_on(guard.pop()) {
             Some(e) => Err(Error::Gpu(format!("{what}: {e}"))),
             None => Ok(out),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_adapter_short_of_the_gathers_storage_buffers_is_refused() {
+        let need = super::super::kernels::storage_buffers_needed().unwrap();
+        let mut l = wgpu::Limits::default();
+        l.max_storage_buffers_per_shader_stage = need;
+        assert!(meets(&l, need));
+        for short in [10, 11, need - 1] {
+            l.max_storage_buffers_per_shader_stage = short;
+            assert!(!meets(&l, need), "{short} storage buffers");
         }
     }
 }
