@@ -255,3 +255,34 @@ fn engine_choice_without_an_adapter_is_an_error_or_a_fallback_never_a_panic() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("precision"));
 }
+
+#[test]
+fn bench_replicas_are_checked_and_name_the_flag() {
+    for v in ["0", "4097", "1,x", "16,,64", ""] {
+        let o = brittle(&["bench", "--engine", "gpu", "--replicas", v]);
+        assert_eq!(o.status.code(), Some(2), "{v:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--replicas"), "{v:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"));
+    }
+    // 1..=4096 are accepted (the CPU rows run; the replica counts apply to GPU rows).
+    let d = tmp("bench-replicas");
+    std::fs::create_dir_all(&d).unwrap();
+    let json = d.join("bench.json");
+    let o = brittle(&[
+        "bench",
+        "--steps",
+        "2",
+        "--ensemble",
+        "1",
+        "--replicas",
+        "1,4096",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(rows.as_array().unwrap().len(), 6);
+    assert!(rows.as_array().unwrap().iter().all(|r| r["steps"] == 2));
+    let _ = std::fs::remove_dir_all(d);
+}

@@ -21,6 +21,10 @@ pub struct BenchArgs {
     /// Steps per run in the GPU rows (software adapters are slow).
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..=100_000_000))]
     gpu_steps: u32,
+    /// Replica counts of the GPU rows, comma-separated (each 1 to 4096), e.g. 1,4,16,64,256,1024.
+    #[arg(long, value_delimiter = ',', default_value = "1,16,64,256",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=4096))]
+    replicas: Vec<usize>,
     /// GPU adapter name substring.
     #[arg(long)]
     adapter: Option<String>,
@@ -63,7 +67,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
             args.gpu_steps,
             gpu.adapter_name()
         );
-        for runs in [1, 16, 64, 256] {
+        for &runs in &args.replicas {
             let row = bench_gpu(&gpu, runs, args.gpu_steps)?;
             println!(
                 "{:<6} {:<4} {:>5} {:>8} {:>9.3} {:>22.3e}",

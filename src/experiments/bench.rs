@@ -19,6 +19,8 @@ pub struct BenchRow {
     pub runs: usize,
     /// Worker threads.
     pub threads: usize,
+    /// Steps per run.
+    pub steps: u32,
     /// Wall time, s.
     pub seconds: f64,
     /// particles * steps * runs / seconds.
@@ -63,6 +65,7 @@ pub fn bench_cpu(
         precision: precision.name().into(),
         runs,
         threads,
+        steps,
         seconds,
         particle_steps_per_second: work / seconds,
     })
@@ -83,6 +86,7 @@ pub fn bench_gpu(gpu: &crate::engine::gpu::Gpu, runs: usize, steps: u32) -> Resu
         precision: "f32".into(),
         runs,
         threads: 0,
+        steps,
         seconds,
         particle_steps_per_second: work / seconds,
     })
