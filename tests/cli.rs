@@ -286,3 +286,12 @@ fn bench_replicas_are_checked_and_name_the_flag() {
     assert!(rows.as_array().unwrap().iter().all(|r| r["steps"] == 2));
     let _ = std::fs::remove_dir_all(d);
 }
+
+#[test]
+fn kernel_times_need_a_gpu_engine() {
+    let o = brittle(&["bench", "--kernel-times", "--steps", "2", "--ensemble", "1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--kernel-times"), "{}", stderr(&o));
+    // Refused before any CPU row is measured.
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("cpu    f32"));
+}

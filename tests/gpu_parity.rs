@@ -399,3 +399,23 @@ fn profiled_steps_are_the_plain_steps() {
         }
     }
 }
+
+/// `brittle bench --kernel-times` through the library: every kernel of the step is timed,
+/// and the shares add up to one.
+#[test]
+fn kernel_times_cover_the_step() {
+    let Some(g) = gpu("kernel_times_cover_the_step") else {
+        return;
+    };
+    let Some(rows) = brittle::experiments::bench::kernel_times(&g, 2, 20).unwrap() else {
+        println!(
+            "kernel_times_cover_the_step: no TIMESTAMP_QUERY on {}",
+            g.adapter_name()
+        );
+        return;
+    };
+    assert_eq!(rows.len(), 5, "{rows:?}");
+    let share: f64 = rows.iter().map(|r| r.share).sum();
+    assert!((share - 1.0).abs() < 1e-9, "{share}");
+    assert!(rows.iter().all(|r| r.replicas == 2 && r.steps == 20));
+}

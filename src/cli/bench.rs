@@ -3,8 +3,9 @@
 use clap::Args;
 
 use crate::config::Precision;
-use crate::error::Result;
-use crate::experiments::bench::{bench_cpu, bench_gpu, BenchRow};
+use crate::engine::gpu::Gpu;
+use crate::error::{Error, Result};
+use crate::experiments::bench::{bench_cpu, bench_gpu, kernel_times, BenchRow, KernelTimesRow};
 
 /// Arguments of `brittle bench`.
 #[derive(Args, Debug)]
@@ -25,6 +26,10 @@ pub struct BenchArgs {
     #[arg(long, value_delimiter = ',', default_value = "1,16,64,256",
           value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=4096))]
     replicas: Vec<usize>,
+    /// Instead of the GPU throughput rows, time each kernel with timestamp queries (every
+    /// dispatch in its own pass) over --gpu-steps steps at each --replicas count.
+    #[arg(long)]
+    kernel_times: bool,
     /// GPU adapter name substring.
     #[arg(long)]
     adapter: Option<String>,
@@ -47,47 +52,93 @@ pub enum BenchEngine {
 /// Prints the throughput table of the CPU engine: one run on one thread, and an ensemble
 /// on one thread and on all threads, for f32 and f64.
 pub fn bench(args: BenchArgs) -> Result<()> {
+    if args.kernel_times && args.engine == BenchEngine::Cpu {
+        return Err(Error::config(
+            "--kernel-times",
+            "times GPU kernels: use it with --engine gpu or --engine all",
+        ));
+    }
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut rows: Vec<BenchRow> = Vec::new();
     println!(
         "reference case (100 x 101, 500-step pulse), {} steps per run; {all} hardware threads",
         args.steps
     );
-    println!(
-        "{:<6} {:<4} {:>5} {:>8} {:>9} {:>22}",
-        "engine", "prec", "runs", "threads", "seconds", "particle-steps/s"
-    );
+    if args.engine != BenchEngine::Gpu || !args.kernel_times {
+        println!(
+            "{:<6} {:<4} {:>5} {:>8} {:>9} {:>22}",
+            "engine", "prec", "runs", "threads", "seconds", "particle-steps/s"
+        );
+    }
     if args.engine != BenchEngine::Gpu {
         cpu_rows(&args, all, &mut rows)?;
     }
+    let mut times: Vec<KernelTimesRow> = Vec::new();
     if args.engine != BenchEngine::Cpu {
-        let gpu = crate::engine::gpu::Gpu::new(args.adapter.as_deref())?;
-        println!(
-            "gpu rows: {} steps per run on {}",
-            args.gpu_steps,
-            gpu.adapter_name()
-        );
-        for &runs in &args.replicas {
-            let row = bench_gpu(&gpu, runs, args.gpu_steps)?;
-            println!(
-                "{:<6} {:<4} {:>5} {:>8} {:>9.3} {:>22.3e}",
-                row.engine,
-                row.precision,
-                row.runs,
-                "-",
-                row.seconds,
-                row.particle_steps_per_second
-            );
-            rows.push(row);
+        let gpu = Gpu::new(args.adapter.as_deref())?;
+        if args.kernel_times {
+            kernel_rows(&args, &gpu, &mut times)?;
+        } else {
+            gpu_rows(&args, &gpu, &mut rows)?;
         }
     }
     if let Some(p) = &args.json {
-        crate::outputs::write_atomic(
-            p,
+        let json = if args.kernel_times {
+            serde_json::to_string_pretty(&serde_json::json!({"rows": rows, "kernel_times": times}))
+        } else {
             serde_json::to_string_pretty(&rows)
-                .expect("rows serialise")
-                .as_bytes(),
-        )?;
+        };
+        crate::outputs::write_atomic(p, json.expect("rows serialise").as_bytes())?;
+    }
+    Ok(())
+}
+
+/// The GPU throughput rows, one per replica count.
+fn gpu_rows(args: &BenchArgs, gpu: &Gpu, rows: &mut Vec<BenchRow>) -> Result<()> {
+    println!(
+        "gpu rows: {} steps per run on {}",
+        args.gpu_steps,
+        gpu.adapter_name()
+    );
+    for &runs in &args.replicas {
+        let row = bench_gpu(gpu, runs, args.gpu_steps)?;
+        println!(
+            "{:<6} {:<4} {:>5} {:>8} {:>9.3} {:>22.3e}",
+            row.engine, row.precision, row.runs, "-", row.seconds, row.particle_steps_per_second
+        );
+        rows.push(row);
+    }
+    Ok(())
+}
+
+/// Per-kernel times at each replica count, or a notice when the adapter has no timestamp
+/// queries.
+fn kernel_rows(args: &BenchArgs, gpu: &Gpu, out: &mut Vec<KernelTimesRow>) -> Result<()> {
+    for &runs in &args.replicas {
+        let Some(rows) = kernel_times(gpu, runs, args.gpu_steps)? else {
+            println!("TIMESTAMP_QUERY not offered by {}", gpu.adapter_name());
+            return Ok(());
+        };
+        println!(
+            "kernel times: {runs} replicas, {} steps on {} (timestamp queries, one pass per dispatch)",
+            args.gpu_steps,
+            gpu.adapter_name()
+        );
+        println!(
+            "{:<20} {:>10} {:>14} {:>12} {:>7}",
+            "kernel", "dispatches", "us/dispatch", "us/step", "share"
+        );
+        for r in &rows {
+            println!(
+                "{:<20} {:>10} {:>14.3} {:>12.3} {:>6.1}%",
+                r.kernel,
+                r.dispatches,
+                r.seconds_per_dispatch * 1e6,
+                r.seconds_per_step * 1e6,
+                r.share * 100.0
+            );
+        }
+        out.extend(rows);
     }
     Ok(())
 }

@@ -91,3 +91,60 @@ pub fn bench_gpu(gpu: &crate::engine::gpu::Gpu, runs: usize, steps: u32) -> Resu
         particle_steps_per_second: work / seconds,
     })
 }
+
+/// One kernel's time in `brittle bench --kernel-times`.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct KernelTimesRow {
+    /// Replicas in the batch.
+    pub replicas: usize,
+    /// Steps timed.
+    pub steps: u32,
+    /// Kernel name (`shaders/NAME.wgsl`).
+    pub kernel: String,
+    /// Dispatches timed.
+    pub dispatches: u64,
+    /// Mean GPU time per dispatch, s.
+    pub seconds_per_dispatch: f64,
+    /// GPU time per step, s (all dispatches over the steps).
+    pub seconds_per_step: f64,
+    /// Share of the GPU time of all kernels.
+    pub share: f64,
+}
+
+/// Per-kernel GPU times of `runs` reference replicas in one batch over `steps` steps, from
+/// timestamp queries; `None` when the adapter has none.
+pub fn kernel_times(
+    gpu: &crate::engine::gpu::Gpu,
+    runs: usize,
+    steps: u32,
+) -> Result<Option<Vec<KernelTimesRow>>> {
+    let samples: Vec<Sample> = (0..runs)
+        .map(|s| reference_sample(Precision::F32, steps, s as u64 + 1))
+        .collect::<Result<_>>()?;
+    let refs: Vec<&Sample> = samples.iter().collect();
+    let mut batch = crate::engine::gpu::Batch::new(gpu.ctx.clone(), &gpu.kernels, &refs)?;
+    let Some(times) = batch.profile(steps)? else {
+        return Ok(None);
+    };
+    let total: f64 = times
+        .iter()
+        .map(|t| t.seconds_per_dispatch * t.dispatches as f64)
+        .sum();
+    Ok(Some(
+        times
+            .into_iter()
+            .map(|t| {
+                let all = t.seconds_per_dispatch * t.dispatches as f64;
+                KernelTimesRow {
+                    replicas: runs,
+                    steps,
+                    kernel: t.kernel,
+                    dispatches: t.dispatches,
+                    seconds_per_dispatch: t.seconds_per_dispatch,
+                    seconds_per_step: all / steps as f64,
+                    share: if total > 0.0 { all / total } else { 0.0 },
+                }
+            })
+            .collect(),
+    ))
+}
