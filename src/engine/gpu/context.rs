@@ -218,8 +218,10 @@ mod tests {
     #[test]
     fn an_adapter_short_of_the_gathers_storage_buffers_is_refused() {
         let need = super::super::kernels::storage_buffers_needed().unwrap();
-        let mut l = wgpu::Limits::default();
-        l.max_storage_buffers_per_shader_stage = need;
+        let mut l = wgpu::Limits {
+            max_storage_buffers_per_shader_stage: need,
+            ..Default::default()
+        };
         assert!(meets(&l, need));
         for short in [10, 11, need - 1] {
             l.max_storage_buffers_per_shader_stage = short;
