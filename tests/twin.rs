@@ -55,7 +55,9 @@ fn twin_is_the_cpu_engine_bit_for_bit_through_the_first_breaks() {
     let rec = run_to_end(&mut CpuEngine::<f32>::new(&s), &s, &mut |_| {}).unwrap();
     let fb = first_break_step(&rec.break_steps).expect("this pulse breaks bonds");
     assert!(fb + 200 < s.steps, "first break {fb}");
-    let mut checks = vec![1, 2, 50, fb - 1, fb, fb + 1, fb + 50, fb + 200, s.steps];
+    // Every step around the first breaks, and a few before and after.
+    let mut checks: Vec<u32> = (1..4).chain(fb - 3..fb + 6).collect();
+    checks.extend([50, fb + 50, fb + 200, s.steps]);
     checks.sort();
     checks.dedup();
     compare(&s, &checks);
