@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# brittle's exports read by the tools its users already have: ASE, OVITO, meshio, VTK and
-# pandas, from PyPI into a venv (target/interop-venv, made once). Needs python3 with venv
+# brittle's exports read by the tools its users already have: LAMMPS, ASE, OVITO, meshio,
+# VTK and pandas, from PyPI into a venv (target/interop-venv, made once). Needs python3 with venv
 # and network for the first install; a machine without them still passes `cargo test`.
 #
 # Usage: tests/interop/run.sh [pytest args]
@@ -10,7 +10,9 @@ repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$repo"
 venv="${BRITTLE_INTEROP_VENV:-$repo/target/interop-venv}"
 py="$venv/bin/python"
-if ! "$py" -c "import ase, meshio, vtk, pandas, pytest" 2>/dev/null; then
+# The LAMMPS wheel loads libmpi from the mpich wheel, which installs it in the venv's lib.
+export LD_LIBRARY_PATH="$venv/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+if ! "$py" -c "import ase, meshio, vtk, pandas, pytest, lammps" 2>/dev/null; then
   echo "interop: making $venv from PyPI (tests/interop/requirements.txt)" >&2
   python3 -m venv "$venv"
   "$py" -m pip install --quiet --upgrade pip
