@@ -76,29 +76,31 @@ fn exports_read_back_with_counts_fields_and_known_values() {
         let head = &lines[f * (n + 2)..];
         assert_eq!(head[0], n.to_string());
         assert!(
-            head[1].contains("Properties=id:I:1:pos:R:3")
+            head[1].contains("Properties=species:S:1:pos:R:3:velo:R:3")
                 && head[1].contains(&format!("step={step}"))
         );
         let rows: Vec<Vec<f64>> = head[2..n + 2]
             .iter()
-            .map(|l| l.split(' ').map(|x| x.parse().unwrap()).collect())
+            .map(|l| l.split(' ').skip(1).map(|x| x.parse().unwrap()).collect())
             .collect();
-        let total: f64 = rows.iter().map(|r| r[10]).sum();
+        // pos 0-2, velo 3-5, masses 6, momenta 7-9, id 10, radius 11, displacement 12-14,
+        // broken_bonds 15, grain 16.
+        let total: f64 = rows.iter().map(|r| r[15]).sum();
         assert_eq!(total as usize, 2 * broken_at(step), "frame {step}");
         let site = s.lattice.site(0);
-        assert!((rows[0][1] - (site[0] * 1e6 + rows[0][4])).abs() < 1e-5);
-        assert!((rows[0][2] - (site[1] * 1e6 + rows[0][5])).abs() < 1e-5);
+        assert!((rows[0][0] - (site[0] * 1e6 + rows[0][12])).abs() < 1e-5);
+        assert!((rows[0][1] - (site[1] * 1e6 + rows[0][13])).abs() < 1e-5);
         assert!(
-            rows.iter().any(|r| r[8] != 0.0),
+            rows.iter().any(|r| r[4] != 0.0),
             "the pulse moves particles"
         );
     }
 
-    // LAMMPS dump: two frames, each with its atom count.
+    // LAMMPS dump: two frames, each with its atom count and 15 columns per atom.
     let dump = std::fs::read_to_string(out.join("trajectory.dump")).unwrap();
     assert_eq!(dump.matches("ITEM: NUMBER OF ATOMS").count(), 2);
     assert_eq!(
-        dump.lines().filter(|l| l.split(' ').count() == 11).count(),
+        dump.lines().filter(|l| l.split(' ').count() == 15).count(),
         2 * n
     );
 

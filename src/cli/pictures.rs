@@ -29,7 +29,7 @@ pub struct PictureArgs {
     /// Displacement magnification of the field pictures [default: 50].
     #[arg(long)]
     magnify: Option<f64>,
-    /// Exports at each frame: xyz (extended XYZ, OVITO), dump (LAMMPS text dump), vtk (ParaView).
+    /// Exports at each frame: xyz (extended XYZ: OVITO, ASE), dump (LAMMPS text dump), data (LAMMPS data file per frame), vtk (ParaView).
     #[arg(long, value_delimiter = ',', value_parser = parse::<Format>)]
     export: Vec<Format>,
     /// Also write crack.gif, an animation of crack growth.

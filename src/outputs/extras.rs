@@ -1,12 +1,12 @@
 //! Optional outputs of a run: crack maps at chosen steps and their panel, an animated GIF,
-//! field pictures, and exports for OVITO and ParaView.
+//! field pictures, and exports for OVITO, ASE, LAMMPS and ParaView.
 
 use std::path::Path;
 
 use crate::engine::{Frame, RunRecord};
 use crate::error::{Error, Result};
 use crate::outputs::crackmap::ColorBy;
-use crate::outputs::export::{dump_frame, vtk_frame, xyz_frame, Format};
+use crate::outputs::export::{vtk_frame, Format, ParticleFrames};
 use crate::outputs::fields::{self, Field};
 use crate::outputs::frames::{crack_at, crack_gif, panel, save_png};
 use crate::outputs::write_atomic;
@@ -30,11 +30,10 @@ pub struct Extras {
     pub color_by: ColorBy,
 }
 
-/// Trajectory text gathered frame by frame.
+/// Frames gathered for the exports written at the end of the run.
 #[derive(Default)]
 pub struct Trajectories {
-    xyz: String,
-    dump: String,
+    particles: ParticleFrames,
 }
 
 impl Extras {
@@ -89,10 +88,12 @@ impl Extras {
                 &png,
             )?;
         }
+        if self.exports.iter().any(|f| f.is_particles()) {
+            traj.particles.push(frame);
+        }
         for f in &self.exports {
             match f {
-                Format::Xyz => xyz_frame(&mut traj.xyz, sample, frame),
-                Format::Dump => dump_frame(&mut traj.dump, sample, frame),
+                Format::Xyz | Format::Dump | Format::Data => {}
                 Format::Vtk => {
                     let d = dir.join("vtk");
                     std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
@@ -145,12 +146,7 @@ impl Extras {
                 &dir.join("crack.gif"),
             )?;
         }
-        if self.exports.contains(&Format::Xyz) {
-            write_atomic(&dir.join("trajectory.xyz"), traj.xyz.as_bytes())?;
-        }
-        if self.exports.contains(&Format::Dump) {
-            write_atomic(&dir.join("trajectory.dump"), traj.dump.as_bytes())?;
-        }
+        traj.particles.write(dir, sample, &self.exports)?;
         Ok(())
     }
 }

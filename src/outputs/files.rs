@@ -49,6 +49,9 @@ pub fn clear_run_outputs(dir: &Path) -> Result<()> {
             "frames",
             (|n: &str| n.starts_with("crack_") && n.ends_with(".png")) as fn(&str) -> bool,
         ),
+        (crate::outputs::lammps::DATA_DIR, |n: &str| {
+            n.starts_with("sample_") && n.ends_with(".data")
+        }),
         ("fields", |n: &str| n.ends_with(".png") && n.contains('_')),
         ("vtk", |n: &str| {
             n.starts_with("frame_") && n.ends_with(".vtk")

@@ -11,6 +11,7 @@ pub mod fields;
 pub mod files;
 pub mod frames;
 pub mod grainmap;
+pub mod lammps;
 pub mod lock;
 pub mod plots;
 pub mod summary;

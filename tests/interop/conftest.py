@@ -12,7 +12,7 @@ import pytest
 FRAMES = [0, 250, 500, 1000, 2500, 5000]
 # Every export format `brittle run --export` offers: the particle trajectories and the
 # LAMMPS files,
-EXPORTS = ["xyz", "dump"]
+EXPORTS = ["xyz", "dump", "data"]
 
 # and the VTK files.
 EXPORTS += ["vtk"]
