@@ -2,7 +2,10 @@
 trajectory.dump (LAMMPS text dump) and data/sample_STEP.data (LAMMPS data files), all in
 the files' own units (LAMMPS `micro`: um, pg, m/s; XYZ Time in ns, dump TIME in us)."""
 
+import os
 import re
+import shutil
+import subprocess
 
 import ase.io
 import numpy as np
@@ -159,6 +162,36 @@ def test_data_file_in_ase(run_dir, xyz, broken_by, i):
     np.testing.assert_allclose(micro(d.cell.array, "distance"), a.cell.array, atol=1e-9)
     header = data_path(run_dir, step).read_text().split("\n\n")[1]
     assert header == f"{N_PARTICLES} atoms\n1 atom types\n{N_BONDS} bonds\n2 bond types"
+
+
+# ---------------------------------------------------------------- LAMMPS
+
+
+def test_lammps_read_data_takes_the_data_file(run_dir, xyz, broken_by, tmp_path):
+    """LAMMPS itself reads the last frame's data file and writes it back as a dump."""
+    lmp = os.environ.get("BRITTLE_LMP") or shutil.which("lmp")
+    if not lmp:
+        pytest.skip("no LAMMPS binary: set BRITTLE_LMP (e.g. the `lmp` of PyPI's lammps[mpi]) or put lmp on PATH")
+    step = FRAMES[-1]
+    script = f"""units micro
+dimension 2
+boundary f f p
+atom_style bond
+read_data {data_path(run_dir, step)}
+print "COUNTS $(atoms) $(bonds)"
+write_dump all custom {tmp_path}/lmp.dump id type x y z vx vy vz modify sort id units yes element Al format float %.10g
+"""
+    (tmp_path / "in.check").write_text(script)
+    out = subprocess.run([lmp, "-in", "in.check", "-log", "none"], cwd=tmp_path, capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert f"COUNTS {N_PARTICLES} {N_BONDS}" in out.stdout
+    # read_data warns of nothing (write_dump before a run always warns of that).
+    warnings = [w for w in out.stdout.splitlines() if "WARNING" in w and "write_dump" not in w]
+    assert "ERROR" not in out.stdout and not warnings, out.stdout
+    d = ase.io.read(tmp_path / "lmp.dump", format="lammps-dump-text", units="micro")
+    np.testing.assert_allclose(micro(d.positions, "distance"), xyz[-1].positions, atol=1e-5)
+    np.testing.assert_allclose(micro(d.get_velocities(), "velocity"), xyz[-1].get_velocities(), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(micro(d.get_celldisp().ravel(), "distance"), xyz[-1].info["Origin"])
 
 
 # ---------------------------------------------------------------- OVITO
