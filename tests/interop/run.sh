@@ -12,6 +12,8 @@ venv="${BRITTLE_INTEROP_VENV:-$repo/target/interop-venv}"
 py="$venv/bin/python"
 # The LAMMPS wheel loads libmpi from the mpich wheel, which installs it in the venv's lib.
 export LD_LIBRARY_PATH="$venv/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+# The wheel's `lmp` executable, for the tests that run LAMMPS scripts.
+export PATH="$venv/bin:$PATH"
 if ! "$py" -c "import ase, meshio, vtk, pandas, pytest, lammps" 2>/dev/null; then
   echo "interop: making $venv from PyPI (tests/interop/requirements.txt)" >&2
   python3 -m venv "$venv"
