@@ -270,3 +270,391 @@ fn pictures_are_deterministic() {
         );
     }
 }
+
+// ---- SVG beside every PNG, labelled colour bars, tidy ticks, clear scale bar, legends.
+
+/// Checks that `svg` is well-formed XML (balanced tags, quoted attributes) with an `<svg`
+/// root, and returns the text of its `<text>` elements (entities decoded).
+fn svg_texts(svg: &str, what: &str) -> Vec<String> {
+    let mut rest = svg.trim_start();
+    if rest.starts_with("<?xml") {
+        rest = &rest[rest.find("?>").expect("prolog ends") + 2..];
+    }
+    assert!(
+        rest.trim_start().starts_with("<svg"),
+        "{what}: root is not <svg"
+    );
+    let mut stack: Vec<String> = Vec::new();
+    let mut texts = Vec::new();
+    let mut roots = 0;
+    let b = rest.as_bytes();
+    let mut i = 0;
+    let mut text_start = None;
+    while i < b.len() {
+        if b[i] != b'<' {
+            i += 1;
+            continue;
+        }
+        if rest[i..].starts_with("<!--") {
+            i += rest[i..].find("-->").expect("comment ends") + 3;
+            continue;
+        }
+        // The tag's end: the first '>' outside quotes.
+        let mut j = i + 1;
+        let mut quote = None;
+        while j < b.len() {
+            match (quote, b[j]) {
+                (None, b'"') | (None, b'\'') => quote = Some(b[j]),
+                (Some(q), c) if c == q => quote = None,
+                (None, b'>') => break,
+                _ => {}
+            }
+            j += 1;
+        }
+        assert!(j < b.len(), "{what}: tag at {i} never closes");
+        let tag = &rest[i + 1..j];
+        if let Some(name) = tag.strip_prefix('/') {
+            let open = stack
+                .pop()
+                .unwrap_or_else(|| panic!("{what}: stray </{name}>"));
+            assert_eq!(open, name.trim(), "{what}: </{name}> closes <{open}>");
+            if open == "text" {
+                let raw = &rest[text_start.take().unwrap()..i];
+                texts.push(
+                    raw.replace("&lt;", "<")
+                        .replace("&gt;", ">")
+                        .replace("&quot;", "\"")
+                        .replace("&apos;", "'")
+                        .replace("&amp;", "&")
+                        .trim()
+                        .to_string(),
+                );
+            }
+        } else {
+            let name: String = tag
+                .chars()
+                .take_while(|c| !c.is_whitespace() && *c != '/')
+                .collect();
+            assert!(!name.is_empty(), "{what}: empty tag at {i}");
+            if stack.is_empty() {
+                roots += 1;
+                assert_eq!(name, "svg", "{what}: root element");
+            }
+            if !tag.ends_with('/') {
+                if name == "text" {
+                    text_start = Some(j + 1);
+                }
+                stack.push(name);
+            }
+        }
+        i = j + 1;
+    }
+    assert!(stack.is_empty(), "{what}: unclosed {stack:?}");
+    assert_eq!(roots, 1, "{what}: one root element");
+    texts
+}
+
+fn read_svg(p: &std::path::Path) -> Vec<String> {
+    let s = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    svg_texts(&s, &p.display().to_string())
+}
+
+/// Number labels are tidy: no exponent, and a whole number is written with decimals only
+/// where another label of the picture needs that many (consistent precision, as in
+/// `0.5, 1.0, 1.5`), never `1400.0` on an axis of whole numbers.
+fn assert_tidy_numbers(texts: &[String], what: &str) {
+    let nums: Vec<(&str, f64)> = texts
+        .iter()
+        .map(|t| t.trim())
+        .filter_map(|t| t.parse::<f64>().ok().map(|v| (t, v)))
+        .collect();
+    assert!(!nums.is_empty(), "{what}: no tick labels");
+    let decimals = |t: &str| t.split_once('.').map_or(0, |(_, d)| d.len());
+    for &(t, v) in &nums {
+        assert!(
+            !t.contains(['e', 'E']),
+            "{what}: tick {t:?} in exponent form"
+        );
+        let d = decimals(t);
+        if d > 0 && v.fract() == 0.0 {
+            assert!(
+                nums.iter()
+                    .any(|&(u, w)| decimals(u) == d && w.fract() != 0.0),
+                "{what}: whole tick {t:?} written with decimals no other tick needs"
+            );
+        }
+    }
+}
+
+fn run_brittle(out: &std::path::Path, args: &[&str]) {
+    let o = Command::new(env!("CARGO_BIN_EXE_brittle"))
+        .args(["run", "--out", out.to_str().unwrap()])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn pngs_under(d: &std::path::Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(d).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            pngs_under(&p, out);
+        } else if p.extension().is_some_and(|x| x == "png") {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn every_png_has_an_svg_with_labelled_colour_bars_and_tidy_ticks() {
+    let out = tmp("svg");
+    run_brittle(
+        &out,
+        &[
+            "--set",
+            "lattice.nx=30",
+            "--set",
+            "lattice.ny=30",
+            "--set",
+            "run.steps=500",
+            "--set",
+            "impact.f_max=0.75",
+            "--frames",
+            "250,500",
+            "--fields",
+            "speed,energy,syy",
+            "--color-by",
+            "step",
+        ],
+    );
+    let mut pngs = Vec::new();
+    pngs_under(&out, &mut pngs);
+    for want in [
+        "crack.png",
+        "crack_panel.png",
+        "crack_steps.png",
+        "frames/crack_000250.png",
+        "fields/speed_000500.png",
+    ] {
+        assert!(pngs.contains(&out.join(want)), "{want} missing");
+    }
+    for png in &pngs {
+        let svg = png.with_extension("svg");
+        assert!(svg.exists(), "no SVG beside {}", png.display());
+        let texts = read_svg(&svg);
+        assert_tidy_numbers(&texts, &svg.display().to_string());
+    }
+    // No temporary file left behind (the SVGs are written atomically like the PNGs).
+    for d in [out.clone(), out.join("fields"), out.join("frames")] {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let n = e.file_name().to_string_lossy().to_string();
+            assert!(!n.ends_with(".partial"), "{n} left in {}", d.display());
+        }
+    }
+    // Colour bars name the quantity and its unit.
+    let speed = read_svg(&out.join("fields/speed_000500.svg"));
+    assert!(speed.iter().any(|t| t == "speed (m/s)"), "{speed:?}");
+    let energy = read_svg(&out.join("fields/energy_000500.svg"));
+    assert!(
+        energy
+            .iter()
+            .any(|t| t.starts_with("energy (") && t.ends_with("J)")),
+        "{energy:?}"
+    );
+    let syy = read_svg(&out.join("fields/syy_000500.svg"));
+    assert!(
+        syy.iter()
+            .any(|t| t.starts_with("σyy (") && t.ends_with("Pa)")),
+        "{syy:?}"
+    );
+    // The crack map's axis reads whole micrometres: 0, 200, ..., no "200.0".
+    let crack = read_svg(&out.join("crack.svg"));
+    assert!(crack.iter().any(|t| t == "200"), "{crack:?}");
+    assert!(!crack.iter().any(|t| t.ends_with(".0")), "{crack:?}");
+    assert!(crack.iter().any(|t| t == "100 µm"), "scale bar label");
+}
+
+#[test]
+fn tick_labels_are_plain_with_one_precision_per_axis() {
+    use brittle::outputs::canvas::{tick_decimals, tick_label};
+    assert_eq!(tick_decimals(0.0, 1400.0, 10), 0);
+    assert_eq!(tick_label(1400.0, tick_decimals(0.0, 1400.0, 10)), "1400");
+    let d = tick_decimals(0.2, 0.8, 10);
+    assert!(d >= 1);
+    assert_eq!(tick_label(0.25, 2), "0.25");
+    assert_eq!(tick_label(-0.0, 1), "0.0");
+    assert!(!tick_label(30.0, tick_decimals(0.0, 35.0, 10)).contains('e'));
+    assert_eq!(tick_label(30.0, tick_decimals(0.0, 35.0, 10)), "30");
+}
+
+/// A pixel of a particle: saturated colour (text and axes are grey or black).
+fn saturated(p: &[u8]) -> bool {
+    let (mx, mn) = (*p.iter().max().unwrap(), *p.iter().min().unwrap());
+    mx - mn > 60
+}
+
+#[test]
+fn a_50x_magnified_sample_stays_inside_the_plot_area() {
+    let out = tmp("magnified");
+    run_brittle(
+        &out,
+        &[
+            "--set",
+            "lattice.nx=30",
+            "--set",
+            "lattice.ny=30",
+            "--set",
+            "run.steps=3000",
+            "--set",
+            "impact.f_max=0.75",
+            "--frames",
+            "3000",
+            "--fields",
+            "speed",
+            "--magnify",
+            "50",
+        ],
+    );
+    let img = image::open(out.join("fields/speed_003000.png"))
+        .unwrap()
+        .to_rgb8();
+    let (w, h) = img.dimensions();
+    // The plot area's bottom edge: the lowest row that is black over most of its width
+    // (the x axis), left of the colour bar.
+    let plot_right = w - 150;
+    let black = |x: u32, y: u32| img.get_pixel(x, y).0.iter().all(|&c| c < 60);
+    let axis = (0..h)
+        .rev()
+        .find(|&y| (0..plot_right).filter(|&x| black(x, y)).count() as u32 > plot_right / 2)
+        .expect("an x axis");
+    let left = (0..plot_right)
+        .find(|&x| (0..axis).filter(|&y| black(x, y)).count() as u32 > axis / 2)
+        .expect("a y axis");
+    // No particle pixel within 2 px of the plot's bottom or left edge: nothing clipped.
+    for y in axis.saturating_sub(2)..h {
+        for x in 0..plot_right {
+            assert!(
+                !saturated(&img.get_pixel(x, y).0),
+                "particle pixel at ({x}, {y}), axis row {axis}"
+            );
+        }
+    }
+    for y in 0..axis {
+        for x in left..left + 3 {
+            assert!(
+                !saturated(&img.get_pixel(x, y).0),
+                "particle at the left edge"
+            );
+        }
+    }
+    // The displaced sample needs more room than the undeformed one: the 50x picture is
+    // taller than the 1x picture of the same frame.
+    let plain = tmp("magnified-1");
+    run_brittle(
+        &plain,
+        &[
+            "--set",
+            "lattice.nx=30",
+            "--set",
+            "lattice.ny=30",
+            "--set",
+            "run.steps=3000",
+            "--set",
+            "impact.f_max=0.75",
+            "--frames",
+            "3000",
+            "--fields",
+            "speed",
+            "--magnify",
+            "1",
+        ],
+    );
+    let one = image::open(plain.join("fields/speed_003000.png"))
+        .unwrap()
+        .to_rgb8();
+    assert!(
+        img.height() > one.height(),
+        "the 50x picture's plot range grows to hold the displaced sample"
+    );
+}
+
+#[test]
+fn the_scale_bar_sits_below_every_bond() {
+    let s = sample(&["lattice.nx=40", "lattice.ny=20"]);
+    let opts = CrackMapOptions {
+        up_to_step: 100,
+        title: "t".into(),
+        pixels_per_spacing: 10.0,
+        color_by: ColorBy::Class,
+    };
+    // Every bond broken: the crack colour covers the whole sample.
+    let all = vec![50; s.lattice.n_bonds()];
+    let (w, h, img) = render_rgb(&s, &all, &opts).unwrap();
+    let px = |x: u32, y: u32| &img[((y * w + x) * 3) as usize..((y * w + x) * 3 + 3) as usize];
+    let lowest_crack = (0..h)
+        .rev()
+        .find(|&y| (0..w / 2).any(|x| is_crack(px(x, y))))
+        .unwrap();
+    // The scale bar: a black horizontal run about 100 um (10 px per 10 um) long.
+    let bar_len = 100.0;
+    let bar_row = (0..h)
+        .find(|&y| {
+            let mut run = 0;
+            let mut best = 0;
+            for x in 0..w {
+                if px(x, y).iter().all(|&c| c < 40) {
+                    run += 1;
+                    best = best.max(run);
+                } else {
+                    run = 0;
+                }
+            }
+            (best as f64 - bar_len).abs() <= 6.0
+        })
+        .expect("a scale bar");
+    assert!(
+        bar_row > lowest_crack + 3,
+        "scale bar row {bar_row} is not below the lowest crack pixel {lowest_crack}"
+    );
+}
+
+#[test]
+fn study_legends_name_only_the_settings_that_vary() {
+    use brittle::experiments::runner::{run_study, StudyOptions};
+    use brittle::experiments::study::Study;
+    let study = Study::from_json(
+        r#"{
+  "name": "legends",
+  "base": {"lattice": {"nx": 16, "ny": 16}, "run": {"steps": 200, "observe_every": 20}},
+  "grid": {"impact.f_max": [0.5, 0.75], "microstructure.microcracks.fraction": [0.0, 0.03]},
+  "seeds": 1,
+  "seed": 7
+}"#,
+    )
+    .unwrap();
+    let out = tmp("legends");
+    run_study(&study, &out, &StudyOptions::cpu(2, None)).unwrap();
+    let plots = out.join("plots");
+    let vs_f = read_svg(&plots.join("n_d_vs_impact_f_max.svg"));
+    for want in ["0 %", "3 %"] {
+        assert!(vs_f.iter().any(|t| t == want), "{want:?} not in {vs_f:?}");
+    }
+    let vs_c = read_svg(&plots.join("n_d_vs_microstructure_microcracks_fraction.svg"));
+    for want in ["F_max = 0.5 N", "F_max = 0.75 N"] {
+        assert!(vs_c.iter().any(|t| t == want), "{want:?} not in {vs_c:?}");
+    }
+    let curves = read_svg(&plots.join("n_d_vs_time.svg"));
+    assert!(
+        curves.iter().any(|t| t == "F_max = 0.5 N, 3 % (n = 1)"),
+        "{curves:?}"
+    );
+    for t in vs_f.iter().chain(&vs_c).chain(&curves) {
+        assert!(
+            !t.contains("f_max=") && !t.contains("fraction="),
+            "dotted key in a legend: {t:?}"
+        );
+    }
+    // The same plots as PNG, still.
+    assert!(plots.join("n_d_vs_time.png").exists());
+}

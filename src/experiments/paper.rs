@@ -162,6 +162,8 @@ struct Figure {
     lines: Vec<Line>,
     markers: bool,
     about: String,
+    /// The source's figure this one reproduces, as MODEL.md section 7 lists them.
+    source: (usize, &'static str),
 }
 
 type Q = fn(&RunRow) -> u32;
@@ -214,6 +216,7 @@ fn figures(mc: &Study, mc_rows: &[RunRow], pc: &Study, pc_rows: &[RunRow]) -> Ve
         lines: mean_curve_lines(mc, mc_rows, &singles, |r, i| r.series.n_broken[i]),
         markers: false,
         about: "One run per pulse height on the intact 100 x 101 lattice.".into(),
+        source: (1, "broken bonds vs time for single runs"),
     });
     // 2. N_d and N_t vs concentration.
     let mut lines = Vec::new();
@@ -245,6 +248,10 @@ fn figures(mc: &Study, mc_rows: &[RunRow], pc: &Study, pc_rows: &[RunRow]) -> Ve
         lines,
         markers: true,
         about: "N_d: bonds broken by the impact; N_t = N_d + pre-broken bonds.".into(),
+        source: (
+            2,
+            "`N_d` and `N_t` vs microcrack concentration (at 0.375 and 0.75 N)",
+        ),
     });
     // 3. Counts vs pulse height at 0 and 6.5 %.
     figs.push(Figure {
@@ -277,6 +284,10 @@ fn figures(mc: &Study, mc_rows: &[RunRow], pc: &Study, pc_rows: &[RunRow]) -> Ve
         ],
         markers: true,
         about: "Without microcracks N_t = N_d.".into(),
+        source: (
+            3,
+            "`N_d` and `N_t` vs pulse height (0 and 6.5 % microcracks)",
+        ),
     });
     // 4. N_d(t) at several concentrations.
     let at: Vec<usize> = fractions
@@ -291,6 +302,7 @@ fn figures(mc: &Study, mc_rows: &[RunRow], pc: &Study, pc_rows: &[RunRow]) -> Ve
         lines: mean_curve_lines(mc, mc_rows, &at, |r, i| r.series.n_broken[i]),
         markers: false,
         about: "Means over the seeds of each condition.".into(),
+        source: (4, "`N_d(t)` at several concentrations"),
     });
     // 5. GB and matrix bonds vs GB energy ratio.
     let mut lines = Vec::new();
@@ -320,6 +332,7 @@ fn figures(mc: &Study, mc_rows: &[RunRow], pc: &Study, pc_rows: &[RunRow]) -> Ve
         lines,
         markers: true,
         about: "Large grains R = 15 r0, small grains R = 7 r0; 10 microstructures per condition in the full study.".into(),
+        source: (5, "broken GB and matrix bonds vs GB energy ratio (large grains at 0.3125 and 0.75 N, small grains at 0.3125 N)"),
     });
     // 6. N_d vs pulse height for two ratios beside the grain-free lattice.
     let mut lines = vec![line(mc, mc_rows, "no grains", &F_MAX, 1.0, N_D, &|f| {
@@ -344,6 +357,10 @@ fn figures(mc: &Study, mc_rows: &[RunRow], pc: &Study, pc_rows: &[RunRow]) -> Ve
         lines,
         markers: true,
         about: "Large grains (R = 15 r0).".into(),
+        source: (
+            6,
+            "broken bonds vs pulse height for ratios 0.163 and 0.497 beside the grain-free lattice",
+        ),
     });
     // 7. GB and matrix N(t) for several ratios.
     let mut lines = Vec::new();
@@ -380,8 +397,17 @@ fn figures(mc: &Study, mc_rows: &[RunRow], pc: &Study, pc_rows: &[RunRow]) -> Ve
         lines,
         markers: false,
         about: "Means over the microstructures of each ratio.".into(),
+        source: (7, "GB and matrix `N(t)` for several ratios"),
     });
     figs
+}
+
+/// How many plots of the source MODEL.md section 7 lists.
+const SOURCE_PLOTS: usize = 7;
+
+/// The SVG beside a figure's PNG.
+fn svg_name(png: &str) -> String {
+    format!("{}.svg", png.strip_suffix(".png").unwrap_or(png))
 }
 
 /// Runs (or resumes) both parts of the source study in `out` and writes the figures and
@@ -424,7 +450,7 @@ pub fn run_paper(out: &Path, quick: bool, opts: &StudyOptions) -> Result<()> {
         wall
     );
     for (i, f) in figs.iter().enumerate() {
-        let png = line_plot(
+        line_plot(
             &Axes {
                 title: &f.title,
                 x: &f.x,
@@ -432,13 +458,20 @@ pub fn run_paper(out: &Path, quick: bool, opts: &StudyOptions) -> Result<()> {
             },
             &f.lines,
             f.markers,
-        )?;
-        write_atomic(&fig_dir.join(f.file), &png)?;
+        )?
+        .write(&fig_dir.join(f.file))?;
         let _ = writeln!(
             report,
-            "## Figure {}: {}\n\n![{}](figures/{})\n\n{}\n",
+            "## Figure {}: {}\n\n*Reproduces the source's figure of {} (plot {} of the {} that \
+             MODEL.md section 7 lists). Vector version: [`figures/{}`](figures/{}).*\n\n\
+             ![{}](figures/{})\n\n{}\n",
             i + 1,
             f.title,
+            f.source.1,
+            f.source.0,
+            SOURCE_PLOTS,
+            svg_name(f.file),
+            svg_name(f.file),
             f.title,
             f.file,
             f.about

@@ -390,16 +390,13 @@ pub fn finalize(study: &Study, dir: &Path, rows: &[RunRow]) -> Result<()> {
             if (q.0 == "gb" || q.0 == "matrix") && !any_gb {
                 continue;
             }
-            if let Some(png) = study_plots::count_vs_param(study, rows, &key, q)? {
+            if let Some(plot) = study_plots::count_vs_param(study, rows, &key, q)? {
                 let name = format!("{}_vs_{}.png", q.0, key.replace('.', "_"));
-                write_atomic(&plot_dir.join(name), &png)?;
+                plot.write(&plot_dir.join(name))?;
             }
         }
     }
-    write_atomic(
-        &plot_dir.join("n_d_vs_time.png"),
-        &study_plots::mean_curves(study, rows, 12)?,
-    )?;
+    study_plots::mean_curves(study, rows, 12)?.write(&plot_dir.join("n_d_vs_time.png"))?;
     write_atomic(
         &dir.join("conditions.csv"),
         conditions_csv(study, rows).as_bytes(),

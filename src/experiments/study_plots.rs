@@ -7,7 +7,8 @@ use serde_json::Value;
 use crate::error::Result;
 use crate::experiments::records::RunRow;
 use crate::experiments::stats::{by_condition, stat};
-use crate::experiments::study::{describe, Study};
+use crate::experiments::study::Study;
+use crate::outputs::canvas::Picture;
 use crate::outputs::plots::{line_plot, Axes, Line};
 
 /// Axis label, with units, for a dotted config key.
@@ -24,6 +25,70 @@ pub fn key_label(key: &str) -> String {
         "run.steps" => "steps".into(),
         k => k.into(),
     }
+}
+
+/// A number as a legend writes it: `0.375`, `15`, `6.5` (no trailing zeros, no `.0`).
+fn plain(x: f64) -> String {
+    let s = format!("{:.6}", x);
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
+}
+
+/// One setting as a legend names it: `F_max = 0.375 N`, `6.5 %` (a microcrack
+/// concentration), `GB ratio 0.163`, `R = 15 r0`; an unknown key as `key = value`.
+pub fn legend_value(key: &str, v: &Value) -> String {
+    let Some(x) = v.as_f64() else {
+        return format!(
+            "{key} = {}",
+            v.as_str().map_or(v.to_string(), str::to_string)
+        );
+    };
+    match key {
+        "impact.f_max" => format!("F_max = {} N", plain(x)),
+        "microstructure.microcracks.fraction" => format!("{} %", plain(100.0 * x)),
+        "microstructure.microcracks.count" => format!("{} pre-broken", plain(x)),
+        "microstructure.grains.gb_energy_ratio" => format!("GB ratio {}", plain(x)),
+        "microstructure.grains.radius" => format!("R = {} r0", plain(x)),
+        "impact.width" => format!("width {} particles", plain(x)),
+        "run.steps" => format!("{} steps", plain(x)),
+        k => format!("{} = {}", k.rsplit('.').next().unwrap_or(k), plain(x)),
+    }
+}
+
+/// A legend naming only `keys` (the settings that vary between the plotted lines) of a
+/// condition's `params`, in that order; `all runs` when none is set.
+pub fn legend(params: &serde_json::Map<String, Value>, keys: &[String]) -> String {
+    let parts: Vec<String> = keys
+        .iter()
+        .filter_map(|k| params.get(k).map(|v| legend_value(k, v)))
+        .collect();
+    if parts.is_empty() {
+        "all runs".into()
+    } else {
+        parts.join(", ")
+    }
+}
+
+/// The keys whose values differ between the conditions `which` (a key set in some and
+/// not in others also differs); for a single condition, the study's swept keys.
+pub fn varying_keys(study: &Study, which: &[usize]) -> Vec<String> {
+    if which.len() < 2 {
+        return study.swept_keys();
+    }
+    study
+        .swept_keys()
+        .into_iter()
+        .filter(|k| {
+            let first = study.conditions[which[0]].params.get(k);
+            which
+                .iter()
+                .any(|&c| study.conditions[c].params.get(k) != first)
+        })
+        .collect()
 }
 
 /// Axis label for a quantity of [`crate::experiments::stats::QUANTITIES`].
@@ -57,14 +122,10 @@ pub fn count_vs_param_lines(
             continue;
         }
         let x = c.params.get(key).and_then(Value::as_f64)?;
-        let label_params: serde_json::Map<String, Value> = others
-            .iter()
-            .filter_map(|k| c.params.get(k).map(|v| (k.clone(), v.clone())))
-            .collect();
         let label = if others.is_empty() {
             "mean +- 1 sigma".to_string()
         } else {
-            describe(&label_params)
+            legend(&c.params, &others)
         };
         let s = stat(g, q);
         match lines.iter_mut().find(|l| l.label == label) {
@@ -87,7 +148,7 @@ pub fn count_vs_param(
     rows: &[RunRow],
     key: &str,
     q: (&str, fn(&RunRow) -> u32),
-) -> Result<Option<Vec<u8>>> {
+) -> Result<Option<Picture>> {
     let Some(lines) = count_vs_param_lines(study, rows, key, q.1) else {
         return Ok(None);
     };
@@ -113,6 +174,7 @@ pub fn mean_curve_lines(
     q: fn(&RunRow, usize) -> u32,
 ) -> Vec<Line> {
     let groups = by_condition(study, rows);
+    let keys = varying_keys(study, which);
     which
         .iter()
         .map(|&c| {
@@ -135,7 +197,11 @@ pub fn mean_curve_lines(
                 })
                 .collect();
             Line {
-                label: format!("{} (n={})", describe(&study.conditions[c].params), g.len()),
+                label: format!(
+                    "{} (n = {})",
+                    legend(&study.conditions[c].params, &keys),
+                    g.len()
+                ),
                 points,
             }
         })
@@ -143,7 +209,7 @@ pub fn mean_curve_lines(
 }
 
 /// Mean N_d(t) per condition, for the first `max_curves` conditions.
-pub fn mean_curves(study: &Study, rows: &[RunRow], max_curves: usize) -> Result<Vec<u8>> {
+pub fn mean_curves(study: &Study, rows: &[RunRow], max_curves: usize) -> Result<Picture> {
     let which: Vec<usize> = (0..study.conditions.len().min(max_curves)).collect();
     let lines = mean_curve_lines(study, rows, &which, |r, i| r.series.n_broken[i]);
     line_plot(

@@ -2,14 +2,17 @@
 //! positions, pre-broken and grain-boundary bonds distinguishable, the impact zone marked.
 //! Rendered offscreen into an RGB buffer; the same inputs give the same bytes.
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::error::{Error, Result};
 use crate::model::breaks::broke_by;
 use crate::model::ClassKind;
 use crate::model::PREBROKEN;
 use crate::outputs::canvas::{
-    boundary_edge, draw_legend, encode_png, register_font, sample_chart, SampleFrame, FONT,
+    boundary_edge, draw_legend, draw_rgb, draw_svg, encode_png, register_font, sample_chart,
+    Picture, SampleFrame, FONT,
 };
 use crate::sample::Sample;
 
@@ -105,6 +108,40 @@ pub fn render_png(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) 
     encode_png(w, h, rgb)
 }
 
+/// Renders the crack map as PNG and SVG.
+pub fn render(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) -> Result<Picture> {
+    let (w, h, rgb) = render_rgb(sample, break_steps, opts)?;
+    Ok(Picture {
+        png: encode_png(w, h, rgb)?,
+        svg: render_svg(sample, break_steps, opts)?,
+    })
+}
+
+/// Height of the band below the sample that holds the scale bar and its label, px.
+const BAR_BAND_PX: f64 = 44.0;
+
+/// The layout of a crack map: the sample frame with a band below the sample for the
+/// scale bar, and room on the right for the colour bar when coloured by step.
+pub fn crack_frame(sample: &Sample, opts: &CrackMapOptions) -> SampleFrame {
+    let extra = if opts.color_by == ColorBy::Step {
+        95
+    } else {
+        0
+    };
+    let f = SampleFrame::new(&sample.lattice, opts.pixels_per_spacing, 1.0, extra);
+    let band = BAR_BAND_PX / f.px_per_um;
+    f.with_space_below(band)
+}
+
+/// The scale bar's ends, um: 100 um long, in the band below the sample's outline (clear
+/// of every bond), at the left; its label goes below it.
+pub fn scale_bar_um(frame: &SampleFrame) -> [(f64, f64); 2] {
+    let ([sx, sy], pad) = (frame.size_um, frame.pad_um);
+    let y = sy + pad + 12.0 / frame.px_per_um;
+    let x0 = 0.04 * sx;
+    [(x0, y), (x0 + 100.0, y)]
+}
+
 /// Renders into an RGB buffer; returns (width, height, pixels). The plot area maps X in
 /// micrometres to the right and depth below the impacted surface downwards.
 pub fn render_rgb(
@@ -113,21 +150,36 @@ pub fn render_rgb(
     opts: &CrackMapOptions,
 ) -> Result<(u32, u32, Vec<u8>)> {
     register_font();
+    let frame = crack_frame(sample, opts);
+    let rgb = draw_rgb(frame.w, frame.h, |root| {
+        draw(root, &frame, sample, break_steps, opts)
+    })?;
+    Ok((frame.w, frame.h, rgb))
+}
+
+/// Renders the crack map as an SVG document of the PNG's layout.
+pub fn render_svg(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) -> Result<String> {
+    register_font();
+    let frame = crack_frame(sample, opts);
+    draw_svg(frame.w, frame.h, |root| {
+        draw(root, &frame, sample, break_steps, opts)
+    })
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    frame: &SampleFrame,
+    sample: &Sample,
+    break_steps: &[u32],
+    opts: &CrackMapOptions,
+) -> Result<()> {
     let l = &sample.lattice;
     let um = 1e6;
-    let extra = if opts.color_by == ColorBy::Step {
-        95
-    } else {
-        0
-    }; // room for the colour bar
-    let frame = SampleFrame::new(l, opts.pixels_per_spacing, 1.0, extra);
     let (w, h, [_, mr, mt, mb]) = (frame.w, frame.h, frame.margins);
     let ([sx, sy], pad) = (frame.size_um, frame.pad_um);
-    let mut buf = frame.buffer();
     let draw_err = |e: String| Error::Other(format!("drawing the crack map failed: {e}"));
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        let mut chart = sample_chart(&root, &frame, &opts.title)?;
+        let mut chart = sample_chart(root, frame, &opts.title)?;
         // Sample outline.
         chart
             .draw_series(std::iter::once(Rectangle::new(
@@ -225,18 +277,18 @@ pub fn render_rgb(
                     });
             }
         }
-        // Scale bar: 100 um, bottom left inside the sample outline.
-        let bar = 100.0;
-        let (x0, y0) = (0.04 * sx, 0.97 * sy);
+        // Scale bar: 100 um, below the sample outline at the left, its label below it.
+        let [(x0, y0), (x1, _)] = scale_bar_um(frame);
+        let tick = 4.0 / frame.px_per_um;
         chart
             .draw_series([
-                PathElement::new(vec![(x0, y0), (x0 + bar, y0)], BLACK.stroke_width(3)),
+                PathElement::new(vec![(x0, y0), (x1, y0)], BLACK.stroke_width(3)),
                 PathElement::new(
-                    vec![(x0, y0 - 0.01 * sy), (x0, y0 + 0.01 * sy)],
+                    vec![(x0, y0 - tick), (x0, y0 + tick)],
                     BLACK.stroke_width(2),
                 ),
                 PathElement::new(
-                    vec![(x0 + bar, y0 - 0.01 * sy), (x0 + bar, y0 + 0.01 * sy)],
+                    vec![(x1, y0 - tick), (x1, y0 + tick)],
                     BLACK.stroke_width(2),
                 ),
             ])
@@ -244,8 +296,8 @@ pub fn render_rgb(
         chart
             .draw_series(std::iter::once(Text::new(
                 "100 µm",
-                (x0 + 0.2 * bar, y0 - 0.035 * sy),
-                (FONT, 13),
+                (x0, y0 + 2.0 * tick),
+                TextStyle::from((FONT, 13).into_font()).pos(Pos::new(HPos::Left, VPos::Top)),
             )))
             .map_err(|e| draw_err(e.to_string()))?;
         draw_legend(&mut chart)?;
@@ -279,7 +331,6 @@ pub fn render_rgb(
             root.draw(&Text::new("break time", (bx - 10, by0 - 18), (FONT, 12)))
                 .map_err(|e| draw_err(e.to_string()))?;
         }
-        root.present().map_err(|e| draw_err(e.to_string()))?;
     }
-    Ok((w, h, buf))
+    Ok(())
 }

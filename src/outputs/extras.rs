@@ -83,11 +83,11 @@ impl Extras {
         for &field in &self.fields {
             let d = dir.join("fields");
             std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
-            let png = fields::render_png(sample, frame, field, self.magnify)?;
-            write_atomic(
-                &d.join(format!("{}_{:06}.png", field.name(), frame.step)),
-                &png,
-            )?;
+            fields::render(sample, frame, field, self.magnify)?.write(&d.join(format!(
+                "{}_{:06}.png",
+                field.name(),
+                frame.step
+            )))?;
         }
         for f in &self.exports {
             match f {

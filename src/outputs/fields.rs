@@ -2,6 +2,7 @@
 //! particles coloured by speed, strain energy or a virial stress component, with a colour
 //! bar.
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::engine::{Frame, INTACT};
@@ -9,7 +10,10 @@ use crate::error::{Error, Result};
 use crate::model::bond_law::{bond_energy, strain_measure};
 use crate::model::breaks::acts;
 use crate::observers::stress::particle_virial;
-use crate::outputs::canvas::{encode_png, register_font, sample_chart, SampleFrame, FONT};
+use crate::outputs::canvas::{
+    draw_rgb, draw_svg, encode_png, register_font, sample_chart, tick_decimals, tick_label,
+    Picture, SampleFrame, FONT,
+};
 use crate::sample::Sample;
 
 /// What a field picture colours particles by.
@@ -65,6 +69,37 @@ impl Field {
             Field::Sxy => "virial stress σxy (GPa)",
         }
     }
+
+    /// The quantity's name and SI unit, and the factor from [`values`] to that unit.
+    fn quantity(self) -> (&'static str, &'static str, f64) {
+        match self {
+            Field::Speed => ("speed", "m/s", 1.0),
+            Field::Energy => ("energy", "J", 1.0),
+            Field::Sxx => ("σxx", "Pa", 1e9),
+            Field::Syy => ("σyy", "Pa", 1e9),
+            Field::Sxy => ("σxy", "Pa", 1e9),
+        }
+    }
+}
+
+/// The colour bar's label and the factor from [`values`] to its numbers: an SI prefix
+/// that puts the largest magnitude `m` between 1 and 1000 (`speed (m/s)`, `energy (pJ)`,
+/// `σyy (MPa)`).
+pub fn bar_scale(field: Field, m: f64) -> (String, f64) {
+    let (name, unit, to_si) = field.quantity();
+    let si = m * to_si;
+    let k = if si > 0.0 && si.is_finite() {
+        ((si.log10() / 3.0).floor() as i32).clamp(-6, 3)
+    } else {
+        0
+    };
+    // Speeds stay in m/s below 1000 m/s (mm/s would read oddly for a wave).
+    let k = if unit == "m/s" { k.max(0) } else { k };
+    let prefix = ["a", "f", "p", "n", "µ", "m", "", "k", "M", "G"][(k + 6) as usize];
+    (
+        format!("{name} ({prefix}{unit})"),
+        to_si / 10f64.powi(3 * k),
+    )
 }
 
 /// Per-particle values of `field` at a frame.
@@ -115,9 +150,38 @@ pub fn values(sample: &Sample, frame: &Frame, field: Field) -> Vec<f64> {
     }
 }
 
-/// Renders a field picture as PNG bytes. Diverging quantities (stress) use a symmetric
-/// blue-white-red scale; others run from the minimum (dark) to the maximum (bright).
+/// Renders a field picture as PNG bytes (see [`render`]).
 pub fn render_png(sample: &Sample, frame: &Frame, field: Field, magnify: f64) -> Result<Vec<u8>> {
+    Ok(render(sample, frame, field, magnify)?.png)
+}
+
+/// The displaced positions of the particles, um, displacements times `magnify`.
+pub fn displaced_um(sample: &Sample, frame: &Frame, magnify: f64) -> Vec<(f64, f64)> {
+    let l = &sample.lattice;
+    let um = 1e6;
+    (0..l.n_particles())
+        .map(|p| {
+            let x = l.site(p);
+            (
+                (x[0] + magnify * frame.state.ux[p]) * um,
+                (x[1] + magnify * frame.state.uy[p]) * um,
+            )
+        })
+        .collect()
+}
+
+/// The layout of a field picture: the sample frame widened to hold every displaced
+/// particle (with 8 px, a spacing, to spare), 150 px on the right for the colour bar.
+pub fn field_frame(sample: &Sample, frame: &Frame, magnify: f64) -> SampleFrame {
+    let l = &sample.lattice;
+    SampleFrame::new(l, 8.0, 2.0, 150).enclosing(displaced_um(sample, frame, magnify), 8.0)
+}
+
+/// Renders a field picture as PNG and SVG. Diverging quantities (stress) use a symmetric
+/// blue-white-red scale; others run from the minimum (dark) to the maximum (bright). The
+/// colour bar names the quantity and its unit; the plot range holds every displaced
+/// particle.
+pub fn render(sample: &Sample, frame: &Frame, field: Field, magnify: f64) -> Result<Picture> {
     let v = values(sample, frame, field);
     let diverging = matches!(field, Field::Sxx | Field::Syy | Field::Sxy);
     let (lo, hi) = if diverging {
@@ -128,9 +192,45 @@ pub fn render_png(sample: &Sample, frame: &Frame, field: Field, magnify: f64) ->
         let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         (lo, if hi > lo { hi } else { lo + 1e-30 })
     };
-    let color = |x: f64| -> RGBColor {
+    let picture = field_frame(sample, frame, magnify);
+    let pos = displaced_um(sample, frame, magnify);
+    let title = format!(
+        "{} at step {} ({:.1} ns), displacements × {magnify}",
+        field.label().split(" (").next().unwrap_or(field.label()),
+        frame.step,
+        frame.step as f64 * sample.dt * 1e9
+    );
+    let f = FieldPicture {
+        field,
+        values: &v,
+        pos: &pos,
+        range: (lo, hi),
+        diverging,
+        picture,
+        title,
+    };
+    register_font();
+    let (w, h) = (picture.w, picture.h);
+    let png = encode_png(w, h, draw_rgb(w, h, |root| f.draw(root))?)?;
+    let svg = draw_svg(w, h, |root| f.draw(root))?;
+    Ok(Picture { png, svg })
+}
+
+struct FieldPicture<'a> {
+    field: Field,
+    values: &'a [f64],
+    pos: &'a [(f64, f64)],
+    range: (f64, f64),
+    diverging: bool,
+    picture: SampleFrame,
+    title: String,
+}
+
+impl FieldPicture<'_> {
+    fn color(&self, x: f64) -> RGBColor {
+        let (lo, hi) = self.range;
         let t = ((x - lo) / (hi - lo)).clamp(0.0, 1.0);
-        if diverging {
+        if self.diverging {
             // blue (t=0) -> white (0.5) -> red (1)
             let (r, g, b) = if t < 0.5 {
                 let s = t / 0.5;
@@ -143,51 +243,43 @@ pub fn render_png(sample: &Sample, frame: &Frame, field: Field, magnify: f64) ->
         } else {
             ViridisRGB::get_color(t)
         }
-    };
-    let l = &sample.lattice;
-    let um = 1e6;
-    // 130 px on the right for the colour bar.
-    let picture = SampleFrame::new(l, 8.0, 2.0, 130);
-    let (w, h) = (picture.w, picture.h);
-    let mut buf = picture.buffer();
-    register_font();
-    let e = |e: String| Error::Other(format!("drawing a field picture failed: {e}"));
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        let [_, _, mt, mb] = picture.margins;
-        let bar = root.clone().shrink((w - 125, mt), (125, h - mt - mb));
-        let title = format!(
-            "{} at step {} ({:.1} ns), displacements × {magnify}",
-            field.label(),
-            frame.step,
-            frame.step as f64 * sample.dt * 1e9
-        );
-        let mut chart = sample_chart(&root, &picture, &title)?;
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let e = |e: String| Error::Other(format!("drawing a field picture failed: {e}"));
+        let (w, h) = (self.picture.w, self.picture.h);
+        let [_, _, mt, mb] = self.picture.margins;
+        let bar = root.clone().shrink((w - 145, mt), (145, h - mt - mb));
+        let mut chart = sample_chart(root, &self.picture, &self.title)?;
         let radius = (0.45 * 8.0) as i32;
         chart
-            .draw_series((0..l.n_particles()).map(|p| {
-                let x = l.site(p);
-                let pos = (
-                    (x[0] + magnify * frame.state.ux[p]) * um,
-                    (x[1] + magnify * frame.state.uy[p]) * um,
-                );
-                Circle::new(pos, radius, color(v[p]).filled())
-            }))
+            .draw_series(
+                self.pos
+                    .iter()
+                    .zip(self.values)
+                    .map(|(&p, &x)| Circle::new(p, radius, self.color(x).filled())),
+            )
             .map_err(|x| e(x.to_string()))?;
-        // Colour bar.
+        // Colour bar, numbered in the unit of its label.
+        let (lo, hi) = self.range;
+        let (label, k) = bar_scale(self.field, lo.abs().max(hi.abs()));
+        let (slo, shi) = (lo * k, hi * k);
+        let decimals = tick_decimals(slo, shi, 10);
         let mut cb = ChartBuilder::on(&bar)
             .margin_top(20)
             .margin_bottom(20)
             .margin_right(10)
             .margin_left(5)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .y_label_area_size(75)
+            .build_cartesian_2d(0.0..1.0, slo..shi)
             .map_err(|x| e(x.to_string()))?;
         cb.configure_mesh()
             .disable_mesh()
             .disable_x_axis()
+            .y_desc(label)
+            .axis_desc_style((FONT, 14))
             .y_label_style((FONT, 12))
-            .y_label_formatter(&|y| format!("{y:.3e}"))
+            .y_label_formatter(&|y| tick_label(*y, decimals))
             .draw()
             .map_err(|x| e(x.to_string()))?;
         let steps = 200;
@@ -196,10 +288,12 @@ pub fn render_png(sample: &Sample, frame: &Frame, field: Field, magnify: f64) ->
                 lo + (hi - lo) * i as f64 / steps as f64,
                 lo + (hi - lo) * (i + 1) as f64 / steps as f64,
             );
-            Rectangle::new([(0.0, a), (1.0, b)], color(0.5 * (a + b)).filled())
+            Rectangle::new(
+                [(0.0, a * k), (1.0, b * k)],
+                self.color(0.5 * (a + b)).filled(),
+            )
         }))
         .map_err(|x| e(x.to_string()))?;
-        root.present().map_err(|x| e(x.to_string()))?;
+        Ok(())
     }
-    encode_png(w, h, buf)
 }

@@ -25,12 +25,15 @@ pub fn clear_finished_marker(dir: &Path) -> Result<()> {
 }
 
 /// Files a run writes at the top of its directory.
-const RUN_FILES: [&str; 8] = [
+const RUN_FILES: [&str; 11] = [
     "timeseries.csv",
     "bonds.csv",
     "crack.png",
+    "crack.svg",
     "crack_panel.png",
+    "crack_panel.svg",
     "crack_steps.png",
+    "crack_steps.svg",
     "crack.gif",
     "trajectory.xyz",
     "trajectory.dump",
@@ -38,7 +41,7 @@ const RUN_FILES: [&str; 8] = [
 
 /// Removes what an earlier run wrote into `dir` (its marker first), so that a new run's
 /// directory never holds another run's frames or trajectories. Only brittle's own file
-/// names are touched: `frames/crack_*.png`, `fields/*_STEP.png`, `vtk/frame_*.vtk`.
+/// names are touched: `frames/crack_*.png|svg`, `fields/*_STEP.png|svg`, `vtk/frame_*.vtk`.
 pub fn clear_run_outputs(dir: &Path) -> Result<()> {
     clear_finished_marker(dir)?;
     for f in RUN_FILES {
@@ -47,9 +50,9 @@ pub fn clear_run_outputs(dir: &Path) -> Result<()> {
     for (sub, ours) in [
         (
             "frames",
-            (|n: &str| n.starts_with("crack_") && n.ends_with(".png")) as fn(&str) -> bool,
+            (|n: &str| n.starts_with("crack_") && picture(n)) as fn(&str) -> bool,
         ),
-        ("fields", |n: &str| n.ends_with(".png") && n.contains('_')),
+        ("fields", |n: &str| picture(n) && n.contains('_')),
         ("vtk", |n: &str| {
             n.starts_with("frame_") && n.ends_with(".vtk")
         }),
@@ -66,6 +69,11 @@ pub fn clear_run_outputs(dir: &Path) -> Result<()> {
         let _ = fs::remove_dir(&d); // only if now empty
     }
     Ok(())
+}
+
+/// A picture's file name: a PNG or the SVG beside it.
+fn picture(name: &str) -> bool {
+    name.ends_with(".png") || name.ends_with(".svg")
 }
 
 fn remove_if_there(p: &Path) -> Result<()> {
@@ -161,12 +169,12 @@ pub fn write_run(dir: &Path, sample: &Sample, record: &RunRecord) -> Result<Summ
         &dir.join("bonds.csv"),
         bonds_csv(sample, &record.break_steps).as_bytes(),
     )?;
-    let png = crackmap::render_png(
+    crackmap::render(
         sample,
         &record.break_steps,
         &CrackMapOptions::final_state(sample),
-    )?;
-    write_atomic(&dir.join("crack.png"), &png)?;
+    )?
+    .write(&dir.join("crack.png"))?;
     let summary = Summary::new(sample, record);
     let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
     write_atomic(&dir.join("summary.json"), json.as_bytes())?;

@@ -1,52 +1,100 @@
-//! Crack growth over time: crack maps at chosen steps, a panel of them side by side, and
-//! an animated GIF. All drawn from the run's final break steps, which hold every bond's
-//! break time.
+//! Crack growth over time: crack maps at chosen steps, a panel of them side by side (each
+//! as PNG and SVG), and an animated GIF. All drawn from the run's final break steps, which
+//! hold every bond's break time.
 
 use std::path::Path;
 
 use image::{Delay, Frame as GifFrame, RgbImage, RgbaImage};
 
 use crate::error::{Error, Result};
-use crate::outputs::crackmap::{condition_title, render_rgb, ColorBy, CrackMapOptions};
+use crate::outputs::crackmap::{condition_title, render_rgb, render_svg, ColorBy, CrackMapOptions};
 use crate::sample::Sample;
 
-/// The crack map at `step` as an image, titled with the step and time.
+/// A crack picture as pixels and as an SVG document of the same layout.
+#[derive(Clone, Debug)]
+pub struct CrackImage {
+    /// The pixels.
+    pub img: RgbImage,
+    /// The SVG document.
+    pub svg: String,
+}
+
+fn options(
+    sample: &Sample,
+    step: u32,
+    pixels_per_spacing: f64,
+    color_by: ColorBy,
+) -> CrackMapOptions {
+    CrackMapOptions {
+        up_to_step: step,
+        title: condition_title(sample, step),
+        pixels_per_spacing,
+        color_by,
+    }
+}
+
+fn crack_rgb(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) -> Result<RgbImage> {
+    let (w, h, rgb) = render_rgb(sample, break_steps, opts)?;
+    RgbImage::from_raw(w, h, rgb)
+        .ok_or_else(|| Error::Other("crack map buffer size mismatch".into()))
+}
+
+/// The crack map at `step` as an image and SVG, titled with the step and time.
 pub fn crack_at(
     sample: &Sample,
     break_steps: &[u32],
     step: u32,
     pixels_per_spacing: f64,
     color_by: ColorBy,
-) -> Result<RgbImage> {
-    let opts = CrackMapOptions {
-        up_to_step: step,
-        title: condition_title(sample, step),
-        pixels_per_spacing,
-        color_by,
-    };
-    let (w, h, rgb) = render_rgb(sample, break_steps, &opts)?;
-    RgbImage::from_raw(w, h, rgb)
-        .ok_or_else(|| Error::Other("crack map buffer size mismatch".into()))
+) -> Result<CrackImage> {
+    let opts = options(sample, step, pixels_per_spacing, color_by);
+    Ok(CrackImage {
+        img: crack_rgb(sample, break_steps, &opts)?,
+        svg: render_svg(sample, break_steps, &opts)?,
+    })
 }
 
-/// Images laid side by side (same heights).
-pub fn panel(images: &[RgbImage]) -> RgbImage {
-    let w: u32 = images.iter().map(|i| i.width()).sum();
-    let h = images.iter().map(|i| i.height()).max().unwrap_or(1);
+/// Pictures laid side by side (same heights), in both formats.
+pub fn panel(images: &[CrackImage]) -> CrackImage {
+    let w: u32 = images.iter().map(|i| i.img.width()).sum();
+    let h = images.iter().map(|i| i.img.height()).max().unwrap_or(1);
     let mut out = RgbImage::from_pixel(w.max(1), h, image::Rgb([255, 255, 255]));
+    let mut svg = format!(
+        "<svg width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" \
+         xmlns=\"http://www.w3.org/2000/svg\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"#FFFFFF\"/>\n",
+        w = w.max(1)
+    );
     let mut x = 0;
-    for img in images {
-        image::imageops::replace(&mut out, img, x as i64, 0);
-        x += img.width();
+    for i in images {
+        image::imageops::replace(&mut out, &i.img, x as i64, 0);
+        // Each map's own SVG, nested at its offset (the XML prolog, if any, dropped).
+        let inner = i.svg.trim_start();
+        let inner = match inner.strip_prefix("<?xml") {
+            Some(rest) => rest.split_once("?>").map_or(rest, |(_, r)| r).trim_start(),
+            None => inner,
+        };
+        svg.push_str(&format!(
+            "<g transform=\"translate({x},0)\">\n{inner}\n</g>\n"
+        ));
+        x += i.img.width();
     }
-    out
+    svg.push_str("</svg>\n");
+    CrackImage { img: out, svg }
 }
 
-/// Encodes `img` as PNG into `path` atomically.
-pub fn save_png(img: &RgbImage, path: &Path) -> Result<()> {
-    let bytes =
-        crate::outputs::canvas::encode_png(img.width(), img.height(), img.as_raw().clone())?;
-    crate::outputs::write_atomic(path, &bytes)
+/// Encodes `pic` as PNG into `path` and writes its SVG next to it (same name, `.svg`),
+/// each atomically.
+pub fn save_png(pic: &CrackImage, path: &Path) -> Result<()> {
+    let png = crate::outputs::canvas::encode_png(
+        pic.img.width(),
+        pic.img.height(),
+        pic.img.as_raw().clone(),
+    )?;
+    crate::outputs::canvas::Picture {
+        png,
+        svg: pic.svg.clone(),
+    }
+    .write(path)
 }
 
 /// An animated GIF of crack growth: `n` maps evenly spaced over the run, `ms` per frame.
@@ -65,7 +113,7 @@ pub fn crack_gif(
             .map_err(|e| Error::Other(format!("GIF: {e}")))?;
         for i in 1..=n {
             let step = (sample.steps as u64 * i as u64 / n as u64) as u32;
-            let img = crack_at(sample, break_steps, step, 4.0, color_by)?;
+            let img = crack_rgb(sample, break_steps, &options(sample, step, 4.0, color_by))?;
             let rgba: RgbaImage = image::DynamicImage::ImageRgb8(img).to_rgba8();
             let delay = if i == n { 4 * ms } else { ms };
             enc.encode_frame(GifFrame::from_parts(

@@ -5,6 +5,7 @@
 
 use std::path::Path;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
@@ -12,29 +13,50 @@ use crate::microstructure::grains::grain_colour;
 use crate::microstructure::GrainInfo;
 use crate::model::ClassKind;
 use crate::outputs::canvas::{
-    boundary_edge, draw_legend, encode_png, register_font, sample_chart, SampleFrame,
+    boundary_edge, draw_legend, draw_rgb, draw_svg, encode_png, register_font, sample_chart,
+    Picture, SampleFrame,
 };
 use crate::outputs::write_atomic;
 use crate::sample::Sample;
 
 /// Renders the grains of a sample as PNG bytes, `pixels_per_spacing` pixels per r0.
 pub fn render_png(sample: &Sample, title: &str, pixels_per_spacing: f64) -> Result<Vec<u8>> {
+    Ok(render(sample, title, pixels_per_spacing)?.png)
+}
+
+/// Renders the grains of a sample as PNG and SVG, `pixels_per_spacing` pixels per r0.
+pub fn render(sample: &Sample, title: &str, pixels_per_spacing: f64) -> Result<Picture> {
     register_font();
-    let l = &sample.lattice;
-    let micro = &sample.microstructure;
-    let ids = micro
+    let ids = sample
+        .microstructure
         .grain_of_particle
         .as_ref()
         .ok_or_else(|| Error::Other("the sample has no grains".into()))?;
+    let frame = SampleFrame::new(&sample.lattice, pixels_per_spacing, 1.0, 0);
+    let (w, h) = (frame.w, frame.h);
+    let png = encode_png(
+        w,
+        h,
+        draw_rgb(w, h, |r| draw(r, &frame, sample, ids, title))?,
+    )?;
+    let svg = draw_svg(w, h, |r| draw(r, &frame, sample, ids, title))?;
+    Ok(Picture { png, svg })
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    frame: &SampleFrame,
+    sample: &Sample,
+    ids: &[u32],
+    title: &str,
+) -> Result<()> {
+    let l = &sample.lattice;
+    let micro = &sample.microstructure;
     let um = 1e6;
     let r0 = l.spacing * um;
-    let frame = SampleFrame::new(l, pixels_per_spacing, 1.0, 0);
-    let (w, h) = (frame.w, frame.h);
-    let mut buf = frame.buffer();
     let draw_err = |e: String| Error::Other(format!("drawing the grain map failed: {e}"));
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        let mut chart = sample_chart(&root, &frame, title)?;
+        let mut chart = sample_chart(root, frame, title)?;
         // Each site's Voronoi cell, a hexagon of circumradius r0 / sqrt 3.
         let rad = r0 / 3f64.sqrt();
         let corners: Vec<(f64, f64)> = (0..6)
@@ -77,9 +99,8 @@ pub fn render_png(sample: &Sample, title: &str, pixels_per_spacing: f64) -> Resu
             .label(format!("grain-boundary bonds ({n})"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], BLACK.stroke_width(2)));
         draw_legend(&mut chart)?;
-        root.present().map_err(|e| draw_err(e.to_string()))?;
     }
-    encode_png(w, h, buf)
+    Ok(())
 }
 
 /// Writes `grains.png`, `grains_map.png`, `grains.csv` and `grains.json` into `dir`.
@@ -100,7 +121,7 @@ pub fn write_grains(dir: &Path, sample: &Sample) -> Result<GrainInfo> {
         info.n_gb_bonds,
         info.seed
     );
-    write_atomic(&dir.join("grains.png"), &render_png(sample, &title, 8.0)?)?;
+    render(sample, &title, 8.0)?.write(&dir.join("grains.png"))?;
     write_atomic(&dir.join("grains_map.png"), &map.to_png(&sample.lattice)?)?;
     write_atomic(&dir.join("grains.csv"), map.to_csv().as_bytes())?;
     let json = serde_json::to_string_pretty(&info).expect("grain info serialises");

@@ -1,10 +1,13 @@
 //! Line plots with +-1 sigma error bars, drawn from plain data (labelled lines of points
 //! and axis labels); `experiments::study_plots` builds that data from a study's records.
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::outputs::canvas::{encode_png, register_font, FONT};
+use crate::outputs::canvas::{
+    draw_rgb, draw_svg, encode_png, register_font, tick_decimals, tick_label, Picture, FONT,
+};
 
 const W: u32 = 900;
 const H: u32 = 600;
@@ -38,8 +41,9 @@ pub struct Axes<'a> {
     pub y: &'a str,
 }
 
-/// Draws lines with +-sigma error bars (where sigma > 0) and markers; y starts at 0.
-pub fn line_plot(axes: &Axes, lines: &[Line], markers: bool) -> Result<Vec<u8>> {
+/// Draws lines with +-sigma error bars (where sigma > 0) and markers; y starts at 0. The
+/// same plot as PNG and SVG.
+pub fn line_plot(axes: &Axes, lines: &[Line], markers: bool) -> Result<Picture> {
     let xs = lines.iter().flat_map(|l| l.points.iter().map(|t| t.0));
     let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
         (a.min(x), b.max(x))
@@ -62,10 +66,28 @@ pub fn line_plot(axes: &Axes, lines: &[Line], markers: bool) -> Result<Vec<u8>> 
         .max(1.0)
         * 1.12;
     register_font();
-    let mut buf = vec![255u8; (W * H * 3) as usize];
+    let range = ((x0, x1), (0.0, y1));
+    let png = encode_png(
+        W,
+        H,
+        draw_rgb(W, H, |root| draw(root, axes, lines, markers, range))?,
+    )?;
+    let svg = draw_svg(W, H, |root| draw(root, axes, lines, markers, range))?;
+    Ok(Picture { png, svg })
+}
+
+type Range2 = ((f64, f64), (f64, f64));
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    axes: &Axes,
+    lines: &[Line],
+    markers: bool,
+    ((x0, x1), (_, y1)): Range2,
+) -> Result<()> {
+    let (dx, dy) = (tick_decimals(x0, x1, 10), tick_decimals(0.0, y1, 10));
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(axes.title, (FONT, 17))
             .margin(12)
             .x_label_area_size(45)
@@ -76,6 +98,8 @@ pub fn line_plot(axes: &Axes, lines: &[Line], markers: bool) -> Result<Vec<u8>> 
             .configure_mesh()
             .x_desc(axes.x)
             .y_desc(axes.y)
+            .x_label_formatter(&|v| tick_label(*v, dx))
+            .y_label_formatter(&|v| tick_label(*v, dy))
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14))
             .draw()
@@ -117,7 +141,6 @@ pub fn line_plot(axes: &Axes, lines: &[Line], markers: bool) -> Result<Vec<u8>> 
             .label_font((FONT, 12))
             .draw()
             .map_err(err)?;
-        root.present().map_err(err)?;
     }
-    encode_png(W, H, buf)
+    Ok(())
 }
