@@ -262,6 +262,9 @@ fn pictures_are_deterministic() {
         "fields/speed_000250.png",
         "fields/syy_000500.png",
         "frames/crack_000500.png",
+        "crack.svg",
+        "crack_panel.svg",
+        "fields/syy_000500.svg",
     ] {
         assert_eq!(
             std::fs::read(a.join(f)).unwrap(),
