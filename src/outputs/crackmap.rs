@@ -11,8 +11,8 @@ use crate::model::breaks::broke_by;
 use crate::model::ClassKind;
 use crate::model::PREBROKEN;
 use crate::outputs::canvas::{
-    boundary_edge, draw_legend, draw_rgb, draw_svg, encode_png, register_font, sample_chart,
-    Picture, SampleFrame, FONT,
+    boundary_edge, draw_rgb, draw_svg, encode_png, register_font, sample_chart, Picture,
+    SampleFrame, FONT,
 };
 use crate::sample::Sample;
 
@@ -166,6 +166,12 @@ pub fn render_svg(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) 
     })
 }
 
+/// Notes a legend entry (for the legend's size) and returns it.
+fn legend_label(labels: &mut Vec<String>, label: String) -> String {
+    labels.push(label.clone());
+    label
+}
+
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     frame: &SampleFrame,
@@ -180,6 +186,7 @@ fn draw<DB: DrawingBackend>(
     let draw_err = |e: String| Error::Other(format!("drawing the crack map failed: {e}"));
     {
         let mut chart = sample_chart(root, frame, &opts.title)?;
+        let mut labels: Vec<String> = Vec::new();
         // Sample outline.
         chart
             .draw_series(std::iter::once(Rectangle::new(
@@ -199,7 +206,7 @@ fn draw<DB: DrawingBackend>(
                 IMPACT.filled(),
             )))
             .map_err(|e| draw_err(e.to_string()))?
-            .label("impact zone")
+            .label(legend_label(&mut labels, "impact zone".into()))
             .legend(|(x, y)| Rectangle::new([(x, y - 4), (x + 14, y + 4)], IMPACT.filled()));
         let micro = &sample.microstructure;
         let segment = |b: usize| {
@@ -222,7 +229,7 @@ fn draw<DB: DrawingBackend>(
                         .map(|s| PathElement::new(s, GB_FAINT.stroke_width(1))),
                 )
                 .map_err(|e| draw_err(e.to_string()))?
-                .label("grain boundaries")
+                .label(legend_label(&mut labels, "grain boundaries".into()))
                 .legend(|(x, y)| {
                     PathElement::new(vec![(x, y), (x + 14, y)], GB_FAINT.stroke_width(2))
                 });
@@ -232,7 +239,7 @@ fn draw<DB: DrawingBackend>(
             if segs.is_empty() {
                 return Ok(());
             }
-            let label = format!("{name} ({})", segs.len());
+            let label = legend_label(&mut labels, format!("{name} ({})", segs.len()));
             chart
                 .draw_series(
                     segs.into_iter()
@@ -268,7 +275,10 @@ fn draw<DB: DrawingBackend>(
                         )
                     }))
                     .map_err(|e| draw_err(e.to_string()))?
-                    .label(format!("broken during the run ({n})"))
+                    .label(legend_label(
+                        &mut labels,
+                        format!("broken during the run ({n})"),
+                    ))
                     .legend(move |(x, y)| {
                         PathElement::new(
                             vec![(x, y), (x + 14, y)],
@@ -300,7 +310,30 @@ fn draw<DB: DrawingBackend>(
                 TextStyle::from((FONT, 13).into_font()).pos(Pos::new(HPos::Left, VPos::Top)),
             )))
             .map_err(|e| draw_err(e.to_string()))?;
-        draw_legend(&mut chart)?;
+        // The legend in the lower right of the sample, above the scale bar's band.
+        let font: TextStyle = (FONT, 13).into_font().into();
+        let mut text = MultiLineText::<_, &str>::new((0, 0), &font);
+        for l in &labels {
+            text.push_line(l.as_str());
+        }
+        let (lw, lh) = text
+            .estimate_dimension()
+            .map_err(|e| draw_err(format!("{e:?}")))?;
+        // plotters' legend: 10 px margins and a 30 px sample area around the text.
+        let (lw, lh) = (lw + 30 + 20, lh + 20);
+        let (area_w, _) = chart.plotting_area().dim_in_pixel();
+        let band_top = ((sy + pad - frame.y_um.0) * frame.px_per_um) as i32;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::Coordinate(
+                area_w as i32 - lw - 5,
+                (band_top - lh - 5).max(0),
+            ))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 13))
+            .draw()
+            .map_err(|e| draw_err(e.to_string()))?;
         if opts.color_by == ColorBy::Step {
             // Colour bar of break time in the right margin, in pixels.
             let (bx, by0, by1) = (
