@@ -11,8 +11,8 @@ use crate::model::breaks::broke_by;
 use crate::model::ClassKind;
 use crate::model::PREBROKEN;
 use crate::outputs::canvas::{
-    boundary_edge, draw_rgb, draw_svg, encode_png, register_font, sample_chart, Picture,
-    SampleFrame, FONT,
+    boundary_edge, draw_rgb, draw_svg, encode_png, register_font, sample_chart, tick_label,
+    Picture, SampleFrame, FONT,
 };
 use crate::sample::Sample;
 
@@ -350,12 +350,20 @@ fn draw<DB: DrawingBackend>(
                 ))
                 .map_err(|e| draw_err(e.to_string()))?;
             }
+            // Ticks at quarters of the run, at the fewest decimals (up to 2) that write
+            // all five exactly: 0, 125, ..., 500 ns, or 0.0, 12.5, ..., 50.0 ns.
+            let t_ns = |k: u32| k as f64 / 4.0 * sample.steps as f64 * sample.dt * 1e9;
+            let decimals = (0..=2)
+                .find(|&d| {
+                    let f = 10f64.powi(d);
+                    (0..=4).all(|k| ((t_ns(k) * f).round() - t_ns(k) * f).abs() < 1e-6)
+                })
+                .unwrap_or(2) as usize;
             for k in 0..=4 {
                 let frac = k as f64 / 4.0;
-                let t_ns = frac * sample.steps as f64 * sample.dt * 1e9;
                 let y = by1 - (frac * (n - 1) as f64) as i32;
                 root.draw(&Text::new(
-                    format!("{t_ns:.0} ns"),
+                    format!("{} ns", tick_label(t_ns(k), decimals)),
                     (bx + 20, y - 6),
                     (FONT, 12),
                 ))
