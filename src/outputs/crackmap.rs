@@ -2,14 +2,17 @@
 //! positions, pre-broken and grain-boundary bonds distinguishable, the impact zone marked.
 //! Rendered offscreen into an RGB buffer; the same inputs give the same bytes.
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::error::{Error, Result};
 use crate::model::breaks::broke_by;
 use crate::model::ClassKind;
 use crate::model::PREBROKEN;
 use crate::outputs::canvas::{
-    boundary_edge, draw_legend, encode_png, register_font, sample_chart, SampleFrame, FONT,
+    boundary_edge, draw_rgb, draw_svg, encode_png, register_font, sample_chart, tick_label,
+    Picture, SampleFrame, FONT,
 };
 use crate::sample::Sample;
 
@@ -105,6 +108,40 @@ pub fn render_png(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) 
     encode_png(w, h, rgb)
 }
 
+/// Renders the crack map as PNG and SVG.
+pub fn render(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) -> Result<Picture> {
+    let (w, h, rgb) = render_rgb(sample, break_steps, opts)?;
+    Ok(Picture {
+        png: encode_png(w, h, rgb)?,
+        svg: render_svg(sample, break_steps, opts)?,
+    })
+}
+
+/// Height of the band below the sample that holds the scale bar and its label, px.
+const BAR_BAND_PX: f64 = 44.0;
+
+/// The layout of a crack map: the sample frame with a band below the sample for the
+/// scale bar, and room on the right for the colour bar when coloured by step.
+pub fn crack_frame(sample: &Sample, opts: &CrackMapOptions) -> SampleFrame {
+    let extra = if opts.color_by == ColorBy::Step {
+        95
+    } else {
+        0
+    };
+    let f = SampleFrame::new(&sample.lattice, opts.pixels_per_spacing, 1.0, extra);
+    let band = BAR_BAND_PX / f.px_per_um;
+    f.with_space_below(band)
+}
+
+/// The scale bar's ends, um: 100 um long, in the band below the sample's outline (clear
+/// of every bond), at the left; its label goes below it.
+pub fn scale_bar_um(frame: &SampleFrame) -> [(f64, f64); 2] {
+    let ([sx, sy], pad) = (frame.size_um, frame.pad_um);
+    let y = sy + pad + 12.0 / frame.px_per_um;
+    let x0 = 0.04 * sx;
+    [(x0, y), (x0 + 100.0, y)]
+}
+
 /// Renders into an RGB buffer; returns (width, height, pixels). The plot area maps X in
 /// micrometres to the right and depth below the impacted surface downwards.
 pub fn render_rgb(
@@ -113,21 +150,43 @@ pub fn render_rgb(
     opts: &CrackMapOptions,
 ) -> Result<(u32, u32, Vec<u8>)> {
     register_font();
+    let frame = crack_frame(sample, opts);
+    let rgb = draw_rgb(frame.w, frame.h, |root| {
+        draw(root, &frame, sample, break_steps, opts)
+    })?;
+    Ok((frame.w, frame.h, rgb))
+}
+
+/// Renders the crack map as an SVG document of the PNG's layout.
+pub fn render_svg(sample: &Sample, break_steps: &[u32], opts: &CrackMapOptions) -> Result<String> {
+    register_font();
+    let frame = crack_frame(sample, opts);
+    draw_svg(frame.w, frame.h, |root| {
+        draw(root, &frame, sample, break_steps, opts)
+    })
+}
+
+/// Notes a legend entry (for the legend's size) and returns it.
+fn legend_label(labels: &mut Vec<String>, label: String) -> String {
+    labels.push(label.clone());
+    label
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    frame: &SampleFrame,
+    sample: &Sample,
+    break_steps: &[u32],
+    opts: &CrackMapOptions,
+) -> Result<()> {
     let l = &sample.lattice;
     let um = 1e6;
-    let extra = if opts.color_by == ColorBy::Step {
-        95
-    } else {
-        0
-    }; // room for the colour bar
-    let frame = SampleFrame::new(l, opts.pixels_per_spacing, 1.0, extra);
     let (w, h, [_, mr, mt, mb]) = (frame.w, frame.h, frame.margins);
     let ([sx, sy], pad) = (frame.size_um, frame.pad_um);
-    let mut buf = frame.buffer();
     let draw_err = |e: String| Error::Other(format!("drawing the crack map failed: {e}"));
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        let mut chart = sample_chart(&root, &frame, &opts.title)?;
+        let mut chart = sample_chart(root, frame, &opts.title)?;
+        let mut labels: Vec<String> = Vec::new();
         // Sample outline.
         chart
             .draw_series(std::iter::once(Rectangle::new(
@@ -147,7 +206,7 @@ pub fn render_rgb(
                 IMPACT.filled(),
             )))
             .map_err(|e| draw_err(e.to_string()))?
-            .label("impact zone")
+            .label(legend_label(&mut labels, "impact zone".into()))
             .legend(|(x, y)| Rectangle::new([(x, y - 4), (x + 14, y + 4)], IMPACT.filled()));
         let micro = &sample.microstructure;
         let segment = |b: usize| {
@@ -170,7 +229,7 @@ pub fn render_rgb(
                         .map(|s| PathElement::new(s, GB_FAINT.stroke_width(1))),
                 )
                 .map_err(|e| draw_err(e.to_string()))?
-                .label("grain boundaries")
+                .label(legend_label(&mut labels, "grain boundaries".into()))
                 .legend(|(x, y)| {
                     PathElement::new(vec![(x, y), (x + 14, y)], GB_FAINT.stroke_width(2))
                 });
@@ -180,7 +239,7 @@ pub fn render_rgb(
             if segs.is_empty() {
                 return Ok(());
             }
-            let label = format!("{name} ({})", segs.len());
+            let label = legend_label(&mut labels, format!("{name} ({})", segs.len()));
             chart
                 .draw_series(
                     segs.into_iter()
@@ -216,7 +275,10 @@ pub fn render_rgb(
                         )
                     }))
                     .map_err(|e| draw_err(e.to_string()))?
-                    .label(format!("broken during the run ({n})"))
+                    .label(legend_label(
+                        &mut labels,
+                        format!("broken during the run ({n})"),
+                    ))
                     .legend(move |(x, y)| {
                         PathElement::new(
                             vec![(x, y), (x + 14, y)],
@@ -225,18 +287,18 @@ pub fn render_rgb(
                     });
             }
         }
-        // Scale bar: 100 um, bottom left inside the sample outline.
-        let bar = 100.0;
-        let (x0, y0) = (0.04 * sx, 0.97 * sy);
+        // Scale bar: 100 um, below the sample outline at the left, its label below it.
+        let [(x0, y0), (x1, _)] = scale_bar_um(frame);
+        let tick = 4.0 / frame.px_per_um;
         chart
             .draw_series([
-                PathElement::new(vec![(x0, y0), (x0 + bar, y0)], BLACK.stroke_width(3)),
+                PathElement::new(vec![(x0, y0), (x1, y0)], BLACK.stroke_width(3)),
                 PathElement::new(
-                    vec![(x0, y0 - 0.01 * sy), (x0, y0 + 0.01 * sy)],
+                    vec![(x0, y0 - tick), (x0, y0 + tick)],
                     BLACK.stroke_width(2),
                 ),
                 PathElement::new(
-                    vec![(x0 + bar, y0 - 0.01 * sy), (x0 + bar, y0 + 0.01 * sy)],
+                    vec![(x1, y0 - tick), (x1, y0 + tick)],
                     BLACK.stroke_width(2),
                 ),
             ])
@@ -244,11 +306,34 @@ pub fn render_rgb(
         chart
             .draw_series(std::iter::once(Text::new(
                 "100 µm",
-                (x0 + 0.2 * bar, y0 - 0.035 * sy),
-                (FONT, 13),
+                (x0, y0 + 2.0 * tick),
+                TextStyle::from((FONT, 13).into_font()).pos(Pos::new(HPos::Left, VPos::Top)),
             )))
             .map_err(|e| draw_err(e.to_string()))?;
-        draw_legend(&mut chart)?;
+        // The legend in the lower right of the sample, above the scale bar's band.
+        let font: TextStyle = (FONT, 13).into_font().into();
+        let mut text = MultiLineText::<_, &str>::new((0, 0), &font);
+        for l in &labels {
+            text.push_line(l.as_str());
+        }
+        let (lw, lh) = text
+            .estimate_dimension()
+            .map_err(|e| draw_err(format!("{e:?}")))?;
+        // plotters' legend: 10 px margins and a 30 px sample area around the text.
+        let (lw, lh) = (lw + 30 + 20, lh + 20);
+        let (area_w, _) = chart.plotting_area().dim_in_pixel();
+        let band_top = ((sy + pad - frame.y_um.0) * frame.px_per_um) as i32;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::Coordinate(
+                area_w as i32 - lw - 5,
+                (band_top - lh - 5).max(0),
+            ))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 13))
+            .draw()
+            .map_err(|e| draw_err(e.to_string()))?;
         if opts.color_by == ColorBy::Step {
             // Colour bar of break time in the right margin, in pixels.
             let (bx, by0, by1) = (
@@ -265,12 +350,20 @@ pub fn render_rgb(
                 ))
                 .map_err(|e| draw_err(e.to_string()))?;
             }
+            // Ticks at quarters of the run, at the fewest decimals (up to 2) that write
+            // all five exactly: 0, 125, ..., 500 ns, or 0.0, 12.5, ..., 50.0 ns.
+            let t_ns = |k: u32| k as f64 / 4.0 * sample.steps as f64 * sample.dt * 1e9;
+            let decimals = (0..=2)
+                .find(|&d| {
+                    let f = 10f64.powi(d);
+                    (0..=4).all(|k| ((t_ns(k) * f).round() - t_ns(k) * f).abs() < 1e-6)
+                })
+                .unwrap_or(2) as usize;
             for k in 0..=4 {
                 let frac = k as f64 / 4.0;
-                let t_ns = frac * sample.steps as f64 * sample.dt * 1e9;
                 let y = by1 - (frac * (n - 1) as f64) as i32;
                 root.draw(&Text::new(
-                    format!("{t_ns:.0} ns"),
+                    format!("{} ns", tick_label(t_ns(k), decimals)),
                     (bx + 20, y - 6),
                     (FONT, 12),
                 ))
@@ -279,7 +372,6 @@ pub fn render_rgb(
             root.draw(&Text::new("break time", (bx - 10, by0 - 18), (FONT, 12)))
                 .map_err(|e| draw_err(e.to_string()))?;
         }
-        root.present().map_err(|e| draw_err(e.to_string()))?;
     }
-    Ok((w, h, buf))
+    Ok(())
 }
