@@ -102,15 +102,24 @@ fn exports_read_back_with_counts_fields_and_known_values() {
         2 * n
     );
 
-    // VTK: points, lines and the break step of every bond at the frame.
-    let vtk = std::fs::read_to_string(out.join("vtk/frame_000600.vtk")).unwrap();
-    assert!(vtk.contains(&format!("POINTS {n} double")));
-    assert!(vtk.contains(&format!("LINES {nb} {}", 3 * nb)));
-    let after = vtk
-        .split("SCALARS break_step int 1\nLOOKUP_TABLE default\n")
-        .nth(1)
-        .unwrap();
-    let steps: Vec<i64> = after.lines().take(nb).map(|l| l.parse().unwrap()).collect();
+    // VTK XML: points, line cells then vertex cells, and the break step of every bond at
+    // the frame; the collection lists both frames.
+    let array = |vtu: &str, name: &str| -> Vec<i64> {
+        let head = vtu.find(&format!("Name=\"{name}\"")).unwrap();
+        let body = &vtu[head + vtu[head..].find('>').unwrap() + 1..];
+        body[..body.find("</DataArray>").unwrap()]
+            .split_whitespace()
+            .map(|v| v.parse().unwrap())
+            .collect()
+    };
+    let vtu = std::fs::read_to_string(out.join("vtk/frame_000600.vtu")).unwrap();
+    assert!(vtu.contains(&format!(
+        "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{}\">",
+        nb + n
+    )));
+    let types = array(&vtu, "types");
+    assert!(types[..nb].iter().all(|&t| t == 3) && types[nb..].iter().all(|&t| t == 1));
+    let steps = array(&vtu, "break_step");
     for (b, &v) in bs.iter().enumerate() {
         let want = match v {
             INTACT => -1,
@@ -119,17 +128,12 @@ fn exports_read_back_with_counts_fields_and_known_values() {
         };
         assert_eq!(steps[b], want, "bond {b}");
     }
-    let vtk300 = std::fs::read_to_string(out.join("vtk/frame_000300.vtk")).unwrap();
-    let after = vtk300
-        .split("SCALARS broken int 1\nLOOKUP_TABLE default\n")
-        .nth(1)
-        .unwrap();
-    let broken: usize = after
-        .lines()
-        .take(nb)
-        .map(|l| l.parse::<usize>().unwrap())
-        .sum();
-    assert_eq!(broken, broken_at(300));
+    let vtu300 = std::fs::read_to_string(out.join("vtk/frame_000300.vtu")).unwrap();
+    let broken: i64 = array(&vtu300, "broken").iter().sum();
+    assert_eq!(broken as usize, broken_at(300));
+    let pvd = std::fs::read_to_string(out.join("vtk/run.pvd")).unwrap();
+    assert!(pvd.contains("file=\"frame_000300.vtu\"") && pvd.contains("file=\"frame_000600.vtu\""));
+    assert!(!out.join("vtk/frame_000600.vtk").exists(), "no legacy VTK");
 }
 
 fn is_crack(p: &[u8]) -> bool {

@@ -29,7 +29,7 @@ pub struct PictureArgs {
     /// Displacement magnification of the field pictures [default: 50].
     #[arg(long)]
     magnify: Option<f64>,
-    /// Exports at each frame: xyz (extended XYZ, OVITO), dump (LAMMPS text dump), vtk (ParaView).
+    /// Exports at each frame: xyz (extended XYZ, OVITO), dump (LAMMPS text dump), vtk (VTK XML .vtu per frame and run.pvd: ParaView, VTK, meshio; alias vtu).
     #[arg(long, value_delimiter = ',', value_parser = parse::<Format>)]
     export: Vec<Format>,
     /// Also write crack.gif, an animation of crack growth.

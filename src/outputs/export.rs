@@ -1,11 +1,11 @@
 //! Exports that OVITO and ParaView read without conversion: an extended-XYZ trajectory,
-//! a LAMMPS-style text dump, and legacy VTK files with particles and bonds.
+//! and a LAMMPS-style text dump (the VTK XML files are in [`crate::outputs::vtk`]).
 //!
 //! Lengths are in micrometres (positions and displacements), velocities in m/s.
 
 use std::fmt::Write as _;
 
-use crate::engine::{Frame, INTACT, PREBROKEN};
+use crate::engine::{Frame, INTACT};
 use crate::error::{Error, Result};
 use crate::sample::Sample;
 
@@ -16,7 +16,7 @@ pub enum Format {
     Xyz,
     /// LAMMPS text dump (`trajectory.dump`).
     Dump,
-    /// Legacy VTK polydata per frame (`vtk/frame_STEP.vtk`).
+    /// VTK XML per frame (`vtk/frame_STEP.vtu`) and their collection (`vtk/run.pvd`).
     Vtk,
 }
 
@@ -26,7 +26,7 @@ impl std::str::FromStr for Format {
         match s.trim() {
             "xyz" => Ok(Format::Xyz),
             "dump" | "lammps" => Ok(Format::Dump),
-            "vtk" => Ok(Format::Vtk),
+            "vtk" | "vtu" => Ok(Format::Vtk),
             other => Err(Error::config(
                 "--export",
                 format!("unknown format {other:?}; allowed: xyz, dump, vtk"),
@@ -145,67 +145,4 @@ pub fn dump_frame(out: &mut String, sample: &Sample, f: &Frame) {
             r.id, r.pos[0], r.pos[1], r.disp[0], r.disp[1], r.vel[0], r.vel[1], r.broken, r.grain
         );
     }
-}
-
-/// One frame as legacy VTK polydata: particles (current positions) as points with
-/// displacement, velocity, broken bonds and grain; bonds as lines with class, broken flag
-/// and break step (-1 intact, 0 pre-broken). ParaView opens a numbered series as one.
-pub fn vtk_frame(sample: &Sample, f: &Frame) -> String {
-    let l = &sample.lattice;
-    let micro = &sample.microstructure;
-    let (n, nb) = (l.n_particles(), l.n_bonds());
-    let mut out = String::with_capacity(120 * n + 40 * nb);
-    let _ = writeln!(out, "# vtk DataFile Version 3.0\nbrittle step {} (lengths in um, velocities in m/s)\nASCII\nDATASET POLYDATA", f.step);
-    let _ = writeln!(out, "POINTS {n} double");
-    for p in 0..n {
-        let x = position(sample, f, p);
-        let _ = writeln!(out, "{:.6} {:.6} 0", x[0], x[1]);
-    }
-    let _ = writeln!(out, "LINES {nb} {}", 3 * nb);
-    for b in &l.bonds {
-        let _ = writeln!(out, "2 {} {}", b.p, b.q);
-    }
-    let per_particle = broken_per_particle(sample, &f.break_steps);
-    let _ = writeln!(out, "POINT_DATA {n}\nVECTORS displacement double");
-    for p in 0..n {
-        let _ = writeln!(
-            out,
-            "{:.6e} {:.6e} 0",
-            f.state.ux[p] * UM,
-            f.state.uy[p] * UM
-        );
-    }
-    let _ = writeln!(out, "VECTORS velocity double");
-    for p in 0..n {
-        let _ = writeln!(out, "{:.6e} {:.6e} 0", f.state.vx[p], f.state.vy[p]);
-    }
-    let _ = writeln!(out, "SCALARS broken_bonds int 1\nLOOKUP_TABLE default");
-    for v in &per_particle {
-        let _ = writeln!(out, "{v}");
-    }
-    let _ = writeln!(out, "SCALARS grain int 1\nLOOKUP_TABLE default");
-    for p in 0..n {
-        let _ = writeln!(out, "{}", grain(sample, p));
-    }
-    let _ = writeln!(
-        out,
-        "CELL_DATA {nb}\nSCALARS bond_class int 1\nLOOKUP_TABLE default"
-    );
-    for c in &micro.bond_class {
-        let _ = writeln!(out, "{c}");
-    }
-    let _ = writeln!(out, "SCALARS broken int 1\nLOOKUP_TABLE default");
-    for s in &f.break_steps {
-        let _ = writeln!(out, "{}", (*s != INTACT) as u8);
-    }
-    let _ = writeln!(out, "SCALARS break_step int 1\nLOOKUP_TABLE default");
-    for s in &f.break_steps {
-        let v: i64 = match *s {
-            INTACT => -1,
-            PREBROKEN => 0,
-            s => s as i64,
-        };
-        let _ = writeln!(out, "{v}");
-    }
-    out
 }

@@ -6,9 +6,10 @@ use std::path::Path;
 use crate::engine::{Frame, RunRecord};
 use crate::error::{Error, Result};
 use crate::outputs::crackmap::ColorBy;
-use crate::outputs::export::{dump_frame, vtk_frame, xyz_frame, Format};
+use crate::outputs::export::{dump_frame, xyz_frame, Format};
 use crate::outputs::fields::{self, Field};
 use crate::outputs::frames::{crack_at, crack_gif, panel, save_png};
+use crate::outputs::vtk::VtkSeries;
 use crate::outputs::write_atomic;
 use crate::sample::Sample;
 
@@ -35,6 +36,7 @@ pub struct Extras {
 pub struct Trajectories {
     xyz: String,
     dump: String,
+    vtk: VtkSeries,
 }
 
 impl Extras {
@@ -93,14 +95,7 @@ impl Extras {
             match f {
                 Format::Xyz => xyz_frame(&mut traj.xyz, sample, frame),
                 Format::Dump => dump_frame(&mut traj.dump, sample, frame),
-                Format::Vtk => {
-                    let d = dir.join("vtk");
-                    std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
-                    write_atomic(
-                        &d.join(format!("frame_{:06}.vtk", frame.step)),
-                        vtk_frame(sample, frame).as_bytes(),
-                    )?;
-                }
+                Format::Vtk => traj.vtk.write_frame(dir, sample, frame)?,
             }
         }
         Ok(())
@@ -151,6 +146,7 @@ impl Extras {
         if self.exports.contains(&Format::Dump) {
             write_atomic(&dir.join("trajectory.dump"), traj.dump.as_bytes())?;
         }
+        traj.vtk.finish(dir, sample)?;
         Ok(())
     }
 }

@@ -38,7 +38,8 @@ const RUN_FILES: [&str; 8] = [
 
 /// Removes what an earlier run wrote into `dir` (its marker first), so that a new run's
 /// directory never holds another run's frames or trajectories. Only brittle's own file
-/// names are touched: `frames/crack_*.png`, `fields/*_STEP.png`, `vtk/frame_*.vtk`.
+/// names are touched: `frames/crack_*.png`, `fields/*_STEP.png`, `vtk/frame_*.vtu` (and
+/// the legacy `.vtk`) and `vtk/run.pvd`.
 pub fn clear_run_outputs(dir: &Path) -> Result<()> {
     clear_finished_marker(dir)?;
     for f in RUN_FILES {
@@ -50,9 +51,7 @@ pub fn clear_run_outputs(dir: &Path) -> Result<()> {
             (|n: &str| n.starts_with("crack_") && n.ends_with(".png")) as fn(&str) -> bool,
         ),
         ("fields", |n: &str| n.ends_with(".png") && n.contains('_')),
-        ("vtk", |n: &str| {
-            n.starts_with("frame_") && n.ends_with(".vtk")
-        }),
+        (crate::outputs::vtk::DIR, crate::outputs::vtk::is_ours),
     ] {
         let d = dir.join(sub);
         let Ok(entries) = fs::read_dir(&d) else {

@@ -14,6 +14,7 @@ pub mod grainmap;
 pub mod lock;
 pub mod plots;
 pub mod summary;
+pub mod vtk;
 
 pub use files::{write_atomic, write_run};
 pub use summary::Summary;
