@@ -6,10 +6,10 @@ use std::path::Path;
 use crate::engine::{Frame, RunRecord};
 use crate::error::{Error, Result};
 use crate::outputs::crackmap::ColorBy;
-use crate::outputs::export::{vtk_frame, Format, ParticleFrames};
+use crate::outputs::export::{Format, ParticleFrames};
 use crate::outputs::fields::{self, Field};
 use crate::outputs::frames::{crack_at, crack_gif, panel, save_png};
-use crate::outputs::write_atomic;
+use crate::outputs::vtk::VtkSeries;
 use crate::sample::Sample;
 
 /// Which optional outputs to write.
@@ -34,6 +34,7 @@ pub struct Extras {
 #[derive(Default)]
 pub struct Trajectories {
     particles: ParticleFrames,
+    vtk: VtkSeries,
 }
 
 impl Extras {
@@ -94,14 +95,7 @@ impl Extras {
         for f in &self.exports {
             match f {
                 Format::Xyz | Format::Dump | Format::Data => {}
-                Format::Vtk => {
-                    let d = dir.join("vtk");
-                    std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
-                    write_atomic(
-                        &d.join(format!("frame_{:06}.vtk", frame.step)),
-                        vtk_frame(sample, frame).as_bytes(),
-                    )?;
-                }
+                Format::Vtk => traj.vtk.write_frame(dir, sample, frame)?,
             }
         }
         Ok(())
@@ -147,6 +141,7 @@ impl Extras {
             )?;
         }
         traj.particles.write(dir, sample, &self.exports)?;
+        traj.vtk.finish(dir, sample)?;
         Ok(())
     }
 }
