@@ -251,7 +251,6 @@ impl ParticleFrames {
     }
 }
 
-
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;

@@ -152,7 +152,7 @@ def test_formats_agree_on_velocity(run_dir, vtk_dir):
     props = header.split("Properties=")[1].split()[0].split(":")
     col, start = 0, None
     for i in range(0, len(props), 3):
-        if props[i] == "velocity":
+        if props[i] in ("velo", "velocity"):
             start = col
         col += int(props[i + 2])
     assert start is not None, header
