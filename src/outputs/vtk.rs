@@ -79,20 +79,15 @@ fn data_array(
 /// One frame as a VTK XML UnstructuredGrid (see the module's documentation).
 pub fn vtu_frame(sample: &Sample, f: &Frame) -> String {
     let l = &sample.lattice;
-    let micro = &sample.microstructure;
     let (n, nb) = (l.n_particles(), l.n_bonds());
-    let per_particle = broken_per_particle(sample, &f.break_steps);
-    let grain = |p: usize| micro.grain_of_particle.as_ref().map_or(0, |g| g[p]);
-    let (ux, uy, vx, vy) = (&f.state.ux, &f.state.uy, &f.state.vx, &f.state.vy);
     let mut out = String::with_capacity(160 * n + 60 * nb);
+    let t = time_ns(sample, f.step);
     let _ = writeln!(
         out,
-        "<?xml version=\"1.0\"?>\n<!-- brittle step {} at {} ns: lengths in um, velocities in m/s, time in ns -->",
-        f.step,
-        time_ns(sample, f.step)
+        "<?xml version=\"1.0\"?>\n<!-- brittle step {} at {t} ns: lengths in um, velocities in m/s, time in ns -->",
+        f.step
     );
     out.push_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n<FieldData>\n");
-    let t = time_ns(sample, f.step);
     for name in ["TimeValue", "time_ns"] {
         let _ = writeln!(out, "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfTuples=\"1\" format=\"ascii\">\n{t}\n</DataArray>");
     }
@@ -106,43 +101,62 @@ pub fn vtu_frame(sample: &Sample, f: &Frame) -> String {
         "</FieldData>\n<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{}\">",
         nb + n
     );
+    point_data(&mut out, sample, f);
+    cell_data(&mut out, sample, f);
+    points_and_cells(&mut out, sample, f);
+    out.push_str("</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+    out
+}
 
+/// The per-particle arrays.
+fn point_data(out: &mut String, sample: &Sample, f: &Frame) {
+    let micro = &sample.microstructure;
+    let n = sample.lattice.n_particles();
+    let per_particle = broken_per_particle(sample, &f.break_steps);
+    let grain = |p: usize| micro.grain_of_particle.as_ref().map_or(0, |g| g[p]);
+    let (ux, uy, vx, vy) = (&f.state.ux, &f.state.uy, &f.state.vx, &f.state.vy);
     out.push_str("<PointData>\n");
-    data_array(&mut out, "Int32", "id", 1, n, |o, p| {
+    data_array(out, "Int32", "id", 1, n, |o, p| {
         let _ = write!(o, "{}", p + 1);
     });
-    data_array(&mut out, "Float64", "displacement_um", 3, n, |o, p| {
+    data_array(out, "Float64", "displacement_um", 3, n, |o, p| {
         let _ = write!(o, "{:.6e} {:.6e} 0", ux[p] * UM, uy[p] * UM);
     });
-    data_array(&mut out, "Float64", "velocity_m_per_s", 3, n, |o, p| {
+    data_array(out, "Float64", "velocity_m_per_s", 3, n, |o, p| {
         let _ = write!(o, "{:.6e} {:.6e} 0", vx[p], vy[p]);
     });
-    data_array(&mut out, "Float64", "speed_m_per_s", 1, n, |o, p| {
+    data_array(out, "Float64", "speed_m_per_s", 1, n, |o, p| {
         let _ = write!(o, "{:.6e}", vx[p].hypot(vy[p]));
     });
-    data_array(&mut out, "Int32", "broken_bonds", 1, n, |o, p| {
+    data_array(out, "Int32", "broken_bonds", 1, n, |o, p| {
         let _ = write!(o, "{}", per_particle[p]);
     });
-    data_array(&mut out, "Int32", "grain", 1, n, |o, p| {
+    data_array(out, "Int32", "grain", 1, n, |o, p| {
         let _ = write!(o, "{}", grain(p));
     });
-    out.push_str("</PointData>\n<CellData>\n");
-    // Cells 0..nb are the bonds, nb..nb + n the particles.
+    out.push_str("</PointData>\n");
+}
+
+/// The per-cell arrays: cells 0..nb are the bonds, nb..nb + n the particles.
+fn cell_data(out: &mut String, sample: &Sample, f: &Frame) {
+    let micro = &sample.microstructure;
+    let (n, nb) = (sample.lattice.n_particles(), sample.lattice.n_bonds());
     let bond = |c: usize| (c < nb).then_some(c);
-    data_array(&mut out, "Int32", "bond", 1, nb + n, |o, c| {
+    out.push_str("<CellData>\n");
+    data_array(out, "Int32", "bond", 1, nb + n, |o, c| {
         let _ = write!(o, "{}", bond(c).map_or(-1, |b| b as i64));
     });
-    data_array(&mut out, "Int32", "bond_class", 1, nb + n, |o, c| {
+    data_array(out, "Int32", "bond_class", 1, nb + n, |o, c| {
         let _ = write!(o, "{}", bond(c).map_or(-1, |b| micro.bond_class[b] as i64));
     });
-    data_array(&mut out, "Int32", "broken", 1, nb + n, |o, c| {
+    data_array(out, "Int32", "broken", 1, nb + n, |o, c| {
         let _ = write!(
             o,
             "{}",
             bond(c).map_or(0, |b| (f.break_steps[b] != INTACT) as u8)
         );
     });
-    data_array(&mut out, "Int32", "break_step", 1, nb + n, |o, c| {
+    data_array(out, "Int32", "break_step", 1, nb + n, |o, c| {
         let v: i64 = match bond(c).map(|b| f.break_steps[b]) {
             None | Some(INTACT) => -1,
             Some(PREBROKEN) => 0,
@@ -150,19 +164,28 @@ pub fn vtu_frame(sample: &Sample, f: &Frame) -> String {
         };
         let _ = write!(o, "{v}");
     });
-    out.push_str("</CellData>\n<Points>\n");
-    data_array(&mut out, "Float64", "position_um", 3, n, |o, p| {
+    out.push_str("</CellData>\n");
+}
+
+/// The current positions, and the cells: bonds as lines, then particles as vertices.
+fn points_and_cells(out: &mut String, sample: &Sample, f: &Frame) {
+    let l = &sample.lattice;
+    let (n, nb) = (l.n_particles(), l.n_bonds());
+    let (ux, uy) = (&f.state.ux, &f.state.uy);
+    out.push_str("<Points>\n");
+    data_array(out, "Float64", "position_um", 3, n, |o, p| {
         let x = l.site(p);
         let _ = write!(o, "{:.6} {:.6} 0", (x[0] + ux[p]) * UM, (x[1] + uy[p]) * UM);
     });
     out.push_str("</Points>\n<Cells>\n");
-    data_array(&mut out, "Int64", "connectivity", 1, nb + n, |o, c| {
-        let _ = match bond(c) {
-            Some(b) => write!(o, "{} {}", l.bonds[b].p, l.bonds[b].q),
-            None => write!(o, "{}", c - nb),
+    data_array(out, "Int64", "connectivity", 1, nb + n, |o, c| {
+        let _ = if c < nb {
+            write!(o, "{} {}", l.bonds[c].p, l.bonds[c].q)
+        } else {
+            write!(o, "{}", c - nb)
         };
     });
-    data_array(&mut out, "Int64", "offsets", 1, nb + n, |o, c| {
+    data_array(out, "Int64", "offsets", 1, nb + n, |o, c| {
         // A line has two points, a vertex one: the end of cell c in the connectivity.
         let end = if c < nb {
             2 * (c + 1)
@@ -171,11 +194,10 @@ pub fn vtu_frame(sample: &Sample, f: &Frame) -> String {
         };
         let _ = write!(o, "{end}");
     });
-    data_array(&mut out, "UInt8", "types", 1, nb + n, |o, c| {
+    data_array(out, "UInt8", "types", 1, nb + n, |o, c| {
         let _ = write!(o, "{}", if c < nb { VTK_LINE } else { VTK_VERTEX });
     });
-    out.push_str("</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
-    out
+    out.push_str("</Cells>\n");
 }
 
 /// The ParaView collection of the frames at `steps`: each frame's file with its time in
