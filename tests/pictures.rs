@@ -663,7 +663,16 @@ fn study_legends_name_only_the_settings_that_vary() {
             !t.contains("f_max=") && !t.contains("fraction="),
             "dotted key in a legend: {t:?}"
         );
+        // Titles name the key in words too.
+        assert!(
+            !t.contains("impact.") && !t.contains("microstructure."),
+            "{t:?}"
+        );
     }
+    assert!(
+        vs_f.iter().any(|t| t.ends_with("vs pulse height F_max")),
+        "{vs_f:?}"
+    );
     // The same plots as PNG, still.
     assert!(plots.join("n_d_vs_time.png").exists());
 }

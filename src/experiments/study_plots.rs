@@ -152,8 +152,10 @@ pub fn count_vs_param(
     let Some(lines) = count_vs_param_lines(study, rows, key, q.1) else {
         return Ok(None);
     };
-    let title = format!("{} vs {}", quantity_label(q.0), key);
     let x = key_label(key);
+    // The title names the key as the axis does, without its units.
+    let name = x.split(" (").next().unwrap_or(&x);
+    let title = format!("{} vs {name}", quantity_label(q.0));
     line_plot(
         &Axes {
             title: &title,
