@@ -340,9 +340,18 @@ fn execute_gpu(
         .build()
         .map_err(|e| Error::Other(format!("could not start {} threads: {e}", opts.threads)))?;
     // Runs of one batch key can share a batch (the rule the batch itself checks).
+    // The key does not depend on the seed: one per condition.
+    let mut keys: BTreeMap<usize, BatchKey> = BTreeMap::new();
     let mut groups: Vec<(BatchKey, Vec<&RunSpec>)> = Vec::new();
     for &spec in pending {
-        let k = BatchKey::of_config(&spec.config)?;
+        let k = match keys.get(&spec.condition) {
+            Some(k) => k.clone(),
+            None => {
+                let k = BatchKey::of_config(&spec.config)?;
+                keys.insert(spec.condition, k.clone());
+                k
+            }
+        };
         match groups.iter_mut().find(|(g, _)| *g == k) {
             Some((_, v)) => v.push(spec),
             None => groups.push((k, vec![spec])),

@@ -172,13 +172,26 @@ pub struct Reflection {
     pub storage_buffers: u32,
 }
 
-/// Storage buffers per shader stage the engine needs: the most any kernel binds.
+/// Every kernel with what naga reads off it, parsed once per device opening.
+pub fn reflect_all() -> Result<Vec<(KernelId, Reflection)>> {
+    KernelId::ALL
+        .iter()
+        .map(|&k| Ok((k, k.reflect()?)))
+        .collect()
+}
+
+/// Storage buffers per shader stage the kernels `reflected` need: the most any binds.
+pub fn storage_buffers_of(reflected: &[(KernelId, Reflection)]) -> u32 {
+    reflected
+        .iter()
+        .map(|(_, r)| r.storage_buffers)
+        .max()
+        .unwrap_or(0)
+}
+
+/// Storage buffers per shader stage the engine needs (see [`storage_buffers_of`]).
 pub fn storage_buffers_needed() -> Result<u32> {
-    let mut most = 0;
-    for k in KernelId::ALL {
-        most = most.max(k.reflect()?.storage_buffers);
-    }
-    Ok(most)
+    Ok(storage_buffers_of(&reflect_all()?))
 }
 
 /// One compiled kernel.
@@ -196,11 +209,11 @@ pub struct Kernels {
 }
 
 impl Kernels {
-    /// Compiles every kernel; a shader or pipeline error is an [`Error::Gpu`].
-    pub fn new(ctx: &GpuContext) -> Result<Self> {
-        let mut all = Vec::with_capacity(KernelId::ALL.len());
-        for id in KernelId::ALL {
-            let r = id.reflect()?;
+    /// Compiles the kernels of [`reflect_all`]; a shader or pipeline error is an
+    /// [`Error::Gpu`].
+    pub fn new(ctx: &GpuContext, reflected: Vec<(KernelId, Reflection)>) -> Result<Self> {
+        let mut all = Vec::with_capacity(reflected.len());
+        for (id, r) in reflected {
             let pipeline = ctx.scoped(&format!("kernel {}", id.name()), || {
                 let module = ctx
                     .device

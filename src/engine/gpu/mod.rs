@@ -48,11 +48,11 @@ pub struct Gpu {
 impl Gpu {
     /// Opens the best adapter, or the first whose name contains `adapter`.
     pub fn new(adapter: Option<&str>) -> Result<Self> {
-        let ctx = Arc::new(GpuContext::new(
-            adapter,
-            kernels::storage_buffers_needed()?,
-        )?);
-        let kernels = Kernels::new(&ctx)?;
+        // The shaders are parsed once: the adapter's needs and the pipelines come from it.
+        let reflected = kernels::reflect_all()?;
+        let need = kernels::storage_buffers_of(&reflected);
+        let ctx = Arc::new(GpuContext::new(adapter, need)?);
+        let kernels = Kernels::new(&ctx, reflected)?;
         Ok(Gpu { ctx, kernels })
     }
 
