@@ -5,7 +5,7 @@
 
 use super::layout::COUNTS_PER_REPLICA;
 use super::packing::ext_steps;
-use crate::engine::Observation;
+use crate::engine::{Observation, State};
 use crate::error::{Error, Result};
 use crate::model::{BrokenCounts, Impact};
 use crate::sample::Sample;
@@ -116,4 +116,18 @@ impl HostSide {
         self.last_finite_step = step;
         Ok(out)
     }
+}
+
+/// The states of every replica from the packed `u` and `v` buffers (`n` particles per
+/// replica), widened to f64.
+pub fn states(u: &[[f32; 2]], v: &[[f32; 2]], n: usize) -> Vec<State> {
+    u.chunks(n)
+        .zip(v.chunks(n))
+        .map(|(u, v)| State {
+            ux: u.iter().map(|x| x[0] as f64).collect(),
+            uy: u.iter().map(|x| x[1] as f64).collect(),
+            vx: v.iter().map(|x| x[0] as f64).collect(),
+            vy: v.iter().map(|x| x[1] as f64).collect(),
+        })
+        .collect()
 }

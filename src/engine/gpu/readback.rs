@@ -175,16 +175,6 @@ impl Batch {
         let data = self.read(enc, &[(u, 0, size), (&self.buf.v, 0, size)])?;
         let u: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&data[0]);
         let v: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&data[1]);
-        Ok((0..self.len())
-            .map(|i| {
-                let (u, v) = (&u[i * n..(i + 1) * n], &v[i * n..(i + 1) * n]);
-                State {
-                    ux: u.iter().map(|x| x[0] as f64).collect(),
-                    uy: u.iter().map(|x| x[1] as f64).collect(),
-                    vx: v.iter().map(|x| x[0] as f64).collect(),
-                    vy: v.iter().map(|x| x[1] as f64).collect(),
-                }
-            })
-            .collect())
+        Ok(super::host::states(&u, &v, n))
     }
 }

@@ -388,17 +388,7 @@ impl TwinBatch {
     pub fn states(&self) -> Vec<State> {
         let n = self.buf.packed.params.n_particles as usize;
         let u = &self.buf.u[(self.buf.ctrl % 2) as usize];
-        (0..self.buf.packed.n_replicas())
-            .map(|i| {
-                let (u, v) = (&u[i * n..(i + 1) * n], &self.buf.v[i * n..(i + 1) * n]);
-                State {
-                    ux: u.iter().map(|x| x[0] as f64).collect(),
-                    uy: u.iter().map(|x| x[1] as f64).collect(),
-                    vx: v.iter().map(|x| x[0] as f64).collect(),
-                    vy: v.iter().map(|x| x[1] as f64).collect(),
-                }
-            })
-            .collect()
+        super::host::states(u, &self.buf.v, n)
     }
 }
 
