@@ -32,6 +32,9 @@ pub enum Error {
     /// GPU adapter, device or validation failure.
     #[error("GPU engine: {0}")]
     Gpu(String),
+    /// A run or study stopped on request (a [`crate::engine::Stop`]) before it finished.
+    #[error("interrupted before the end (finished study runs are kept; running again resumes)")]
+    Interrupted,
     /// Anything else, with a message for the user.
     #[error("{0}")]
     Other(String),

@@ -176,7 +176,7 @@ fn replicas_in_one_batch_are_independent() {
         .iter()
         .map(|s| cpu_first_break(s, s.steps))
         .collect();
-    let records = run_batch(&g, &samples, None, &mut |_, _| {}).unwrap();
+    let records = run_batch(&g, &samples, None, &mut |_, _| Ok(())).unwrap();
     assert_eq!(records.len(), samples.len());
     for ((f, w), r) in f_maxes.iter().zip(&want).zip(&records) {
         let got = first_break_step(&r.break_steps);
@@ -215,7 +215,7 @@ fn microcrack_ensemble_mean_matches_cpu() {
             nd(&e.break_steps().unwrap())
         })
         .collect();
-    let records = run_batch(&g, &samples, None, &mut |_, _| {}).unwrap();
+    let records = run_batch(&g, &samples, None, &mut |_, _| Ok(())).unwrap();
     let gpu: Vec<f64> = records.iter().map(|r| nd(&r.break_steps)).collect();
     let stats = |x: &[f64]| {
         let n = x.len() as f64;
@@ -310,10 +310,10 @@ fn polycrystal_replicas_match_cpu() {
         samples[0].microstructure.bond_class,
         samples[1].microstructure.bond_class
     );
-    let records = run_batch(&g, &samples, None, &mut |_, _| {}).unwrap();
+    let records = run_batch(&g, &samples, None, &mut |_, _| Ok(())).unwrap();
     for (s, rec) in samples.iter().zip(&records) {
         let cpu =
-            brittle::engine::run_to_end(&mut CpuEngine::<f32>::new(s), s, &mut |_| {}).unwrap();
+            brittle::engine::run_to_end(&mut CpuEngine::<f32>::new(s), s, &mut |_| Ok(())).unwrap();
         let (a, b) = (broken_set(&rec.break_steps), broken_set(&cpu.break_steps));
         assert!(!b.is_empty(), "the pulse breaks bonds");
         let iou = a.intersection(&b).count() as f64 / a.union(&b).count() as f64;
@@ -341,7 +341,7 @@ fn gpu_matches_its_cpu_twin() {
         "impact.f_max=0.6",
         "run.steps=700",
     ]);
-    let run = |e: &mut dyn Engine| brittle::engine::run_to_end(e, &s, &mut |_| {}).unwrap();
+    let run = |e: &mut dyn Engine| brittle::engine::run_to_end(e, &s, &mut |_| Ok(())).unwrap();
     let on_gpu = run(&mut GpuEngine::new(&g, &s).unwrap());
     let twin = run(&mut brittle::engine::gpu::twin::TwinEngine::new(&s).unwrap());
     assert!(twin.observations.last().unwrap().broken.total > 0);

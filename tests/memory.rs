@@ -45,7 +45,7 @@ fn peak_of(config: &RunConfig) -> usize {
             cpu_engine(&sample).as_mut(),
             &Extras::default(),
             &dir,
-            &mut |_| {},
+            &mut |_| Ok(()),
         )
         .unwrap();
     }

@@ -147,8 +147,8 @@ fn gb_ratio_one_is_the_grain_free_lattice() {
         .unwrap();
     assert_eq!(gb.rc.to_bits(), plain.material.rc.to_bits());
     assert_eq!(poly.dt_critical, plain.dt_critical);
-    let a = run_cpu(&plain, &mut |_| {}).unwrap();
-    let b = run_cpu(&poly, &mut |_| {}).unwrap();
+    let a = run_cpu(&plain, &mut |_| Ok(())).unwrap();
+    let b = run_cpu(&poly, &mut |_| Ok(())).unwrap();
     let first = brittle::engine::first_break_step(&a.break_steps)
         .expect("the reference run breaks within 600 steps");
     assert!(first < 500, "first break at {first}");
@@ -269,7 +269,7 @@ fn two_phase_ceramic() {
     // The sample runs on the CPU engine.
     let mut c2 = c.clone();
     c2.run.steps = 50;
-    run_cpu(&Sample::build(&c2).unwrap(), &mut |_| {}).unwrap();
+    run_cpu(&Sample::build(&c2).unwrap(), &mut |_| Ok(())).unwrap();
 }
 
 #[test]
@@ -324,11 +324,11 @@ fn bad_input_names_the_key() {
 #[test]
 fn summary_reports_grains() {
     let s = Sample::build(&config(&["run.steps=20", "microstructure.grains.radius=7"])).unwrap();
-    let rec = run_cpu(&s, &mut |_| {}).unwrap();
+    let rec = run_cpu(&s, &mut |_| Ok(())).unwrap();
     let sum = brittle::outputs::Summary::new(&s, &rec);
     assert!(sum.grain_radius.is_some() && sum.n_grains.is_some() && sum.n_gb_bonds.is_some());
     let plain = Sample::build(&config(&["run.steps=20"])).unwrap();
-    let rec = run_cpu(&plain, &mut |_| {}).unwrap();
+    let rec = run_cpu(&plain, &mut |_| Ok(())).unwrap();
     let v = serde_json::to_value(brittle::outputs::Summary::new(&plain, &rec)).unwrap();
     assert!(v["grain_radius"].is_null() && v["n_grains"].is_null() && v["n_gb_bonds"].is_null());
 }

@@ -40,7 +40,7 @@ fn energy_is_conserved_without_breaking_f64() {
         "run.observe_every=10",
     ]);
     let mut e = CpuEngine::<f64>::new(&s);
-    let rec = run_to_end(&mut e, &s, &mut |_| {}).unwrap();
+    let rec = run_to_end(&mut e, &s, &mut |_| Ok(())).unwrap();
     let work = rec.observations.last().unwrap().external_work;
     assert!(work > 1e-7, "the pulse does work: {work}");
     let worst = rec
@@ -158,7 +158,7 @@ fn bulk_modulus_and_poisson_ratio_from_homogeneous_strain() {
 fn reference_run_first_breaks_near_the_peak_a_few_rows_below_the_impact() {
     let s = sample(&["run.steps=400"]);
     let mut e = CpuEngine::<f32>::new(&s);
-    let rec = run_to_end(&mut e, &s, &mut |_| {}).unwrap();
+    let rec = run_to_end(&mut e, &s, &mut |_| Ok(())).unwrap();
     let first = first_break_step(&rec.break_steps).expect("the reference pulse breaks bonds");
     assert!(
         (200..=300).contains(&first),
@@ -192,8 +192,8 @@ fn broken_set(b: &[u32], up_to: u32) -> std::collections::HashSet<usize> {
 fn f32_and_f64_engines_agree_on_the_reference_run() {
     let s32 = sample(&["run.steps=450"]);
     let s64 = sample(&["run.steps=450", "precision=f64"]);
-    let r32 = run_to_end(&mut CpuEngine::<f32>::new(&s32), &s32, &mut |_| {}).unwrap();
-    let r64 = run_to_end(&mut CpuEngine::<f64>::new(&s64), &s64, &mut |_| {}).unwrap();
+    let r32 = run_to_end(&mut CpuEngine::<f32>::new(&s32), &s32, &mut |_| Ok(())).unwrap();
+    let r64 = run_to_end(&mut CpuEngine::<f64>::new(&s64), &s64, &mut |_| Ok(())).unwrap();
     let (f32_first, f64_first) = (
         first_break_step(&r32.break_steps),
         first_break_step(&r64.break_steps),
@@ -225,8 +225,8 @@ fn same_config_and_seed_give_the_same_run() {
         "microstructure.microcracks.fraction=0.03",
         "seed=5",
     ]);
-    let a = run_to_end(&mut CpuEngine::<f32>::new(&s), &s, &mut |_| {}).unwrap();
-    let b = run_to_end(&mut CpuEngine::<f32>::new(&s), &s, &mut |_| {}).unwrap();
+    let a = run_to_end(&mut CpuEngine::<f32>::new(&s), &s, &mut |_| Ok(())).unwrap();
+    let b = run_to_end(&mut CpuEngine::<f32>::new(&s), &s, &mut |_| Ok(())).unwrap();
     assert_eq!(a.break_steps, b.break_steps);
     assert_eq!(a.observations, b.observations);
 }

@@ -52,7 +52,7 @@ fn compare(s: &Sample, checks: &[u32]) {
 #[test]
 fn twin_is_the_cpu_engine_bit_for_bit_through_the_first_breaks() {
     let s = sample(&["impact.f_max=0.75", "run.steps=900"]);
-    let rec = run_to_end(&mut CpuEngine::<f32>::new(&s), &s, &mut |_| {}).unwrap();
+    let rec = run_to_end(&mut CpuEngine::<f32>::new(&s), &s, &mut |_| Ok(())).unwrap();
     let fb = first_break_step(&rec.break_steps).expect("this pulse breaks bonds");
     assert!(fb + 200 < s.steps, "first break {fb}");
     // Every step around the first breaks, and a few before and after.

@@ -44,7 +44,7 @@ enum Command {
 /// (2 for bad input, 1 for failures).
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    quiet_mesa();
+    crate::engine::gpu::quiet_mesa();
     let result = match cli.command {
         Command::Run(a) => run::run(a),
         Command::Bench(a) => bench::bench(a),
@@ -70,22 +70,4 @@ fn read_config(path: Option<&std::path::Path>) -> Result<Option<String>, Error> 
             .map_err(|e| Error::config("--config", format!("cannot read {}: {e}", p.display())))
     })
     .transpose()
-}
-
-/// Mesa's software Vulkan warns on every start without a private `XDG_RUNTIME_DIR`; give
-/// it one when the environment has none. Called before any thread or GPU instance exists.
-fn quiet_mesa() {
-    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
-        return;
-    }
-    let user = std::env::var("USER").unwrap_or_else(|_| "user".into());
-    let dir = std::env::temp_dir().join(format!("brittle-xdg-{user}"));
-    if std::fs::create_dir_all(&dir).is_ok() {
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
-        }
-        std::env::set_var("XDG_RUNTIME_DIR", &dir);
-    }
 }

@@ -82,7 +82,10 @@ pub fn run(args: RunArgs) -> Result<()> {
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let mut progress = |step: u32| bar.set_position(step as u64);
+    let mut progress = |step: u32| {
+        bar.set_position(step as u64);
+        Ok(())
+    };
     let s = match &gpu {
         Some(g) => run_and_write_gpu(&sample, g, &extras, &args.out, &mut progress)?,
         None => run_and_write(

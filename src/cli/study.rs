@@ -141,7 +141,7 @@ pub fn study(args: StudyArgs) -> Result<()> {
             cpu_engine(&sample).as_mut(),
             extras,
             &dir,
-            &mut |_| {},
+            &mut |_| Ok(()),
         )?;
     }
     let what = match args.shard {
@@ -184,7 +184,7 @@ fn single(args: &StudyArgs, study: &Study, n: usize) -> Result<()> {
         cpu_engine(&sample).as_mut(),
         &extras,
         &args.out,
-        &mut |_| {},
+        &mut |_| Ok(()),
     )?;
     println!(
         "run {n} (condition {}, replica {}, seed {}): N_d = {}, N_t = {}; outputs in {}",

@@ -1,10 +1,12 @@
 //! The run driver of both engines: the observation cadence, frames for pictures and
 //! exports, and the run's record.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use super::{Engine, RunRecord, State};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::sample::Sample;
 
 /// The state of a run at a chosen step, for pictures and exports.
@@ -18,6 +20,38 @@ pub struct Frame {
     pub break_steps: Vec<u32>,
 }
 
+/// A request to stop, shared between threads (e.g. set by a Ctrl-C handler). Runs whose
+/// progress callback calls [`Stop::check`] end at their next observation with
+/// [`Error::Interrupted`]; a study starts no run after it.
+#[derive(Clone, Debug, Default)]
+pub struct Stop(Arc<AtomicBool>);
+
+impl Stop {
+    /// A stop not yet requested.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Asks every holder to stop.
+    pub fn request(&self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+
+    /// Whether a stop was asked for.
+    pub fn requested(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+
+    /// `Err(Error::Interrupted)` once a stop was asked for.
+    pub fn check(&self) -> Result<()> {
+        if self.requested() {
+            Err(Error::Interrupted)
+        } else {
+            Ok(())
+        }
+    }
+}
+
 /// The steps a run of `steps` steps is observed at: 0, every `every` steps, and the last.
 pub fn observation_steps(steps: u32, every: u32) -> Vec<u32> {
     let mut at: Vec<u32> = (0..steps).step_by(every.max(1) as usize).collect();
@@ -26,11 +60,12 @@ pub fn observation_steps(steps: u32, every: u32) -> Vec<u32> {
 }
 
 /// Runs `sample` to the end on `engine`, observed at [`observation_steps`].
-/// `progress` gets the number of steps done as the run goes.
+/// `progress` gets the number of steps done as the run goes; an error from it ends the run
+/// with that error (how a [`Stop`] takes effect).
 pub fn run_to_end(
     engine: &mut dyn Engine,
     sample: &Sample,
-    progress: &mut dyn FnMut(u32),
+    progress: &mut dyn FnMut(u32) -> Result<()>,
 ) -> Result<RunRecord> {
     run_with_frames(engine, sample, &[], &mut |_| Ok(()), progress)
 }
@@ -44,7 +79,7 @@ pub fn run_with_frames(
     sample: &Sample,
     frames: &[u32],
     on_frame: &mut dyn FnMut(Frame) -> Result<()>,
-    progress: &mut dyn FnMut(u32),
+    progress: &mut dyn FnMut(u32) -> Result<()>,
 ) -> Result<RunRecord> {
     let start = Instant::now();
     let mut outside = Duration::ZERO;
@@ -67,7 +102,7 @@ pub fn run_with_frames(
         let Some(f) = next_frame else { break };
         if engine.step() < f {
             engine.advance(f - engine.step())?;
-            progress(f);
+            progress(f)?;
         }
         while frames.peek() == Some(&f) {
             frames.next();

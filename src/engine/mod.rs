@@ -27,7 +27,7 @@ use crate::error::{Error, Result};
 pub use crate::model::breaks::{first_break_step, INTACT, PREBROKEN};
 use crate::model::BrokenCounts;
 use crate::sample::Sample;
-pub use driver::{observation_steps, run_to_end, run_with_frames, Frame};
+pub use driver::{observation_steps, run_to_end, run_with_frames, Frame, Stop};
 
 /// Which engine ran, for outputs.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -69,7 +69,7 @@ pub trait Engine {
     fn advance_observing(
         &mut self,
         at: &[u32],
-        progress: &mut dyn FnMut(u32),
+        progress: &mut dyn FnMut(u32) -> Result<()>,
     ) -> Result<Vec<Observation>> {
         let mut out = Vec::with_capacity(at.len());
         for &t in at {
@@ -81,7 +81,7 @@ pub trait Engine {
             }
             self.advance(t - now)?;
             out.push(self.observe()?);
-            progress(t);
+            progress(t)?;
         }
         Ok(out)
     }

@@ -78,7 +78,7 @@ pub fn bench_gpu(gpu: &crate::engine::gpu::Gpu, runs: usize, steps: u32) -> Resu
         .map(|s| reference_sample(Precision::F32, steps, s as u64 + 1))
         .collect::<Result<_>>()?;
     let start = Instant::now();
-    let records = crate::engine::gpu::run_batch(gpu, &samples, None, &mut |_, _| {})?;
+    let records = crate::engine::gpu::run_batch(gpu, &samples, None, &mut |_, _| Ok(()))?;
     let seconds = start.elapsed().as_secs_f64();
     let work = samples[0].lattice.n_particles() as f64 * steps as f64 * records.len() as f64;
     Ok(BenchRow {

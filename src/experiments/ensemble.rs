@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::sample::Sample;
 
 /// The CPU engine for a sample, in its configured precision.
-pub fn cpu_engine(sample: &Sample) -> Box<dyn Engine + '_> {
+pub fn cpu_engine(sample: &Sample) -> Box<dyn Engine + Send + '_> {
     match sample.config.precision {
         Precision::F32 => Box::new(CpuEngine::<f32>::new(sample)),
         Precision::F64 => Box::new(CpuEngine::<f64>::new(sample)),
@@ -17,7 +17,7 @@ pub fn cpu_engine(sample: &Sample) -> Box<dyn Engine + '_> {
 }
 
 /// Runs one sample to the end on the CPU engine in its configured precision.
-pub fn run_cpu(sample: &Sample, progress: &mut dyn FnMut(u32)) -> Result<RunRecord> {
+pub fn run_cpu(sample: &Sample, progress: &mut dyn FnMut(u32) -> Result<()>) -> Result<RunRecord> {
     run_to_end(cpu_engine(sample).as_mut(), sample, progress)
 }
 
@@ -26,7 +26,7 @@ pub fn run_cpu_frames(
     sample: &Sample,
     frames: &[u32],
     on_frame: &mut dyn FnMut(Frame) -> Result<()>,
-    progress: &mut dyn FnMut(u32),
+    progress: &mut dyn FnMut(u32) -> Result<()>,
 ) -> Result<RunRecord> {
     run_with_frames(
         cpu_engine(sample).as_mut(),
@@ -47,7 +47,7 @@ pub fn run_cpu_many(samples: &[Sample], threads: usize) -> Result<Vec<RunRecord>
     pool.install(|| {
         samples
             .par_iter()
-            .map(|s| run_cpu(s, &mut |_| {}))
+            .map(|s| run_cpu(s, &mut |_| Ok(())))
             .collect()
     })
 }

@@ -12,6 +12,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::engine::gpu::{run_batch, BatchKey, Gpu};
+use crate::engine::Stop;
 use crate::error::{Error, Result};
 use crate::experiments::ensemble::run_cpu;
 use crate::experiments::records::{
@@ -87,6 +88,9 @@ pub struct StudyOptions {
     pub gpu: Option<Arc<Gpu>>,
     /// Most replicas per GPU batch (fewer when the adapter's limits say so).
     pub gpu_batch: usize,
+    /// Once requested, runs in flight end at their next observation, no new run starts,
+    /// and [`run_study`] returns [`Error::Interrupted`] with the finished records kept.
+    pub stop: Stop,
 }
 
 impl StudyOptions {
@@ -97,6 +101,7 @@ impl StudyOptions {
             shard,
             gpu: None,
             gpu_batch: 512,
+            stop: Stop::new(),
         }
     }
 }
@@ -107,6 +112,20 @@ impl StudyOptions {
 /// study (a malformed one is dropped with a warning and its run redone, an identical
 /// duplicate dropped, two different records of one run an error).
 pub fn run_study(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<usize> {
+    Ok(run_study_records(study, dir, opts)?.n_new)
+}
+
+/// What [`run_study_records`] did.
+#[derive(Clone, Debug)]
+pub struct StudyDone {
+    /// The records of every run of this call's slice (resumed and new), sorted by run.
+    pub rows: Vec<RunRow>,
+    /// Runs done by this call.
+    pub n_new: usize,
+}
+
+/// [`run_study`], also returning the records.
+pub fn run_study_records(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<StudyDone> {
     check_study_resources(study, opts, opts.gpu.is_some())?;
     let _lock = lock_dir(dir, "--out")?;
     check_or_write_manifest(dir, &StudyManifest::of(study, opts.shard))?;
@@ -140,7 +159,7 @@ pub fn run_study(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<usize
     };
     let new_rows = match &opts.gpu {
         Some(gpu) => execute_gpu(study, &pending, gpu, opts, &mut sink),
-        None => execute(study, &pending, opts.threads, &mut sink),
+        None => execute(study, &pending, opts, &mut sink),
     };
     bar.finish_and_clear();
     let new_rows = new_rows?;
@@ -150,7 +169,8 @@ pub fn run_study(study: &Study, dir: &Path, opts: &StudyOptions) -> Result<usize
     if opts.shard.is_none() {
         finalize(study, dir, &rows)?;
     }
-    Ok(n_new)
+    rows.sort_by_key(|r| r.run);
+    Ok(StudyDone { rows, n_new })
 }
 
 /// Checks, before anything is written, that the study's records and the runs it keeps in
@@ -272,8 +292,13 @@ fn resume_records(study: &Study, path: &Path) -> Result<Vec<RunRow>> {
 
 /// Runs one spec of a study alone and returns its record: the same as in the study.
 pub fn run_one(study: &Study, spec: &RunSpec) -> Result<RunRow> {
+    run_one_until(study, spec, &Stop::new())
+}
+
+/// [`run_one`], ending with [`Error::Interrupted`] once `stop` is requested.
+fn run_one_until(study: &Study, spec: &RunSpec, stop: &Stop) -> Result<RunRow> {
     let sample = Sample::build(&spec.config)?;
-    let record = run_cpu(&sample, &mut |_| {})?;
+    let record = run_cpu(&sample, &mut |_| stop.check())?;
     Ok(RunRow::new(
         spec,
         &study.conditions[spec.condition].params,
@@ -287,9 +312,10 @@ pub fn run_one(study: &Study, spec: &RunSpec) -> Result<RunRow> {
 fn execute(
     study: &Study,
     pending: &[&RunSpec],
-    threads: usize,
+    opts: &StudyOptions,
     sink: &mut dyn FnMut(&RunRow) -> Result<()>,
 ) -> Result<Vec<RunRow>> {
+    let threads = opts.threads;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -304,7 +330,7 @@ fn execute(
             pool.install(|| {
                 pending.par_iter().for_each_with(tx, |tx, spec| {
                     if !stop.load(Ordering::Relaxed) {
-                        let _ = tx.send(run_one(study, spec));
+                        let _ = tx.send(run_one_until(study, spec, &opts.stop));
                     }
                 })
             })
@@ -366,7 +392,9 @@ fn execute_gpu(
                     .map(|s| Sample::build(&s.config))
                     .collect::<Result<_>>()
             })?;
-            let records = run_batch(gpu, &samples, Some(opts.gpu_batch), &mut |_, _| {})?;
+            let records = run_batch(gpu, &samples, Some(opts.gpu_batch), &mut |_, _| {
+                opts.stop.check()
+            })?;
             for ((spec, sample), record) in chunk.iter().zip(&samples).zip(&records) {
                 let row = RunRow::new(
                     spec,

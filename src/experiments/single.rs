@@ -16,7 +16,7 @@ pub fn run_and_write(
     engine: &mut dyn Engine,
     extras: &Extras,
     dir: &Path,
-    progress: &mut dyn FnMut(u32),
+    progress: &mut dyn FnMut(u32) -> Result<()>,
 ) -> Result<Summary> {
     start_dir(dir)?;
     let mut traj = Trajectories::default();
@@ -37,7 +37,7 @@ pub fn run_and_write_gpu(
     gpu: &Gpu,
     extras: &Extras,
     dir: &Path,
-    progress: &mut dyn FnMut(u32),
+    progress: &mut dyn FnMut(u32) -> Result<()>,
 ) -> Result<Summary> {
     let mut engine = GpuEngine::new(gpu, sample)?;
     run_and_write(sample, &mut engine, extras, dir, progress)

@@ -53,25 +53,53 @@ pub fn timeseries_header() -> Vec<String> {
     h
 }
 
+/// One value of a time-series row, before it is written as CSV text.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Cell {
+    /// A step or a bond count.
+    Count(u32),
+    /// A time, ns (written with 4 decimals).
+    Time(f64),
+    /// An energy, J (written with 10 significant digits).
+    Energy(f64),
+}
+
+impl Cell {
+    /// The CSV text of the value.
+    pub fn text(&self) -> String {
+        match *self {
+            Cell::Count(n) => n.to_string(),
+            Cell::Time(t) => format!("{t:.4}"),
+            Cell::Energy(e) => format!("{e:.9e}"),
+        }
+    }
+}
+
 impl Observation {
     /// One CSV row (see [`timeseries_header`]); `energy_balance = K + V - W`.
     pub fn row(&self, dt: f64) -> Vec<String> {
+        self.cells(dt).iter().map(Cell::text).collect()
+    }
+
+    /// The values of [`Observation::row`], unformatted: one per [`timeseries_header`]
+    /// column.
+    pub fn cells(&self, dt: f64) -> Vec<Cell> {
         let b = &self.broken;
         let mut r = vec![
-            self.step.to_string(),
-            format!("{:.4}", self.step as f64 * dt * 1e9),
-            b.total.to_string(),
-            b.matrix.to_string(),
-            b.gb.to_string(),
+            Cell::Count(self.step),
+            Cell::Time(self.step as f64 * dt * 1e9),
+            Cell::Count(b.total),
+            Cell::Count(b.matrix),
+            Cell::Count(b.gb),
         ];
-        r.extend(b.by_orientation.iter().map(|n| n.to_string()));
+        r.extend(b.by_orientation.iter().map(|&n| Cell::Count(n)));
         for e in [
             self.kinetic,
             self.potential,
             self.external_work,
             self.kinetic + self.potential - self.external_work,
         ] {
-            r.push(format!("{e:.9e}"));
+            r.push(Cell::Energy(e));
         }
         r
     }

@@ -229,3 +229,22 @@ mod tests {
         }
     }
 }
+
+/// Mesa's software Vulkan warns on every start without a private `XDG_RUNTIME_DIR`; give
+/// it one when the environment has none. Call it before any GPU instance exists
+/// (the command line calls it first thing; so does the Python module on import).
+pub fn quiet_mesa() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return;
+    }
+    let user = std::env::var("USER").unwrap_or_else(|_| "user".into());
+    let dir = std::env::temp_dir().join(format!("brittle-xdg-{user}"));
+    if std::fs::create_dir_all(&dir).is_ok() {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+        }
+        std::env::set_var("XDG_RUNTIME_DIR", &dir);
+    }
+}

@@ -28,7 +28,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 pub use batch::Batch;
-pub use context::{list_adapters, AdapterSummary, GpuContext};
+pub use context::{list_adapters, quiet_mesa, AdapterSummary, GpuContext};
 pub use kernels::Kernels;
 pub use packing::BatchKey;
 
@@ -111,7 +111,7 @@ impl Engine for GpuEngine {
     fn advance_observing(
         &mut self,
         at: &[u32],
-        progress: &mut dyn FnMut(u32),
+        progress: &mut dyn FnMut(u32) -> Result<()>,
     ) -> Result<Vec<Observation>> {
         Ok(self.batch.advance_observing(at, progress)?.swap_remove(0))
     }
@@ -149,7 +149,7 @@ pub fn run_batch(
     gpu: &Gpu,
     samples: &[Sample],
     max_batch: Option<usize>,
-    progress: &mut dyn FnMut(usize, u32),
+    progress: &mut dyn FnMut(usize, u32) -> Result<()>,
 ) -> Result<Vec<RunRecord>> {
     let mut records = Vec::with_capacity(samples.len());
     let Some(first) = samples.first() else {

@@ -62,7 +62,7 @@ impl Batch {
     pub fn advance_observing(
         &mut self,
         at: &[u32],
-        progress: &mut dyn FnMut(u32),
+        progress: &mut dyn FnMut(u32) -> Result<()>,
     ) -> Result<Vec<Vec<Observation>>> {
         let mut out: Vec<Vec<Observation>> = (0..self.len())
             .map(|_| Vec::with_capacity(at.len()))
@@ -99,7 +99,7 @@ impl Batch {
                     o.extend(v);
                 }
             }
-            progress(self.step);
+            progress(self.step)?;
         }
         Ok(out)
     }
@@ -108,7 +108,7 @@ impl Batch {
     pub fn observe(&mut self) -> Result<Vec<Observation>> {
         let at = [self.step];
         Ok(self
-            .advance_observing(&at, &mut |_| {})?
+            .advance_observing(&at, &mut |_| Ok(()))?
             .into_iter()
             .map(|mut o| o.swap_remove(0))
             .collect())
