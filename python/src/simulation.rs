@@ -1,0 +1,191 @@
+//! `brittle.Simulation`: a run driven step by step from Python.
+
+use std::sync::{Mutex, MutexGuard};
+
+use brittle::engine::{Engine, INTACT};
+use brittle::observers::{timeseries_header, Cell};
+use brittle::Sample;
+use numpy::{PyArray1, PyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::arrays;
+use crate::engines::{self, Choice};
+use crate::interrupt::interruptible;
+use crate::{config_of, to_py};
+
+type EngineBox<'s> = Box<dyn Engine + Send + 's>;
+
+self_cell::self_cell!(
+    /// A sample and the engine running it (the engine borrows the sample).
+    struct Live {
+        owner: Sample,
+        #[covariant]
+        dependent: EngineBox,
+    }
+);
+
+/// Steps between looks for Ctrl-C in `advance`: about 1e6 particle-steps, so a look
+/// comes every few milliseconds whatever the sample's size.
+fn chunk(n_particles: usize) -> u32 {
+    (1_000_000 / n_particles.max(1)).clamp(1, 1000) as u32
+}
+
+/// A sample with an engine at some step; see the Python class's documentation.
+#[pyclass(module = "brittle._native")]
+pub struct Simulation {
+    live: Mutex<Live>,
+}
+
+impl Simulation {
+    fn live(&self) -> MutexGuard<'_, Live> {
+        self.live.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Runs `f` on the engine with the GIL released.
+    fn with_engine<T: Send>(
+        &self,
+        py: Python<'_>,
+        f: impl FnOnce(&Sample, &mut dyn Engine) -> brittle::Result<T> + Send,
+    ) -> PyResult<T> {
+        py.detach(|| {
+            self.live()
+                .with_dependent_mut(|s, e| f(s, e.as_mut() as &mut dyn Engine))
+        })
+        .map_err(to_py)
+    }
+}
+
+#[pymethods]
+impl Simulation {
+    /// Builds the sample and an engine at step 0.
+    #[new]
+    #[pyo3(signature = (config_json, overrides, engine, adapter))]
+    fn new(
+        py: Python<'_>,
+        config_json: Option<&str>,
+        overrides: Vec<String>,
+        engine: &str,
+        adapter: Option<String>,
+    ) -> PyResult<Self> {
+        let config = config_of(config_json, &overrides)?;
+        let choice = Choice::parse(engine)?;
+        if choice == Choice::Gpu {
+            brittle::engine::gpu::check_precision(config.precision).map_err(to_py)?;
+        }
+        let gpu = engines::open(choice, config.precision, adapter.as_deref()).map_err(to_py)?;
+        let live = interruptible(py, move |_| {
+            let sample = Sample::build(&config)?;
+            Live::try_new(sample, |s| engines::engine_for(s, gpu.as_deref()))
+        })?;
+        Ok(Simulation {
+            live: Mutex::new(live),
+        })
+    }
+
+    /// Steps done so far.
+    #[getter]
+    fn step(&self) -> u32 {
+        self.live().borrow_dependent().step()
+    }
+
+    /// The run length the config asks for (`run.steps`).
+    #[getter]
+    fn steps(&self) -> u32 {
+        self.live().borrow_owner().steps
+    }
+
+    /// Time step, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.live().borrow_owner().dt
+    }
+
+    /// Steps between the observations of a whole run (`run.observe_every`).
+    #[getter]
+    fn observe_every(&self) -> u32 {
+        self.live().borrow_owner().observe_every
+    }
+
+    /// Engine, precision and adapter, as in `summary.json`.
+    #[getter]
+    fn engine(&self) -> (String, String, Option<String>) {
+        let i = self.live().borrow_dependent().info();
+        (i.engine, i.precision, i.adapter)
+    }
+
+    /// Advances `n` steps with the GIL released. Ctrl-C stops it within a few
+    /// milliseconds, raising `KeyboardInterrupt`; `step` then says where it stopped.
+    fn advance(&self, py: Python<'_>, n: i64) -> PyResult<()> {
+        let n = u32::try_from(n).map_err(|_| {
+            PyValueError::new_err(format!(
+                "invalid setting `n`: {n}; allowed: 0 to {}",
+                u32::MAX
+            ))
+        })?;
+        interruptible(py, |stop| {
+            self.live().with_dependent_mut(|s, e| {
+                let k = chunk(s.lattice.n_particles());
+                let mut left = n;
+                while left > 0 {
+                    stop.check()?;
+                    let now = left.min(k);
+                    e.advance(now)?;
+                    left -= now;
+                }
+                Ok(())
+            })
+        })
+    }
+
+    /// Counts and energies now: one row of `timeseries.csv` (column name -> value).
+    fn observe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let (o, dt) = self.with_engine(py, |s, e| Ok((e.observe()?, s.dt)))?;
+        let d = PyDict::new(py);
+        for (name, c) in timeseries_header().iter().zip(o.cells(dt)) {
+            match c {
+                Cell::Count(n) => d.set_item(name, n)?,
+                Cell::Time(x) | Cell::Energy(x) => d.set_item(name, x)?,
+            }
+        }
+        Ok(d)
+    }
+
+    /// Displacements now, N x 2, m.
+    #[getter]
+    fn displacements<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let st = self.with_engine(py, |_, e| e.state())?;
+        arrays::xy(py, &st.ux, &st.uy)
+    }
+
+    /// Velocities now, N x 2, m/s.
+    #[getter]
+    fn velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let st = self.with_engine(py, |_, e| e.state())?;
+        arrays::xy(py, &st.vx, &st.vy)
+    }
+
+    /// Break step of every bond: the step it broke, 0 if pre-broken, -1 if intact.
+    #[getter]
+    fn break_step<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let b = self.with_engine(py, |_, e| e.break_steps())?;
+        Ok(arrays::break_steps(py, &b))
+    }
+
+    /// Whether each bond is broken now (pre-broken or broken during the run).
+    #[getter]
+    fn broken<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        let b = self.with_engine(py, |_, e| e.break_steps())?;
+        Ok(PyArray1::from_vec(
+            py,
+            b.iter().map(|&s| s != INTACT).collect(),
+        ))
+    }
+
+    /// Reference sites, N x 2, m.
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        arrays::positions(py, self.live().borrow_owner())
+    }
+}

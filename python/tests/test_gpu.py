@@ -1,0 +1,46 @@
+"""The GPU engine through Python (on the software adapter where there is no GPU)."""
+
+import json
+
+import numpy as np
+
+import brittle
+from conftest import SMALL, STUDY, gpu_or_skip
+
+
+def test_gpu_run_equals_the_cli(cli, tmp_path):
+    gpu_or_skip()
+    cli("run", "--engine", "gpu", "--out", tmp_path / "cli", "--set", "lattice.nx=40", "--set", "lattice.ny=41",
+        "--set", "impact.f_max=0.75", "--set", "run.steps=600",
+        "--set", "microstructure.microcracks.fraction=0.03", "--set", "seed=7")
+    run = brittle.run(SMALL, engine="gpu", out=tmp_path / "py")
+    want = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    assert run.summary["engine"] == "gpu" and run.summary["adapter"] == want["adapter"]
+    for k in ["n_broken", "n_broken_total", "first_break_step", "final_kinetic_j", "final_potential_j"]:
+        assert run.summary[k] == want[k], k
+    for f in ["timeseries.csv", "bonds.csv"]:
+        assert (tmp_path / "py" / f).read_bytes() == (tmp_path / "cli" / f).read_bytes(), f
+
+
+def test_gpu_simulation_in_pieces_equals_its_run():
+    gpu_or_skip()
+    run = brittle.run(SMALL, engine="gpu", frames=[600])
+    sim = brittle.Simulation(SMALL, engine="gpu")
+    assert sim.engine[0] == "gpu"
+    for step in [0, 250, 600]:
+        sim.advance(step - sim.step)
+        i = int(np.searchsorted(run.timeseries["step"], step))
+        assert sim.observe()["n_broken"] == run.timeseries["n_broken"][i]
+    assert np.array_equal(sim.displacements, run.frames[600].displacements)
+    assert np.array_equal(sim.break_step, run.bonds.break_step)
+
+
+def test_gpu_study_equals_the_cli(cli, tmp_path):
+    gpu_or_skip()
+    path = tmp_path / "study.json"
+    path.write_text(json.dumps(STUDY))
+    cli("study", path, "--out", tmp_path / "cli", "--engine", "gpu")
+    records = brittle.study(STUDY, tmp_path / "py", engine="gpu")
+    assert {r["engine"] for r in records} == {"gpu"}
+    for f in ["conditions.csv", "runs.jsonl"]:
+        assert (tmp_path / "py" / f).read_bytes() == (tmp_path / "cli" / f).read_bytes(), f
