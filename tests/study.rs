@@ -115,6 +115,37 @@ fn an_interrupted_study_resumes_to_the_same_outputs() {
 }
 
 #[test]
+fn a_stopped_study_keeps_its_finished_runs_and_resumes() {
+    // Runs of about 0.2 s each, so the stop comes while the study runs.
+    let slow = STUDY.replace(
+        r#""nx": 30, "ny": 30}, "run": {"steps": 800"#,
+        r#""nx": 100, "ny": 101}, "run": {"steps": 2000"#,
+    );
+    let study = Study::from_json(&slow).unwrap();
+    let whole = tmp("unstopped");
+    run_study(&study, &whole, &opts(1, None)).unwrap();
+    let cut = tmp("stopped");
+    let o = opts(1, None);
+    // Asked to stop while the study runs: the run in flight ends at its next observation.
+    let stop = o.stop.clone();
+    let stopper = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        stop.request();
+    });
+    let e = run_study(&study, &cut, &o).unwrap_err();
+    stopper.join().unwrap();
+    assert!(matches!(e, brittle::Error::Interrupted), "{e}");
+    assert!(!cut.join("conditions.csv").exists());
+    let kept = read_records(&cut.join("runs.jsonl")).unwrap();
+    assert!(kept.len() < study.runs.len(), "{} runs kept", kept.len());
+    let redone = run_study(&study, &cut, &opts(1, None)).unwrap();
+    assert_eq!(redone, study.runs.len() - kept.len());
+    for f in ["conditions.csv", "runs.jsonl"] {
+        assert_eq!(read(&whole.join(f)), read(&cut.join(f)), "{f} differs");
+    }
+}
+
+#[test]
 fn a_killed_study_process_resumes() {
     let dir = tmp("killed");
     std::fs::create_dir_all(&dir).unwrap();

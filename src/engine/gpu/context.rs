@@ -211,25 +211,6 @@ impl GpuContext {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn an_adapter_short_of_the_gathers_storage_buffers_is_refused() {
-        let need = super::super::kernels::storage_buffers_needed().unwrap();
-        let mut l = wgpu::Limits {
-            max_storage_buffers_per_shader_stage: need,
-            ..Default::default()
-        };
-        assert!(meets(&l, need));
-        for short in [10, 11, need - 1] {
-            l.max_storage_buffers_per_shader_stage = short;
-            assert!(!meets(&l, need), "{short} storage buffers");
-        }
-    }
-}
-
 /// Mesa's software Vulkan warns on every start without a private `XDG_RUNTIME_DIR`; give
 /// it one when the environment has none. Call it before any GPU instance exists
 /// (the command line calls it first thing; so does the Python module on import).
@@ -246,5 +227,24 @@ pub fn quiet_mesa() {
             let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
         }
         std::env::set_var("XDG_RUNTIME_DIR", &dir);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_adapter_short_of_the_gathers_storage_buffers_is_refused() {
+        let need = super::super::kernels::storage_buffers_needed().unwrap();
+        let mut l = wgpu::Limits {
+            max_storage_buffers_per_shader_stage: need,
+            ..Default::default()
+        };
+        assert!(meets(&l, need));
+        for short in [10, 11, need - 1] {
+            l.max_storage_buffers_per_shader_stage = short;
+            assert!(!meets(&l, need), "{short} storage buffers");
+        }
     }
 }
