@@ -280,10 +280,18 @@ fn bench_replicas_are_checked_and_name_the_flag() {
         json.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let rows: serde_json::Value =
+    let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    assert_eq!(rows.as_array().unwrap().len(), 6);
-    assert!(rows.as_array().unwrap().iter().all(|r| r["steps"] == 2));
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 6);
+    assert!(rows.iter().all(|r| r["steps"] == 2));
+    // The step schedules side by side: rows and passes, in f32 and f64.
+    let schedules = v["schedules"].as_array().unwrap();
+    let names: Vec<_> = schedules
+        .iter()
+        .map(|r| r["schedule"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["rows", "passes", "rows", "passes"]);
     let _ = std::fs::remove_dir_all(d);
 }
 

@@ -5,7 +5,9 @@ use clap::Args;
 use crate::config::Precision;
 use crate::engine::gpu::Gpu;
 use crate::error::{Error, Result};
-use crate::experiments::bench::{bench_cpu, bench_gpu, kernel_times, BenchRow, KernelTimesRow};
+use crate::experiments::bench::{
+    bench_cpu, bench_gpu, bench_schedules, kernel_times, BenchRow, KernelTimesRow, ScheduleRow,
+};
 
 /// Arguments of `brittle bench`.
 #[derive(Args, Debug)]
@@ -70,8 +72,10 @@ pub fn bench(args: BenchArgs) -> Result<()> {
             "engine", "prec", "runs", "threads", "seconds", "particle-steps/s"
         );
     }
+    let mut schedules: Vec<ScheduleRow> = Vec::new();
     if args.engine != BenchEngine::Gpu {
         cpu_rows(&args, all, &mut rows)?;
+        schedule_rows(&args, &mut schedules)?;
     }
     let mut times: Vec<KernelTimesRow> = Vec::new();
     if args.engine != BenchEngine::Cpu {
@@ -86,7 +90,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         let json = if args.kernel_times {
             serde_json::to_string_pretty(&serde_json::json!({"rows": rows, "kernel_times": times}))
         } else {
-            serde_json::to_string_pretty(&rows)
+            serde_json::to_string_pretty(&serde_json::json!({"rows": rows, "schedules": schedules}))
         };
         crate::outputs::write_atomic(p, json.expect("rows serialise").as_bytes())?;
     }
@@ -144,6 +148,32 @@ fn kernel_rows(args: &BenchArgs, gpu: &Gpu, out: &mut Vec<KernelTimesRow>) -> Re
 }
 
 /// The CPU rows: one run on one thread, and an ensemble on one thread and on all threads.
+/// The CPU step schedules side by side: the one-pass step against the stage-by-stage
+/// passes it replaced, one thread, one run each, alternated.
+fn schedule_rows(args: &BenchArgs, out: &mut Vec<ScheduleRow>) -> Result<()> {
+    println!("one run, one thread: the step's schedules side by side (median of 5, alternated)");
+    println!(
+        "{:<8} {:<4} {:<9} {:>9} {:>22}",
+        "schedule", "prec", "simd", "seconds", "particle-steps/s"
+    );
+    for precision in [Precision::F32, Precision::F64] {
+        let rows = bench_schedules(precision, args.steps, 5)?;
+        for r in &rows {
+            println!(
+                "{:<8} {:<4} {:<9} {:>9.3} {:>22.3e}",
+                r.schedule, r.precision, r.simd, r.seconds, r.particle_steps_per_second
+            );
+        }
+        println!(
+            "         {}: rows / passes = {:.2}",
+            precision.name(),
+            rows[0].particle_steps_per_second / rows[1].particle_steps_per_second
+        );
+        out.extend(rows);
+    }
+    Ok(())
+}
+
 fn cpu_rows(args: &BenchArgs, all: usize, rows: &mut Vec<BenchRow>) -> Result<()> {
     for precision in [Precision::F32, Precision::F64] {
         for (runs, threads) in [(1, 1), (args.ensemble, 1), (args.ensemble, all)] {

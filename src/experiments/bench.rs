@@ -39,6 +39,67 @@ pub fn reference_sample(precision: Precision, steps: u32, seed: u64) -> Result<S
     Sample::build(&c)
 }
 
+/// One CPU step schedule's throughput on one reference run, as the median of `repeats`
+/// runs alternated with the other schedule's (so both see the same machine state).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ScheduleRow {
+    /// `"rows"` (one pass per step, the engine's step) or `"passes"` (a pass per stage,
+    /// the step before it).
+    pub schedule: String,
+    /// Precision.
+    pub precision: String,
+    /// Vector instructions used (`avx512`, `avx2`, `baseline`).
+    pub simd: String,
+    /// Steps per run.
+    pub steps: u32,
+    /// Median wall time of one run, s.
+    pub seconds: f64,
+    /// particles * steps / seconds.
+    pub particle_steps_per_second: f64,
+}
+
+/// Times the CPU step schedules side by side on one reference run each, alternated
+/// `repeats` times; one row per schedule (rows first).
+pub fn bench_schedules(
+    precision: Precision,
+    steps: u32,
+    repeats: usize,
+) -> Result<Vec<ScheduleRow>> {
+    use crate::engine::cpu::{simd_width, CpuEngine, Schedule};
+    use crate::engine::{run_to_end, Engine};
+    let sample = reference_sample(precision, steps, 1)?;
+    let schedules = [(Schedule::Rows, "rows"), (Schedule::Passes, "passes")];
+    let mut times = vec![Vec::new(); schedules.len()];
+    for _ in 0..repeats.max(1) {
+        for (i, &(schedule, _)) in schedules.iter().enumerate() {
+            let mut engine: Box<dyn Engine> = match precision {
+                Precision::F32 => Box::new(CpuEngine::<f32>::with_schedule(&sample, schedule)),
+                Precision::F64 => Box::new(CpuEngine::<f64>::with_schedule(&sample, schedule)),
+            };
+            let start = Instant::now();
+            run_to_end(engine.as_mut(), &sample, &mut |_| Ok(()))?;
+            times[i].push(start.elapsed().as_secs_f64());
+        }
+    }
+    let work = sample.lattice.n_particles() as f64 * steps as f64;
+    Ok(schedules
+        .iter()
+        .zip(times)
+        .map(|(&(_, name), mut t)| {
+            t.sort_by(f64::total_cmp);
+            let seconds = t[t.len() / 2];
+            ScheduleRow {
+                schedule: name.into(),
+                precision: precision.name().into(),
+                simd: simd_width().name().into(),
+                steps,
+                seconds,
+                particle_steps_per_second: work / seconds,
+            }
+        })
+        .collect())
+}
+
 /// Times `runs` reference runs on `threads` CPU threads.
 pub fn bench_cpu(
     precision: Precision,

@@ -80,6 +80,15 @@ impl BrokenCounts {
         self.by_orientation[orientation] += 1;
     }
 
+    /// Adds `other`'s counts to these (the counts of two parts of one sample).
+    pub fn merge(&mut self, other: &BrokenCounts) {
+        let mut c = self.counters();
+        for (a, b) in c.iter_mut().zip(other.counters()) {
+            *a += b;
+        }
+        *self = BrokenCounts::from_counters(&c);
+    }
+
     /// The counts as the flat counters of the GPU's `counts` buffer.
     pub fn counters(&self) -> [u32; Self::COUNTERS] {
         let mut c = [0; Self::COUNTERS];

@@ -1,0 +1,539 @@
+//! The CPU engine: the step of [`crate::engine`] over structure-of-arrays state, in f32 or
+//! f64, in one pass over the rows per step ([`rows`]), on one thread or several.
+//!
+//! Bonds are streamed run by run ([`crate::lattice::BondRun`]): a run's bond forces go to
+//! a scratch buffer in one vectorisable loop, then are added to both end particles in two
+//! more, so no loop has a store that aliases a load. Every path (vector width, schedule,
+//! thread count) computes the same IEEE operations in the same order, so results do not
+//! depend on the path.
+
+mod rows;
+mod simd;
+
+use std::ops::Range;
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use self::rows::{halo, kick, kick_drift, row_bonds, runs_by_row, step_block};
+use self::rows::{Block, BlockOut, BondArrays, Halo, Shared};
+pub use self::simd::{simd_width, SimdWidth};
+use crate::engine::{initial_break_steps, Engine, EngineInfo, Observation, State, INTACT};
+use crate::error::{Error, Result};
+use crate::model::bond_law::{bond_energy, strain_measure, BondConstants};
+use crate::model::breaks::acts;
+use crate::model::{BrokenCounts, ClassKind};
+use crate::real::Real;
+use crate::sample::Sample;
+
+/// Samples of at least this many particles run on all cores when the thread count is
+/// left to the engine ([`threads_for`]); smaller ones step too fast for the threads'
+/// two meeting points per step to pay.
+pub const THREADS_FROM_PARTICLES: usize = 100_000;
+
+/// The threads a run of `sample` uses for `requested` (0 = choose: every core from
+/// [`THREADS_FROM_PARTICLES`] particles on, else one).
+pub fn threads_for(sample: &Sample, requested: usize) -> usize {
+    match requested {
+        0 if sample.lattice.n_particles() >= THREADS_FROM_PARTICLES => {
+            crate::resources::worker_threads(0).0
+        }
+        0 => 1,
+        n => n,
+    }
+}
+
+/// How the CPU engine's step visits the arrays; both give bitwise the same results.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Schedule {
+    /// One pass over the rows per step (the default; see [`rows`]).
+    Rows,
+    /// A pass over whole arrays per stage: the engine's step before the one-pass schedule,
+    /// kept as the baseline of `brittle bench`. One thread.
+    Passes,
+}
+
+/// CPU engine state for one sample.
+pub struct CpuEngine<'s, T: Real> {
+    sample: &'s Sample,
+    step: u32,
+    ux: Vec<T>,
+    uy: Vec<T>,
+    vx: Vec<T>,
+    vy: Vec<T>,
+    fx: Vec<T>,
+    fy: Vec<T>,
+    bonds: BondArrays<T>,
+    break_step: Vec<u32>,
+    half_dt_over_m: T,
+    dt: T,
+    external_work: f64,
+    /// Bonds broken during the run so far, kept up to date as they break.
+    broken: BrokenCounts,
+    /// Kind of each class, for `broken`.
+    class_kinds: Vec<ClassKind>,
+    /// Last observed step with a finite state.
+    last_finite_step: u32,
+    /// `l.runs[row_runs[j]]`: the bond runs whose first particles are in row `j`.
+    row_runs: Vec<Range<usize>>,
+    schedule: Schedule,
+    /// The row blocks, one per thread, and a pair of scratch rows for each.
+    blocks: Vec<Range<usize>>,
+    scratch: Vec<[Vec<T>; 2]>,
+    /// The threads, when there are several blocks.
+    pool: Option<Arc<rayon::ThreadPool>>,
+}
+
+impl<'s, T: Real> CpuEngine<'s, T> {
+    /// An engine at step 0, at rest in the undeformed lattice, on one thread.
+    pub fn new(sample: &'s Sample) -> Self {
+        let l = &sample.lattice;
+        let n = l.n_particles();
+        let micro = &sample.microstructure;
+        let class_constants: Vec<BondConstants<T>> = micro
+            .classes
+            .iter()
+            .map(|c| c.constants(l.spacing, sample.breaking))
+            .collect();
+        let per_bond = |f: fn(&BondConstants<T>) -> T| -> Vec<T> {
+            micro
+                .bond_class
+                .iter()
+                .map(|&c| f(&class_constants[c as usize]))
+                .collect()
+        };
+        let bonds = BondArrays {
+            k12: per_bond(|c| c.k12),
+            inv_r0sq: per_bond(|c| c.inv_r0sq),
+            eps0: per_bond(|c| c.eps0),
+            eps_c: per_bond(|c| c.eps_c),
+            a: per_bond(|c| c.a),
+        };
+        let zeros = vec![T::ZERO; n];
+        CpuEngine {
+            sample,
+            step: 0,
+            ux: zeros.clone(),
+            uy: zeros.clone(),
+            vx: zeros.clone(),
+            vy: zeros.clone(),
+            fx: zeros.clone(),
+            fy: zeros,
+            bonds,
+            break_step: initial_break_steps(sample),
+            half_dt_over_m: T::from_f64(0.5 * sample.dt / sample.material.mass),
+            dt: T::from_f64(sample.dt),
+            external_work: 0.0,
+            broken: BrokenCounts::default(),
+            class_kinds: micro.class_kinds(),
+            last_finite_step: 0,
+            row_runs: runs_by_row(l),
+            schedule: Schedule::Rows,
+            blocks: std::iter::once(0..l.ny).collect(),
+            scratch: vec![Self::scratch_rows(sample)],
+            pool: None,
+        }
+    }
+
+    /// An engine at step 0 stepping on `threads` threads (at most one per two rows):
+    /// bitwise the same results as on one.
+    pub fn with_threads(sample: &'s Sample, threads: usize) -> Result<Self> {
+        let mut e = Self::new(sample);
+        let ny = sample.lattice.ny;
+        let n = threads.clamp(1, (ny / 2).max(1));
+        if n > 1 {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| Error::Other(format!("could not start {n} threads: {e}")))?;
+            e.blocks = (0..n).map(|b| b * ny / n..(b + 1) * ny / n).collect();
+            e.scratch = (0..n).map(|_| Self::scratch_rows(sample)).collect();
+            e.pool = Some(Arc::new(pool));
+        }
+        Ok(e)
+    }
+
+    /// The same engine stepping with `schedule` on one thread (for benchmarks and the
+    /// test that the schedules agree bit for bit).
+    pub fn with_schedule(sample: &'s Sample, schedule: Schedule) -> Self {
+        CpuEngine {
+            schedule,
+            ..Self::new(sample)
+        }
+    }
+
+    /// Threads it steps on.
+    pub fn threads(&self) -> usize {
+        self.blocks.len()
+    }
+
+    fn scratch_rows(sample: &Sample) -> [Vec<T>; 2] {
+        let longest = sample.lattice.runs.iter().map(|r| r.len as usize).max();
+        let n = longest.unwrap_or(0);
+        [vec![T::ZERO; n], vec![T::ZERO; n]]
+    }
+
+    /// Steps with the widest vector instructions the CPU has ([`simd_width`]).
+    fn advance_dispatch(&mut self, n: u32) {
+        #[cfg(target_arch = "x86_64")]
+        match simd_width() {
+            // SAFETY: simd_width checked that the CPU has these features.
+            SimdWidth::Avx512 => return unsafe { self.advance_avx512(n) },
+            // SAFETY: as above.
+            SimdWidth::Avx2 => return unsafe { self.advance_avx2(n) },
+            SimdWidth::Baseline => {}
+        }
+        self.advance_portable(n);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+    unsafe fn advance_avx512(&mut self, n: u32) {
+        self.advance_portable(n);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn advance_avx2(&mut self, n: u32) {
+        self.advance_portable(n);
+    }
+
+    #[inline(always)]
+    fn advance_portable(&mut self, n: u32) {
+        for _ in 0..n {
+            match self.schedule {
+                Schedule::Rows => self.step_rows(),
+                Schedule::Passes => self.step_in_passes(),
+            }
+        }
+    }
+
+    /// One step (stages 1-5 of [`crate::engine`]) in one pass over the rows, each block of
+    /// rows on its own thread.
+    #[inline(always)]
+    fn step_rows(&mut self) {
+        let (outs, f_mean) = {
+            let (sh, f_mean) = shared(
+                self.sample,
+                self.step,
+                &self.row_runs,
+                &self.bonds,
+                &self.class_kinds,
+                [self.half_dt_over_m, self.dt],
+            );
+            let outs = if let Some(pool) = &self.pool {
+                let halos: Vec<Halo<T>> = pool.install(|| {
+                    self.blocks[1..]
+                        .par_iter()
+                        .map_init(
+                            || Self::scratch_rows(self.sample),
+                            |s, rows| {
+                                halo(
+                                    &sh,
+                                    rows.start,
+                                    [&self.ux, &self.uy],
+                                    [&self.vx, &self.vy],
+                                    [&self.fx, &self.fy],
+                                    &self.break_step,
+                                    s,
+                                )
+                            },
+                        )
+                        .collect()
+                });
+                let blocks = split_blocks(
+                    &self.blocks,
+                    &sh,
+                    [
+                        &mut self.ux,
+                        &mut self.uy,
+                        &mut self.vx,
+                        &mut self.vy,
+                        &mut self.fx,
+                        &mut self.fy,
+                    ],
+                    &mut self.break_step,
+                );
+                pool.install(|| {
+                    blocks
+                        .into_par_iter()
+                        .zip(self.scratch.par_iter_mut())
+                        .enumerate()
+                        .map(|(b, (mut blk, s))| {
+                            let own = b.checked_sub(1).map(|i| &halos[i]);
+                            step_block(&sh, &mut blk, own, halos.get(b), s)
+                        })
+                        .collect::<Vec<BlockOut>>()
+                })
+            } else {
+                let [ux, uy, vx, vy, fx, fy] = [
+                    &mut self.ux,
+                    &mut self.uy,
+                    &mut self.vx,
+                    &mut self.vy,
+                    &mut self.fx,
+                    &mut self.fy,
+                ];
+                let mut blk = Block {
+                    rows: 0..sh.l.ny,
+                    base: 0,
+                    first_bond: 0,
+                    ux,
+                    uy,
+                    vx,
+                    vy,
+                    fx,
+                    fy,
+                    break_step: &mut self.break_step,
+                };
+                vec![step_block(&sh, &mut blk, None, None, &mut self.scratch[0])]
+            };
+            (outs, f_mean)
+        };
+        if f_mean != 0.0 {
+            self.external_work += f_mean * self.dt.to_f64() * outs[0].sum_v;
+        }
+        for o in &outs {
+            self.broken.merge(&o.broken);
+        }
+        self.step += 1;
+    }
+
+    /// One step as stage-by-stage passes over whole arrays (the [`Schedule::Passes`]
+    /// baseline).
+    #[inline(always)]
+    fn step_in_passes(&mut self) {
+        let (h, dt) = (self.half_dt_over_m, self.dt);
+        kick_drift(&mut self.vx, &mut self.ux, &self.fx, h, dt);
+        kick_drift(&mut self.vy, &mut self.uy, &self.fy, h, dt);
+        self.fx.fill(T::ZERO);
+        self.fy.fill(T::ZERO);
+        let mut broken = BrokenCounts::default();
+        let (sum_v, f_mean) = {
+            let (sh, f_mean) = shared(
+                self.sample,
+                self.step,
+                &self.row_runs,
+                &self.bonds,
+                &self.class_kinds,
+                [self.half_dt_over_m, self.dt],
+            );
+            let sum_v: f64 = sh.loaded.clone().map(|p| self.vy[p].to_f64()).sum();
+            let mut blk = Block {
+                rows: 0..sh.l.ny,
+                base: 0,
+                first_bond: 0,
+                ux: &mut self.ux,
+                uy: &mut self.uy,
+                vx: &mut self.vx,
+                vy: &mut self.vy,
+                fx: &mut self.fx,
+                fy: &mut self.fy,
+                break_step: &mut self.break_step,
+            };
+            for j in 0..sh.l.ny {
+                row_bonds(&sh, &mut blk, j, None, &mut self.scratch[0], &mut broken);
+            }
+            for p in sh.loaded.clone() {
+                blk.fy[p] += sh.f_ext;
+            }
+            (sum_v, f_mean)
+        };
+        if f_mean != 0.0 {
+            self.external_work += f_mean * dt.to_f64() * sum_v;
+        }
+        kick(&mut self.vx, &self.fx, h);
+        kick(&mut self.vy, &self.fy, h);
+        self.broken.merge(&broken);
+        self.step += 1;
+    }
+
+    /// Potential energy of all bonds at the current positions: per run, then summed in
+    /// run order (so the threads' partial sums add up as one thread's do).
+    fn potential_energy(&self) -> f64 {
+        let runs = &self.sample.lattice.runs;
+        let longest = || {
+            let [s, _] = Self::scratch_rows(self.sample);
+            s
+        };
+        let sums: Vec<f64> = match &self.pool {
+            Some(pool) => pool.install(|| {
+                runs.par_iter()
+                    .map_init(longest, |s, r| self.run_energy(r, s))
+                    .collect()
+            }),
+            None => {
+                let mut s = longest();
+                runs.iter().map(|r| self.run_energy(r, &mut s)).collect()
+            }
+        };
+        sums.iter().fold(0.0, |e, s| e + s)
+    }
+
+    /// Potential energy of one run of bonds.
+    fn run_energy(&self, run: &crate::lattice::BondRun, out: &mut [T]) -> f64 {
+        let l = &self.sample.lattice;
+        let (b0, p0, len) = (run.first_bond as usize, run.p0 as usize, run.len as usize);
+        let q0 = p0 + run.dq as usize;
+        let r = l.reference_vector(run.orientation);
+        let (rx, ry) = (T::from_f64(r[0]), T::from_f64(r[1]));
+        let (uxp, uyp) = (&self.ux[p0..p0 + len], &self.uy[p0..p0 + len]);
+        let (uxq, uyq) = (&self.ux[q0..q0 + len], &self.uy[q0..q0 + len]);
+        let (eps0, inv_r0sq) = (
+            &self.bonds.eps0[b0..b0 + len],
+            &self.bonds.inv_r0sq[b0..b0 + len],
+        );
+        let (a, bs) = (&self.bonds.a[b0..b0 + len], &self.break_step[b0..b0 + len]);
+        let out = &mut out[..len];
+        for t in 0..len {
+            let eps = strain_measure(
+                rx,
+                ry,
+                uxq[t] - uxp[t],
+                uyq[t] - uyp[t],
+                eps0[t],
+                inv_r0sq[t],
+            );
+            let phi = bond_energy(eps, a[t]);
+            out[t] = if acts(bs[t] != INTACT, eps) {
+                phi
+            } else {
+                T::ZERO
+            };
+        }
+        out.iter().map(|x| x.to_f64()).sum::<f64>()
+    }
+}
+
+/// The inputs every block of the step after `step` shares, and the mean external force
+/// over it (the work over the drift is trapezoidal in the force: exact for the linear
+/// pulse).
+fn shared<'a, T: Real>(
+    sample: &'a Sample,
+    step: u32,
+    row_runs: &'a [Range<usize>],
+    bonds: &'a BondArrays<T>,
+    class_kinds: &'a [ClassKind],
+    [h, dt]: [T; 2],
+) -> (Shared<'a, T>, f64) {
+    let impact = &sample.impact;
+    let next = step + 1;
+    let f_mean = 0.5 * (impact.force_at(step) + impact.force_at(next));
+    let sh = Shared {
+        l: &sample.lattice,
+        row_runs,
+        bonds,
+        bond_class: &sample.microstructure.bond_class,
+        class_kinds,
+        h,
+        dt,
+        step: next,
+        f_ext: T::from_f64(impact.force_at(next)),
+        loaded: impact.particles(),
+        work: f_mean != 0.0,
+    };
+    (sh, f_mean)
+}
+
+/// The blocks' mutable views of the particle arrays (`u`, `v`, `f`, x and y) and break
+/// states.
+fn split_blocks<'a, T: Real>(
+    blocks: &[Range<usize>],
+    sh: &Shared<T>,
+    arrays: [&'a mut [T]; 6],
+    break_step: &'a mut [u32],
+) -> Vec<Block<'a, T>> {
+    let nx = sh.l.nx;
+    let first_bond = |j: usize| {
+        sh.row_runs
+            .get(j)
+            .map_or(sh.l.n_bonds(), |r| sh.l.runs[r.start].first_bond as usize)
+    };
+    let mut rest = arrays;
+    let mut bonds_rest = break_step;
+    let mut out = Vec::with_capacity(blocks.len());
+    for rows in blocks {
+        let n = rows.len() * nx;
+        let mut mine: [&mut [T]; 6] = Default::default();
+        for (m, r) in mine.iter_mut().zip(rest.iter_mut()) {
+            let (a, b) = std::mem::take(r).split_at_mut(n);
+            *m = a;
+            *r = b;
+        }
+        let nb = first_bond(rows.end) - first_bond(rows.start);
+        let (bs, more) = std::mem::take(&mut bonds_rest).split_at_mut(nb);
+        bonds_rest = more;
+        let [ux, uy, vx, vy, fx, fy] = mine;
+        out.push(Block {
+            rows: rows.clone(),
+            base: rows.start * nx,
+            first_bond: first_bond(rows.start),
+            ux,
+            uy,
+            vx,
+            vy,
+            fx,
+            fy,
+            break_step: bs,
+        });
+    }
+    out
+}
+
+impl<T: Real> Engine for CpuEngine<'_, T> {
+    fn info(&self) -> EngineInfo {
+        EngineInfo {
+            engine: "cpu".into(),
+            precision: T::NAME.into(),
+            adapter: None,
+        }
+    }
+
+    fn step(&self) -> u32 {
+        self.step
+    }
+
+    fn advance(&mut self, n: u32) -> Result<()> {
+        self.advance_dispatch(n);
+        Ok(())
+    }
+
+    fn observe(&mut self) -> Result<Observation> {
+        let m = self.sample.material.mass;
+        let mut kinetic = 0.0;
+        let mut u_sq = 0.0;
+        for i in 0..self.vx.len() {
+            let (vx, vy) = (self.vx[i].to_f64(), self.vy[i].to_f64());
+            kinetic += 0.5 * m * (vx * vx + vy * vy);
+            u_sq += self.ux[i].to_f64().powi(2) + self.uy[i].to_f64().powi(2);
+        }
+        if !kinetic.is_finite() || !u_sq.is_finite() {
+            return Err(Error::NonFinite {
+                step: self.step,
+                last_finite: self.last_finite_step,
+            });
+        }
+        self.last_finite_step = self.step;
+        Ok(Observation {
+            step: self.step,
+            broken: self.broken,
+            kinetic,
+            potential: self.potential_energy(),
+            external_work: self.external_work,
+        })
+    }
+
+    fn break_steps(&mut self) -> Result<Vec<u32>> {
+        Ok(self.break_step.clone())
+    }
+
+    fn state(&mut self) -> Result<State> {
+        let w = |v: &[T]| v.iter().map(|x| x.to_f64()).collect();
+        Ok(State {
+            ux: w(&self.ux),
+            uy: w(&self.uy),
+            vx: w(&self.vx),
+            vy: w(&self.vy),
+        })
+    }
+}

@@ -1,0 +1,388 @@
+//! The CPU step, row by row, over a block of rows.
+//!
+//! Row `j`'s bond runs (within the row, and up to row `j + 1`) need rows `j` and `j + 1`
+//! drifted, and they complete row `j`'s forces: row `j` gets forces only from its own runs
+//! and row `j - 1`'s. So a step is one pass over the rows: half kick and drift row
+//! `j + 1`, the bonds of row `j`, then row `j`'s second half kick, while the rows are in
+//! cache. Every value gets the same operations in the same order as in stage-by-stage
+//! passes over whole arrays (the lattice's runs are in row order), so results are bitwise
+//! those of the passes.
+//!
+//! A run on several threads splits the rows into blocks. Where block `b` starts, at row
+//! `e`, two things come from the block above: row `e - 1`'s bonds to row `e` add to row
+//! `e`'s forces first, and those bonds need row `e` drifted. A first, read-only phase
+//! computes both for every boundary ([`Halo`], by the same operations); then every block
+//! steps its rows on its own thread, starting row `e`'s forces from the halo and skipping
+//! the writes into the next block's first row. Each value is still computed in the
+//! serial order, so any number of threads gives the one-thread results bit for bit.
+
+use std::ops::Range;
+
+use crate::engine::INTACT;
+use crate::lattice::{Lattice, Orientation};
+use crate::model::bond_law::{force_coefficient, strain_measure};
+use crate::model::breaks::acts;
+use crate::model::{BrokenCounts, ClassKind};
+use crate::real::Real;
+
+/// Bond constants laid out per bond, so the streaming loops need no table lookups.
+pub(super) struct BondArrays<T> {
+    pub k12: Vec<T>,
+    pub inv_r0sq: Vec<T>,
+    pub eps0: Vec<T>,
+    pub eps_c: Vec<T>,
+    pub a: Vec<T>,
+}
+
+/// What every block of a step reads.
+pub(super) struct Shared<'a, T> {
+    pub l: &'a Lattice,
+    /// `l.runs[row_runs[j]]`: the runs of row `j`.
+    pub row_runs: &'a [Range<usize>],
+    pub bonds: &'a BondArrays<T>,
+    pub bond_class: &'a [u8],
+    pub class_kinds: &'a [ClassKind],
+    /// `dt / 2m` and `dt`.
+    pub h: T,
+    pub dt: T,
+    /// The step being made (`n + 1`): broken bonds record it.
+    pub step: u32,
+    /// External force per loaded particle at `t_{n+1}`, and the loaded particles (row 0).
+    pub f_ext: T,
+    pub loaded: Range<usize>,
+    /// Whether the external work needs the loaded particles' half-step velocity sum.
+    pub work: bool,
+}
+
+/// The particles and bonds of a block of rows, mutably; particle `p` is at `p - base`,
+/// bond `b` at `b - first_bond`.
+pub(super) struct Block<'a, T> {
+    pub rows: Range<usize>,
+    pub base: usize,
+    pub first_bond: usize,
+    pub ux: &'a mut [T],
+    pub uy: &'a mut [T],
+    pub vx: &'a mut [T],
+    pub vy: &'a mut [T],
+    pub fx: &'a mut [T],
+    pub fy: &'a mut [T],
+    pub break_step: &'a mut [u32],
+}
+
+/// What a block's first row `e` gets from the row above it: row `e - 1`'s bond forces on
+/// row `e` (`f`, as they would have been added to a cleared row), and row `e` drifted
+/// (`u`, for row `e - 1`'s bonds).
+pub(super) struct Halo<T> {
+    pub fx: Vec<T>,
+    pub fy: Vec<T>,
+    pub ux: Vec<T>,
+    pub uy: Vec<T>,
+}
+
+/// A block's results: bonds broken in it, and (block of row 0) the loaded particles'
+/// half-step velocity sum for the external work.
+pub(super) struct BlockOut {
+    pub broken: BrokenCounts,
+    pub sum_v: f64,
+}
+
+/// One step of `blk`'s rows. `own` is the halo of its first row (none for row 0), `next`
+/// that of the next block's first row (none for the last block).
+pub(super) fn step_block<T: Real>(
+    sh: &Shared<T>,
+    blk: &mut Block<T>,
+    own: Option<&Halo<T>>,
+    next: Option<&Halo<T>>,
+    scratch: &mut [Vec<T>; 2],
+) -> BlockOut {
+    let nx = sh.l.nx;
+    let mut out = BlockOut {
+        broken: BrokenCounts::default(),
+        sum_v: 0.0,
+    };
+    let first = blk.rows.start;
+    kick_drift_row(sh, blk, first);
+    if let Some(h) = own {
+        let r = (first * nx - blk.base)..((first + 1) * nx - blk.base);
+        blk.fx[r.clone()].copy_from_slice(&h.fx);
+        blk.fy[r].copy_from_slice(&h.fy);
+    }
+    if first == 0 && sh.work {
+        out.sum_v = sh
+            .loaded
+            .clone()
+            .map(|p| blk.vy[p - blk.base].to_f64())
+            .sum();
+    }
+    for j in blk.rows.clone() {
+        let inside = j + 1 < blk.rows.end;
+        if inside {
+            kick_drift_row(sh, blk, j + 1);
+        }
+        row_bonds(
+            sh,
+            blk,
+            j,
+            if inside { None } else { next },
+            scratch,
+            &mut out.broken,
+        );
+        let r = (j * nx - blk.base)..((j + 1) * nx - blk.base);
+        if j == 0 {
+            for p in sh.loaded.clone() {
+                blk.fy[p - blk.base] += sh.f_ext;
+            }
+        }
+        kick(&mut blk.vx[r.clone()], &blk.fx[r.clone()], sh.h);
+        kick(&mut blk.vy[r.clone()], &blk.fy[r], sh.h);
+    }
+    out
+}
+
+/// Stages 1-2 for row `j`: half kick with its `f(t_n)` and drift; then its force is
+/// cleared for the bonds at the new positions.
+#[inline(always)]
+pub(super) fn kick_drift_row<T: Real>(sh: &Shared<T>, blk: &mut Block<T>, j: usize) {
+    let nx = sh.l.nx;
+    let r = (j * nx - blk.base)..((j + 1) * nx - blk.base);
+    kick_drift(
+        &mut blk.vx[r.clone()],
+        &mut blk.ux[r.clone()],
+        &blk.fx[r.clone()],
+        sh.h,
+        sh.dt,
+    );
+    kick_drift(
+        &mut blk.vy[r.clone()],
+        &mut blk.uy[r.clone()],
+        &blk.fy[r.clone()],
+        sh.h,
+        sh.dt,
+    );
+    blk.fx[r.clone()].fill(T::ZERO);
+    blk.fy[r].fill(T::ZERO);
+}
+
+/// Stages 3 and 4 for the runs of row `j`: break check of every intact bond, then its
+/// force, added to both ends (one pass per bond: a bond's break affects only its own
+/// force). With `above`, row `j + 1` belongs to the next block: its drifted positions
+/// come from the halo, and the forces on it are left to that block.
+#[inline(always)]
+pub(super) fn row_bonds<T: Real>(
+    sh: &Shared<T>,
+    blk: &mut Block<T>,
+    j: usize,
+    above: Option<&Halo<T>>,
+    scratch: &mut [Vec<T>; 2],
+    broken: &mut BrokenCounts,
+) {
+    let l = sh.l;
+    for run in &l.runs[sh.row_runs[j].clone()] {
+        let (b0, len) = (run.first_bond as usize, run.len as usize);
+        let p0 = run.p0 as usize - blk.base;
+        let q0 = p0 + run.dq as usize;
+        let r = l.reference_vector(run.orientation);
+        let r = [T::from_f64(r[0]), T::from_f64(r[1])];
+        let bonds = b0..b0 + len;
+        let local = (b0 - blk.first_bond)..(b0 - blk.first_bond + len);
+        let k = constants(sh.bonds, bonds.clone());
+        let [sx, sy] = scratch;
+        let (sx, sy) = (&mut sx[..len], &mut sy[..len]);
+        let outside = above.filter(|_| run.orientation != Orientation::Deg0);
+        let newly = match outside {
+            None => bond_run(
+                r,
+                [&blk.ux[p0..], &blk.uy[p0..], &blk.ux[q0..], &blk.uy[q0..]],
+                k,
+                &mut blk.break_step[local.clone()],
+                sx,
+                sy,
+                sh.step,
+            ),
+            Some(h) => {
+                let q = run.p0 as usize + run.dq as usize - (j + 1) * l.nx;
+                bond_run(
+                    r,
+                    [&blk.ux[p0..], &blk.uy[p0..], &h.ux[q..], &h.uy[q..]],
+                    k,
+                    &mut blk.break_step[local.clone()],
+                    sx,
+                    sy,
+                    sh.step,
+                )
+            }
+        };
+        add_to(&mut blk.fx[p0..p0 + len], sx);
+        add_to(&mut blk.fy[p0..p0 + len], sy);
+        if outside.is_none() {
+            sub_from(&mut blk.fx[q0..q0 + len], sx);
+            sub_from(&mut blk.fy[q0..q0 + len], sy);
+        }
+        if newly > 0 {
+            count_new_breaks(sh, &blk.break_step[local], bonds, broken);
+        }
+    }
+}
+
+/// The halo of the block starting at row `e` (>= 1), from the state at the start of the
+/// step (read only): rows `e - 1` and `e` drifted as [`kick_drift_row`] drifts them, and
+/// row `e - 1`'s bond forces on row `e` as [`row_bonds`] adds them to the cleared row.
+/// Break states are read, not written: a bond that breaks now acts as broken either way.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn halo<T: Real>(
+    sh: &Shared<T>,
+    e: usize,
+    u: [&[T]; 2],
+    v: [&[T]; 2],
+    f: [&[T]; 2],
+    break_step: &[u32],
+    scratch: &mut [Vec<T>; 2],
+) -> Halo<T> {
+    let nx = sh.l.nx;
+    let drifted = |row: usize, c: usize| -> Vec<T> {
+        (row * nx..(row + 1) * nx)
+            .map(|p| {
+                let v = v[c][p] + sh.h * f[c][p];
+                u[c][p] + sh.dt * v
+            })
+            .collect()
+    };
+    let (below_x, below_y) = (drifted(e - 1, 0), drifted(e - 1, 1));
+    let mut h = Halo {
+        fx: vec![T::ZERO; nx],
+        fy: vec![T::ZERO; nx],
+        ux: drifted(e, 0),
+        uy: drifted(e, 1),
+    };
+    let l = sh.l;
+    for run in &l.runs[sh.row_runs[e - 1].clone()] {
+        if run.orientation == Orientation::Deg0 {
+            continue; // within row e - 1
+        }
+        let (b0, len) = (run.first_bond as usize, run.len as usize);
+        let p = run.p0 as usize - (e - 1) * nx;
+        let q = run.p0 as usize + run.dq as usize - e * nx;
+        let r = l.reference_vector(run.orientation);
+        let bonds = b0..b0 + len;
+        let mut states = break_step[bonds.clone()].to_vec();
+        let [sx, sy] = scratch;
+        let (sx, sy) = (&mut sx[..len], &mut sy[..len]);
+        bond_run(
+            [T::from_f64(r[0]), T::from_f64(r[1])],
+            [&below_x[p..], &below_y[p..], &h.ux[q..], &h.uy[q..]],
+            constants(sh.bonds, bonds),
+            &mut states,
+            sx,
+            sy,
+            sh.step,
+        );
+        sub_from(&mut h.fx[q..q + len], sx);
+        sub_from(&mut h.fy[q..q + len], sy);
+    }
+    h
+}
+
+fn constants<T>(k: &BondArrays<T>, b: Range<usize>) -> [&[T]; 4] {
+    [
+        &k.k12[b.clone()],
+        &k.inv_r0sq[b.clone()],
+        &k.eps0[b.clone()],
+        &k.eps_c[b],
+    ]
+}
+
+/// Adds the bonds of `bonds` that broke at this step to `broken`.
+#[cold]
+fn count_new_breaks<T>(
+    sh: &Shared<T>,
+    states: &[u32],
+    bonds: Range<usize>,
+    broken: &mut BrokenCounts,
+) {
+    for (b, &s) in bonds.zip(states) {
+        if s == sh.step {
+            let kind = sh.class_kinds[sh.bond_class[b] as usize];
+            broken.add(kind, sh.l.bonds[b].orientation as usize);
+        }
+    }
+}
+
+/// The runs of each row, as index ranges into `l.runs` (which is in row order).
+pub(super) fn runs_by_row(l: &Lattice) -> Vec<Range<usize>> {
+    let mut out = vec![0..0; l.ny];
+    let mut i = 0;
+    for (j, r) in out.iter_mut().enumerate() {
+        let start = i;
+        while i < l.runs.len() && l.runs[i].p0 as usize / l.nx == j {
+            i += 1;
+        }
+        *r = start..i;
+    }
+    debug_assert_eq!(i, l.runs.len(), "runs are in row order");
+    out
+}
+
+#[inline(always)]
+pub(super) fn kick_drift<T: Real>(v: &mut [T], u: &mut [T], f: &[T], h: T, dt: T) {
+    let n = v.len();
+    let (u, f) = (&mut u[..n], &f[..n]);
+    for i in 0..n {
+        v[i] += h * f[i];
+        u[i] += dt * v[i];
+    }
+}
+
+#[inline(always)]
+pub(super) fn kick<T: Real>(v: &mut [T], f: &[T], h: T) {
+    for (v, f) in v.iter_mut().zip(f) {
+        *v += h * *f;
+    }
+}
+
+#[inline(always)]
+fn add_to<T: Real>(acc: &mut [T], x: &[T]) {
+    for (a, x) in acc.iter_mut().zip(x) {
+        *a += *x;
+    }
+}
+
+#[inline(always)]
+fn sub_from<T: Real>(acc: &mut [T], x: &[T]) {
+    for (a, x) in acc.iter_mut().zip(x) {
+        *a -= *x;
+    }
+}
+
+/// Break check and force of one run of bonds: `out = c d` is the force on each bond's first
+/// particle; bonds that break record `step`. Returns how many broke.
+#[inline(always)]
+fn bond_run<T: Real>(
+    r: [T; 2],
+    u: [&[T]; 4],
+    k: [&[T]; 4],
+    break_step: &mut [u32],
+    out_x: &mut [T],
+    out_y: &mut [T],
+    step: u32,
+) -> u32 {
+    let n = out_x.len();
+    let mut newly = 0u32;
+    let (uxp, uyp, uxq, uyq) = (&u[0][..n], &u[1][..n], &u[2][..n], &u[3][..n]);
+    let (k12, inv_r0sq, eps0, eps_c) = (&k[0][..n], &k[1][..n], &k[2][..n], &k[3][..n]);
+    let (break_step, out_y) = (&mut break_step[..n], &mut out_y[..n]);
+    for t in 0..n {
+        let dx = uxq[t] - uxp[t];
+        let dy = uyq[t] - uyp[t];
+        let eps = strain_measure(r[0], r[1], dx, dy, eps0[t], inv_r0sq[t]);
+        let s = break_step[t];
+        let breaks = s == INTACT && eps > eps_c[t];
+        newly += breaks as u32;
+        let s = if breaks { step } else { s };
+        break_step[t] = s;
+        let c = force_coefficient(eps, k12[t]);
+        let c = if acts(s != INTACT, eps) { c } else { T::ZERO };
+        out_x[t] = c * (r[0] + dx);
+        out_y[t] = c * (r[1] + dy);
+    }
+    newly
+}

@@ -1,0 +1,87 @@
+//! The CPU engine's schedules and thread counts give one result, to the bit: one run split
+//! over threads by blocks of rows equals the one-thread run, and the one-pass step equals
+//! the stage-by-stage passes it replaced.
+
+use brittle::engine::cpu::{CpuEngine, Schedule};
+use brittle::engine::{run_to_end, Engine, RunRecord, State};
+use brittle::real::Real;
+use brittle::{RunConfig, Sample};
+
+fn sample(overrides: &[&str]) -> Sample {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Sample::build(&RunConfig::from_json_with_overrides(None, &o).unwrap()).unwrap()
+}
+
+fn bits(s: &State) -> Vec<u64> {
+    [&s.ux, &s.uy, &s.vx, &s.vy]
+        .iter()
+        .flat_map(|v| v.iter().map(|x| x.to_bits()))
+        .collect()
+}
+
+/// The whole record (observations with their energies, to the bit) and the final state.
+fn run<T: Real>(s: &Sample, mut e: CpuEngine<'_, T>) -> (RunRecord, State) {
+    let rec = run_to_end(&mut e, s, &mut |_| Ok(())).unwrap();
+    (rec, e.state().unwrap())
+}
+
+fn same(what: &str, a: &(RunRecord, State), b: &(RunRecord, State)) {
+    assert_eq!(a.0.observations.len(), b.0.observations.len(), "{what}");
+    for (x, y) in a.0.observations.iter().zip(&b.0.observations) {
+        assert_eq!(x.broken, y.broken, "{what}: step {}", x.step);
+        for (q, u, v) in [
+            ("kinetic", x.kinetic, y.kinetic),
+            ("potential", x.potential, y.potential),
+            ("external work", x.external_work, y.external_work),
+        ] {
+            assert_eq!(u.to_bits(), v.to_bits(), "{what}: {q} at step {}", x.step);
+        }
+    }
+    assert_eq!(a.0.break_steps, b.0.break_steps, "{what}: break steps");
+    assert!(bits(&a.1) == bits(&b.1), "{what}: final states differ");
+}
+
+fn check_threads<T: Real>(s: &Sample, threads: &[usize]) {
+    let one = run(s, CpuEngine::<T>::new(s));
+    assert!(
+        one.0.observations.last().unwrap().broken.total > 0,
+        "the run breaks bonds"
+    );
+    for &n in threads {
+        let e = CpuEngine::<T>::with_threads(s, n).unwrap();
+        assert_eq!(e.threads(), n.min(s.lattice.ny / 2));
+        same(&format!("{} threads, {}", n, T::NAME), &run(s, e), &one);
+    }
+    let passes = run(s, CpuEngine::<T>::with_schedule(s, Schedule::Passes));
+    same(&format!("passes, {}", T::NAME), &passes, &one);
+}
+
+#[test]
+fn threads_and_schedules_agree_on_a_microcracked_polycrystal() {
+    let s = sample(&[
+        "lattice.nx=50",
+        "lattice.ny=61",
+        "impact.f_max=0.75",
+        "run.steps=700",
+        "microstructure.microcracks.fraction=0.03",
+        "microstructure.grains.radius=4",
+        "microstructure.grains.gb_energy_ratio=0.5",
+    ]);
+    check_threads::<f32>(&s, &[2, 3, 7]);
+    check_threads::<f64>(&s, &[2, 5]);
+}
+
+#[test]
+fn blocks_of_two_rows_and_odd_widths() {
+    // Blocks of two rows each (the fewest the engine takes), an odd row width, and more
+    // threads asked for than blocks can be made.
+    let s = sample(&[
+        "lattice.nx=31",
+        "lattice.ny=12",
+        "impact.f_max=1.5",
+        "impact.width=6",
+        "run.steps=400",
+    ]);
+    check_threads::<f32>(&s, &[6, 4]);
+    assert_eq!(CpuEngine::<f32>::with_threads(&s, 50).unwrap().threads(), 6);
+}
