@@ -4,6 +4,14 @@
 
 use crate::error::{Error, Result};
 
+/// Samples with more bonds than this write only their broken bonds to `bonds.csv`
+/// unless every bond is asked for (`--bonds all`): such tables run to hundreds of MB.
+pub const BONDS_CSV_ALL_UP_TO: usize = 1_000_000;
+
+/// Longest side of the sample in a picture, px: large samples stay readable pictures,
+/// not gigapixel files.
+pub const MAX_SAMPLE_PIXELS: f64 = 4096.0;
+
 /// Environment variable that caps the memory brittle plans with, in bytes or with a
 /// `K`, `M`, `G` or `T` suffix (powers of 1024), e.g. `BRITTLE_MEMORY_LIMIT=8G`. Useful
 /// where the scheduler's limit is not visible as a cgroup.

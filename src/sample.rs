@@ -102,8 +102,9 @@ impl Sample {
     }
 
     /// Memory a run of `config` needs at its peak, bytes: the lattice, microstructure and
-    /// grain growth, the engine's per-particle and per-bond arrays, the record, and the
-    /// outputs written from memory (`bonds.csv`, the crack map at 8 pixels per r0).
+    /// grain growth, the CPU engine's per-particle and per-bond arrays, the record, and
+    /// the outputs written from memory (`bonds.csv`, the crack map within its pixel
+    /// budget). The accounting of `brittle bench --scaling`'s peak-memory column.
     pub fn memory_estimate(config: &RunConfig) -> u64 {
         let (nx, ny) = (config.lattice.nx as u64, config.lattice.ny as u64);
         let n = nx * ny;
@@ -112,13 +113,28 @@ impl Sample {
             crate::config::Precision::F32 => 4,
             crate::config::Precision::F64 => 8,
         };
-        // Bond: topology 12, class and pre-broken flag 2, engine constants 5 reals and a
-        // break step 4, the record's break step 4, its bonds.csv line about 40.
-        let per_bond = 12 + 2 + 5 * real + 4 + 4 + 40;
-        // Particle: neighbour slots 24, grain id 4, grain growth about 40, state, forces and
-        // scratch 8 reals, crack-map pixels (8 x 7 px of RGB, and the PNG's copy) 340.
-        let per_particle = 24 + 4 + 40 + 8 * real + 340;
-        n * per_particle + b * per_bond + (16 << 20)
+        let micro = &config.microstructure;
+        let grains = micro.grains.enabled();
+        // Bond constants are per bond only with several bond classes (grains or phases).
+        let classes = grains || !micro.phases.is_empty();
+        // Bond: topology 12, class and pre-broken flag 2, the engine's limit (1 real),
+        // constants (4 reals, with several classes) and break step 4, the record's break
+        // step 4; bonds.csv about 40 a listed bond (every bond up to the threshold, else
+        // the broken ones: taken as a tenth).
+        let per_bond = 12 + 2 + real + if classes { 4 * real } else { 0 } + 4 + 4;
+        let csv = if b as usize <= crate::resources::BONDS_CSV_ALL_UP_TO {
+            40 * b
+        } else {
+            4 * b
+        };
+        // Particle: neighbour slots 24, state and forces 6 reals; with grains, the grain id
+        // 4 and grain growth about 40.
+        let per_particle = 24 + 6 * real + if grains { 44 } else { 0 };
+        // The crack map: RGB pixels and the PNG's copy, at 8 px per r0 within the budget.
+        let longest = (nx as f64).max(ny as f64 * 0.866);
+        let px = 8f64.min(crate::resources::MAX_SAMPLE_PIXELS / longest);
+        let picture = (nx as f64 * px + 200.0) * (ny as f64 * 0.866 * px + 200.0) * 3.0 * 2.0;
+        n * per_particle + b * per_bond + csv + picture as u64 + (16 << 20)
     }
 
     /// The reference case of MODEL.md.

@@ -303,3 +303,40 @@ fn kernel_times_need_a_gpu_engine() {
     // Refused before any CPU row is measured.
     assert!(!String::from_utf8_lossy(&o.stdout).contains("cpu    f32"));
 }
+
+#[test]
+fn bonds_csv_lists_every_bond_or_the_broken_ones() {
+    let count = |d: &Path| {
+        let t = std::fs::read_to_string(d.join("bonds.csv")).unwrap();
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
+                .unwrap();
+        (t.lines().count() - 1, s)
+    };
+    let pulse = [
+        "--set",
+        "impact.f_max=1.5",
+        "--set",
+        "microstructure.microcracks.fraction=0.03",
+    ];
+    let all = tmp("bonds-all");
+    assert!(run_small(&all, &pulse).status.success());
+    let (n, s) = count(&all);
+    assert_eq!(
+        n as u64,
+        s["n_bonds"].as_u64().unwrap(),
+        "a small sample lists every bond"
+    );
+    let broken = tmp("bonds-broken");
+    let mut args = pulse.to_vec();
+    args.extend(["--bonds", "broken"]);
+    assert!(run_small(&broken, &args).status.success());
+    let (n, s) = count(&broken);
+    assert!(s["n_broken"].as_u64().unwrap() > 0 && s["n_prebroken"].as_u64().unwrap() > 0);
+    assert_eq!(n as u64, s["n_broken_total"].as_u64().unwrap());
+    let o = run_small(&tmp("bonds-bad"), &["--bonds", "some"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--bonds"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(all);
+    let _ = std::fs::remove_dir_all(broken);
+}

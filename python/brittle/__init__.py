@@ -65,6 +65,14 @@ def _overrides(seed: Optional[int]) -> List[str]:
     return [f"seed={int(seed)}"]
 
 
+def _threads(threads: Optional[int]) -> int:
+    if threads is None:
+        return 0
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not 1 <= threads <= 1024:
+        raise ValueError(f"invalid setting `threads`: {threads!r}; allowed: 1 to 1024, or None to choose")
+    return int(threads)
+
+
 def _engine(engine: str) -> str:
     if not isinstance(engine, str):
         raise ValueError(f'invalid setting `engine`: {engine!r}; allowed: "cpu", "gpu" or "auto"')
@@ -209,6 +217,7 @@ def run(
     seed: Optional[int] = None,
     adapter: Optional[str] = None,
     out: Union[None, str, "os.PathLike[str]"] = None,
+    threads: Optional[int] = None,
 ) -> Run:
     """Runs one simulation to the end, as ``brittle run`` does.
 
@@ -229,6 +238,9 @@ def run(
         GPU adapter: the first whose name contains this (see :func:`adapters`).
     out : path, optional
         Also write the files ``brittle run --out`` writes there (``summary.json`` last).
+    threads : int, optional
+        CPU threads for this run, as ``brittle run --threads`` (default: every core from
+        100,000 particles on, else one); any number gives bitwise the same results.
 
     The run computes with the GIL released; Ctrl-C stops it at its next observation and
     raises ``KeyboardInterrupt``, with nothing half-written in ``out``.
@@ -240,6 +252,7 @@ def run(
         adapter,
         [int(f) for f in (frames or [])],
         None if out is None else os.fspath(out),
+        _threads(threads),
     )
     return Run(native)
 
@@ -269,9 +282,10 @@ class Simulation:
         engine: str = "cpu",
         seed: Optional[int] = None,
         adapter: Optional[str] = None,
+        threads: Optional[int] = None,
     ) -> None:
         self._native = _native.Simulation(
-            _config_json(config), _overrides(seed), _engine(engine), adapter
+            _config_json(config), _overrides(seed), _engine(engine), adapter, _threads(threads)
         )
 
     def advance(self, n: int) -> None:
@@ -311,6 +325,11 @@ class Simulation:
     def engine(self) -> Tuple[str, str, Optional[str]]:
         """(engine, precision, adapter), as in ``summary.json``."""
         return self._native.engine
+
+    @property
+    def threads(self) -> int:
+        """CPU threads stepping it (``threads=``, or chosen by the sample's size)."""
+        return self._native.threads
 
     @property
     def displacements(self) -> np.ndarray:

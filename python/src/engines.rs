@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex};
 use brittle::config::Precision;
 use brittle::engine::gpu::{Gpu, GpuEngine};
 use brittle::engine::Engine;
-use brittle::experiments::ensemble::{cpu_engine, open_gpu};
+use brittle::experiments::ensemble::{cpu_engine_threads, open_gpu};
 use brittle::Sample;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -67,14 +67,15 @@ pub fn open(
 }
 
 /// An engine for `sample` at step 0: on `gpu` if given, else the CPU engine in the
-/// sample's precision.
+/// sample's precision on `threads` threads (0 = chosen by the sample's size).
 pub fn engine_for<'s>(
     sample: &'s Sample,
     gpu: Option<&Gpu>,
+    threads: usize,
 ) -> brittle::Result<Box<dyn Engine + Send + 's>> {
     Ok(match gpu {
         Some(g) => Box::new(GpuEngine::new(g, sample)?),
-        None => cpu_engine(sample),
+        None => cpu_engine_threads(sample, threads)?,
     })
 }
 

@@ -39,7 +39,8 @@ pub fn check(config_json: Option<&str>, overrides: Vec<String>) -> PyResult<()> 
 /// `KeyboardInterrupt`). With `out`, writes the files `brittle run --out` writes
 /// (`summary.json` last).
 #[pyfunction]
-#[pyo3(signature = (config_json, overrides, engine, adapter, frames, out))]
+#[pyo3(signature = (config_json, overrides, engine, adapter, frames, out, threads))]
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     py: Python<'_>,
     config_json: Option<&str>,
@@ -48,6 +49,7 @@ pub fn run(
     adapter: Option<String>,
     mut frames: Vec<u32>,
     out: Option<PathBuf>,
+    threads: usize,
 ) -> PyResult<RunResult> {
     let config = config_of(config_json, &overrides)?;
     let choice = Choice::parse(engine)?;
@@ -78,7 +80,7 @@ pub fn run(
         }
         let mut kept = Vec::new();
         let record = {
-            let mut engine = engines::engine_for(&sample, gpu.as_deref())?;
+            let mut engine = engines::engine_for(&sample, gpu.as_deref(), threads)?;
             run_with_frames(
                 engine.as_mut(),
                 &sample,

@@ -61,13 +61,14 @@ impl Simulation {
 impl Simulation {
     /// Builds the sample and an engine at step 0.
     #[new]
-    #[pyo3(signature = (config_json, overrides, engine, adapter))]
+    #[pyo3(signature = (config_json, overrides, engine, adapter, threads))]
     fn new(
         py: Python<'_>,
         config_json: Option<&str>,
         overrides: Vec<String>,
         engine: &str,
         adapter: Option<String>,
+        threads: usize,
     ) -> PyResult<Self> {
         let config = config_of(config_json, &overrides)?;
         let choice = Choice::parse(engine)?;
@@ -77,7 +78,7 @@ impl Simulation {
         let gpu = engines::open(choice, config.precision, adapter.as_deref()).map_err(to_py)?;
         let live = interruptible(py, move |_| {
             let sample = Sample::build(&config)?;
-            Live::try_new(sample, |s| engines::engine_for(s, gpu.as_deref()))
+            Live::try_new(sample, |s| engines::engine_for(s, gpu.as_deref(), threads))
         })?;
         Ok(Simulation {
             live: Mutex::new(live),
@@ -113,6 +114,12 @@ impl Simulation {
     fn engine(&self) -> (String, String, Option<String>) {
         let i = self.live().borrow_dependent().info();
         (i.engine, i.precision, i.adapter)
+    }
+
+    /// CPU threads stepping it (1 on the GPU engine).
+    #[getter]
+    fn threads(&self) -> usize {
+        self.live().borrow_dependent().info().threads
     }
 
     /// Advances `n` steps with the GIL released. Ctrl-C stops it within a few

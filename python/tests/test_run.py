@@ -131,3 +131,19 @@ def test_config_file_path(tmp_path):
     p.write_text(json.dumps(SMALL))
     assert brittle.run(p).summary["n_broken"] == brittle.run(SMALL).summary["n_broken"]
     brittle.check(p)
+
+
+def test_threads_give_the_same_run():
+    one = brittle.run(SMALL, threads=1, frames=[600])
+    two = brittle.run(SMALL, threads=2, frames=[600])
+    assert (one.summary["threads"], two.summary["threads"]) == (1, 2)
+    for name, values in one.timeseries.items():
+        assert np.array_equal(values, two.timeseries[name]), name
+    assert np.array_equal(one.bonds.break_step, two.bonds.break_step)
+    assert np.array_equal(one.frames[600].displacements, two.frames[600].displacements)
+    sim = brittle.Simulation(SMALL, threads=2)
+    assert sim.threads == 2
+    sim.run_to_end()
+    assert np.array_equal(sim.break_step, one.bonds.break_step)
+    with pytest.raises(ValueError, match="`threads`"):
+        brittle.run(SMALL, threads=0)

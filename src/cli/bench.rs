@@ -35,6 +35,15 @@ pub struct BenchArgs {
     /// GPU adapter name substring.
     #[arg(long)]
     adapter: Option<String>,
+    /// Instead of the reference-case tables: throughput and peak memory against sample
+    /// size (--sizes), CPU f32 and f64 on one thread and on all, and the GPU with
+    /// --engine gpu or all.
+    #[arg(long)]
+    scaling: bool,
+    /// Lattice widths of the --scaling rows (nx; ny = nx + 1), comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "100,316,1000,2000",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(2..=20000))]
+    sizes: Vec<usize>,
     /// Also write the table as JSON to this file.
     #[arg(long)]
     json: Option<std::path::PathBuf>,
@@ -54,6 +63,9 @@ pub enum BenchEngine {
 /// Prints the throughput table of the CPU engine: one run on one thread, and an ensemble
 /// on one thread and on all threads, for f32 and f64.
 pub fn bench(args: BenchArgs) -> Result<()> {
+    if args.scaling {
+        return scaling(&args);
+    }
     if args.kernel_times && args.engine == BenchEngine::Cpu {
         return Err(Error::config(
             "--kernel-times",
@@ -148,6 +160,84 @@ fn kernel_rows(args: &BenchArgs, gpu: &Gpu, out: &mut Vec<KernelTimesRow>) -> Re
 }
 
 /// The CPU rows: one run on one thread, and an ensemble on one thread and on all threads.
+/// `--scaling`: the size table, every row in this process.
+fn scaling(args: &BenchArgs) -> Result<()> {
+    use crate::experiments::scaling::{scaling_row, Target};
+    if args.kernel_times {
+        return Err(Error::config(
+            "--kernel-times",
+            "does not combine with --scaling",
+        ));
+    }
+    let all = crate::resources::worker_threads(0).0;
+    let gpu = match args.engine {
+        BenchEngine::Cpu => None,
+        _ => Some(Gpu::new(args.adapter.as_deref())?),
+    };
+    // About 2e8 particle-steps a row (small samples run several times), --steps steps a
+    // run (at most 200 by default: the table is about sizes, not the whole pulse).
+    let steps = args.steps.min(200);
+    let work = 2e8;
+    println!(
+        "scaling: reference material, nx x (nx + 1) samples, {steps} steps a run; peak memory is the process's resident set"
+    );
+    println!(
+        "{:>9} {:<6} {:<4} {:>7} {:>5} {:>9} {:>18} {:>11} {:>9}",
+        "particles",
+        "engine",
+        "prec",
+        "threads",
+        "runs",
+        "seconds",
+        "particle-steps/s",
+        "peak MB",
+        "B/particle"
+    );
+    let mut rows = Vec::new();
+    for &nx in &args.sizes {
+        let mut targets: Vec<(Precision, Target)> = Vec::new();
+        if args.engine != BenchEngine::Gpu {
+            for p in [Precision::F32, Precision::F64] {
+                targets.push((p, Target::Cpu(1)));
+                if all > 1 {
+                    targets.push((p, Target::Cpu(all)));
+                }
+            }
+        }
+        if let Some(g) = &gpu {
+            targets.push((Precision::F32, Target::Gpu(g)));
+        }
+        for (p, t) in targets {
+            let st = if matches!(t, Target::Gpu(_)) {
+                args.gpu_steps.min(steps)
+            } else {
+                steps
+            };
+            let r = scaling_row(nx, p, t, st, work)?;
+            println!(
+                "{:>9} {:<6} {:<4} {:>7} {:>5} {:>9.3} {:>18.3e} {:>11} {:>9}",
+                r.particles,
+                r.engine,
+                r.precision,
+                r.threads,
+                r.runs,
+                r.seconds,
+                r.particle_steps_per_second,
+                r.peak_rss_bytes
+                    .map_or("-".into(), |b| format!("{:.0}", b as f64 / 1e6)),
+                r.bytes_per_particle
+                    .map_or("-".into(), |b| format!("{b:.0}")),
+            );
+            rows.push(r);
+        }
+    }
+    if let Some(p) = &args.json {
+        let json = serde_json::to_string_pretty(&rows).expect("rows serialise");
+        crate::outputs::write_atomic(p, json.as_bytes())?;
+    }
+    Ok(())
+}
+
 /// The CPU step schedules side by side: the one-pass step against the stage-by-stage
 /// passes it replaced, one thread, one run each, alternated.
 fn schedule_rows(args: &BenchArgs, out: &mut Vec<ScheduleRow>) -> Result<()> {

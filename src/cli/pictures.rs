@@ -7,6 +7,7 @@ use crate::outputs::crackmap::ColorBy;
 use crate::outputs::export::Format;
 use crate::outputs::extras::Extras;
 use crate::outputs::fields::Field;
+use crate::outputs::files::BondRows;
 
 /// Parses one option value with the output type's own parser, so that clap refuses a bad
 /// value (exit 2, naming the option) before anything runs.
@@ -38,6 +39,10 @@ pub struct PictureArgs {
     /// Colour frames and the GIF by bond class or by break step (with a colour bar) [default: class].
     #[arg(long, value_parser = parse::<ColorBy>)]
     color_by: Option<ColorBy>,
+    /// Bonds listed in bonds.csv: auto (every bond up to 1,000,000 bonds, the broken ones
+    /// above), all, or broken [default: auto].
+    #[arg(long, value_parser = parse::<BondRows>)]
+    bonds: Option<BondRows>,
 }
 
 impl PictureArgs {
@@ -50,6 +55,7 @@ impl PictureArgs {
             exports: dedup(&self.export),
             gif: self.gif,
             color_by: self.color_by.unwrap_or_default(),
+            bonds: self.bonds.unwrap_or_default(),
         };
         e.check(steps)?;
         Ok(e)
@@ -64,6 +70,7 @@ impl PictureArgs {
             (!self.export.is_empty(), "--export"),
             (self.gif, "--gif"),
             (self.color_by.is_some(), "--color-by"),
+            (self.bonds.is_some(), "--bonds"),
         ]
         .into_iter()
         .find_map(|(given, name)| given.then_some(name))

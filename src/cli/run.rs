@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::config::RunConfig;
 use crate::error::Result;
-use crate::experiments::ensemble::{cpu_engine, open_gpu};
+use crate::experiments::ensemble::{cpu_engine_threads, open_gpu};
 use crate::experiments::single::{run_and_write, run_and_write_gpu};
 use crate::outputs::lock::{check_writable, lock_dir};
 use crate::sample::Sample;
@@ -32,6 +32,10 @@ pub struct RunArgs {
     /// GPU adapter: the first whose name contains this (case-insensitive); see `brittle info`.
     #[arg(long)]
     adapter: Option<String>,
+    /// CPU threads for this one run (0 = every core from 100,000 particles on, else one);
+    /// any number gives bitwise the same results.
+    #[arg(long, default_value_t = 0, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=1024))]
+    threads: usize,
     /// Check the config, the options and the output directory, then stop: nothing runs
     /// and nothing is written (exit 0 if the run would start, 2 if not).
     #[arg(long)]
@@ -90,7 +94,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         Some(g) => run_and_write_gpu(&sample, g, &extras, &args.out, &mut progress)?,
         None => run_and_write(
             &sample,
-            cpu_engine(&sample).as_mut(),
+            cpu_engine_threads(&sample, args.threads)?.as_mut(),
             &extras,
             &args.out,
             &mut progress,
@@ -98,7 +102,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     };
     bar.finish_and_clear();
     println!(
-        "{} {}: {} particles, {} bonds; broken during the run N_d = {} (matrix {}, GB {}), pre-broken {}, N_t = {}; first break at step {}; {:.2} s ({:.3e} particle-steps/s). Outputs in {}",
+        "{} {}: {} particles, {} bonds; broken during the run N_d = {} (matrix {}, GB {}), pre-broken {}, N_t = {}; first break at step {}; {:.2} s on {} thread{} ({:.3e} particle-steps/s). Outputs in {}",
         s.engine,
         s.precision,
         s.n_particles,
@@ -110,6 +114,8 @@ pub fn run(args: RunArgs) -> Result<()> {
         s.n_broken_total,
         s.first_break_step.map_or("-".to_string(), |v| v.to_string()),
         s.wall_seconds,
+        s.threads,
+        if s.threads == 1 { "" } else { "s" },
         s.particle_steps_per_second,
         args.out.display()
     );

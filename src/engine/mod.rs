@@ -38,6 +38,8 @@ pub struct EngineInfo {
     pub precision: String,
     /// GPU adapter name, if any.
     pub adapter: Option<String>,
+    /// CPU threads stepping the run (1 for the GPU engine, whose host side is one thread).
+    pub threads: usize,
 }
 
 /// Displacements and velocities of every particle, widened to f64.

@@ -16,6 +16,16 @@ pub fn cpu_engine(sample: &Sample) -> Box<dyn Engine + Send + '_> {
     }
 }
 
+/// [`cpu_engine`] on `threads` threads (0 = chosen by the sample's size,
+/// [`crate::engine::cpu::threads_for`]); bitwise the same results on any number.
+pub fn cpu_engine_threads(sample: &Sample, threads: usize) -> Result<Box<dyn Engine + Send + '_>> {
+    let n = crate::engine::cpu::threads_for(sample, threads);
+    Ok(match sample.config.precision {
+        Precision::F32 => Box::new(CpuEngine::<f32>::with_threads(sample, n)?),
+        Precision::F64 => Box::new(CpuEngine::<f64>::with_threads(sample, n)?),
+    })
+}
+
 /// Runs one sample to the end on the CPU engine in its configured precision.
 pub fn run_cpu(sample: &Sample, progress: &mut dyn FnMut(u32) -> Result<()>) -> Result<RunRecord> {
     run_to_end(cpu_engine(sample).as_mut(), sample, progress)

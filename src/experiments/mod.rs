@@ -6,6 +6,7 @@ pub mod merge;
 pub mod paper;
 pub mod records;
 pub mod runner;
+pub mod scaling;
 pub mod single;
 pub mod stats;
 pub mod study;

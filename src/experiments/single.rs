@@ -7,7 +7,8 @@ use crate::engine::{run_with_frames, Engine};
 use crate::error::{Error, Result};
 use crate::outputs::extras::{Extras, Trajectories};
 use crate::outputs::files::clear_run_outputs;
-use crate::outputs::{write_run, Summary};
+use crate::outputs::files::write_run_with;
+use crate::outputs::Summary;
 use crate::sample::Sample;
 
 /// Runs `sample` on `engine` and writes every output into `dir`; `summary.json` last.
@@ -28,7 +29,7 @@ pub fn run_and_write(
         progress,
     )?;
     extras.finish(dir, sample, &record, traj)?;
-    write_run(dir, sample, &record)
+    write_run_with(dir, sample, &record, extras.bonds)
 }
 
 /// [`run_and_write`] on the GPU (observations read back in blocks between frames).

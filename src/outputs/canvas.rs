@@ -148,10 +148,23 @@ pub struct SampleFrame {
 /// Left, right, top and bottom margins of a sample picture, px.
 pub const MARGINS: [u32; 4] = [70, 20, 40, 55];
 
+pub use crate::resources::MAX_SAMPLE_PIXELS;
+
+/// `pixels_per_spacing`, or less where the sample's longer side would pass
+/// [`MAX_SAMPLE_PIXELS`].
+pub fn pixel_budget(l: &Lattice, pixels_per_spacing: f64) -> f64 {
+    let [ex, ey] = l.extent();
+    let longest = ex.max(ey) / l.spacing;
+    pixels_per_spacing.min(MAX_SAMPLE_PIXELS / longest.max(1.0))
+}
+
 impl SampleFrame {
     /// A frame at `pixels_per_spacing` px per r0, `pad_spacings` spacings around the
     /// sample, and `extra_right` px more on the right (for a colour bar).
+    /// The scale is capped so the sample's longer side is at most [`MAX_SAMPLE_PIXELS`]
+    /// (large samples stay readable pictures, not gigapixel files).
     pub fn new(l: &Lattice, pixels_per_spacing: f64, pad_spacings: f64, extra_right: u32) -> Self {
+        let pixels_per_spacing = pixel_budget(l, pixels_per_spacing);
         let um = 1e6;
         let [ex, ey] = l.extent();
         let (sx, sy) = (ex * um, ey * um);
@@ -218,7 +231,7 @@ impl SampleFrame {
 
     /// A white RGB buffer of the picture's size.
     pub fn buffer(&self) -> Vec<u8> {
-        vec![255u8; (self.w * self.h * 3) as usize]
+        vec![255u8; self.w as usize * self.h as usize * 3]
     }
 }
 
@@ -298,4 +311,21 @@ pub fn boundary_edge(l: &Lattice, b: usize) -> [(f64, f64); 2] {
         ((mx - nx) * um, (my - ny) * um),
         ((mx + nx) * um, (my + ny) * um),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn large_samples_are_drawn_within_the_pixel_budget() {
+        let small = Lattice::new(100, 101, 1.0).unwrap();
+        assert_eq!(pixel_budget(&small, 8.0), 8.0);
+        let large = Lattice::new(2000, 2001, 1.0).unwrap();
+        let s = pixel_budget(&large, 8.0);
+        let [ex, ey] = large.extent();
+        assert!(s < 8.0 && s * ex.max(ey) <= MAX_SAMPLE_PIXELS + 1e-9, "{s}");
+        let f = SampleFrame::new(&large, 8.0, 1.0, 0);
+        assert!(f.w < 4600 && f.h < 4600, "{} x {}", f.w, f.h);
+    }
 }

@@ -28,6 +28,8 @@ pub struct Extras {
     /// Colouring of the frames and the GIF (`crack.png` is always by class; with
     /// [`ColorBy::Step`] a `crack_steps.png` is written too).
     pub color_by: ColorBy,
+    /// Which bonds `bonds.csv` lists.
+    pub bonds: crate::outputs::files::BondRows,
 }
 
 /// Frames gathered for the exports written at the end of the run.

@@ -128,9 +128,49 @@ pub fn timeseries_csv(sample: &Sample, record: &RunRecord) -> String {
     w.finish()
 }
 
+pub use crate::resources::BONDS_CSV_ALL_UP_TO;
+
+/// Which bonds `bonds.csv` lists.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BondRows {
+    /// Every bond up to [`BONDS_CSV_ALL_UP_TO`] bonds, the broken ones above.
+    #[default]
+    Auto,
+    /// Every bond.
+    All,
+    /// Bonds broken before or during the run.
+    Broken,
+}
+
+impl std::str::FromStr for BondRows {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "auto" => Ok(BondRows::Auto),
+            "all" => Ok(BondRows::All),
+            "broken" => Ok(BondRows::Broken),
+            _ => Err(Error::config(
+                "--bonds",
+                format!("must be auto, all or broken, got {s:?}"),
+            )),
+        }
+    }
+}
+
+impl BondRows {
+    /// Whether every bond is listed for `sample`.
+    pub fn every_bond(self, sample: &Sample) -> bool {
+        match self {
+            BondRows::Auto => sample.lattice.n_bonds() <= BONDS_CSV_ALL_UP_TO,
+            BondRows::All => true,
+            BondRows::Broken => false,
+        }
+    }
+}
+
 /// Per-bond table: ends, orientation, class, pre-broken flag and break step (empty if
-/// the bond never broke).
-pub fn bonds_csv(sample: &Sample, break_steps: &[u32]) -> String {
+/// the bond never broke); every bond, or (`every` false) only the broken ones.
+pub fn bonds_csv(sample: &Sample, break_steps: &[u32], every: bool) -> String {
     let l = &sample.lattice;
     let micro = &sample.microstructure;
     let mut w = CsvText::new(&[
@@ -143,6 +183,9 @@ pub fn bonds_csv(sample: &Sample, break_steps: &[u32]) -> String {
         "break_step",
     ]);
     for (b, bond) in l.bonds.iter().enumerate() {
+        if !every && break_steps[b] == INTACT {
+            continue;
+        }
         let step = match break_steps[b] {
             INTACT | PREBROKEN => String::new(),
             n => n.to_string(),
@@ -162,6 +205,16 @@ pub fn bonds_csv(sample: &Sample, break_steps: &[u32]) -> String {
 
 /// Writes all outputs of a finished run into `dir`; `summary.json` last.
 pub fn write_run(dir: &Path, sample: &Sample, record: &RunRecord) -> Result<Summary> {
+    write_run_with(dir, sample, record, BondRows::Auto)
+}
+
+/// [`write_run`] with `bonds.csv` listing `rows`.
+pub fn write_run_with(
+    dir: &Path,
+    sample: &Sample,
+    record: &RunRecord,
+    rows: BondRows,
+) -> Result<Summary> {
     fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     write_atomic(
         &dir.join("timeseries.csv"),
@@ -169,7 +222,7 @@ pub fn write_run(dir: &Path, sample: &Sample, record: &RunRecord) -> Result<Summ
     )?;
     write_atomic(
         &dir.join("bonds.csv"),
-        bonds_csv(sample, &record.break_steps).as_bytes(),
+        bonds_csv(sample, &record.break_steps, rows.every_bond(sample)).as_bytes(),
     )?;
     crackmap::render(
         sample,

@@ -22,6 +22,8 @@ pub struct Summary {
     pub precision: String,
     /// GPU adapter, when the GPU engine ran.
     pub adapter: Option<String>,
+    /// CPU threads that stepped the run (1 on the GPU engine); results do not depend on it.
+    pub threads: usize,
     /// Particles.
     pub n_particles: usize,
     /// Bonds.
@@ -105,6 +107,7 @@ impl Summary {
             engine: record.info.engine.clone(),
             precision: record.info.precision.clone(),
             adapter: record.info.adapter.clone(),
+            threads: record.info.threads,
             n_particles: l.n_particles(),
             n_bonds: l.n_bonds(),
             n_prebroken,

@@ -15,13 +15,12 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use self::rows::{halo, kick, kick_drift, row_bonds, runs_by_row, step_block};
-use self::rows::{Block, BlockOut, BondArrays, Halo, Shared};
+use self::rows::{halo, kick, kick_drift, row_bonds, runs_by_row, step_block, step_block_simd};
+use self::rows::{per_bond, Block, BlockOut, BondArrays, Consts, Halo, RunConsts, Shared};
 pub use self::simd::{simd_width, SimdWidth};
 use crate::engine::{initial_break_steps, Engine, EngineInfo, Observation, State, INTACT};
 use crate::error::{Error, Result};
 use crate::model::bond_law::{bond_energy, strain_measure, BondConstants};
-use crate::model::breaks::acts;
 use crate::model::{BrokenCounts, ClassKind};
 use crate::real::Real;
 use crate::sample::Sample;
@@ -64,6 +63,8 @@ pub struct CpuEngine<'s, T: Real> {
     fx: Vec<T>,
     fy: Vec<T>,
     bonds: BondArrays<T>,
+    /// Per bond: the strain up to which it acts ([`BondArrays`]).
+    limit: Vec<T>,
     break_step: Vec<u32>,
     half_dt_over_m: T,
     dt: T,
@@ -95,20 +96,42 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             .iter()
             .map(|c| c.constants(l.spacing, sample.breaking))
             .collect();
-        let per_bond = |f: fn(&BondConstants<T>) -> T| -> Vec<T> {
+        let each = |f: fn(&BondConstants<T>) -> T| -> Vec<T> {
             micro
                 .bond_class
                 .iter()
                 .map(|&c| f(&class_constants[c as usize]))
                 .collect()
         };
-        let bonds = BondArrays {
-            k12: per_bond(|c| c.k12),
-            inv_r0sq: per_bond(|c| c.inv_r0sq),
-            eps0: per_bond(|c| c.eps0),
-            eps_c: per_bond(|c| c.eps_c),
-            a: per_bond(|c| c.a),
+        let first = micro.bond_class.first().copied().unwrap_or(0);
+        let consts = if micro.bond_class.iter().all(|&c| c == first) {
+            let c = &class_constants[first as usize];
+            Consts::Uniform([c.k12, c.inv_r0sq, c.eps0, c.a])
+        } else {
+            Consts::PerBond {
+                k12: each(|c| c.k12),
+                inv_r0sq: each(|c| c.inv_r0sq),
+                eps0: each(|c| c.eps0),
+                a: each(|c| c.a),
+            }
         };
+        let break_step = initial_break_steps(sample);
+        // The break strain of intact bonds, 0 for pre-broken ones (see `BondArrays`); the
+        // encoding needs every break strain positive, which rc > r0 guarantees.
+        let limit: Vec<T> = break_step
+            .iter()
+            .zip(&micro.bond_class)
+            .map(|(&s, &c)| {
+                let eps_c = class_constants[c as usize].eps_c;
+                assert!(eps_c > T::ZERO, "break strain must be positive (rc > r0)");
+                if s == INTACT {
+                    eps_c
+                } else {
+                    T::ZERO
+                }
+            })
+            .collect();
+        let bonds = BondArrays { consts };
         let zeros = vec![T::ZERO; n];
         CpuEngine {
             sample,
@@ -120,7 +143,8 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             fx: zeros.clone(),
             fy: zeros,
             bonds,
-            break_step: initial_break_steps(sample),
+            limit,
+            break_step,
             half_dt_over_m: T::from_f64(0.5 * sample.dt / sample.material.mass),
             dt: T::from_f64(sample.dt),
             external_work: 0.0,
@@ -228,15 +252,12 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                         .map_init(
                             || Self::scratch_rows(self.sample),
                             |s, rows| {
-                                halo(
-                                    &sh,
-                                    rows.start,
-                                    [&self.ux, &self.uy],
-                                    [&self.vx, &self.vy],
-                                    [&self.fx, &self.fy],
-                                    &self.break_step,
-                                    s,
-                                )
+                                let uvf = [
+                                    [&self.ux[..], &self.uy[..]],
+                                    [&self.vx[..], &self.vy[..]],
+                                    [&self.fx[..], &self.fy[..]],
+                                ];
+                                halo(&sh, rows.start, uvf, &self.limit, s)
                             },
                         )
                         .collect()
@@ -252,6 +273,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                         &mut self.fx,
                         &mut self.fy,
                     ],
+                    &mut self.limit,
                     &mut self.break_step,
                 );
                 pool.install(|| {
@@ -261,7 +283,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                         .enumerate()
                         .map(|(b, (mut blk, s))| {
                             let own = b.checked_sub(1).map(|i| &halos[i]);
-                            step_block(&sh, &mut blk, own, halos.get(b), s)
+                            step_block_simd(&sh, &mut blk, own, halos.get(b), s)
                         })
                         .collect::<Vec<BlockOut>>()
                 })
@@ -284,6 +306,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                     vy,
                     fx,
                     fy,
+                    limit: &mut self.limit,
                     break_step: &mut self.break_step,
                 };
                 vec![step_block(&sh, &mut blk, None, None, &mut self.scratch[0])]
@@ -329,6 +352,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                 vy: &mut self.vy,
                 fx: &mut self.fx,
                 fy: &mut self.fy,
+                limit: &mut self.limit,
                 break_step: &mut self.break_step,
             };
             for j in 0..sh.l.ny {
@@ -352,26 +376,74 @@ impl<'s, T: Real> CpuEngine<'s, T> {
     /// run order (so the threads' partial sums add up as one thread's do).
     fn potential_energy(&self) -> f64 {
         let runs = &self.sample.lattice.runs;
-        let longest = || {
-            let [s, _] = Self::scratch_rows(self.sample);
-            s
-        };
         let sums: Vec<f64> = match &self.pool {
-            Some(pool) => pool.install(|| {
-                runs.par_iter()
-                    .map_init(longest, |s, r| self.run_energy(r, s))
-                    .collect()
-            }),
-            None => {
-                let mut s = longest();
-                runs.iter().map(|r| self.run_energy(r, &mut s)).collect()
+            Some(pool) => {
+                let chunks: Vec<&[crate::lattice::BondRun]> = self
+                    .blocks
+                    .iter()
+                    .map(|b| {
+                        let r = self.row_runs[b.start].start..self.row_runs[b.end - 1].end;
+                        &runs[r]
+                    })
+                    .collect();
+                let parts: Vec<Vec<f64>> =
+                    pool.install(|| chunks.par_iter().map(|c| self.energies_simd(c)).collect());
+                parts.concat()
             }
+            None => self.energies_simd(runs),
         };
         sums.iter().fold(0.0, |e, s| e + s)
     }
 
-    /// Potential energy of one run of bonds.
+    /// The potential energy of each of `runs`, with the widest vector instructions the
+    /// CPU has.
+    fn energies_simd(&self, runs: &[crate::lattice::BondRun]) -> Vec<f64> {
+        #[cfg(target_arch = "x86_64")]
+        match simd_width() {
+            // SAFETY: simd_width checked that the CPU has these features.
+            SimdWidth::Avx512 => return unsafe { self.energies_avx512(runs) },
+            // SAFETY: as above.
+            SimdWidth::Avx2 => return unsafe { self.energies_avx2(runs) },
+            SimdWidth::Baseline => {}
+        }
+        self.energies(runs)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+    unsafe fn energies_avx512(&self, runs: &[crate::lattice::BondRun]) -> Vec<f64> {
+        self.energies(runs)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn energies_avx2(&self, runs: &[crate::lattice::BondRun]) -> Vec<f64> {
+        self.energies(runs)
+    }
+
+    #[inline(always)]
+    fn energies(&self, runs: &[crate::lattice::BondRun]) -> Vec<f64> {
+        let [mut out, _] = Self::scratch_rows(self.sample);
+        runs.iter().map(|r| self.run_energy(r, &mut out)).collect()
+    }
+
+    /// Potential energy of one run of bonds (those that act: `eps <= limit`).
+    #[inline(always)]
     fn run_energy(&self, run: &crate::lattice::BondRun, out: &mut [T]) -> f64 {
+        let b = run.first_bond as usize..(run.first_bond + run.len) as usize;
+        match &self.bonds.consts {
+            Consts::Uniform(k) => self.run_energy_with(run, k, out),
+            c @ Consts::PerBond { .. } => self.run_energy_with(run, &per_bond(c, b), out),
+        }
+    }
+
+    #[inline(always)]
+    fn run_energy_with(
+        &self,
+        run: &crate::lattice::BondRun,
+        k: &impl RunConsts<T>,
+        out: &mut [T],
+    ) -> f64 {
         let l = &self.sample.lattice;
         let (b0, p0, len) = (run.first_bond as usize, run.p0 as usize, run.len as usize);
         let q0 = p0 + run.dq as usize;
@@ -379,27 +451,13 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         let (rx, ry) = (T::from_f64(r[0]), T::from_f64(r[1]));
         let (uxp, uyp) = (&self.ux[p0..p0 + len], &self.uy[p0..p0 + len]);
         let (uxq, uyq) = (&self.ux[q0..q0 + len], &self.uy[q0..q0 + len]);
-        let (eps0, inv_r0sq) = (
-            &self.bonds.eps0[b0..b0 + len],
-            &self.bonds.inv_r0sq[b0..b0 + len],
-        );
-        let (a, bs) = (&self.bonds.a[b0..b0 + len], &self.break_step[b0..b0 + len]);
+        let limit = &self.limit[b0..b0 + len];
         let out = &mut out[..len];
         for t in 0..len {
-            let eps = strain_measure(
-                rx,
-                ry,
-                uxq[t] - uxp[t],
-                uyq[t] - uyp[t],
-                eps0[t],
-                inv_r0sq[t],
-            );
-            let phi = bond_energy(eps, a[t]);
-            out[t] = if acts(bs[t] != INTACT, eps) {
-                phi
-            } else {
-                T::ZERO
-            };
+            let [_, inv_r0sq, eps0, a] = k.at(t);
+            let eps = strain_measure(rx, ry, uxq[t] - uxp[t], uyq[t] - uyp[t], eps0, inv_r0sq);
+            let phi = bond_energy(eps, a);
+            out[t] = if eps <= limit[t] { phi } else { T::ZERO };
         }
         out.iter().map(|x| x.to_f64()).sum::<f64>()
     }
@@ -441,6 +499,7 @@ fn split_blocks<'a, T: Real>(
     blocks: &[Range<usize>],
     sh: &Shared<T>,
     arrays: [&'a mut [T]; 6],
+    limit: &'a mut [T],
     break_step: &'a mut [u32],
 ) -> Vec<Block<'a, T>> {
     let nx = sh.l.nx;
@@ -451,6 +510,7 @@ fn split_blocks<'a, T: Real>(
     };
     let mut rest = arrays;
     let mut bonds_rest = break_step;
+    let mut limits_rest = limit;
     let mut out = Vec::with_capacity(blocks.len());
     for rows in blocks {
         let n = rows.len() * nx;
@@ -463,6 +523,8 @@ fn split_blocks<'a, T: Real>(
         let nb = first_bond(rows.end) - first_bond(rows.start);
         let (bs, more) = std::mem::take(&mut bonds_rest).split_at_mut(nb);
         bonds_rest = more;
+        let (lim, more) = std::mem::take(&mut limits_rest).split_at_mut(nb);
+        limits_rest = more;
         let [ux, uy, vx, vy, fx, fy] = mine;
         out.push(Block {
             rows: rows.clone(),
@@ -474,6 +536,7 @@ fn split_blocks<'a, T: Real>(
             vy,
             fx,
             fy,
+            limit: lim,
             break_step: bs,
         });
     }
@@ -486,6 +549,7 @@ impl<T: Real> Engine for CpuEngine<'_, T> {
             engine: "cpu".into(),
             precision: T::NAME.into(),
             adapter: None,
+            threads: self.threads(),
         }
     }
 

@@ -18,20 +18,55 @@
 
 use std::ops::Range;
 
-use crate::engine::INTACT;
 use crate::lattice::{Lattice, Orientation};
 use crate::model::bond_law::{force_coefficient, strain_measure};
-use crate::model::breaks::acts;
 use crate::model::{BrokenCounts, ClassKind};
 use crate::real::Real;
 
-/// Bond constants laid out per bond, so the streaming loops need no table lookups.
+/// What the streaming loops read of each bond: its constants, and its `limit` (kept with
+/// the particle state, as it changes).
+///
+/// `limit` is the bond's break state and break strain in one number: a bond acts while
+/// `eps <= limit`; an intact bond's limit is its break strain `eps_c` (> 0), a broken
+/// bond's is 0 (it still pushes in compression). So the break check and
+/// [`crate::model::breaks::acts`] are one compare, and an intact bond whose `eps`
+/// exceeds its limit breaks now. The bond constants are scalars when every bond is of one
+/// class (most samples), per bond otherwise.
 pub(super) struct BondArrays<T> {
-    pub k12: Vec<T>,
-    pub inv_r0sq: Vec<T>,
-    pub eps0: Vec<T>,
-    pub eps_c: Vec<T>,
-    pub a: Vec<T>,
+    pub consts: Consts<T>,
+}
+
+/// `k12`, `1/r0^2`, `eps0` and `A` of the bonds.
+pub(super) enum Consts<T> {
+    /// One class: the same for every bond.
+    Uniform([T; 4]),
+    /// Per bond.
+    PerBond {
+        k12: Vec<T>,
+        inv_r0sq: Vec<T>,
+        eps0: Vec<T>,
+        a: Vec<T>,
+    },
+}
+
+/// The constants of a run of bonds, as the loops read them.
+pub(super) trait RunConsts<T: Real> {
+    /// `(k12, 1/r0^2, eps0, A)` of the run's bond `t`.
+    fn at(&self, t: usize) -> [T; 4];
+}
+
+impl<T: Real> RunConsts<T> for [T; 4] {
+    #[inline(always)]
+    fn at(&self, _: usize) -> [T; 4] {
+        *self
+    }
+}
+
+impl<T: Real> RunConsts<T> for [&[T]; 4] {
+    #[inline(always)]
+    fn at(&self, t: usize) -> [T; 4] {
+        [self[0][t], self[1][t], self[2][t], self[3][t]]
+    }
 }
 
 /// What every block of a step reads.
@@ -66,6 +101,7 @@ pub(super) struct Block<'a, T> {
     pub vy: &'a mut [T],
     pub fx: &'a mut [T],
     pub fy: &'a mut [T],
+    pub limit: &'a mut [T],
     pub break_step: &'a mut [u32],
 }
 
@@ -88,6 +124,7 @@ pub(super) struct BlockOut {
 
 /// One step of `blk`'s rows. `own` is the halo of its first row (none for row 0), `next`
 /// that of the next block's first row (none for the last block).
+#[inline(always)]
 pub(super) fn step_block<T: Real>(
     sh: &Shared<T>,
     blk: &mut Block<T>,
@@ -139,6 +176,52 @@ pub(super) fn step_block<T: Real>(
     out
 }
 
+/// [`step_block`] compiled for the widest vector instructions the CPU has: a block's
+/// thread runs it from a closure, which does not inherit the caller's target features.
+pub(super) fn step_block_simd<T: Real>(
+    sh: &Shared<T>,
+    blk: &mut Block<T>,
+    own: Option<&Halo<T>>,
+    next: Option<&Halo<T>>,
+    scratch: &mut [Vec<T>; 2],
+) -> BlockOut {
+    #[cfg(target_arch = "x86_64")]
+    match super::simd_width() {
+        // SAFETY: simd_width checked that the CPU has these features.
+        super::SimdWidth::Avx512 => {
+            return unsafe { step_block_avx512(sh, blk, own, next, scratch) }
+        }
+        // SAFETY: as above.
+        super::SimdWidth::Avx2 => return unsafe { step_block_avx2(sh, blk, own, next, scratch) },
+        super::SimdWidth::Baseline => {}
+    }
+    step_block(sh, blk, own, next, scratch)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+unsafe fn step_block_avx512<T: Real>(
+    sh: &Shared<T>,
+    blk: &mut Block<T>,
+    own: Option<&Halo<T>>,
+    next: Option<&Halo<T>>,
+    scratch: &mut [Vec<T>; 2],
+) -> BlockOut {
+    step_block(sh, blk, own, next, scratch)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn step_block_avx2<T: Real>(
+    sh: &Shared<T>,
+    blk: &mut Block<T>,
+    own: Option<&Halo<T>>,
+    next: Option<&Halo<T>>,
+    scratch: &mut [Vec<T>; 2],
+) -> BlockOut {
+    step_block(sh, blk, own, next, scratch)
+}
+
 /// Stages 1-2 for row `j`: half kick with its `f(t_n)` and drift; then its force is
 /// cleared for the bonds at the new positions.
 #[inline(always)]
@@ -185,57 +268,70 @@ pub(super) fn row_bonds<T: Real>(
         let r = [T::from_f64(r[0]), T::from_f64(r[1])];
         let bonds = b0..b0 + len;
         let local = (b0 - blk.first_bond)..(b0 - blk.first_bond + len);
-        let k = constants(sh.bonds, bonds.clone());
         let [sx, sy] = scratch;
         let (sx, sy) = (&mut sx[..len], &mut sy[..len]);
         let outside = above.filter(|_| run.orientation != Orientation::Deg0);
-        let newly = match outside {
-            None => bond_run(
-                r,
-                [&blk.ux[p0..], &blk.uy[p0..], &blk.ux[q0..], &blk.uy[q0..]],
-                k,
-                &mut blk.break_step[local.clone()],
-                sx,
-                sy,
-                sh.step,
-            ),
+        let u: [&[T]; 4] = match outside {
+            None => [&blk.ux[p0..], &blk.uy[p0..], &blk.ux[q0..], &blk.uy[q0..]],
             Some(h) => {
                 let q = run.p0 as usize + run.dq as usize - (j + 1) * l.nx;
-                bond_run(
-                    r,
-                    [&blk.ux[p0..], &blk.uy[p0..], &h.ux[q..], &h.uy[q..]],
-                    k,
-                    &mut blk.break_step[local.clone()],
-                    sx,
-                    sy,
-                    sh.step,
-                )
+                [&blk.ux[p0..], &blk.uy[p0..], &h.ux[q..], &h.uy[q..]]
             }
         };
+        let limit = &mut blk.limit[local.clone()];
+        let newly = match &sh.bonds.consts {
+            Consts::Uniform(k) => bond_run(r, u, k, limit, sx, sy),
+            c @ Consts::PerBond { .. } => {
+                bond_run(r, u, &per_bond(c, bonds.clone()), limit, sx, sy)
+            }
+        };
+        if newly > 0 {
+            let states = &mut blk.break_step[local];
+            match &sh.bonds.consts {
+                Consts::Uniform(k) => record_breaks(sh, r, u, k, limit, states, bonds, broken),
+                c @ Consts::PerBond { .. } => {
+                    let k = per_bond(c, bonds.clone());
+                    record_breaks(sh, r, u, &k, limit, states, bonds, broken)
+                }
+            }
+        }
         add_to(&mut blk.fx[p0..p0 + len], sx);
         add_to(&mut blk.fy[p0..p0 + len], sy);
         if outside.is_none() {
             sub_from(&mut blk.fx[q0..q0 + len], sx);
             sub_from(&mut blk.fy[q0..q0 + len], sy);
         }
-        if newly > 0 {
-            count_new_breaks(sh, &blk.break_step[local], bonds, broken);
-        }
+    }
+}
+
+/// The per-bond constants of `bonds`.
+#[inline(always)]
+pub(super) fn per_bond<T>(c: &Consts<T>, b: Range<usize>) -> [&[T]; 4] {
+    match c {
+        Consts::PerBond {
+            k12,
+            inv_r0sq,
+            eps0,
+            a,
+        } => [
+            &k12[b.clone()],
+            &inv_r0sq[b.clone()],
+            &eps0[b.clone()],
+            &a[b],
+        ],
+        Consts::Uniform(_) => unreachable!("per_bond of uniform constants"),
     }
 }
 
 /// The halo of the block starting at row `e` (>= 1), from the state at the start of the
 /// step (read only): rows `e - 1` and `e` drifted as [`kick_drift_row`] drifts them, and
 /// row `e - 1`'s bond forces on row `e` as [`row_bonds`] adds them to the cleared row.
-/// Break states are read, not written: a bond that breaks now acts as broken either way.
-#[allow(clippy::too_many_arguments)]
+/// Limits are read, not written: a bond that breaks now acts as broken either way.
 pub(super) fn halo<T: Real>(
     sh: &Shared<T>,
     e: usize,
-    u: [&[T]; 2],
-    v: [&[T]; 2],
-    f: [&[T]; 2],
-    break_step: &[u32],
+    [u, v, f]: [[&[T]; 2]; 3],
+    limit: &[T],
     scratch: &mut [Vec<T>; 2],
 ) -> Halo<T> {
     let nx = sh.l.nx;
@@ -263,48 +359,59 @@ pub(super) fn halo<T: Real>(
         let p = run.p0 as usize - (e - 1) * nx;
         let q = run.p0 as usize + run.dq as usize - e * nx;
         let r = l.reference_vector(run.orientation);
+        let r = [T::from_f64(r[0]), T::from_f64(r[1])];
         let bonds = b0..b0 + len;
-        let mut states = break_step[bonds.clone()].to_vec();
         let [sx, sy] = scratch;
         let (sx, sy) = (&mut sx[..len], &mut sy[..len]);
-        bond_run(
-            [T::from_f64(r[0]), T::from_f64(r[1])],
-            [&below_x[p..], &below_y[p..], &h.ux[q..], &h.uy[q..]],
-            constants(sh.bonds, bonds),
-            &mut states,
-            sx,
-            sy,
-            sh.step,
-        );
+        let u = [&below_x[p..], &below_y[p..], &h.ux[q..], &h.uy[q..]];
+        let limit = &limit[bonds.clone()];
+        match &sh.bonds.consts {
+            Consts::Uniform(k) => bond_run(r, u, k, limit, sx, sy),
+            c @ Consts::PerBond { .. } => bond_run(r, u, &per_bond(c, bonds), limit, sx, sy),
+        };
         sub_from(&mut h.fx[q..q + len], sx);
         sub_from(&mut h.fy[q..q + len], sy);
     }
     h
 }
 
-fn constants<T>(k: &BondArrays<T>, b: Range<usize>) -> [&[T]; 4] {
-    [
-        &k.k12[b.clone()],
-        &k.inv_r0sq[b.clone()],
-        &k.eps0[b.clone()],
-        &k.eps_c[b],
-    ]
-}
-
-/// Adds the bonds of `bonds` that broke at this step to `broken`.
+/// Records the bonds of a run that broke in [`bond_run`] (the same strains, computed
+/// again): their break step, a limit of 0, and the counts. Rare: a run with new breaks.
 #[cold]
-fn count_new_breaks<T>(
+#[allow(clippy::too_many_arguments)]
+fn record_breaks<T: Real>(
     sh: &Shared<T>,
-    states: &[u32],
+    r: [T; 2],
+    u: [&[T]; 4],
+    k: &impl RunConsts<T>,
+    limit: &mut [T],
+    states: &mut [u32],
     bonds: Range<usize>,
     broken: &mut BrokenCounts,
 ) {
-    for (b, &s) in bonds.zip(states) {
-        if s == sh.step {
+    for (t, b) in bonds.enumerate() {
+        let [_, inv_r0sq, eps0, _] = k.at(t);
+        let eps = strain_measure(
+            r[0],
+            r[1],
+            u[2][t] - u[0][t],
+            u[3][t] - u[1][t],
+            eps0,
+            inv_r0sq,
+        );
+        if breaks_now(eps, limit[t]) {
+            limit[t] = T::ZERO;
+            states[t] = sh.step;
             let kind = sh.class_kinds[sh.bond_class[b] as usize];
             broken.add(kind, sh.l.bonds[b].orientation as usize);
         }
     }
+}
+
+/// Whether an intact bond (limit > 0) breaks at strain `eps`: past its limit.
+#[inline(always)]
+fn breaks_now<T: Real>(eps: T, limit: T) -> bool {
+    eps > limit && limit > T::ZERO
 }
 
 /// The runs of each row, as index ranges into `l.runs` (which is in row order).
@@ -353,34 +460,30 @@ fn sub_from<T: Real>(acc: &mut [T], x: &[T]) {
     }
 }
 
-/// Break check and force of one run of bonds: `out = c d` is the force on each bond's first
-/// particle; bonds that break record `step`. Returns how many broke.
+/// Force of one run of bonds at the new positions: `out = c d` is the force on each bond's
+/// first particle, zero where the bond does not act (`eps > limit`: broken and stretched,
+/// or breaking now). Returns how many break now; [`record_breaks`] records them.
 #[inline(always)]
 fn bond_run<T: Real>(
     r: [T; 2],
     u: [&[T]; 4],
-    k: [&[T]; 4],
-    break_step: &mut [u32],
+    k: &impl RunConsts<T>,
+    limit: &[T],
     out_x: &mut [T],
     out_y: &mut [T],
-    step: u32,
 ) -> u32 {
     let n = out_x.len();
     let mut newly = 0u32;
     let (uxp, uyp, uxq, uyq) = (&u[0][..n], &u[1][..n], &u[2][..n], &u[3][..n]);
-    let (k12, inv_r0sq, eps0, eps_c) = (&k[0][..n], &k[1][..n], &k[2][..n], &k[3][..n]);
-    let (break_step, out_y) = (&mut break_step[..n], &mut out_y[..n]);
+    let (limit, out_y) = (&limit[..n], &mut out_y[..n]);
     for t in 0..n {
+        let [k12, inv_r0sq, eps0, _] = k.at(t);
         let dx = uxq[t] - uxp[t];
         let dy = uyq[t] - uyp[t];
-        let eps = strain_measure(r[0], r[1], dx, dy, eps0[t], inv_r0sq[t]);
-        let s = break_step[t];
-        let breaks = s == INTACT && eps > eps_c[t];
-        newly += breaks as u32;
-        let s = if breaks { step } else { s };
-        break_step[t] = s;
-        let c = force_coefficient(eps, k12[t]);
-        let c = if acts(s != INTACT, eps) { c } else { T::ZERO };
+        let eps = strain_measure(r[0], r[1], dx, dy, eps0, inv_r0sq);
+        newly += breaks_now(eps, limit[t]) as u32;
+        let c = force_coefficient(eps, k12);
+        let c = if eps <= limit[t] { c } else { T::ZERO };
         out_x[t] = c * (r[0] + dx);
         out_y[t] = c * (r[1] + dy);
     }

@@ -66,6 +66,7 @@ impl Gpu {
             engine: "gpu".into(),
             precision: "f32".into(),
             adapter: Some(self.ctx.adapter.name.clone()),
+            threads: 1,
         }
     }
 

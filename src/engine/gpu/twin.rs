@@ -408,6 +408,7 @@ impl Engine for TwinEngine {
             engine: "gpu-twin".into(),
             precision: "f32".into(),
             adapter: None,
+            threads: 1,
         }
     }
 

@@ -1,0 +1,130 @@
+//! `brittle bench --scaling`: throughput and peak memory against sample size, for the CPU
+//! engine on one and several threads and the GPU engine, in one process.
+
+use std::time::Instant;
+
+use crate::config::{Precision, RunConfig};
+use crate::engine::gpu::{Gpu, GpuEngine};
+use crate::engine::{run_to_end, Engine};
+use crate::error::Result;
+use crate::experiments::ensemble::cpu_engine_threads;
+use crate::sample::Sample;
+
+/// The sample sizes of the scaling table: lattices of about 1e4, 1e5, 1e6 and 4e6
+/// particles (square in extent: `ny = nx + 1`).
+pub const SIZES: [usize; 4] = [100, 316, 1000, 2000];
+
+/// One row of the scaling table.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ScalingRow {
+    /// Particles in the sample.
+    pub particles: usize,
+    /// `"cpu"` or `"gpu"`.
+    pub engine: String,
+    /// Precision.
+    pub precision: String,
+    /// CPU threads stepping the run (1 for the GPU).
+    pub threads: usize,
+    /// Steps per run.
+    pub steps: u32,
+    /// Runs timed one after another (more for small samples, for a measurable time).
+    pub runs: usize,
+    /// Wall time of all runs, s.
+    pub seconds: f64,
+    /// particles * steps * runs / seconds.
+    pub particle_steps_per_second: f64,
+    /// Peak resident memory of the process during the row (sample, engine, run), bytes;
+    /// null where the OS does not tell.
+    pub peak_rss_bytes: Option<u64>,
+    /// Peak resident memory above what the process held before the row, per particle.
+    pub bytes_per_particle: Option<f64>,
+}
+
+/// An `nx` x `nx + 1` reference-material sample of `steps` steps.
+pub fn sized_sample(nx: usize, precision: Precision, steps: u32) -> Result<Sample> {
+    let mut c = RunConfig {
+        precision,
+        ..RunConfig::default()
+    };
+    c.lattice.nx = nx;
+    c.lattice.ny = nx + 1;
+    c.run.steps = steps;
+    c.run.observe_every = c.run.observe_every.min(steps);
+    Sample::build(&c)
+}
+
+/// What to run on in a row.
+#[derive(Clone, Copy)]
+pub enum Target<'a> {
+    /// The CPU engine on this many threads.
+    Cpu(usize),
+    /// The GPU engine (f32).
+    Gpu(&'a Gpu),
+}
+
+/// Times runs of the `nx` x `nx + 1` sample on `target`: `steps` steps each, repeated
+/// until about `work` particle-steps are done; measures the row's peak memory.
+pub fn scaling_row(
+    nx: usize,
+    precision: Precision,
+    target: Target,
+    steps: u32,
+    work: f64,
+) -> Result<ScalingRow> {
+    let before = memory::reset_peak();
+    let sample = sized_sample(nx, precision, steps)?;
+    let n = sample.lattice.n_particles();
+    let runs = ((work / (n as f64 * steps as f64)).ceil() as usize).max(1);
+    let mut threads = 1;
+    let start = Instant::now();
+    for _ in 0..runs {
+        let mut engine: Box<dyn Engine + Send + '_> = match target {
+            Target::Cpu(t) => cpu_engine_threads(&sample, t)?,
+            Target::Gpu(g) => Box::new(GpuEngine::new(g, &sample)?),
+        };
+        threads = engine.info().threads;
+        run_to_end(engine.as_mut(), &sample, &mut |_| Ok(()))?;
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let peak = memory::peak();
+    Ok(ScalingRow {
+        particles: n,
+        engine: match target {
+            Target::Cpu(_) => "cpu",
+            Target::Gpu(_) => "gpu",
+        }
+        .into(),
+        precision: precision.name().into(),
+        threads,
+        steps,
+        runs,
+        seconds,
+        particle_steps_per_second: n as f64 * steps as f64 * runs as f64 / seconds,
+        peak_rss_bytes: peak,
+        bytes_per_particle: match (peak, before) {
+            (Some(p), Some(b)) => Some(p.saturating_sub(b) as f64 / n as f64),
+            _ => None,
+        },
+    })
+}
+
+/// Peak resident memory from Linux's `/proc/self`; `None` elsewhere.
+mod memory {
+    fn status_kib(key: &str) -> Option<u64> {
+        let s = std::fs::read_to_string("/proc/self/status").ok()?;
+        let line = s.lines().find(|l| l.starts_with(key))?;
+        line.split_whitespace().nth(1)?.parse().ok()
+    }
+
+    /// Resets the peak-RSS mark to the current RSS (writing 5 to `clear_refs`) and
+    /// returns the current RSS, bytes.
+    pub fn reset_peak() -> Option<u64> {
+        std::fs::write("/proc/self/clear_refs", "5").ok()?;
+        status_kib("VmRSS:").map(|k| k * 1024)
+    }
+
+    /// Peak RSS since the last reset, bytes.
+    pub fn peak() -> Option<u64> {
+        status_kib("VmHWM:").map(|k| k * 1024)
+    }
+}
