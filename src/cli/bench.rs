@@ -213,7 +213,15 @@ fn scaling(args: &BenchArgs) -> Result<()> {
             } else {
                 steps
             };
-            let r = scaling_row(nx, p, t, st, work)?;
+            let r = match scaling_row(nx, p, t, st, work) {
+                Ok(r) => r,
+                // A sample too large for the adapter is a finding of the table, not a failure.
+                Err(crate::error::Error::Gpu(why)) => {
+                    println!("{:>9} gpu    f32  does not fit: {why}", nx * (nx + 1));
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
             println!(
                 "{:>9} {:<6} {:<4} {:>7} {:>5} {:>9.3} {:>18.3e} {:>11} {:>9}",
                 r.particles,

@@ -116,9 +116,20 @@ mod memory {
         line.split_whitespace().nth(1)?.parse().ok()
     }
 
-    /// Resets the peak-RSS mark to the current RSS (writing 5 to `clear_refs`) and
-    /// returns the current RSS, bytes.
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    extern "C" {
+        fn malloc_trim(pad: usize) -> i32;
+    }
+
+    /// Returns freed heap to the OS (glibc keeps it otherwise, and the next row's baseline
+    /// would include it), resets the peak-RSS mark to the current RSS (writing 5 to
+    /// `clear_refs`) and returns the current RSS, bytes.
     pub fn reset_peak() -> Option<u64> {
+        // SAFETY: malloc_trim only releases free heap pages; no pointer is touched.
+        #[cfg(all(target_os = "linux", target_env = "gnu"))]
+        unsafe {
+            malloc_trim(0);
+        }
         std::fs::write("/proc/self/clear_refs", "5").ok()?;
         status_kib("VmRSS:").map(|k| k * 1024)
     }
