@@ -419,3 +419,38 @@ fn kernel_times_cover_the_step() {
     assert!((share - 1.0).abs() < 1e-9, "{share}");
     assert!(rows.iter().all(|r| r.replicas == 2 && r.steps == 20));
 }
+
+#[test]
+fn a_sample_wider_than_one_bond_dispatch_matches_cpu() {
+    let Some(g) = gpu("a_sample_wider_than_one_bond_dispatch_matches_cpu") else {
+        return;
+    };
+    // 2.25e6 particles and 6.7e6 bonds: more than 65,535 workgroups of bonds (refused
+    // before the dispatch limit was read off the per-particle dispatch), 35,000 of
+    // particles. A strong pulse for 30 steps: the front is a few rows deep.
+    let s = sample(&[
+        "lattice.nx=1500",
+        "lattice.ny=1501",
+        "impact.f_max=3",
+        "impact.width=400",
+        "run.steps=30",
+    ]);
+    assert!(s.lattice.n_bonds().div_ceil(64) > 65_535);
+    let mut cpu = CpuEngine::<f32>::new(&s);
+    let mut gpu = GpuEngine::new(&g, &s).unwrap();
+    cpu.advance(30).unwrap();
+    gpu.advance(30).unwrap();
+    let d = max_rel_diff(&displacements(&mut cpu), &displacements(&mut gpu));
+    assert!(d <= 1e-5, "relative displacement difference {d:e}");
+    if g.adapter_name().contains("llvmpipe") {
+        assert_eq!(d, 0.0, "lavapipe must match the CPU bitwise");
+    }
+    let (oc, og) = (cpu.observe().unwrap(), gpu.observe().unwrap());
+    assert!(oc.kinetic > 0.0);
+    assert!(
+        (oc.kinetic - og.kinetic).abs() <= 1e-5 * oc.kinetic,
+        "{} {}",
+        oc.kinetic,
+        og.kinetic
+    );
+}

@@ -120,20 +120,40 @@ pub fn ext_steps(s: &Sample) -> u32 {
 
 /// Replicas of `sample`'s size that fit one batch under the device's limits.
 pub fn max_replicas(limits: &wgpu::Limits, sample: &Sample) -> Result<usize> {
-    let n = sample.lattice.n_particles() as u64;
-    let b = sample.lattice.n_bonds() as u64;
+    let ext = ext_steps(sample) as u64 * sample.impact.width as u64 * 4;
+    max_replicas_of(
+        limits,
+        sample.lattice.n_particles() as u64,
+        sample.lattice.n_bonds() as u64,
+        ext,
+    )
+}
+
+/// [`max_replicas`] of a sample of `n` particles and `b` bonds whose pulse record takes
+/// `ext` bytes. The widest dispatch is the per-particle one (`n / WORKGROUP` workgroups
+/// along x; the energy kernel's is `ENERGY_CHUNK` times narrower); the shared topology
+/// (bonds 16 bytes, slots 24 bytes a particle) and each per-replica buffer must fit one
+/// binding.
+pub fn max_replicas_of(limits: &wgpu::Limits, n: u64, b: u64, ext: u64) -> Result<usize> {
     let groups = n.max(b).div_ceil(ENERGY_CHUNK as u64);
-    let most = n.max(b).div_ceil(WORKGROUP as u64);
+    let most = n
+        .div_ceil(WORKGROUP as u64)
+        .max(groups.div_ceil(WORKGROUP as u64));
     if most > limits.max_compute_workgroups_per_dimension as u64 {
         return Err(Error::Gpu(format!(
-            "lattice too large for one dispatch: {most} workgroups > max_compute_workgroups_per_dimension {}",
+            "lattice too large for one dispatch: {most} workgroups of its {n} particles > max_compute_workgroups_per_dimension {}",
             limits.max_compute_workgroups_per_dimension
         )));
     }
     let binding = limits
         .max_storage_buffer_binding_size
         .min(limits.max_buffer_size);
-    let ext = ext_steps(sample) as u64 * sample.impact.width as u64 * 4;
+    let shared = (b * 16).max(n * 24);
+    if shared > binding {
+        return Err(Error::Gpu(format!(
+            "the topology of {n} particles and {b} bonds ({shared} bytes in one buffer) exceeds max_storage_buffer_binding_size {binding}"
+        )));
+    }
     let per_replica = [n * 8, b * 4, ext, groups * 16];
     let by_memory = per_replica
         .iter()
@@ -315,6 +335,32 @@ mod tests {
         c.impact.f_max = f_max;
         c.microstructure.microcracks.fraction = Some(0.05);
         Sample::build(&c).unwrap()
+    }
+
+    #[test]
+    fn the_widest_dispatch_is_per_particle_and_the_topology_must_fit_a_binding() {
+        let limits = wgpu::Limits::default(); // 65,535 workgroups, 128 MiB bindings
+        let bonds = |nx: u64, ny: u64| 3 * nx * ny - 2 * nx - 2 * ny + 1;
+        // 1500 x 1501: 105,000 workgroups of bonds, but 35,000 of particles: fits.
+        let (n, b) = (1500 * 1501, bonds(1500, 1501));
+        assert!(b.div_ceil(64) > 65_535);
+        assert!(max_replicas_of(&limits, n, b, 4000).unwrap() >= 1);
+        // 2100 x 2101: 68,900 workgroups of particles: refused, naming the limit.
+        let e = max_replicas_of(&limits, 2100 * 2101, bonds(2100, 2101), 4000).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("max_compute_workgroups_per_dimension"),
+            "{e}"
+        );
+        // 2000 x 2001 fits the dispatch, but its 12e6 bonds (192 MB) not one binding.
+        let e = max_replicas_of(&limits, 2000 * 2001, bonds(2000, 2001), 4000).unwrap_err();
+        assert!(e.to_string().contains("topology"), "{e}");
+        let big = wgpu::Limits {
+            max_storage_buffer_binding_size: 1 << 30,
+            max_buffer_size: 1 << 30,
+            ..limits
+        };
+        assert!(max_replicas_of(&big, 2000 * 2001, bonds(2000, 2001), 4000).is_ok());
     }
 
     #[test]
