@@ -1,6 +1,7 @@
 //! The CPU engine's schedules and thread counts give one result, to the bit: one run split
-//! over threads by blocks of rows equals the one-thread run, and the one-pass step equals
-//! the stage-by-stage passes it replaced.
+//! over threads by blocks of rows equals the one-thread run, and the one-pass step (whose
+//! last step before an observation also adds up the potential energy) equals the
+//! stage-by-stage passes it replaced (with their separate energy pass).
 
 use brittle::engine::cpu::{CpuEngine, Schedule};
 use brittle::engine::{run_to_end, Engine, RunRecord, State};

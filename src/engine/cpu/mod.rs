@@ -1,5 +1,7 @@
 //! The CPU engine: the step of [`crate::engine`] over structure-of-arrays state, in f32 or
-//! f64, in one pass over the rows per step ([`rows`]), on one thread or several.
+//! f64, in one pass over the rows per step ([`rows`]), on one thread or several. The last
+//! step of each `advance` also adds up the potential energy for the observation that
+//! follows, in the same pass.
 //!
 //! Bonds are streamed run by run ([`crate::lattice::BondRun`]): a run's bond forces go to
 //! a scratch buffer in one vectorisable loop, then are added to both end particles in two
@@ -80,9 +82,11 @@ pub struct CpuEngine<'s, T: Real> {
     schedule: Schedule,
     /// The row blocks, one per thread, and a pair of scratch rows for each.
     blocks: Vec<Range<usize>>,
-    scratch: Vec<[Vec<T>; 2]>,
+    scratch: Vec<[Vec<T>; 3]>,
     /// The threads, when there are several blocks.
     pool: Option<Arc<rayon::ThreadPool>>,
+    /// The potential energy at a step, added up during that step's force pass.
+    potential: Option<(u32, f64)>,
 }
 
 impl<'s, T: Real> CpuEngine<'s, T> {
@@ -156,6 +160,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             blocks: std::iter::once(0..l.ny).collect(),
             scratch: vec![Self::scratch_rows(sample)],
             pool: None,
+            potential: None,
         }
     }
 
@@ -191,10 +196,10 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         self.blocks.len()
     }
 
-    fn scratch_rows(sample: &Sample) -> [Vec<T>; 2] {
+    fn scratch_rows(sample: &Sample) -> [Vec<T>; 3] {
         let longest = sample.lattice.runs.iter().map(|r| r.len as usize).max();
         let n = longest.unwrap_or(0);
-        [vec![T::ZERO; n], vec![T::ZERO; n]]
+        [vec![T::ZERO; n], vec![T::ZERO; n], vec![T::ZERO; n]]
     }
 
     /// Steps with the widest vector instructions the CPU has ([`simd_width`]).
@@ -222,11 +227,13 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         self.advance_portable(n);
     }
 
+    /// `n` steps; on the one-pass schedule the last one also adds up the potential
+    /// energy at its positions, for the observation that usually follows.
     #[inline(always)]
     fn advance_portable(&mut self, n: u32) {
-        for _ in 0..n {
+        for i in 0..n {
             match self.schedule {
-                Schedule::Rows => self.step_rows(),
+                Schedule::Rows => self.step_rows(i + 1 == n),
                 Schedule::Passes => self.step_in_passes(),
             }
         }
@@ -234,10 +241,12 @@ impl<'s, T: Real> CpuEngine<'s, T> {
 
     /// One step (stages 1-5 of [`crate::engine`]) in one pass over the rows, each block of
     /// rows on its own thread.
+    /// With `energy`, the step also adds up the potential energy at the new positions
+    /// (kept for [`Engine::observe`] at this step).
     #[inline(always)]
-    fn step_rows(&mut self) {
+    fn step_rows(&mut self, energy: bool) {
         let (outs, f_mean) = {
-            let (sh, f_mean) = shared(
+            let (mut sh, f_mean) = shared(
                 self.sample,
                 self.step,
                 &self.row_runs,
@@ -245,6 +254,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                 &self.class_kinds,
                 [self.half_dt_over_m, self.dt],
             );
+            sh.energy = energy;
             let outs = if let Some(pool) = &self.pool {
                 let halos: Vec<Halo<T>> = pool.install(|| {
                     self.blocks[1..]
@@ -320,6 +330,13 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             self.broken.merge(&o.broken);
         }
         self.step += 1;
+        self.potential = energy.then(|| {
+            let e = outs
+                .iter()
+                .flat_map(|o| &o.energies)
+                .fold(0.0, |e, s| e + s);
+            (self.step, e)
+        });
     }
 
     /// One step as stage-by-stage passes over whole arrays (the [`Schedule::Passes`]
@@ -356,7 +373,15 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                 break_step: &mut self.break_step,
             };
             for j in 0..sh.l.ny {
-                row_bonds(&sh, &mut blk, j, None, &mut self.scratch[0], &mut broken);
+                row_bonds(
+                    &sh,
+                    &mut blk,
+                    j,
+                    None,
+                    &mut self.scratch[0],
+                    &mut broken,
+                    &mut Vec::new(),
+                );
             }
             for p in sh.loaded.clone() {
                 blk.fy[p] += sh.f_ext;
@@ -423,7 +448,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
 
     #[inline(always)]
     fn energies(&self, runs: &[crate::lattice::BondRun]) -> Vec<f64> {
-        let [mut out, _] = Self::scratch_rows(self.sample);
+        let [mut out, _, _] = Self::scratch_rows(self.sample);
         runs.iter().map(|r| self.run_energy(r, &mut out)).collect()
     }
 
@@ -489,6 +514,7 @@ fn shared<'a, T: Real>(
         f_ext: T::from_f64(impact.force_at(next)),
         loaded: impact.particles(),
         work: f_mean != 0.0,
+        energy: false,
     };
     (sh, f_mean)
 }
@@ -582,7 +608,10 @@ impl<T: Real> Engine for CpuEngine<'_, T> {
             step: self.step,
             broken: self.broken,
             kinetic,
-            potential: self.potential_energy(),
+            potential: match self.potential {
+                Some((s, e)) if s == self.step => e,
+                _ => self.potential_energy(),
+            },
             external_work: self.external_work,
         })
     }

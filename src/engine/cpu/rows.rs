@@ -19,7 +19,7 @@
 use std::ops::Range;
 
 use crate::lattice::{Lattice, Orientation};
-use crate::model::bond_law::{force_coefficient, strain_measure};
+use crate::model::bond_law::{bond_energy, force_coefficient, strain_measure};
 use crate::model::{BrokenCounts, ClassKind};
 use crate::real::Real;
 
@@ -87,6 +87,10 @@ pub(super) struct Shared<'a, T> {
     pub loaded: Range<usize>,
     /// Whether the external work needs the loaded particles' half-step velocity sum.
     pub work: bool,
+    /// Whether to add up each run's potential energy at the new positions as the forces
+    /// are computed (the step before an observation): the same terms, summed the same
+    /// way, as a separate energy pass over the bonds would give.
+    pub energy: bool,
 }
 
 /// The particles and bonds of a block of rows, mutably; particle `p` is at `p - base`,
@@ -120,6 +124,8 @@ pub(super) struct Halo<T> {
 pub(super) struct BlockOut {
     pub broken: BrokenCounts,
     pub sum_v: f64,
+    /// With [`Shared::energy`]: the potential energy of each of the block's runs, in order.
+    pub energies: Vec<f64>,
 }
 
 /// One step of `blk`'s rows. `own` is the halo of its first row (none for row 0), `next`
@@ -130,12 +136,13 @@ pub(super) fn step_block<T: Real>(
     blk: &mut Block<T>,
     own: Option<&Halo<T>>,
     next: Option<&Halo<T>>,
-    scratch: &mut [Vec<T>; 2],
+    scratch: &mut [Vec<T>; 3],
 ) -> BlockOut {
     let nx = sh.l.nx;
     let mut out = BlockOut {
         broken: BrokenCounts::default(),
         sum_v: 0.0,
+        energies: Vec::new(),
     };
     let first = blk.rows.start;
     kick_drift_row(sh, blk, first);
@@ -163,6 +170,7 @@ pub(super) fn step_block<T: Real>(
             if inside { None } else { next },
             scratch,
             &mut out.broken,
+            &mut out.energies,
         );
         let r = (j * nx - blk.base)..((j + 1) * nx - blk.base);
         if j == 0 {
@@ -183,7 +191,7 @@ pub(super) fn step_block_simd<T: Real>(
     blk: &mut Block<T>,
     own: Option<&Halo<T>>,
     next: Option<&Halo<T>>,
-    scratch: &mut [Vec<T>; 2],
+    scratch: &mut [Vec<T>; 3],
 ) -> BlockOut {
     #[cfg(target_arch = "x86_64")]
     match super::simd_width() {
@@ -205,7 +213,7 @@ unsafe fn step_block_avx512<T: Real>(
     blk: &mut Block<T>,
     own: Option<&Halo<T>>,
     next: Option<&Halo<T>>,
-    scratch: &mut [Vec<T>; 2],
+    scratch: &mut [Vec<T>; 3],
 ) -> BlockOut {
     step_block(sh, blk, own, next, scratch)
 }
@@ -217,7 +225,7 @@ unsafe fn step_block_avx2<T: Real>(
     blk: &mut Block<T>,
     own: Option<&Halo<T>>,
     next: Option<&Halo<T>>,
-    scratch: &mut [Vec<T>; 2],
+    scratch: &mut [Vec<T>; 3],
 ) -> BlockOut {
     step_block(sh, blk, own, next, scratch)
 }
@@ -256,8 +264,9 @@ pub(super) fn row_bonds<T: Real>(
     blk: &mut Block<T>,
     j: usize,
     above: Option<&Halo<T>>,
-    scratch: &mut [Vec<T>; 2],
+    scratch: &mut [Vec<T>; 3],
     broken: &mut BrokenCounts,
+    energies: &mut Vec<f64>,
 ) {
     let l = sh.l;
     for run in &l.runs[sh.row_runs[j].clone()] {
@@ -268,8 +277,8 @@ pub(super) fn row_bonds<T: Real>(
         let r = [T::from_f64(r[0]), T::from_f64(r[1])];
         let bonds = b0..b0 + len;
         let local = (b0 - blk.first_bond)..(b0 - blk.first_bond + len);
-        let [sx, sy] = scratch;
-        let (sx, sy) = (&mut sx[..len], &mut sy[..len]);
+        let [sx, sy, se] = scratch;
+        let (sx, sy, se) = (&mut sx[..len], &mut sy[..len], &mut se[..len]);
         let outside = above.filter(|_| run.orientation != Orientation::Deg0);
         let u: [&[T]; 4] = match outside {
             None => [&blk.ux[p0..], &blk.uy[p0..], &blk.ux[q0..], &blk.uy[q0..]],
@@ -279,12 +288,21 @@ pub(super) fn row_bonds<T: Real>(
             }
         };
         let limit = &mut blk.limit[local.clone()];
-        let newly = match &sh.bonds.consts {
-            Consts::Uniform(k) => bond_run(r, u, k, limit, sx, sy),
-            c @ Consts::PerBond { .. } => {
-                bond_run(r, u, &per_bond(c, bonds.clone()), limit, sx, sy)
+        let newly = match (&sh.bonds.consts, sh.energy) {
+            (Consts::Uniform(k), false) => bond_run::<T, false>(r, u, k, limit, sx, sy, se),
+            (Consts::Uniform(k), true) => bond_run::<T, true>(r, u, k, limit, sx, sy, se),
+            (c, e) => {
+                let k = per_bond(c, bonds.clone());
+                if e {
+                    bond_run::<T, true>(r, u, &k, limit, sx, sy, se)
+                } else {
+                    bond_run::<T, false>(r, u, &k, limit, sx, sy, se)
+                }
             }
         };
+        if sh.energy {
+            energies.push(se.iter().map(|x| x.to_f64()).sum::<f64>());
+        }
         if newly > 0 {
             let states = &mut blk.break_step[local];
             match &sh.bonds.consts {
@@ -332,7 +350,7 @@ pub(super) fn halo<T: Real>(
     e: usize,
     [u, v, f]: [[&[T]; 2]; 3],
     limit: &[T],
-    scratch: &mut [Vec<T>; 2],
+    scratch: &mut [Vec<T>; 3],
 ) -> Halo<T> {
     let nx = sh.l.nx;
     let drifted = |row: usize, c: usize| -> Vec<T> {
@@ -361,13 +379,15 @@ pub(super) fn halo<T: Real>(
         let r = l.reference_vector(run.orientation);
         let r = [T::from_f64(r[0]), T::from_f64(r[1])];
         let bonds = b0..b0 + len;
-        let [sx, sy] = scratch;
-        let (sx, sy) = (&mut sx[..len], &mut sy[..len]);
+        let [sx, sy, se] = scratch;
+        let (sx, sy, se) = (&mut sx[..len], &mut sy[..len], &mut se[..len]);
         let u = [&below_x[p..], &below_y[p..], &h.ux[q..], &h.uy[q..]];
         let limit = &limit[bonds.clone()];
         match &sh.bonds.consts {
-            Consts::Uniform(k) => bond_run(r, u, k, limit, sx, sy),
-            c @ Consts::PerBond { .. } => bond_run(r, u, &per_bond(c, bonds), limit, sx, sy),
+            Consts::Uniform(k) => bond_run::<T, false>(r, u, k, limit, sx, sy, se),
+            c @ Consts::PerBond { .. } => {
+                bond_run::<T, false>(r, u, &per_bond(c, bonds), limit, sx, sy, se)
+            }
         };
         sub_from(&mut h.fx[q..q + len], sx);
         sub_from(&mut h.fy[q..q + len], sy);
@@ -462,22 +482,24 @@ fn sub_from<T: Real>(acc: &mut [T], x: &[T]) {
 
 /// Force of one run of bonds at the new positions: `out = c d` is the force on each bond's
 /// first particle, zero where the bond does not act (`eps > limit`: broken and stretched,
-/// or breaking now). Returns how many break now; [`record_breaks`] records them.
+/// or breaking now). Returns how many break now; [`record_breaks`] records them. With
+/// `ENERGY`, also each bond's potential energy where it acts (`out_e`).
 #[inline(always)]
-fn bond_run<T: Real>(
+fn bond_run<T: Real, const ENERGY: bool>(
     r: [T; 2],
     u: [&[T]; 4],
     k: &impl RunConsts<T>,
     limit: &[T],
     out_x: &mut [T],
     out_y: &mut [T],
+    out_e: &mut [T],
 ) -> u32 {
     let n = out_x.len();
     let mut newly = 0u32;
     let (uxp, uyp, uxq, uyq) = (&u[0][..n], &u[1][..n], &u[2][..n], &u[3][..n]);
-    let (limit, out_y) = (&limit[..n], &mut out_y[..n]);
+    let (limit, out_y, out_e) = (&limit[..n], &mut out_y[..n], &mut out_e[..n]);
     for t in 0..n {
-        let [k12, inv_r0sq, eps0, _] = k.at(t);
+        let [k12, inv_r0sq, eps0, a] = k.at(t);
         let dx = uxq[t] - uxp[t];
         let dy = uyq[t] - uyp[t];
         let eps = strain_measure(r[0], r[1], dx, dy, eps0, inv_r0sq);
@@ -486,6 +508,10 @@ fn bond_run<T: Real>(
         let c = if eps <= limit[t] { c } else { T::ZERO };
         out_x[t] = c * (r[0] + dx);
         out_y[t] = c * (r[1] + dy);
+        if ENERGY {
+            let phi = bond_energy(eps, a);
+            out_e[t] = if eps <= limit[t] { phi } else { T::ZERO };
+        }
     }
     newly
 }
