@@ -1,14 +1,10 @@
 //! The CPU engine: the step of [`crate::engine`] over structure-of-arrays state, in f32 or
-//! f64, in one pass over the rows per step ([`rows`]), on one thread or several. The last
-//! step of each `advance` also adds up the potential energy for the observation that
-//! follows, in the same pass.
-//!
-//! Bonds are streamed run by run ([`crate::lattice::BondRun`]): a run's bond forces go to
-//! a scratch buffer in one vectorisable loop, then are added to both end particles in two
-//! more, so no loop has a store that aliases a load. Every path (vector width, schedule,
-//! thread count) computes the same IEEE operations in the same order, so results do not
-//! depend on the path.
+//! f64, in one pass over the rows per step (`cpu/rows.rs`), on one thread or several
+//! (`cpu/blocks.rs`). The last step of each `advance` also adds up the potential energy
+//! for the observation that follows, in the same pass (else `cpu/energy.rs` does).
 
+mod blocks;
+mod energy;
 mod rows;
 mod simd;
 
@@ -17,12 +13,13 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use self::rows::{halo, kick, kick_drift, row_bonds, runs_by_row, step_block, step_block_simd};
-use self::rows::{per_bond, Block, BlockOut, BondArrays, Consts, Halo, RunConsts, Shared};
+use self::blocks::{halo, split_blocks};
+use self::rows::{kick, kick_drift, row_bonds, runs_by_row, step_block, step_block_simd};
+use self::rows::{Block, BlockOut, BondArrays, Consts, Halo, Shared};
 pub use self::simd::{simd_width, SimdWidth};
 use crate::engine::{initial_break_steps, Engine, EngineInfo, Observation, State, INTACT};
 use crate::error::{Error, Result};
-use crate::model::bond_law::{bond_energy, strain_measure, BondConstants};
+use crate::model::bond_law::BondConstants;
 use crate::model::{BrokenCounts, ClassKind};
 use crate::real::Real;
 use crate::sample::Sample;
@@ -47,7 +44,7 @@ pub fn threads_for(sample: &Sample, requested: usize) -> usize {
 /// How the CPU engine's step visits the arrays; both give bitwise the same results.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Schedule {
-    /// One pass over the rows per step (the default; see [`rows`]).
+    /// One pass over the rows per step (the default; see `cpu/rows.rs`).
     Rows,
     /// A pass over whole arrays per stage: the engine's step before the one-pass schedule,
     /// kept as the baseline of `brittle bench`. One thread.
@@ -396,96 +393,6 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         self.broken.merge(&broken);
         self.step += 1;
     }
-
-    /// Potential energy of all bonds at the current positions: per run, then summed in
-    /// run order (so the threads' partial sums add up as one thread's do).
-    fn potential_energy(&self) -> f64 {
-        let runs = &self.sample.lattice.runs;
-        let sums: Vec<f64> = match &self.pool {
-            Some(pool) => {
-                let chunks: Vec<&[crate::lattice::BondRun]> = self
-                    .blocks
-                    .iter()
-                    .map(|b| {
-                        let r = self.row_runs[b.start].start..self.row_runs[b.end - 1].end;
-                        &runs[r]
-                    })
-                    .collect();
-                let parts: Vec<Vec<f64>> =
-                    pool.install(|| chunks.par_iter().map(|c| self.energies_simd(c)).collect());
-                parts.concat()
-            }
-            None => self.energies_simd(runs),
-        };
-        sums.iter().fold(0.0, |e, s| e + s)
-    }
-
-    /// The potential energy of each of `runs`, with the widest vector instructions the
-    /// CPU has.
-    fn energies_simd(&self, runs: &[crate::lattice::BondRun]) -> Vec<f64> {
-        #[cfg(target_arch = "x86_64")]
-        match simd_width() {
-            // SAFETY: simd_width checked that the CPU has these features.
-            SimdWidth::Avx512 => return unsafe { self.energies_avx512(runs) },
-            // SAFETY: as above.
-            SimdWidth::Avx2 => return unsafe { self.energies_avx2(runs) },
-            SimdWidth::Baseline => {}
-        }
-        self.energies(runs)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
-    unsafe fn energies_avx512(&self, runs: &[crate::lattice::BondRun]) -> Vec<f64> {
-        self.energies(runs)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn energies_avx2(&self, runs: &[crate::lattice::BondRun]) -> Vec<f64> {
-        self.energies(runs)
-    }
-
-    #[inline(always)]
-    fn energies(&self, runs: &[crate::lattice::BondRun]) -> Vec<f64> {
-        let [mut out, _, _] = Self::scratch_rows(self.sample);
-        runs.iter().map(|r| self.run_energy(r, &mut out)).collect()
-    }
-
-    /// Potential energy of one run of bonds (those that act: `eps <= limit`).
-    #[inline(always)]
-    fn run_energy(&self, run: &crate::lattice::BondRun, out: &mut [T]) -> f64 {
-        let b = run.first_bond as usize..(run.first_bond + run.len) as usize;
-        match &self.bonds.consts {
-            Consts::Uniform(k) => self.run_energy_with(run, k, out),
-            c @ Consts::PerBond { .. } => self.run_energy_with(run, &per_bond(c, b), out),
-        }
-    }
-
-    #[inline(always)]
-    fn run_energy_with(
-        &self,
-        run: &crate::lattice::BondRun,
-        k: &impl RunConsts<T>,
-        out: &mut [T],
-    ) -> f64 {
-        let l = &self.sample.lattice;
-        let (b0, p0, len) = (run.first_bond as usize, run.p0 as usize, run.len as usize);
-        let q0 = p0 + run.dq as usize;
-        let r = l.reference_vector(run.orientation);
-        let (rx, ry) = (T::from_f64(r[0]), T::from_f64(r[1]));
-        let (uxp, uyp) = (&self.ux[p0..p0 + len], &self.uy[p0..p0 + len]);
-        let (uxq, uyq) = (&self.ux[q0..q0 + len], &self.uy[q0..q0 + len]);
-        let limit = &self.limit[b0..b0 + len];
-        let out = &mut out[..len];
-        for t in 0..len {
-            let [_, inv_r0sq, eps0, a] = k.at(t);
-            let eps = strain_measure(rx, ry, uxq[t] - uxp[t], uyq[t] - uyp[t], eps0, inv_r0sq);
-            let phi = bond_energy(eps, a);
-            out[t] = if eps <= limit[t] { phi } else { T::ZERO };
-        }
-        out.iter().map(|x| x.to_f64()).sum::<f64>()
-    }
 }
 
 /// The inputs every block of the step after `step` shares, and the mean external force
@@ -517,56 +424,6 @@ fn shared<'a, T: Real>(
         energy: false,
     };
     (sh, f_mean)
-}
-
-/// The blocks' mutable views of the particle arrays (`u`, `v`, `f`, x and y) and break
-/// states.
-fn split_blocks<'a, T: Real>(
-    blocks: &[Range<usize>],
-    sh: &Shared<T>,
-    arrays: [&'a mut [T]; 6],
-    limit: &'a mut [T],
-    break_step: &'a mut [u32],
-) -> Vec<Block<'a, T>> {
-    let nx = sh.l.nx;
-    let first_bond = |j: usize| {
-        sh.row_runs
-            .get(j)
-            .map_or(sh.l.n_bonds(), |r| sh.l.runs[r.start].first_bond as usize)
-    };
-    let mut rest = arrays;
-    let mut bonds_rest = break_step;
-    let mut limits_rest = limit;
-    let mut out = Vec::with_capacity(blocks.len());
-    for rows in blocks {
-        let n = rows.len() * nx;
-        let mut mine: [&mut [T]; 6] = Default::default();
-        for (m, r) in mine.iter_mut().zip(rest.iter_mut()) {
-            let (a, b) = std::mem::take(r).split_at_mut(n);
-            *m = a;
-            *r = b;
-        }
-        let nb = first_bond(rows.end) - first_bond(rows.start);
-        let (bs, more) = std::mem::take(&mut bonds_rest).split_at_mut(nb);
-        bonds_rest = more;
-        let (lim, more) = std::mem::take(&mut limits_rest).split_at_mut(nb);
-        limits_rest = more;
-        let [ux, uy, vx, vy, fx, fy] = mine;
-        out.push(Block {
-            rows: rows.clone(),
-            base: rows.start * nx,
-            first_bond: first_bond(rows.start),
-            ux,
-            uy,
-            vx,
-            vy,
-            fx,
-            fy,
-            limit: lim,
-            break_step: bs,
-        });
-    }
-    out
 }
 
 impl<T: Real> Engine for CpuEngine<'_, T> {

@@ -341,60 +341,6 @@ pub(super) fn per_bond<T>(c: &Consts<T>, b: Range<usize>) -> [&[T]; 4] {
     }
 }
 
-/// The halo of the block starting at row `e` (>= 1), from the state at the start of the
-/// step (read only): rows `e - 1` and `e` drifted as [`kick_drift_row`] drifts them, and
-/// row `e - 1`'s bond forces on row `e` as [`row_bonds`] adds them to the cleared row.
-/// Limits are read, not written: a bond that breaks now acts as broken either way.
-pub(super) fn halo<T: Real>(
-    sh: &Shared<T>,
-    e: usize,
-    [u, v, f]: [[&[T]; 2]; 3],
-    limit: &[T],
-    scratch: &mut [Vec<T>; 3],
-) -> Halo<T> {
-    let nx = sh.l.nx;
-    let drifted = |row: usize, c: usize| -> Vec<T> {
-        (row * nx..(row + 1) * nx)
-            .map(|p| {
-                let v = v[c][p] + sh.h * f[c][p];
-                u[c][p] + sh.dt * v
-            })
-            .collect()
-    };
-    let (below_x, below_y) = (drifted(e - 1, 0), drifted(e - 1, 1));
-    let mut h = Halo {
-        fx: vec![T::ZERO; nx],
-        fy: vec![T::ZERO; nx],
-        ux: drifted(e, 0),
-        uy: drifted(e, 1),
-    };
-    let l = sh.l;
-    for run in &l.runs[sh.row_runs[e - 1].clone()] {
-        if run.orientation == Orientation::Deg0 {
-            continue; // within row e - 1
-        }
-        let (b0, len) = (run.first_bond as usize, run.len as usize);
-        let p = run.p0 as usize - (e - 1) * nx;
-        let q = run.p0 as usize + run.dq as usize - e * nx;
-        let r = l.reference_vector(run.orientation);
-        let r = [T::from_f64(r[0]), T::from_f64(r[1])];
-        let bonds = b0..b0 + len;
-        let [sx, sy, se] = scratch;
-        let (sx, sy, se) = (&mut sx[..len], &mut sy[..len], &mut se[..len]);
-        let u = [&below_x[p..], &below_y[p..], &h.ux[q..], &h.uy[q..]];
-        let limit = &limit[bonds.clone()];
-        match &sh.bonds.consts {
-            Consts::Uniform(k) => bond_run::<T, false>(r, u, k, limit, sx, sy, se),
-            c @ Consts::PerBond { .. } => {
-                bond_run::<T, false>(r, u, &per_bond(c, bonds), limit, sx, sy, se)
-            }
-        };
-        sub_from(&mut h.fx[q..q + len], sx);
-        sub_from(&mut h.fy[q..q + len], sy);
-    }
-    h
-}
-
 /// Records the bonds of a run that broke in [`bond_run`] (the same strains, computed
 /// again): their break step, a limit of 0, and the counts. Rare: a run with new breaks.
 #[cold]
@@ -474,7 +420,7 @@ fn add_to<T: Real>(acc: &mut [T], x: &[T]) {
 }
 
 #[inline(always)]
-fn sub_from<T: Real>(acc: &mut [T], x: &[T]) {
+pub(super) fn sub_from<T: Real>(acc: &mut [T], x: &[T]) {
     for (a, x) in acc.iter_mut().zip(x) {
         *a -= *x;
     }
@@ -485,7 +431,7 @@ fn sub_from<T: Real>(acc: &mut [T], x: &[T]) {
 /// or breaking now). Returns how many break now; [`record_breaks`] records them. With
 /// `ENERGY`, also each bond's potential energy where it acts (`out_e`).
 #[inline(always)]
-fn bond_run<T: Real, const ENERGY: bool>(
+pub(super) fn bond_run<T: Real, const ENERGY: bool>(
     r: [T; 2],
     u: [&[T]; 4],
     k: &impl RunConsts<T>,
