@@ -19,6 +19,23 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }
 
+/// [`write_atomic`] of what `write` writes, streamed to the temporary file (through a
+/// buffer) instead of built in memory first: for the large tables of large samples.
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> Result<()> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let tmp = path.with_file_name(format!(".{name}.partial"));
+    let file = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
+    write(&mut w)
+        .and_then(|()| std::io::Write::flush(&mut w))
+        .map_err(|e| Error::io(&tmp, e))?;
+    drop(w);
+    fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
 /// Removes the finished-run marker of an earlier run in `dir`, before a new run starts.
 pub fn clear_finished_marker(dir: &Path) -> Result<()> {
     remove_if_there(&dir.join("summary.json"))
@@ -86,6 +103,13 @@ fn remove_if_there(p: &Path) -> Result<()> {
     }
 }
 
+/// The CSV dialect of every table: RFC 4180 quoting, `\n` line ends.
+fn csv_writer<W: std::io::Write>(w: W) -> csv::Writer<W> {
+    csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(w)
+}
+
 /// Writes CSV through a real CSV writer (RFC 4180: a value with a comma, quote or newline
 /// is quoted), so that every reader splits the columns as written.
 pub struct CsvText(csv::Writer<Vec<u8>>);
@@ -93,11 +117,7 @@ pub struct CsvText(csv::Writer<Vec<u8>>);
 impl CsvText {
     /// A CSV with this header row.
     pub fn new<S: AsRef<str>>(header: &[S]) -> Self {
-        let mut w = CsvText(
-            csv::WriterBuilder::new()
-                .terminator(csv::Terminator::Any(b'\n'))
-                .from_writer(Vec::new()),
-        );
+        let mut w = CsvText(csv_writer(Vec::new()));
         w.row(header);
         w
     }
@@ -171,9 +191,22 @@ impl BondRows {
 /// Per-bond table: ends, orientation, class, pre-broken flag and break step (empty if
 /// the bond never broke); every bond, or (`every` false) only the broken ones.
 pub fn bonds_csv(sample: &Sample, break_steps: &[u32], every: bool) -> String {
+    let mut out = Vec::new();
+    write_bonds_csv(&mut out, sample, break_steps, every).expect("writing to memory cannot fail");
+    String::from_utf8(out).expect("CSV of UTF-8 cells is UTF-8")
+}
+
+/// [`bonds_csv`], streamed to `out`.
+pub fn write_bonds_csv(
+    out: &mut dyn std::io::Write,
+    sample: &Sample,
+    break_steps: &[u32],
+    every: bool,
+) -> std::io::Result<()> {
     let l = &sample.lattice;
     let micro = &sample.microstructure;
-    let mut w = CsvText::new(&[
+    let mut w = csv_writer(out);
+    w.write_record([
         "bond",
         "p",
         "q",
@@ -181,7 +214,7 @@ pub fn bonds_csv(sample: &Sample, break_steps: &[u32], every: bool) -> String {
         "class",
         "prebroken",
         "break_step",
-    ]);
+    ])?;
     for (b, bond) in l.bonds.iter().enumerate() {
         if !every && break_steps[b] == INTACT {
             continue;
@@ -190,7 +223,7 @@ pub fn bonds_csv(sample: &Sample, break_steps: &[u32], every: bool) -> String {
             INTACT | PREBROKEN => String::new(),
             n => n.to_string(),
         };
-        w.row(&[
+        w.write_record([
             b.to_string().as_str(),
             &bond.p.to_string(),
             &bond.q.to_string(),
@@ -198,9 +231,9 @@ pub fn bonds_csv(sample: &Sample, break_steps: &[u32], every: bool) -> String {
             &micro.classes[micro.bond_class[b] as usize].name,
             if micro.prebroken[b] { "1" } else { "0" },
             &step,
-        ]);
+        ])?;
     }
-    w.finish()
+    w.flush()
 }
 
 /// Writes all outputs of a finished run into `dir`; `summary.json` last.
@@ -220,10 +253,9 @@ pub fn write_run_with(
         &dir.join("timeseries.csv"),
         timeseries_csv(sample, record).as_bytes(),
     )?;
-    write_atomic(
-        &dir.join("bonds.csv"),
-        bonds_csv(sample, &record.break_steps, rows.every_bond(sample)).as_bytes(),
-    )?;
+    write_atomic_with(&dir.join("bonds.csv"), |w| {
+        write_bonds_csv(w, sample, &record.break_steps, rows.every_bond(sample))
+    })?;
     crackmap::render(
         sample,
         &record.break_steps,
@@ -234,4 +266,36 @@ pub fn write_run_with(
     let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
     write_atomic(&dir.join("summary.json"), json.as_bytes())?;
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_streamed_table_is_the_table_and_leaves_no_partial_file() {
+        let mut c = crate::RunConfig::default();
+        c.lattice.nx = 20;
+        c.lattice.ny = 20;
+        c.microstructure.microcracks.fraction = Some(0.05);
+        let s = Sample::build(&c).unwrap();
+        let states = crate::engine::initial_break_steps(&s);
+        let dir = std::env::temp_dir().join(format!("brittle-files-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("bonds.csv");
+        for every in [true, false] {
+            write_atomic_with(&path, |w| write_bonds_csv(w, &s, &states, every)).unwrap();
+            let text = fs::read_to_string(&path).unwrap();
+            assert_eq!(text, bonds_csv(&s, &states, every));
+            let rows = text.lines().count() - 1;
+            let want = if every {
+                s.lattice.n_bonds()
+            } else {
+                s.microstructure.n_prebroken()
+            };
+            assert_eq!(rows, want);
+        }
+        assert!(!dir.join(".bonds.csv.partial").exists());
+        let _ = fs::remove_dir_all(dir);
+    }
 }
