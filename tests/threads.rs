@@ -3,22 +3,13 @@
 //! last step before an observation also adds up the potential energy) equals the
 //! stage-by-stage passes it replaced (with their separate energy pass).
 
+mod common;
+
 use brittle::engine::cpu::{CpuEngine, Schedule};
 use brittle::engine::{run_to_end, Engine, RunRecord, State};
 use brittle::real::Real;
-use brittle::{RunConfig, Sample};
-
-fn sample(overrides: &[&str]) -> Sample {
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    Sample::build(&RunConfig::from_json_with_overrides(None, &o).unwrap()).unwrap()
-}
-
-fn bits(s: &State) -> Vec<u64> {
-    [&s.ux, &s.uy, &s.vx, &s.vy]
-        .iter()
-        .flat_map(|v| v.iter().map(|x| x.to_bits()))
-        .collect()
-}
+use brittle::Sample;
+use common::{bits, sample};
 
 /// The whole record (observations with their energies, to the bit) and the final state.
 fn run<T: Real>(s: &Sample, mut e: CpuEngine<'_, T>) -> (RunRecord, State) {

@@ -2,22 +2,13 @@
 //! and to the bit, with no adapter: a change to the GPU's step order, packing or bond law
 //! shows here on any machine.
 
+mod common;
+
 use brittle::engine::cpu::CpuEngine;
 use brittle::engine::gpu::twin::{TwinBatch, TwinEngine};
-use brittle::engine::{first_break_step, run_to_end, Engine, State};
-use brittle::{RunConfig, Sample};
-
-fn sample(overrides: &[&str]) -> Sample {
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    Sample::build(&RunConfig::from_json_with_overrides(None, &o).unwrap()).unwrap()
-}
-
-fn bits(s: &State) -> Vec<u64> {
-    [&s.ux, &s.uy, &s.vx, &s.vy]
-        .iter()
-        .flat_map(|v| v.iter().map(|x| x.to_bits()))
-        .collect()
-}
+use brittle::engine::{first_break_step, run_to_end, Engine};
+use brittle::Sample;
+use common::{bits, sample};
 
 fn close(what: &str, a: f64, b: f64) {
     assert!(

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use self::blocks::{halo, split_blocks};
 use self::rows::{kick, kick_drift, row_bonds, runs_by_row, step_block, step_block_simd};
-use self::rows::{Block, BlockOut, BondArrays, Consts, Halo, Shared};
+use self::rows::{BlockOut, BondArrays, Consts, Halo, Shared};
 pub use self::simd::{simd_width, SimdWidth};
 use crate::engine::{initial_break_steps, Engine, EngineInfo, Observation, State, INTACT};
 use crate::error::{Error, Result};
@@ -252,38 +252,38 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                 [self.half_dt_over_m, self.dt],
             );
             sh.energy = energy;
-            let outs = if let Some(pool) = &self.pool {
-                let halos: Vec<Halo<T>> = pool.install(|| {
+            // The halos first, from the state at the start of the step (read only).
+            let halos: Vec<Halo<T>> = match &self.pool {
+                Some(pool) => pool.install(|| {
+                    let uvf = [
+                        [&self.ux[..], &self.uy[..]],
+                        [&self.vx[..], &self.vy[..]],
+                        [&self.fx[..], &self.fy[..]],
+                    ];
                     self.blocks[1..]
                         .par_iter()
-                        .map_init(
-                            || Self::scratch_rows(self.sample),
-                            |s, rows| {
-                                let uvf = [
-                                    [&self.ux[..], &self.uy[..]],
-                                    [&self.vx[..], &self.vy[..]],
-                                    [&self.fx[..], &self.fy[..]],
-                                ];
-                                halo(&sh, rows.start, uvf, &self.limit, s)
-                            },
-                        )
+                        .zip(self.scratch[1..].par_iter_mut())
+                        .map(|(rows, s)| halo(&sh, rows.start, uvf, &self.limit, s))
                         .collect()
-                });
-                let blocks = split_blocks(
-                    &self.blocks,
-                    &sh,
-                    [
-                        &mut self.ux,
-                        &mut self.uy,
-                        &mut self.vx,
-                        &mut self.vy,
-                        &mut self.fx,
-                        &mut self.fy,
-                    ],
-                    &mut self.limit,
-                    &mut self.break_step,
-                );
-                pool.install(|| {
+                }),
+                None => Vec::new(),
+            };
+            let blocks = split_blocks(
+                &self.blocks,
+                &sh,
+                [
+                    &mut self.ux,
+                    &mut self.uy,
+                    &mut self.vx,
+                    &mut self.vy,
+                    &mut self.fx,
+                    &mut self.fy,
+                ],
+                &mut self.limit,
+                &mut self.break_step,
+            );
+            let outs = match &self.pool {
+                Some(pool) => pool.install(|| {
                     blocks
                         .into_par_iter()
                         .zip(self.scratch.par_iter_mut())
@@ -293,30 +293,16 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                             step_block_simd(&sh, &mut blk, own, halos.get(b), s)
                         })
                         .collect::<Vec<BlockOut>>()
-                })
-            } else {
-                let [ux, uy, vx, vy, fx, fy] = [
-                    &mut self.ux,
-                    &mut self.uy,
-                    &mut self.vx,
-                    &mut self.vy,
-                    &mut self.fx,
-                    &mut self.fy,
-                ];
-                let mut blk = Block {
-                    rows: 0..sh.l.ny,
-                    base: 0,
-                    first_bond: 0,
-                    ux,
-                    uy,
-                    vx,
-                    vy,
-                    fx,
-                    fy,
-                    limit: &mut self.limit,
-                    break_step: &mut self.break_step,
-                };
-                vec![step_block(&sh, &mut blk, None, None, &mut self.scratch[0])]
+                }),
+                // One block, stepped right here: a closure would not inherit the caller's
+                // vector target features.
+                None => {
+                    let mut outs = Vec::with_capacity(1);
+                    for (mut blk, s) in blocks.into_iter().zip(self.scratch.iter_mut()) {
+                        outs.push(step_block(&sh, &mut blk, None, None, s));
+                    }
+                    outs
+                }
             };
             (outs, f_mean)
         };
@@ -356,23 +342,27 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                 [self.half_dt_over_m, self.dt],
             );
             let sum_v: f64 = sh.loaded.clone().map(|p| self.vy[p].to_f64()).sum();
-            let mut blk = Block {
-                rows: 0..sh.l.ny,
-                base: 0,
-                first_bond: 0,
-                ux: &mut self.ux,
-                uy: &mut self.uy,
-                vx: &mut self.vx,
-                vy: &mut self.vy,
-                fx: &mut self.fx,
-                fy: &mut self.fy,
-                limit: &mut self.limit,
-                break_step: &mut self.break_step,
-            };
+            let whole = 0..sh.l.ny;
+            let arrays = [
+                &mut self.ux[..],
+                &mut self.uy[..],
+                &mut self.vx[..],
+                &mut self.vy[..],
+                &mut self.fx[..],
+                &mut self.fy[..],
+            ];
+            let mut blocks = split_blocks(
+                std::slice::from_ref(&whole),
+                &sh,
+                arrays,
+                &mut self.limit,
+                &mut self.break_step,
+            );
+            let blk = &mut blocks[0];
             for j in 0..sh.l.ny {
                 row_bonds(
                     &sh,
-                    &mut blk,
+                    blk,
                     j,
                     None,
                     &mut self.scratch[0],
