@@ -33,6 +33,7 @@
 #   GPU_CHECK_KT_STEPS=500 GPU_CHECK_KT_REPLICAS=256   the per-kernel-times bench
 #   GPU_CHECK_QUICK=1              `brittle paper --quick` instead of the full study
 #   GPU_CHECK_FCC=40               the 3D block's side (N x N x 30 layers) and the bench's N
+#   GPU_CHECK_FCC_REPLICAS=16      replicas of that block in the 3D bench's GPU batch row
 #   GPU_CHECK_TIMEOUT_<STEP>=S     a step's own timeout (STEP: PARITY, BENCH, ENSEMBLE_GPU,
 #                                  ENSEMBLE_CPU, FCC_GPU, FCC_CPU, FCC_BENCH, KERNELS,
 #                                  PAPER_GPU, PAPER_CPU)
@@ -69,6 +70,7 @@ kt_steps="${GPU_CHECK_KT_STEPS:-500}"
 kt_replicas="${GPU_CHECK_KT_REPLICAS:-256}"
 quick="${GPU_CHECK_QUICK:-0}"
 fcc_n="${GPU_CHECK_FCC:-40}"
+fcc_replicas="${GPU_CHECK_FCC_REPLICAS:-16}"
 skip=",${GPU_CHECK_SKIP:-},"
 loader_choice="${GPU_CHECK_LOADER:-auto}"
 adapter_args=() # expanded with ${a[@]+"${a[@]}"}: an empty array is "unbound" to bash < 4.4
@@ -464,7 +466,7 @@ step_fcc() {
   return 0
 }
 step_fcc_bench() {
-  run_step fcc-bench "$brittle" bench --fcc "$fcc_n" --fcc-steps 500 --engine all \
+  run_step fcc-bench "$brittle" bench --fcc "$fcc_n" --fcc-steps 500 --engine all --fcc-replicas "$fcc_replicas" \
     ${adapter_args[@]+"${adapter_args[@]}"} --json "$out/fcc-bench.json"
 }
 
@@ -608,7 +610,7 @@ write_report() {
     fi
 
     # The 3D engine.
-    echo "#### 3D (FCC): a ${fcc_n} x ${fcc_n} x 30 block on each engine; \`brittle bench --fcc $fcc_n --fcc-steps 500 --engine all\`"
+    echo "#### 3D (FCC): a ${fcc_n} x ${fcc_n} x 30 block on each engine; \`brittle bench --fcc $fcc_n --fcc-steps 500 --engine all --fcc-replicas $fcc_replicas\` (its GPU rows: one replica, and $fcc_replicas in one batch)"
     echo
     echo "| run | wall time |"
     echo "|---|---|"

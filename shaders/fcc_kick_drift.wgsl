@@ -1,6 +1,7 @@
 // The opening half kick and drift of an advance on the FCC engine, per particle, in place:
 // v = v + h f, u = u + dt v (the step kernel does the later ones); the loaded particles'
-// half-kicked z velocity goes to row 0 of `ext_v` for the external work. Results go
+// half-kicked z velocity goes to row 0 of `ext_v` (each row: every replica's loaded
+// particles) for the external work. Results go
 // through `fl`, the prelude's flush of subnormals (as the CPU engine's FTZ threads).
 
 @group(0) @binding(B_U) var<storage, read_write> u: array<f32>;
@@ -13,7 +14,7 @@
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let site = site_of(gid);
     let p = site.p;
-    if (p >= params.sizes[1].y) {
+    if (site.replica >= params.sizes[2].w) {
         return;
     }
     let w = params.sizes[0].w;
@@ -28,6 +29,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let li = loaded[p];
     if (li != 0u) {
-        ext_v[li - 1u] = v[base + 2u * w];
+        ext_v[loaded_at(site, li)] = v[base + 2u * w];
     }
 }

@@ -1,13 +1,15 @@
 // Where an FCC kernel's invocation is in the fused step's layout
-// (src/engine/fcc/fused/layout.rs): placed in front of both FCC kernels.
+// (src/engine/fcc/fused/layout.rs), replica after replica: placed in front of both FCC
+// kernels.
 
 @group(0) @binding(B_PARAMS) var<uniform> params: FccParams;
 
 struct Site {
-    // The particle (its index in the block), or n_particles past the end.
+    // The particle (its index in the block) and its replica (n_replicas past the end).
     p: u32,
+    replica: u32,
     // Its row's padded index, its padded place in the row, and the index of its x
-    // displacement (y, z: + w, + 2w).
+    // displacement (y, z: + w, + 2w) in the replica's share of the buffers.
     row: u32,
     col: u32,
     base: u32,
@@ -18,11 +20,21 @@ struct Site {
 fn site_of(gid: vec3<u32>) -> Site {
     let nx = params.sizes[0].x;
     let ny = params.sizes[0].y;
-    let p = gid.x + gid.y * params.sizes[1].w + gid.z * params.sizes[2].x;
+    let n = params.sizes[1].y;
+    let all = gid.x + gid.y * params.sizes[1].w + gid.z * params.sizes[2].x;
+    let replica = all / n;
+    let p = all % n;
     let i = p % nx;
     let j = (p / nx) % ny;
     let k = p / (nx * ny);
     let row = (k + PAD_JK) * params.sizes[1].x + j + PAD_JK;
     let col = PAD + i;
-    return Site(p, row, col, row * 3u * params.sizes[0].w + col, (k % 3u) * 2u + j % 2u);
+    let base = replica * params.sizes[2].y + row * 3u * params.sizes[0].w + col;
+    return Site(p, replica, row, col, base, (k % 3u) * 2u + j % 2u);
+}
+
+// Index into a per-replica row of the loaded particles (`ext_v`'s rows) of loaded
+// particle number `li` (from 1) of the site's replica.
+fn loaded_at(site: Site, li: u32) -> u32 {
+    return site.replica * params.sizes[1].z + li - 1u;
 }

@@ -6,8 +6,10 @@
 // other end has the exact negative vector and difference, so both ends compute the same
 // strain and force; the end that holds the bond writes its limit for the next step
 // (`limit_next`; 0 once broken) and its break step, so every invocation reads the limits
-// of the step and writes only its own. Every arithmetic result goes through `fl` (the
-// prelude's flush of subnormal results, as the CPU engine's FTZ threads do).
+// of the step and writes only its own. Replicas lie one after another in every buffer
+// (their loads, one per step of the submission, after `loaded`'s entries). Every
+// arithmetic result goes through `fl` (the prelude's flush of subnormal results, as the
+// CPU engine's FTZ threads do).
 
 @group(0) @binding(B_U) var<storage, read> u: array<f32>;
 @group(0) @binding(B_U_NEXT) var<storage, read_write> u_next: array<f32>;
@@ -30,12 +32,12 @@ fn offset(kind: u32, n: u32) -> i32 {
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let site = site_of(gid);
     let p = site.p;
-    if (p >= params.sizes[1].y) {
+    if (site.replica >= params.sizes[2].w) {
         return;
     }
     let w = params.sizes[0].w;
     let base = site.base;
-    let lim_base = site.row * 6u * w + site.col;
+    let lim_base = site.replica * params.sizes[2].z + site.row * 6u * w + site.col;
     let kind = site.kind;
     let eps0 = params.law[0].y;
     let inv_r0sq = params.law[0].z;
@@ -74,9 +76,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             state[at] = step.next;
         }
     }
+    // The replica's load at this step, after the block's entries of `loaded`.
     let li = loaded[p];
-    if (li != 0u && step.has_load != 0u) {
-        fz = fl(fz + step.load);
+    let entry = (step.ext_row - 1u) * params.sizes[2].w + site.replica;
+    let load_at = params.sizes[1].y + LOAD_WORDS * entry;
+    if (li != 0u && loaded[load_at + 1u] != 0u) {
+        fz = fl(fz + bitcast<f32>(loaded[load_at]));
     }
     let h = params.law[0].w;
     let dt = params.law[1].x;
@@ -91,7 +96,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         u_next[base + w] = fl(uy + fl(dt * vy));
         u_next[base + 2u * w] = fl(uz + fl(dt * vz));
         if (li != 0u) {
-            ext_v[step.ext_row * params.sizes[1].z + li - 1u] = vz;
+            ext_v[step.ext_row * params.sizes[1].z * params.sizes[2].w + loaded_at(site, li)] = vz;
         }
     } else {
         u_next[base] = ux;

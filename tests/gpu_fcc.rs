@@ -6,8 +6,8 @@
 
 mod common;
 
-use brittle::engine::fcc::FccEngine;
-use brittle::engine::gpu::fcc::GpuFccEngine;
+use brittle::engine::fcc::{FccEngine, FccStepping};
+use brittle::engine::gpu::fcc::{FccBatchKey, GpuFccBatch, GpuFccEngine};
 use brittle::engine::gpu::Gpu;
 use brittle::sample_fcc::FccSample;
 use brittle::RunConfig;
@@ -114,6 +114,76 @@ fn a_dispatch_in_several_rows_of_workgroups_is_the_same_run() {
     same("rows", &on_cpu(&s, &[150]), &on_gpu(&g, &s, &[150]));
 }
 
+/// The traces of `samples` advanced together in one batch by `chunks`.
+fn on_gpu_batch(g: &Gpu, samples: &[&FccSample], chunks: &[u32]) -> Vec<Trace> {
+    let mut e = GpuFccBatch::new(g, samples).unwrap();
+    assert_eq!(e.n_replicas(), samples.len());
+    let mut t = vec![Trace::new(); samples.len()];
+    for &n in chunks {
+        e.advance(n).unwrap();
+        for (k, t) in t.iter_mut().enumerate() {
+            let o = e.observe(k).unwrap();
+            t.extend([
+                bits(e.displacements(k).unwrap()),
+                bits(e.velocities(k).unwrap()),
+            ]);
+            t.push(e.break_steps(k).unwrap().iter().map(|&x| x as u64).collect());
+            t.push(obs_bits(&o));
+        }
+    }
+    t
+}
+
+#[test]
+fn replicas_in_one_batch_each_run_the_cpu_run_to_the_bit() {
+    let Some(g) = gpu("replicas_in_one_batch_each_run_the_cpu_run_to_the_bit") else {
+        return;
+    };
+    // One block and disc; the replicas differ in their microcracks, grains, peak force
+    // and pulse profile (the batch's per-replica limits and loads).
+    let base = [
+        "microstructure.grains.radius=2",
+        "microstructure.grains.gb_energy_ratio=0.5",
+    ];
+    let samples = [
+        sample(11, 10, 9, &base),
+        sample(11, 10, 9, &["seed=7", "impact.f_max=0.8"]),
+        sample(
+            11,
+            10,
+            9,
+            &["microstructure.microcracks.fraction=0", "impact.profile=rectangle"],
+        ),
+    ];
+    let refs: Vec<&FccSample> = samples.iter().collect();
+    let chunks = [70, 150];
+    let batch = on_gpu_batch(&g, &refs, &chunks);
+    let mut broken = Vec::new();
+    for (k, (s, b)) in samples.iter().zip(&batch).enumerate() {
+        let a = on_cpu(s, &chunks);
+        same(&format!("replica {k}"), &a, b);
+        broken.push(a[a.len() - 1][4]);
+    }
+    // The replicas are different runs: each breaks its own number of bonds.
+    assert!(broken.iter().all(|&b| b > 0), "bonds break: {broken:?}");
+    assert!(
+        broken[0] != broken[1] && broken[1] != broken[2],
+        "{broken:?}"
+    );
+}
+
+#[test]
+fn samples_of_different_blocks_are_refused_a_batch() {
+    let Some(g) = gpu("samples_of_different_blocks_are_refused_a_batch") else {
+        return;
+    };
+    let (a, b) = (sample(9, 8, 7, &[]), sample(9, 8, 7, &["impact.radius=3"]));
+    assert_eq!(FccBatchKey::of(&a), FccBatchKey::of(&sample(9, 8, 7, &["seed=3"])));
+    assert_ne!(FccBatchKey::of(&a), FccBatchKey::of(&b));
+    let e = GpuFccBatch::new(&g, &[&a, &b]).err().expect("refused");
+    assert!(e.to_string().contains("replica 1"), "{e}");
+}
+
 #[test]
 fn a_run_on_the_gpu_writes_the_cpu_runs_outputs() {
     let Some(g) = gpu("a_run_on_the_gpu_writes_the_cpu_runs_outputs") else {
@@ -181,13 +251,20 @@ fn an_fcc_study_on_the_gpu_keeps_the_cpu_records() {
         gpu: Some(std::sync::Arc::new(g)),
         ..StudyOptions::cpu(2, None)
     };
-    let on_gpu = run_study_records(&study, &dir.join("gpu"), &opts).unwrap();
-    assert_eq!(on_gpu.rows.len(), 4);
-    for (a, b) in cpu.rows.iter().zip(&on_gpu.rows) {
-        assert_eq!((a.engine.as_str(), b.engine.as_str()), ("cpu", "gpu"));
-        let mut b = b.clone();
-        b.engine = a.engine.clone();
-        assert_eq!(*a, b, "run {}", a.run);
+    // All four runs in one batch, then in batches of three and one.
+    for (name, batch) in [("gpu", 512), ("gpu3", 3)] {
+        let opts = StudyOptions {
+            gpu_batch: batch,
+            ..opts.clone()
+        };
+        let on_gpu = run_study_records(&study, &dir.join(name), &opts).unwrap();
+        assert_eq!(on_gpu.rows.len(), 4);
+        for (a, b) in cpu.rows.iter().zip(&on_gpu.rows) {
+            assert_eq!((a.engine.as_str(), b.engine.as_str()), ("cpu", "gpu"));
+            let mut b = b.clone();
+            b.engine = a.engine.clone();
+            assert_eq!(*a, b, "run {} in batches of {batch}", a.run);
+        }
     }
     assert!(cpu.rows.iter().any(|r| r.n_broken > 0));
     let _ = std::fs::remove_dir_all(dir);

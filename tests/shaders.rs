@@ -140,8 +140,8 @@ fn fcc_kernels_validate_and_match_their_rust_layouts() {
         assert_eq!(layout("FccParams"), (size_of::<FccParams>(), want));
         let (span, offsets) = layout("FccStepParams");
         assert_eq!(span, size_of::<FccStepParams>());
-        assert_eq!(offsets[..5], [0, 4, 8, 12, 16]);
-        assert_eq!(offset_of!(FccStepParams, load), 16);
+        assert_eq!(offsets, [0, 4, 8, 12]);
+        assert_eq!(offset_of!(FccStepParams, ext_row), 8);
         // Group 0 as the host binds it; the step kernel's group 1 is its step uniform.
         let mut got = Vec::new();
         for (_, g) in m.global_variables.iter() {

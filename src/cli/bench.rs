@@ -54,6 +54,9 @@ pub struct BenchArgs {
     /// Steps of each --fcc row.
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..=100_000_000))]
     fcc_steps: u32,
+    /// Replicas of the --fcc block in the GPU's batch row (beside its row of one).
+    #[arg(long, default_value_t = 4, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=4096))]
+    fcc_replicas: usize,
     /// Also write the table as JSON to this file.
     #[arg(long)]
     json: Option<std::path::PathBuf>,
@@ -153,16 +156,25 @@ fn fcc_rows(args: &BenchArgs, n: usize) -> Result<()> {
     if args.engine != BenchEngine::Cpu {
         let gpu = Gpu::new(args.adapter.as_deref())?;
         println!("gpu: {}", gpu.adapter_name());
-        let row = crate::experiments::bench::bench_fcc_gpu(&gpu, n, steps)?;
-        rows.push((row, f32_reference));
+        for r in [1, args.fcc_replicas] {
+            let row = crate::experiments::bench::bench_fcc_gpu(&gpu, n, steps, r)?;
+            rows.push((row, f32_reference));
+            if args.fcc_replicas == 1 {
+                break;
+            }
+        }
     }
     for (r, reference) in &rows {
         let vs_ref = reference.map_or("-".to_string(), |s| {
             format!("{:.3}", r.particle_steps_per_second / s)
         });
+        let name = match r.runs {
+            1 => r.engine.clone(),
+            k => format!("{} x{k}", r.engine),
+        };
         println!(
             "{:<18} {:<4} {:>8} {:>9.3} {:>18.3e} {:>13.3} {:>12}",
-            r.engine,
+            name,
             r.precision,
             r.threads,
             r.seconds,

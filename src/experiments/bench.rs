@@ -186,22 +186,32 @@ fn fcc_bench_sample(n: usize, steps: u32) -> Result<crate::sample_fcc::FccSample
     crate::sample_fcc::FccSample::build(&c)
 }
 
-/// [`bench_fcc`] on the GPU engine (engine `gpu-fcc`, f32; `threads` 0 in the row).
-pub fn bench_fcc_gpu(gpu: &crate::engine::gpu::Gpu, n: usize, steps: u32) -> Result<BenchRow> {
+/// [`bench_fcc`] on the GPU engine (engine `gpu-fcc`, f32; `threads` 0 in the row):
+/// `replicas` copies of the block advanced together in one batch (`runs` in the row).
+pub fn bench_fcc_gpu(
+    gpu: &crate::engine::gpu::Gpu,
+    n: usize,
+    steps: u32,
+    replicas: usize,
+) -> Result<BenchRow> {
     let s = fcc_bench_sample(n, steps)?;
-    let mut e = crate::engine::gpu::fcc::GpuFccEngine::new(gpu, &s)?;
+    let samples = vec![&s; replicas.max(1)];
+    let mut e = crate::engine::gpu::fcc::GpuFccBatch::new(gpu, &samples)?;
     let start = Instant::now();
     e.advance(steps)?;
-    e.observe()?;
+    for k in 0..samples.len() {
+        e.observe(k)?;
+    }
     let seconds = start.elapsed().as_secs_f64();
+    let work = s.lattice.n_particles() as f64 * steps as f64 * samples.len() as f64;
     Ok(BenchRow {
         engine: "gpu-fcc".into(),
         precision: "f32".into(),
-        runs: 1,
+        runs: samples.len(),
         threads: 0,
         steps,
         seconds,
-        particle_steps_per_second: s.lattice.n_particles() as f64 * steps as f64 / seconds,
+        particle_steps_per_second: work / seconds,
     })
 }
 

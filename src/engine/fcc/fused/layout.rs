@@ -30,6 +30,17 @@ pub(crate) struct Shape {
 }
 
 impl Shape {
+    /// The padded shape of lattice `l`.
+    pub(crate) fn of(l: &FccLattice) -> Self {
+        Shape {
+            nx: l.nx,
+            ny: l.ny,
+            nz: l.nz,
+            w: l.nx + 2 * PAD,
+            h: l.ny + 2 * PAD_JK,
+        }
+    }
+
     /// Padded row of `(j, k)`.
     pub(crate) fn row(&self, j: usize, k: usize) -> usize {
         (k + PAD_JK) * self.h + j + PAD_JK

@@ -21,7 +21,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use self::layout::{row_offsets, Consts, Shape, ABSENT, PAD, PAD_JK};
+use self::layout::{row_offsets, Consts, Shape, ABSENT};
 use self::row::{step_row_dispatch, Row};
 use super::{count, engine_pool, in_plane_orientation};
 use crate::engine::cpu::{simd_width, SimdWidth};
@@ -102,13 +102,7 @@ impl<'s, T: Real> FccFused<'s, T> {
             ));
         }
         let l = &sample.lattice;
-        let shape = Shape {
-            nx: l.nx,
-            ny: l.ny,
-            nz: l.nz,
-            w: l.nx + 2 * PAD,
-            h: l.ny + 2 * PAD_JK,
-        };
+        let shape = Shape::of(l);
         let c0 = sample.classes[0].constants::<T>(l.spacing, sample.breaking);
         let c = Consts {
             shape,

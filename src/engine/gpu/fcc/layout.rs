@@ -39,8 +39,9 @@ pub fn binding(name: &str) -> u32 {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct FccParams {
-    /// `nx, ny, nz, w, h, n_particles, n_loaded, stride, layer` and padding (stride:
-    /// particles per row of the dispatch grid; layer: per layer of rows).
+    /// `nx, ny, nz, w, h, n_particles, n_loaded, stride, layer, u_len, limit_len,
+    /// n_replicas` (stride: sites per row of the dispatch grid, layer: per layer of rows;
+    /// u_len and limit_len: one replica's share of the displacement and limit buffers).
     pub sizes: [u32; 12],
     /// `k12, eps0, inv_r0sq, h (dt / 2m), dt` and padding.
     pub law: [f32; 8],
@@ -60,9 +61,11 @@ impl FccParams {
 }
 ";
 
-    /// The params of a fused engine's constants, `n_loaded` loaded particles, dispatched
-    /// `stride` particles per grid row and `layer` per layer of rows.
-    pub(crate) fn of(c: &Consts<f32>, n_loaded: u32, stride: u32, layer: u32) -> Self {
+    /// The params of `n_replicas` replicas of a fused engine's constants and arrays
+    /// (`u_len` displacements and `limit_len` limits each), `n_loaded` loaded particles
+    /// each, dispatched `stride` sites per grid row and `layer` per layer of rows.
+    pub(crate) fn of(c: &Consts<f32>, n_loaded: u32, grid: [u32; 2], lens: [u32; 2], n_replicas: u32) -> Self {
+        let [stride, layer] = grid;
         let sh = c.shape;
         let n = (sh.nx * sh.ny * sh.nz) as u32;
         let mut offsets = [[0i32; 4]; ROW_KINDS * 2 * FCC_NEIGHBOURS / 4];
@@ -84,9 +87,9 @@ impl FccParams {
                 n_loaded,
                 stride,
                 layer,
-                0,
-                0,
-                0,
+                lens[0],
+                lens[1],
+                n_replicas,
             ],
             law: [c.k12, c.eps0, c.inv_r0sq, c.h, c.dt, 0.0, 0.0, 0.0],
             vectors: c.vectors.map(|v| [v[0], v[1], v[2], 0.0]),
@@ -96,7 +99,7 @@ impl FccParams {
 }
 
 /// One step's settings (a uniform at a dynamic offset, one entry per step of a
-/// submission).
+/// submission). Each replica's load at the step is in the loaded buffer ([`LoadEntry`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct FccStepParams {
@@ -104,14 +107,11 @@ pub struct FccStepParams {
     pub next: u32,
     /// 1 where the step drifts on to the next one (all but an advance's last).
     pub drift: u32,
-    /// Row of `ext_v` for the loaded particles' half-kicked velocities.
+    /// Row of `ext_v` for the loaded particles' half-kicked velocities, and (less one)
+    /// of the loads.
     pub ext_row: u32,
-    /// 1 where the load acts (its force is not 0).
-    pub has_load: u32,
-    /// The force on each loaded particle at `next`, N.
-    pub load: f32,
     /// Padding.
-    pub pad: [f32; 3],
+    pub pad: u32,
 }
 
 impl FccStepParams {
@@ -120,13 +120,31 @@ impl FccStepParams {
     next: u32,
     drift: u32,
     ext_row: u32,
-    has_load: u32,
-    load: f32,
-    pad0: f32,
-    pad1: f32,
-    pad2: f32,
+    pad: u32,
 }
 ";
+}
+
+/// One replica's load at one step of a submission: in the loaded buffer after its
+/// `n_particles` entries, at `n_particles + 2 * (step_in_submission * n_replicas +
+/// replica)`, as two u32.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct LoadEntry {
+    /// The force on each loaded particle, N, as f32 bits.
+    pub force_bits: u32,
+    /// 1 where the load acts (the force, in f64, is not 0), as on the CPU.
+    pub acts: u32,
+}
+
+impl LoadEntry {
+    /// The entry of a force `load` (the pulse's value, f64).
+    pub fn of(load: f64) -> Self {
+        LoadEntry {
+            force_bits: (load as f32).to_bits(),
+            acts: u32::from(load != 0.0),
+        }
+    }
 }
 
 /// How a kernel uses a binding.
@@ -209,6 +227,10 @@ pub fn prelude() -> String {
         ("WG", WORKGROUP),
         ("PAD", PAD as u32),
         ("PAD_JK", PAD_JK as u32),
+        (
+            "LOAD_WORDS",
+            (std::mem::size_of::<LoadEntry>() / 4) as u32,
+        ),
     ] {
         s.push_str(&format!("const {name}: u32 = {value}u;\n"));
     }
@@ -249,6 +271,7 @@ mod tests {
         let p = prelude();
         assert!(p.contains("const PAD: u32 = 2u;"));
         assert!(p.contains("const ABSENT: f32 = -1.0;"));
+        assert!(p.contains("const LOAD_WORDS: u32 = 2u;"));
         // The smallest normal f32, written so that WGSL reads it back exactly.
         let min = format!("abs(x) < {:e});", f32::MIN_POSITIVE);
         assert!(p.contains(&min), "the flush of subnormals");
@@ -261,7 +284,8 @@ mod tests {
             std::mem::size_of::<FccParams>(),
             48 + 32 + 12 * 16 + 36 * 16
         );
-        assert_eq!(std::mem::size_of::<FccStepParams>(), 32);
+        assert_eq!(std::mem::size_of::<FccStepParams>(), 16);
+        assert_eq!(std::mem::size_of::<LoadEntry>(), 8);
         assert_eq!(binding("B_EXT_V"), 9);
     }
 }

@@ -1,0 +1,438 @@
+//! A batch of FCC replicas on the GPU: samples of one [`FccBatchKey`] (the same block,
+//! constants and loaded disc; bond limits and pulses may differ) advanced together, one
+//! after another in every buffer and in the same dispatches. Each replica keeps a fused
+//! CPU engine as its host mirror (see [`super`]).
+
+use std::sync::Arc;
+
+use wgpu::util::DeviceExt;
+
+use super::layout::{binding, FccKernel, FccParams, FccStepParams, LoadEntry, WORKGROUP};
+use super::pipelines::Pipelines;
+use super::STEPS_PER_SUBMISSION;
+use crate::engine::fcc::fused::layout::Shape;
+use crate::engine::fcc::fused::DeviceState;
+use crate::engine::fcc::FccFused;
+use crate::engine::gpu::{Gpu, GpuContext};
+use crate::engine::{EngineInfo, Observation};
+use crate::error::{Error, Result};
+use crate::sample_fcc::FccSample;
+
+/// What the samples of one batch share: the block, the constants of the step (stiffness,
+/// range, misfit, mass, time step) and the loaded particles. Their bond limits (classes,
+/// microcracks, grains) and pulses may differ.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FccBatchKey {
+    dims: [usize; 3],
+    /// Spacing, time step and mass, as bits.
+    scales: [u64; 3],
+    /// The matrix class's `k12, eps0, inv_r0sq` in f32, as bits.
+    law: [u32; 3],
+    breaking: bool,
+    loaded: Vec<u32>,
+}
+
+impl FccBatchKey {
+    /// The key of `s`.
+    pub fn of(s: &FccSample) -> Self {
+        let l = &s.lattice;
+        let c = s.classes[0].constants::<f32>(l.spacing, s.breaking);
+        FccBatchKey {
+            dims: [l.nx, l.ny, l.nz],
+            scales: [l.spacing, s.dt, s.material.mass].map(f64::to_bits),
+            law: [c.k12, c.eps0, c.inv_r0sq].map(f32::to_bits),
+            breaking: s.breaking,
+            loaded: s.loaded.clone(),
+        }
+    }
+}
+
+/// Bytes one replica takes in the largest buffer (its bond limits; their break states
+/// take as many).
+fn limit_bytes(s: &FccSample) -> u64 {
+    Shape::of(&s.lattice).len3() as u64 * 2 * 4
+}
+
+/// How many replicas of `s` one batch holds on a device of `limits`: each buffer within
+/// one storage binding; an error if not even one fits.
+pub fn max_replicas(limits: &wgpu::Limits, s: &FccSample) -> Result<usize> {
+    let max = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    let per = limit_bytes(s);
+    if per > max {
+        return Err(Error::Gpu(format!(
+            "the block's bond limits take {per} bytes, past this adapter's {max}-byte storage binding: use a smaller lattice.nx x ny x nz on the GPU"
+        )));
+    }
+    Ok((max / per) as usize)
+}
+
+/// A running batch of FCC replicas on the GPU.
+pub struct GpuFccBatch<'s> {
+    mirrors: Vec<FccFused<'s, f32>>,
+    /// Whether the mirrors hold the device's current state.
+    synced: bool,
+    ctx: Arc<GpuContext>,
+    pipes: Pipelines,
+    /// Bind groups by which displacement and limit buffers are current (0: the first).
+    step_groups: [wgpu::BindGroup; 2],
+    kick_groups: [wgpu::BindGroup; 2],
+    step_group: wgpu::BindGroup,
+    step_params: wgpu::Buffer,
+    step_stride: u64,
+    u: [wgpu::Buffer; 2],
+    v: wgpu::Buffer,
+    f: wgpu::Buffer,
+    limit: [wgpu::Buffer; 2],
+    state: wgpu::Buffer,
+    loaded: wgpu::Buffer,
+    ext_v: wgpu::Buffer,
+    current: usize,
+    groups: [u32; 3],
+    n_loaded: usize,
+    step: u32,
+    external_work: Vec<f64>,
+}
+
+impl<'s> GpuFccBatch<'s> {
+    /// A batch of `samples` (at least one, all of one [`FccBatchKey`], at most
+    /// [`max_replicas`]) at rest in their undeformed lattices on `gpu`; an error where the
+    /// fused step does not apply to one ([`FccFused::applies`]).
+    pub fn new(gpu: &Gpu, samples: &[&'s FccSample]) -> Result<Self> {
+        let Some(&s0) = samples.first() else {
+            return Err(Error::Gpu("a batch of no replicas".into()));
+        };
+        let key = FccBatchKey::of(s0);
+        if let Some(i) = samples.iter().position(|s| FccBatchKey::of(s) != key) {
+            return Err(Error::Gpu(format!(
+                "replica {i} differs from replica 0 in its block, constants or loaded disc: they cannot share a batch"
+            )));
+        }
+        let ctx = gpu.ctx.clone();
+        let most = max_replicas(&ctx.limits, s0)?;
+        if samples.len() > most {
+            return Err(Error::Gpu(format!(
+                "{} replicas exceed the {most} that fit one batch on this adapter",
+                samples.len()
+            )));
+        }
+        let mirrors = samples
+            .iter()
+            .map(|s| FccFused::<f32>::with_threads(s, 1))
+            .collect::<Result<Vec<_>>>()?;
+        let states: Vec<DeviceState<f32>> = mirrors.iter().map(|m| m.device_state()).collect();
+        let r = samples.len();
+        let n = s0.lattice.n_particles();
+        let (u_len, limit_len) = (states[0].u.len(), states[0].limit.len());
+        debug_assert_eq!(limit_len as u64 * 4, limit_bytes(s0));
+        // Workgroups along x, then rows of them along y, then layers of rows along z.
+        let cap = ctx.limits.max_compute_workgroups_per_dimension.max(1);
+        let all = ((n * r) as u32).div_ceil(WORKGROUP).max(1);
+        let gx = all.min(cap);
+        let gy = all.div_ceil(gx).min(cap);
+        let groups = [gx, gy, all.div_ceil(gx * gy)];
+        let n_loaded = s0.loaded.len();
+        let stride = gx * WORKGROUP;
+        let params = FccParams::of(
+            mirrors[0].consts(),
+            n_loaded as u32,
+            [stride, stride * gy],
+            [u_len as u32, limit_len as u32],
+            r as u32,
+        );
+        let dev = &ctx.device;
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
+        let init = |label: &str, contents: &[u8], usage| {
+            dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        // Replica after replica.
+        let joined = |part: fn(&DeviceState<f32>) -> &[f32]| -> Vec<u8> {
+            let all: Vec<f32> = states.iter().flat_map(|d| part(d).to_vec()).collect();
+            bytemuck::cast_slice::<f32, u8>(&all).to_vec()
+        };
+        let mut loaded = vec![0u32; n];
+        for (i, &p) in s0.loaded.iter().enumerate() {
+            loaded[p as usize] = i as u32 + 1;
+        }
+        // Then room for every replica's load at each step of a submission.
+        let words = std::mem::size_of::<LoadEntry>() / 4;
+        loaded.resize(n + words * STEPS_PER_SUBMISSION as usize * r, 0);
+        let params_buf = init(
+            "fcc params",
+            bytemuck::bytes_of(&params),
+            wgpu::BufferUsages::UNIFORM,
+        );
+        let u = [0, 1].map(|_| init("fcc u", &joined(|d| &d.u), storage));
+        let v = init("fcc v", &joined(|d| &d.v), storage);
+        let f = init("fcc f", &joined(|d| &d.f), storage);
+        let limit = [0, 1].map(|_| init("fcc limit", &joined(|d| &d.limit), storage));
+        let state: Vec<u32> = states.iter().flat_map(|d| d.state_at.clone()).collect();
+        let state = init("fcc state", bytemuck::cast_slice(&state), storage);
+        let loaded = init("fcc loaded", bytemuck::cast_slice(&loaded), storage);
+        let ext_len = (STEPS_PER_SUBMISSION as usize + 1) * n_loaded.max(1) * r;
+        let ext_v = init("fcc ext_v", &vec![0u8; ext_len * 4], storage);
+        let step_stride = (std::mem::size_of::<FccStepParams>() as u64)
+            .next_multiple_of(ctx.limits.min_uniform_buffer_offset_alignment as u64);
+        let step_params = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("fcc steps"),
+            size: step_stride * STEPS_PER_SUBMISSION as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let pipes = Pipelines::new(&ctx)?;
+        // The buffers by binding name, with the current displacements and limits `c`.
+        let buffer = |name: &str, c: usize| -> &wgpu::Buffer {
+            match name {
+                "B_PARAMS" => &params_buf,
+                "B_U" => &u[c],
+                "B_U_NEXT" => &u[1 - c],
+                "B_V" => &v,
+                "B_F" => &f,
+                "B_LIMIT" => &limit[c],
+                "B_LIMIT_NEXT" => &limit[1 - c],
+                "B_STATE" => &state,
+                "B_LOADED" => &loaded,
+                _ => &ext_v,
+            }
+        };
+        let groups_of = |k: FccKernel, layout: &wgpu::BindGroupLayout| {
+            [0, 1].map(|c| {
+                let entries: Vec<wgpu::BindGroupEntry> = k
+                    .bindings()
+                    .iter()
+                    .map(|&(name, _)| wgpu::BindGroupEntry {
+                        binding: binding(name),
+                        resource: buffer(name, c).as_entire_binding(),
+                    })
+                    .collect();
+                dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(k.name()),
+                    layout,
+                    entries: &entries,
+                })
+            })
+        };
+        let step_groups = groups_of(FccKernel::Step, &pipes.step_layout);
+        let kick_groups = groups_of(FccKernel::KickDrift, &pipes.kick_layout);
+        let step_group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("fcc step"),
+            layout: &pipes.step_params_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &step_params,
+                    offset: 0,
+                    size: std::num::NonZeroU64::new(std::mem::size_of::<FccStepParams>() as u64),
+                }),
+            }],
+        });
+        ctx.check()?;
+        Ok(GpuFccBatch {
+            step: states[0].step,
+            external_work: states.iter().map(|d| d.external_work).collect(),
+            mirrors,
+            synced: true,
+            ctx,
+            pipes,
+            step_groups,
+            kick_groups,
+            step_group,
+            step_params,
+            step_stride,
+            u,
+            v,
+            f,
+            limit,
+            state,
+            loaded,
+            ext_v,
+            current: 0,
+            groups,
+            n_loaded,
+        })
+    }
+
+    /// Replicas in the batch.
+    pub fn n_replicas(&self) -> usize {
+        self.mirrors.len()
+    }
+
+    /// Engine name, precision and adapter.
+    pub fn info(&self) -> EngineInfo {
+        EngineInfo {
+            engine: "gpu".into(),
+            precision: "f32".into(),
+            adapter: Some(self.ctx.adapter.name.clone()),
+            threads: 1,
+        }
+    }
+
+    /// Steps done so far.
+    pub fn step(&self) -> u32 {
+        self.step
+    }
+
+    /// Advances every replica `n` steps, [`STEPS_PER_SUBMISSION`] to a submission.
+    pub fn advance(&mut self, n: u32) -> Result<()> {
+        let (nl, r) = (self.n_loaded, self.mirrors.len());
+        let mut carry: Vec<f32> = Vec::new();
+        let mut done = 0;
+        while done < n {
+            let m = (n - done).min(STEPS_PER_SUBMISSION);
+            let first = done == 0;
+            self.submit(m, first, done + m == n)?;
+            // The loaded particles' half-kicked velocities, every replica's in each row:
+            // row 0 from the opening kick (or carried from the last submission), row
+            // i + 1 from step i's drift.
+            let [ext] = self
+                .read(&[&self.ext_v])?
+                .try_into()
+                .expect("one buffer read");
+            let rows: Vec<f32> = bytemuck::pod_collect_to_vec(&ext);
+            let row_len = nl * r;
+            for i in 0..m as usize {
+                let row: &[f32] = if i == 0 && !first {
+                    &carry
+                } else {
+                    &rows[i * row_len..(i + 1) * row_len]
+                };
+                let (now, next) = (self.step, self.step + 1);
+                for (k, mirror) in self.mirrors.iter().enumerate() {
+                    let s = mirror.sample();
+                    let sum_v: f64 = row[k * nl..(k + 1) * nl].iter().map(|&x| x as f64).sum();
+                    self.external_work[k] +=
+                        0.5 * (s.force_at(now) + s.force_at(next)) * s.dt * sum_v;
+                }
+                self.step = next;
+            }
+            let m = m as usize;
+            carry = rows[m * row_len..(m + 1) * row_len].to_vec();
+            done += m as u32;
+        }
+        if n > 0 {
+            self.synced = false;
+        }
+        Ok(())
+    }
+
+    /// Records and submits `m` steps (the opening kick first on the `first` submission of
+    /// an advance; the `last` one's last step does not drift).
+    fn submit(&mut self, m: u32, first: bool, last: bool) -> Result<()> {
+        let mut bytes = vec![0u8; (self.step_stride * m as u64) as usize];
+        let mut loads = Vec::with_capacity(m as usize * self.mirrors.len());
+        for i in 0..m {
+            let next = self.step + i + 1;
+            let p = FccStepParams {
+                next,
+                drift: u32::from(!(last && i + 1 == m)),
+                ext_row: i + 1,
+                pad: 0,
+            };
+            let at = (self.step_stride * i as u64) as usize;
+            bytes[at..at + std::mem::size_of::<FccStepParams>()]
+                .copy_from_slice(bytemuck::bytes_of(&p));
+            loads.extend(
+                self.mirrors
+                    .iter()
+                    .map(|mr| LoadEntry::of(mr.sample().force_at(next))),
+            );
+        }
+        let q = &self.ctx.queue;
+        q.write_buffer(&self.step_params, 0, &bytes);
+        let n = self.mirrors[0].sample().lattice.n_particles() as u64;
+        q.write_buffer(&self.loaded, n * 4, bytemuck::cast_slice(&loads));
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            let [gx, gy, gz] = self.groups;
+            if first {
+                pass.set_pipeline(&self.pipes.kick);
+                pass.set_bind_group(0, &self.kick_groups[self.current], &[]);
+                pass.dispatch_workgroups(gx, gy, gz);
+            }
+            pass.set_pipeline(&self.pipes.step);
+            for i in 0..m {
+                pass.set_bind_group(0, &self.step_groups[self.current], &[]);
+                let offset = (self.step_stride * i as u64) as u32;
+                pass.set_bind_group(1, &self.step_group, &[offset]);
+                pass.dispatch_workgroups(gx, gy, gz);
+                self.current = 1 - self.current;
+            }
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        Ok(())
+    }
+
+    /// Copies whole buffers to the host, in one submission.
+    fn read(&self, buffers: &[&wgpu::Buffer]) -> Result<Vec<Vec<u8>>> {
+        let ranges: Vec<(&wgpu::Buffer, u64, u64)> =
+            buffers.iter().map(|&b| (b, 0, b.size())).collect();
+        let enc = self.ctx.device.create_command_encoder(&Default::default());
+        self.ctx.read_ranges(enc, &ranges)
+    }
+
+    /// Loads the device's state into the mirrors (once per state).
+    fn sync(&mut self) -> Result<()> {
+        if self.synced {
+            return Ok(());
+        }
+        let c = self.current;
+        let [u, v, f, limit, state] = self
+            .read(&[&self.u[c], &self.v, &self.f, &self.limit[c], &self.state])?
+            .try_into()
+            .expect("five buffers read");
+        let f32s = |b: &[u8]| bytemuck::pod_collect_to_vec::<u8, f32>(b);
+        let r = self.mirrors.len();
+        let (u_len, limit_len) = (u.len() / r, limit.len() / r);
+        for (k, mirror) in self.mirrors.iter_mut().enumerate() {
+            let (a, b) = (k * u_len, (k + 1) * u_len);
+            let (la, lb) = (k * limit_len, (k + 1) * limit_len);
+            mirror.load_device_state(DeviceState {
+                u: f32s(&u[a..b]),
+                v: f32s(&v[a..b]),
+                f: f32s(&f[a..b]),
+                limit: f32s(&limit[la..lb]),
+                state_at: bytemuck::pod_collect_to_vec(&state[la..lb]),
+                step: self.step,
+                external_work: self.external_work[k],
+            });
+        }
+        self.synced = true;
+        Ok(())
+    }
+
+    /// The host mirror of replica `k`, holding the device's current state.
+    fn mirror(&mut self, k: usize) -> Result<&FccFused<'s, f32>> {
+        self.sync()?;
+        self.mirrors
+            .get(k)
+            .ok_or_else(|| Error::Gpu(format!("no replica {k} in a batch of {}", self.mirrors.len())))
+    }
+
+    /// Counts and energies of replica `k` at the current step (from its host mirror).
+    pub fn observe(&mut self, k: usize) -> Result<Observation> {
+        self.mirror(k)?.observe()
+    }
+
+    /// Break state of every bond of replica `k`, in the lattice's bond order.
+    pub fn break_steps(&mut self, k: usize) -> Result<Vec<u32>> {
+        Ok(self.mirror(k)?.break_steps().to_vec())
+    }
+
+    /// Displacement of every particle of replica `k`, m.
+    pub fn displacements(&mut self, k: usize) -> Result<Vec<[f64; 3]>> {
+        Ok(self.mirror(k)?.displacements())
+    }
+
+    /// Velocity of every particle of replica `k`, m/s.
+    pub fn velocities(&mut self, k: usize) -> Result<Vec<[f64; 3]>> {
+        Ok(self.mirror(k)?.velocities())
+    }
+}
