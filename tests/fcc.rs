@@ -321,6 +321,12 @@ fn an_fcc_config_runs_and_writes_its_outputs() {
     let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
     let json: serde_json::Value = serde_json::from_str(&read("summary.json")).unwrap();
     assert_eq!(json["lattice_kind"], "fcc");
+    // The engine's keys as in the 2D summary.
+    assert_eq!(
+        (&json["engine"], &json["precision"], &json["threads"]),
+        (&"cpu".into(), &"f32".into(), &1.into())
+    );
+    assert_eq!(json["version"], env!("CARGO_PKG_VERSION"));
     assert_eq!(
         read("timeseries.csv").lines().count(),
         1 + 9,

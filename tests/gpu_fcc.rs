@@ -127,7 +127,13 @@ fn on_gpu_batch(g: &Gpu, samples: &[&FccSample], chunks: &[u32]) -> Vec<Trace> {
                 bits(e.displacements(k).unwrap()),
                 bits(e.velocities(k).unwrap()),
             ]);
-            t.push(e.break_steps(k).unwrap().iter().map(|&x| x as u64).collect());
+            t.push(
+                e.break_steps(k)
+                    .unwrap()
+                    .iter()
+                    .map(|&x| x as u64)
+                    .collect(),
+            );
             t.push(obs_bits(&o));
         }
     }
@@ -152,7 +158,10 @@ fn replicas_in_one_batch_each_run_the_cpu_run_to_the_bit() {
             11,
             10,
             9,
-            &["microstructure.microcracks.fraction=0", "impact.profile=rectangle"],
+            &[
+                "microstructure.microcracks.fraction=0",
+                "impact.profile=rectangle",
+            ],
         ),
     ];
     let refs: Vec<&FccSample> = samples.iter().collect();
@@ -178,7 +187,10 @@ fn samples_of_different_blocks_are_refused_a_batch() {
         return;
     };
     let (a, b) = (sample(9, 8, 7, &[]), sample(9, 8, 7, &["impact.radius=3"]));
-    assert_eq!(FccBatchKey::of(&a), FccBatchKey::of(&sample(9, 8, 7, &["seed=3"])));
+    assert_eq!(
+        FccBatchKey::of(&a),
+        FccBatchKey::of(&sample(9, 8, 7, &["seed=3"]))
+    );
     assert_ne!(FccBatchKey::of(&a), FccBatchKey::of(&b));
     let e = GpuFccBatch::new(&g, &[&a, &b]).err().expect("refused");
     assert!(e.to_string().contains("replica 1"), "{e}");

@@ -9,7 +9,9 @@ and equal the command line's bit for bit for the same config, engine and seed.
 >>> run.summary["n_broken"], run.timeseries["n_broken"][-1]
 
 Units are SI (m, s, J, N) unless a name says otherwise (``time_ns``). Particle and bond
-indices are 0-based, as in ``bonds.csv``.
+indices are 0-based, as in ``bonds.csv``. A config with ``lattice.kind = "fcc"`` (MODEL.md
+section 9) runs in 3D: its arrays are N x 3 and its time series has the columns of its
+``timeseries.csv``.
 """
 
 from __future__ import annotations
@@ -87,7 +89,8 @@ class Bonds:
     ``break_step`` is the step at which the bond broke, 0 if it was pre-broken (a
     microcrack) and -1 if it never broke; so ``(break_step >= 0).sum()`` is
     ``n_broken + n_prebroken`` of the summary. ``orientation`` is ``"0"``, ``"p60"`` or
-    ``"m60"``; ``bond_class`` the class name (``"matrix"``, ``"gb"``, ...).
+    ``"m60"`` (on fcc also ``"layer"``, a bond between layers); ``bond_class`` the class
+    name (``"matrix"``, ``"gb"``, ...).
     """
 
     p: np.ndarray
@@ -108,7 +111,8 @@ class Bonds:
 @dataclass(frozen=True)
 class Frame:
     """The state of a run at one step: ``displacements`` (m) and ``velocities`` (m/s),
-    N x 2 arrays (x, y) by particle, and ``break_step`` by bond, as in :class:`Bonds`."""
+    N x 2 arrays (x, y) by particle (N x 3 on fcc), and ``break_step`` by bond, as in
+    :class:`Bonds`."""
 
     step: int
     displacements: np.ndarray
@@ -149,13 +153,15 @@ class Run:
         The keys of ``summary.json`` (counts, first break, energies, timings, material and
         the fully resolved config).
     timeseries : dict of str to numpy.ndarray
-        The columns of ``timeseries.csv`` (step, time_ns, n_broken, ..., energy_balance_j, then stage, strain and stress_pa where the run has them, and crack_tip_advance_um),
+        The columns of ``timeseries.csv`` (step, time_ns, n_broken, ..., energy_balance_j,
+        then stage, strain and stress_pa where the run has them, and crack_tip_advance_um;
+        on fcc: step, time_ns, n_broken, kinetic_j, potential_j, external_work_j),
         one value per observation (step 0, every ``run.observe_every`` steps, the last
         step), at full precision (the CSV rounds energies to 10 significant digits).
     bonds : Bonds
         The bond table with every bond's break step.
     positions : numpy.ndarray
-        Reference sites (the undeformed lattice), N x 2, m.
+        Reference sites (the undeformed lattice), N x 2 (N x 3 on fcc), m.
     frames : mapping of int to Frame
         The state at each step asked for with ``frames=``.
     """
@@ -193,9 +199,10 @@ class Run:
         return self._native.positions()
 
     def crack_map(self, path: Union[None, str, "os.PathLike[str]"] = None) -> Optional[bytes]:
-        """The crack map ``brittle run`` draws as ``crack.png``. With ``path``, writes the
-        PNG there (and its SVG beside it, same name) and returns None; without, returns the
-        PNG bytes (``IPython.display.Image(run.crack_map())`` shows it in a notebook)."""
+        """The crack map ``brittle run`` draws as ``crack.png`` (on fcc: the broken bonds
+        seen from the impact face, coloured by depth). With ``path``, writes the PNG there
+        (and its SVG beside it, same name) and returns None; without, returns the PNG
+        bytes (``IPython.display.Image(run.crack_map())`` shows it in a notebook)."""
         return self._native.crack_map(None if path is None else os.fspath(path))
 
     def _repr_png_(self) -> bytes:
@@ -333,12 +340,12 @@ class Simulation:
 
     @property
     def displacements(self) -> np.ndarray:
-        """Displacements from the lattice sites now, N x 2, m."""
+        """Displacements from the lattice sites now, N x 2 (N x 3 on fcc), m."""
         return self._native.displacements
 
     @property
     def velocities(self) -> np.ndarray:
-        """Velocities now, N x 2, m/s."""
+        """Velocities now, N x 2 (N x 3 on fcc), m/s."""
         return self._native.velocities
 
     @property
@@ -353,7 +360,7 @@ class Simulation:
 
     @property
     def positions(self) -> np.ndarray:
-        """Reference sites, N x 2, m."""
+        """Reference sites, N x 2 (N x 3 on fcc), m."""
         return self._native.positions
 
     def __repr__(self) -> str:

@@ -6,6 +6,8 @@
 
 mod arrays;
 mod engines;
+mod fcc;
+mod fcc_simulation;
 mod interrupt;
 mod run;
 mod simulation;
@@ -35,14 +37,11 @@ pub(crate) fn config_of(
 ) -> PyResult<brittle::RunConfig> {
     let config =
         brittle::RunConfig::from_json_with_overrides(config_json, overrides).map_err(to_py)?;
-    if config.lattice.kind == brittle::config::LatticeKind::Fcc {
-        // Studies run fcc configs (brittle.study); one run in Python takes the triangle.
-        return Err(to_py(brittle::Error::config(
-            "lattice.kind",
-            "\"fcc\" runs in brittle.study and the `brittle` command so far; brittle.run, brittle.check and Simulation take the triangular lattice",
-        )));
+    if brittle::experiments::fcc_study::is_fcc(&config) {
+        brittle::sample_fcc::FccSample::check_plan(&config).map_err(to_py)?;
+    } else {
+        brittle::Sample::check(&config).map_err(to_py)?;
     }
-    brittle::Sample::check(&config).map_err(to_py)?;
     Ok(config)
 }
 
@@ -55,6 +54,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(study::study, m)?)?;
     m.add_function(wrap_pyfunction!(engines::adapters, m)?)?;
     m.add_class::<run::RunResult>()?;
+    m.add_class::<fcc::FccRunResult>()?;
     m.add_class::<simulation::Simulation>()?;
     Ok(())
 }

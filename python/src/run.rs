@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use brittle::engine::{run_with_frames, Frame, RunRecord};
+use brittle::experiments::fcc_study::is_fcc;
 use brittle::observers::{timeseries_header, Cell};
 use brittle::outputs::crackmap::{self, CrackMapOptions};
 use brittle::outputs::files::clear_run_outputs;
@@ -37,7 +38,8 @@ pub fn check(config_json: Option<&str>, overrides: Vec<String>) -> PyResult<()> 
 
 /// Runs one simulation to the end with the GIL released (Ctrl-C stops it, raising
 /// `KeyboardInterrupt`). With `out`, writes the files `brittle run --out` writes
-/// (`summary.json` last).
+/// (`summary.json` last). An fcc config runs as `brittle run` runs it (a
+/// [`crate::fcc::FccRunResult`]).
 #[pyfunction]
 #[pyo3(signature = (config_json, overrides, engine, adapter, frames, out, threads))]
 #[allow(clippy::too_many_arguments)]
@@ -50,7 +52,7 @@ pub fn run(
     mut frames: Vec<u32>,
     out: Option<PathBuf>,
     threads: usize,
-) -> PyResult<RunResult> {
+) -> PyResult<Py<PyAny>> {
     let config = config_of(config_json, &overrides)?;
     let choice = Choice::parse(engine)?;
     if choice == Choice::Gpu {
@@ -68,7 +70,11 @@ pub fn run(
         check_writable(dir, "out").map_err(to_py)?;
     }
     let gpu = engines::open(choice, config.precision, adapter.as_deref()).map_err(to_py)?;
-    interruptible(py, move |stop| {
+    if is_fcc(&config) {
+        let r = crate::fcc::run(py, config, choice, gpu, frames, out, threads)?;
+        return Ok(Bound::new(py, r)?.into_any().unbind());
+    }
+    let r = interruptible(py, move |stop| {
         let _lock = match &out {
             Some(dir) => Some(lock_dir(dir, "out")?),
             None => None,
@@ -102,7 +108,8 @@ pub fn run(
             record,
             frames: kept,
         })
-    })
+    })?;
+    Ok(Bound::new(py, r)?.into_any().unbind())
 }
 
 #[pymethods]

@@ -69,3 +69,26 @@ def test_gpu_residual_strength_equals_the_cpu():
         assert g.summary["residual_strength_pa"] == strength
     else:
         assert abs(g.summary["residual_strength_pa"] / strength - 1) < 0.02
+
+
+def test_gpu_fcc_run_and_simulation_equal_the_cpu():
+    """An fcc run on the GPU engine: the CPU's fused f32 run (to the bit on lavapipe),
+    whole and stepped in pieces."""
+    gpu_or_skip()
+    from test_fcc import FCC
+
+    g = brittle.run(FCC, engine="gpu", frames=[300])
+    c = brittle.run(FCC, engine="cpu", frames=[300])
+    assert (g.summary["engine"], c.summary["engine"]) == ("gpu", "cpu")
+    assert g.summary["n_broken"] > 0
+    sim = brittle.Simulation(FCC, engine="gpu")
+    sim.advance(170)
+    sim.advance(130)
+    if "llvmpipe" in g.summary["adapter"]:
+        for name, column in c.timeseries.items():
+            assert np.array_equal(g.timeseries[name], column), name
+        assert np.array_equal(g.bonds.break_step, c.bonds.break_step)
+        assert np.array_equal(sim.displacements, c.frames[300].displacements)
+        assert sim.observe()["kinetic_j"] == c.timeseries["kinetic_j"][-1]
+    else:
+        assert abs(g.summary["n_broken"] - c.summary["n_broken"]) <= 0.1 * c.summary["n_broken"]

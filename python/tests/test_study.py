@@ -57,7 +57,7 @@ def test_study_frame(tmp_path):
     assert means[0.75] > means[0.5]
 
 
-def test_an_fcc_study_runs_in_python_and_one_fcc_run_is_refused(tmp_path):
+def test_an_fcc_study_runs_in_python(tmp_path):
     fcc = {
         "base": {
             "lattice": {"kind": "fcc", "nx": 8, "ny": 8, "nz": 6},
@@ -70,5 +70,6 @@ def test_an_fcc_study_runs_in_python_and_one_fcc_run_is_refused(tmp_path):
     records = brittle.study(fcc, tmp_path / "fcc", threads=2)
     assert len(records) == 2 and all(r["n_broken"] > 0 for r in records)
     assert records[1]["n_prebroken"] > 0 and records[0]["n_prebroken"] == 0
-    with pytest.raises(ValueError, match="lattice.kind"):
-        brittle.check(fcc["base"])
+    brittle.check(fcc["base"])
+    with pytest.raises(ValueError, match="impact.radius"):
+        brittle.check({**fcc["base"], "impact": {"radius": -1}})

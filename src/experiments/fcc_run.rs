@@ -54,7 +54,7 @@ pub fn engine_for<'s>(
     config: &RunConfig,
     gpu: Option<&Gpu>,
     threads: usize,
-) -> Result<Box<dyn FccStepping + 's>> {
+) -> Result<Box<dyn FccStepping + Send + 's>> {
     Ok(match (gpu, config.precision) {
         (Some(g), Precision::F32) => Box::new(GpuFccEngine::new(g, sample)?),
         (Some(_), Precision::F64) => {
@@ -69,7 +69,7 @@ pub fn engine_for<'s>(
 }
 
 /// CPU threads for a run: `threads`, or with 0 every core from 100,000 particles on.
-fn cpu_threads(s: &FccSample, threads: usize) -> usize {
+pub fn cpu_threads(s: &FccSample, threads: usize) -> usize {
     match threads {
         0 if s.lattice.n_particles() >= 100_000 => {
             std::thread::available_parallelism().map_or(1, |n| n.get())
@@ -87,18 +87,57 @@ fn go(
     dir: &Path,
     progress: &mut dyn FnMut(u32),
 ) -> Result<FccSummary> {
-    let observe = observation_steps(config.run.steps, config.run.observe_every);
     let mut exports = FccExports::new(&outputs.exports)?;
     let frames: &[u32] = if outputs.exports.is_empty() {
         &[]
     } else {
         &outputs.frames
     };
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    clear_run_outputs(dir)?;
+    let run = simulate_fcc(
+        s,
+        e,
+        config,
+        frames,
+        &mut |f| exports.on_frame(dir, s, f),
+        &mut |t| {
+            progress(t);
+            Ok(())
+        },
+    )?;
+    exports.finish(dir, s)?;
+    write_fcc_run(dir, s, &run, &outputs.sections)?;
+    Ok(run.summary)
+}
+
+/// A finished FCC run in memory: its observations, the final break states and its
+/// summary.
+pub struct FccRun {
+    /// Counts and energies every `run.observe_every` steps (and at the last).
+    pub observations: Vec<crate::engine::Observation>,
+    /// Break state of every bond at the end.
+    pub break_steps: Vec<u32>,
+    /// What `summary.json` holds.
+    pub summary: FccSummary,
+}
+
+/// Runs `e` (at step 0 on `s`, built from `config`) to `run.steps`, observing every
+/// `run.observe_every` steps; `on_frame` gets the state at each step of `frames`
+/// (ascending) and `check` the step after each observation or frame (an error ends the
+/// run, e.g. an interruption).
+pub fn simulate_fcc(
+    s: &FccSample,
+    e: &mut dyn FccStepping,
+    config: &RunConfig,
+    frames: &[u32],
+    on_frame: &mut dyn FnMut(FccFrame) -> Result<()>,
+    check: &mut dyn FnMut(u32) -> Result<()>,
+) -> Result<FccRun> {
+    let observe = observation_steps(config.run.steps, config.run.observe_every);
     let mut at: Vec<u32> = observe.iter().chain(frames).copied().collect();
     at.sort_unstable();
     at.dedup();
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    clear_run_outputs(dir)?;
     let mut obs = Vec::with_capacity(observe.len());
     let mut wall = 0.0;
     for &t in &at {
@@ -109,23 +148,36 @@ fn go(
             obs.push(e.observe()?);
         }
         if frames.binary_search(&t).is_ok() {
-            let f = FccFrame {
+            on_frame(FccFrame {
                 step: t,
                 u: e.displacements()?,
                 v: e.velocities()?,
                 break_steps: e.break_steps()?,
-            };
-            exports.on_frame(dir, s, f)?;
+            })?;
         }
-        progress(t);
+        check(t)?;
     }
-    exports.finish(dir, s)?;
     let states = e.break_steps()?;
-    let [top, sections] = crack_pictures(s, &states, &outputs.sections)?;
-    top.write(&dir.join("crack.png"))?;
-    sections.write(&dir.join("crack_sections.png"))?;
+    let summary = summary_of(s, e.info(), config, &obs, &states, wall);
+    Ok(FccRun {
+        observations: obs,
+        break_steps: states,
+        summary,
+    })
+}
+
+/// The summary of a run of `s` on an engine described by `engine`.
+fn summary_of(
+    s: &FccSample,
+    engine: crate::engine::EngineInfo,
+    config: &RunConfig,
+    obs: &[crate::engine::Observation],
+    states: &[u32],
+    wall: f64,
+) -> FccSummary {
     let last = obs.last().expect("at least step 0 is observed");
-    let summary = FccSummary {
+    FccSummary {
+        version: env!("CARGO_PKG_VERSION"),
         lattice_kind: "fcc",
         nx: s.lattice.nx,
         ny: s.lattice.ny,
@@ -136,7 +188,7 @@ fn go(
         lattice_constants: FccConstants::of(s),
         n_loaded: s.loaded.len(),
         f_max: s.pulse.f_max,
-        engine: e.info(),
+        engine,
         steps: config.run.steps,
         dt: s.dt,
         n_broken: last.broken.total,
@@ -145,19 +197,26 @@ fn go(
         n_grains: s.grains.as_ref().map_or(0, |g| g.n_grains),
         grain_radius: s.grains.as_ref().map(|g| g.mean_radius()),
         n_gb_bonds: s.bond_class.iter().filter(|&&c| c == 1).count(),
-        n_prebroken: out::count_prebroken(&states),
-        first_break_step: first_break_step(&states),
+        n_prebroken: out::count_prebroken(states),
+        first_break_step: first_break_step(states),
         final_energies_j: [last.kinetic, last.potential, last.external_work],
         wall_seconds: wall,
         particle_steps_per_second: s.lattice.n_particles() as f64 * config.run.steps as f64
             / wall.max(1e-9),
-    };
+    }
+}
+
+/// Writes a finished run's files into `dir`: the crack pictures (sections at `sections`,
+/// um; empty: the quarters' middles), `timeseries.csv`, and `summary.json` last.
+pub fn write_fcc_run(dir: &Path, s: &FccSample, run: &FccRun, sections: &[f64]) -> Result<()> {
+    let [top, sections] = crack_pictures(s, &run.break_steps, sections)?;
+    top.write(&dir.join("crack.png"))?;
+    sections.write(&dir.join("crack_sections.png"))?;
     write_atomic(
         &dir.join("timeseries.csv"),
-        out::timeseries_csv(s, &obs).as_bytes(),
+        out::timeseries_csv(s, &run.observations).as_bytes(),
     )?;
-    out::write_summary(dir, &summary)?;
-    Ok(summary)
+    out::write_summary(dir, &run.summary)
 }
 
 /// Runs `sample` (built from `config`) on the GPU when `gpu` is given, else on the CPU

@@ -52,6 +52,24 @@ pub fn slot_vector(s: usize, r0: f64) -> [f64; 3] {
 /// Largest `nx`, `ny` or `nz` of an FCC block (indices stay in u32 well below this cubed).
 pub const MAX_FCC_SIDE: usize = 1000;
 
+/// 0, 1 or 2 for a bond within a layer along 0, +60 or -60 degrees; 3 between layers
+/// (bond vector `r`, spacing `r0`).
+pub fn in_plane_orientation(r: [f64; 3], r0: f64) -> u8 {
+    if r[2].abs() > 1e-6 * r0 {
+        3
+    } else if r[1].abs() < 1e-6 * r0 {
+        0
+    } else if r[0] * r[1] > 0.0 {
+        1
+    } else {
+        2
+    }
+}
+
+/// Names of [`in_plane_orientation`]'s values: the 2D lattice's `0`, `p60`, `m60` within a
+/// layer, `layer` between layers.
+pub const ORIENTATION_LABELS: [&str; 4] = ["0", "p60", "m60", "layer"];
+
 /// An `nx` x `ny` x `nz` block of the FCC lattice, all sites present, free faces.
 #[derive(Clone, Debug)]
 pub struct FccLattice {
@@ -191,6 +209,11 @@ impl FccLattice {
             }
         }
         count as usize
+    }
+
+    /// The name of bond `b`'s direction ([`ORIENTATION_LABELS`]).
+    pub fn orientation_label(&self, b: usize) -> &'static str {
+        ORIENTATION_LABELS[in_plane_orientation(self.reference_vector(b), self.spacing) as usize]
     }
 
     /// `X_q - X_p` of bond `b`, m.

@@ -11,12 +11,15 @@ use crate::engine::{EngineInfo, Observation, PREBROKEN};
 use crate::error::Result;
 use crate::model::fcc::{self, FccElastic};
 use crate::model::Material;
+use crate::observers::Cell;
 use crate::outputs::files::write_atomic;
 use crate::sample_fcc::FccSample;
 
 /// What an FCC run wrote into its `summary.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct FccSummary {
+    /// brittle version that produced it.
+    pub version: &'static str,
     /// `"fcc"`.
     pub lattice_kind: &'static str,
     /// Sites per row, rows per layer, layers.
@@ -37,7 +40,9 @@ pub struct FccSummary {
     pub n_loaded: usize,
     /// Peak force per loaded particle, N.
     pub f_max: f64,
-    /// `"cpu"`, precision, threads.
+    /// `engine` (`"cpu"` or `"gpu"`), `precision`, `adapter` and `threads`, as keys of
+    /// their own (as in the 2D summary).
+    #[serde(flatten)]
     pub engine: EngineInfo,
     /// Steps and time step, s.
     pub steps: u32,
@@ -106,20 +111,43 @@ impl FccConstants {
     }
 }
 
-/// `timeseries.csv` of the observations.
+/// The columns of `timeseries.csv`.
+pub const TIMESERIES_COLUMNS: [&str; 6] = [
+    "step",
+    "time_ns",
+    "n_broken",
+    "kinetic_j",
+    "potential_j",
+    "external_work_j",
+];
+
+/// One observation's row of `timeseries.csv` ([`TIMESERIES_COLUMNS`]), full precision.
+pub fn timeseries_row(s: &FccSample, o: &Observation) -> [Cell; 6] {
+    [
+        Cell::Count(o.step),
+        Cell::Time(o.step as f64 * s.dt * 1e9),
+        Cell::Count(o.broken.total),
+        Cell::Energy(o.kinetic),
+        Cell::Energy(o.potential),
+        Cell::Energy(o.external_work),
+    ]
+}
+
+/// `timeseries.csv` of the observations (times and energies in their shortest exact
+/// form).
 pub fn timeseries_csv(s: &FccSample, obs: &[Observation]) -> String {
-    let mut t = String::from("step,time_ns,n_broken,kinetic_j,potential_j,external_work_j\n");
+    let mut t = TIMESERIES_COLUMNS.join(",");
+    t.push('\n');
     for o in obs {
-        let _ = writeln!(
-            t,
-            "{},{},{},{:e},{:e},{:e}",
-            o.step,
-            o.step as f64 * s.dt * 1e9,
-            o.broken.total,
-            o.kinetic,
-            o.potential,
-            o.external_work
-        );
+        let cells: Vec<String> = timeseries_row(s, o)
+            .iter()
+            .map(|c| match *c {
+                Cell::Count(n) => n.to_string(),
+                Cell::Time(x) => x.to_string(),
+                Cell::Energy(x) => format!("{x:e}"),
+            })
+            .collect();
+        let _ = writeln!(t, "{}", cells.join(","));
     }
     t
 }

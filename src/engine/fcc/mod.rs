@@ -207,16 +207,3 @@ fn count(n: &mut BrokenCounts, kind: ClassKind, orientation: u8) {
         }
     }
 }
-
-/// 0, 1 or 2 for a bond within a layer along 0, +60 or -60 degrees; 3 between layers.
-fn in_plane_orientation(r: [f64; 3], r0: f64) -> u8 {
-    if r[2].abs() > 1e-6 * r0 {
-        3
-    } else if r[1].abs() < 1e-6 * r0 {
-        0
-    } else if r[0] * r[1] > 0.0 {
-        1
-    } else {
-        2
-    }
-}

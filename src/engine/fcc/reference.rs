@@ -13,9 +13,10 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::{count, engine_pool, in_plane_orientation, CHUNK};
+use super::{count, engine_pool, CHUNK};
 use crate::engine::{EngineInfo, Observation, INTACT};
 use crate::error::{Error, Result};
+use crate::lattice::fcc::in_plane_orientation;
 use crate::lattice::fcc::{slot_vector, FccLattice, FCC_NEIGHBOURS, FORWARD_SLOTS};
 use crate::lattice::NO_BOND;
 use crate::model::bond_law::{bond_energy, force_coefficient, strain_measure3, BondConstants};

@@ -23,10 +23,11 @@ use rayon::prelude::*;
 
 use self::layout::{row_offsets, Consts, Shape, ABSENT};
 use self::row::{step_row_dispatch, Row};
-use super::{count, engine_pool, in_plane_orientation};
+use super::{count, engine_pool};
 use crate::engine::cpu::{simd_width, SimdWidth};
 use crate::engine::{EngineInfo, Observation, INTACT};
 use crate::error::{Error, Result};
+use crate::lattice::fcc::in_plane_orientation;
 use crate::lattice::fcc::{slot_vector, FORWARD_SLOTS};
 use crate::lattice::NO_BOND;
 use crate::model::bond_law::{bond_energy, strain_measure3};

@@ -411,9 +411,12 @@ impl<'s> GpuFccBatch<'s> {
     /// The host mirror of replica `k`, holding the device's current state.
     fn mirror(&mut self, k: usize) -> Result<&FccFused<'s, f32>> {
         self.sync()?;
-        self.mirrors
-            .get(k)
-            .ok_or_else(|| Error::Gpu(format!("no replica {k} in a batch of {}", self.mirrors.len())))
+        self.mirrors.get(k).ok_or_else(|| {
+            Error::Gpu(format!(
+                "no replica {k} in a batch of {}",
+                self.mirrors.len()
+            ))
+        })
     }
 
     /// Counts and energies of replica `k` at the current step (from its host mirror).

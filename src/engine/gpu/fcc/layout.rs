@@ -64,7 +64,13 @@ impl FccParams {
     /// The params of `n_replicas` replicas of a fused engine's constants and arrays
     /// (`u_len` displacements and `limit_len` limits each), `n_loaded` loaded particles
     /// each, dispatched `stride` sites per grid row and `layer` per layer of rows.
-    pub(crate) fn of(c: &Consts<f32>, n_loaded: u32, grid: [u32; 2], lens: [u32; 2], n_replicas: u32) -> Self {
+    pub(crate) fn of(
+        c: &Consts<f32>,
+        n_loaded: u32,
+        grid: [u32; 2],
+        lens: [u32; 2],
+        n_replicas: u32,
+    ) -> Self {
         let [stride, layer] = grid;
         let sh = c.shape;
         let n = (sh.nx * sh.ny * sh.nz) as u32;
@@ -227,10 +233,7 @@ pub fn prelude() -> String {
         ("WG", WORKGROUP),
         ("PAD", PAD as u32),
         ("PAD_JK", PAD_JK as u32),
-        (
-            "LOAD_WORDS",
-            (std::mem::size_of::<LoadEntry>() / 4) as u32,
-        ),
+        ("LOAD_WORDS", (std::mem::size_of::<LoadEntry>() / 4) as u32),
     ] {
         s.push_str(&format!("const {name}: u32 = {value}u;\n"));
     }
