@@ -8,10 +8,12 @@ use crate::error::{num, Error, Result};
 use crate::model::MaterialSpec;
 
 pub mod geometry;
+pub mod impact;
 pub mod lattice;
 pub mod loads;
 pub mod microstructure;
 
+pub use self::impact::{ImpactCenter, ImpactConfig};
 pub use self::lattice::{LatticeConfig, LatticeKind};
 pub use self::loads::{Axis, ProjectileConfig, StageConfig, TensionConfig};
 
@@ -40,44 +42,6 @@ impl Precision {
         match self {
             Precision::F32 => "f32",
             Precision::F64 => "f64",
-        }
-    }
-}
-
-/// `impact.*`
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ImpactConfig {
-    /// Peak force per loaded particle, N.
-    pub f_max: f64,
-    /// Loaded columns of row 0.
-    pub width: usize,
-    /// Centre of the loaded columns as a column position; null = centre of the row.
-    pub center: Option<f64>,
-    /// On the fcc lattice, the loaded disc's radius, r0 (default 5).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub radius: Option<f64>,
-    /// Steps from 0 to the peak.
-    pub rise_steps: u32,
-    /// Steps from the peak back to 0.
-    pub fall_steps: u32,
-    /// The loaded edge; the force pushes into the sample, normal to it.
-    pub edge: Edge,
-    /// `"triangle"`, `"rectangle"` or a table (see [`ProfileConfig`]).
-    pub profile: ProfileConfig,
-}
-
-impl Default for ImpactConfig {
-    fn default() -> Self {
-        ImpactConfig {
-            f_max: 0.375,
-            width: 10,
-            center: None,
-            radius: None,
-            rise_steps: 250,
-            fall_steps: 250,
-            edge: Edge::Top,
-            profile: ProfileConfig::default(),
         }
     }
 }
@@ -310,20 +274,7 @@ impl RunConfig {
             }
         }
         self.lattice.validate()?;
-        if let Some(r) = self.impact.radius {
-            if self.lattice.kind != LatticeKind::Fcc {
-                return Err(Error::config(
-                    "impact.radius",
-                    "applies to the fcc lattice only (lattice.kind = \"fcc\"); on the triangle give impact.width",
-                ));
-            }
-            if !(r.is_finite() && r > 0.0) {
-                return Err(Error::config(
-                    "impact.radius",
-                    format!("must be a finite radius > 0 (r0), got {}", num(r)),
-                ));
-            }
-        }
+        self.impact.validate(self.lattice.kind)?;
         self.geometry.validate()?;
         self.boundaries.validate(self.lattice.nx)?;
         self.microstructure.validate()

@@ -74,7 +74,6 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
         ("microstructure.grains.map", gr.map.is_some()),
         ("microstructure.phases", !c.microstructure.phases.is_empty()),
         ("impact.edge", c.impact.edge != Edge::Top),
-        ("impact.center", c.impact.center.is_some()),
     ] {
         if present {
             return Err(Error::config(
@@ -141,9 +140,10 @@ impl FccSample {
         let l = &config.lattice;
         let material = config.material.resolve_fcc()?;
         let pulse = pulse_of(config)?;
+        let centre = disc_centre(config, material.r0);
         let mut s = FccSample::new(material, l.nx, l.ny, l.nz, config.run.dt)?.with_disc_pulse(
             config.impact.radius.unwrap_or(DEFAULT_DISC_RADIUS),
-            None,
+            centre,
             pulse,
         )?;
         let n_bonds = s.lattice.n_bonds();
@@ -209,7 +209,7 @@ impl FccSample {
             fcc_grains::check_radius(&sites, radius)?;
         }
         let radius = config.impact.radius.unwrap_or(DEFAULT_DISC_RADIUS);
-        disc(&sites, radius, None).map(|_| ())
+        disc(&sites, radius, disc_centre(config, material.r0)).map(|_| ())
     }
 
     /// The bond classes a sample of `config` has (the matrix, and with grains its
@@ -277,21 +277,25 @@ impl FccSample {
     }
 }
 
+/// The disc's centre `impact.center` asks for, m (`None`: the middle of layer 0).
+fn disc_centre(config: &RunConfig, r0: f64) -> Option<[f64; 2]> {
+    config.impact.center_point().map(|p| p.map(|x| x * r0))
+}
+
 /// The particles of layer 0 closer than `radius` (r0) to `centre` (m; `None`: the middle
 /// of the layer's bounding box), ascending; an error if there are none.
 fn disc(l: &FccLattice, radius: f64, centre: Option<[f64; 2]>) -> Result<Vec<u32>> {
     let layer = l.nx * l.ny;
-    let centre = centre.unwrap_or_else(|| {
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for p in 0..layer {
-            let x = l.site(p);
-            for d in 0..2 {
-                lo[d] = lo[d].min(x[d]);
-                hi[d] = hi[d].max(x[d]);
-            }
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in 0..layer {
+        let x = l.site(p);
+        for d in 0..2 {
+            lo[d] = lo[d].min(x[d]);
+            hi[d] = hi[d].max(x[d]);
         }
-        [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])]
-    });
+    }
+    let given = centre.is_some();
+    let centre = centre.unwrap_or([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])]);
     let r = radius * l.spacing;
     let loaded: Vec<u32> = (0..layer)
         .filter(|&p| {
@@ -301,13 +305,19 @@ fn disc(l: &FccLattice, radius: f64, centre: Option<[f64; 2]>) -> Result<Vec<u32
         .map(|p| p as u32)
         .collect();
     if loaded.is_empty() {
+        let [x, y] = centre.map(|c| c / l.spacing);
+        let [w, h] = [0, 1].map(|d| (hi[d] - lo[d]) / l.spacing);
         return Err(Error::config(
-            "impact.radius",
+            if given {
+                "impact.center"
+            } else {
+                "impact.radius"
+            },
             format!(
-                "{} r0 around ({:.3e}, {:.3e}) m holds no particle of layer 0",
+                "a disc of {} r0 around [{}, {}] r0 holds no particle of layer 0 (its sites span [0, {w:.1}] x [0, {h:.1}] r0: move the centre inside, or widen impact.radius)",
                 num(radius),
-                centre[0],
-                centre[1]
+                num(x),
+                num(y),
             ),
         ));
     }

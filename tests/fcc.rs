@@ -401,6 +401,38 @@ fn an_fcc_config_runs_and_writes_its_outputs() {
 }
 
 #[test]
+fn the_disc_is_centred_at_impact_center() {
+    // A disc of 2.5 r0 about [3, 2] r0 of layer 0: every site within it and no other.
+    let c = fcc_config(&["impact.center=[3, 2]", "impact.radius=2.5"]).unwrap();
+    let s = FccSample::build(&c).unwrap();
+    let r0 = s.lattice.spacing;
+    let layer = s.lattice.nx * s.lattice.ny;
+    let inside: Vec<u32> = (0..layer)
+        .filter(|&p| {
+            let x = s.lattice.site(p);
+            (x[0] / r0 - 3.0).hypot(x[1] / r0 - 2.0) < 2.5
+        })
+        .map(|p| p as u32)
+        .collect();
+    assert_eq!(s.loaded, inside);
+    assert!(s.loaded.len() >= 15, "{}", s.loaded.len());
+    // Its centroid is near the centre asked for (the sites are discrete), and the
+    // default disc is elsewhere.
+    let n = s.loaded.len() as f64;
+    let mean = [0, 1].map(|d| {
+        s.loaded
+            .iter()
+            .map(|&p| s.lattice.site(p as usize)[d])
+            .sum::<f64>()
+            / n
+            / r0
+    });
+    assert!((mean[0] - 3.0).hypot(mean[1] - 2.0) < 0.3, "{mean:?}");
+    let default = FccSample::build(&fcc_config(&["impact.radius=2.5"]).unwrap()).unwrap();
+    assert_ne!(default.loaded, s.loaded);
+}
+
+#[test]
 fn fcc_configs_refuse_by_name_what_they_cannot_run() {
     for (set, key) in [
         (vec![r#"tension={"strain_rate": 1e5}"#], "tension"),
@@ -412,6 +444,9 @@ fn fcc_configs_refuse_by_name_what_they_cannot_run() {
         (vec!["impact.edge=left"], "impact.edge"),
         (vec!["impact.radius=0.1"], "impact.radius"),
         (vec!["impact.radius=-1"], "impact.radius"),
+        (vec!["impact.center=4"], "impact.center"),
+        (vec!["impact.center=[100, 100]"], "impact.center"),
+        (vec!["impact.center=[1, 2, 3]"], "impact.center"),
         (vec!["lattice.nz=0"], "lattice.nz"),
         (vec!["run.dt=7e-10"], "run.dt"),
         (
@@ -441,6 +476,7 @@ fn fcc_configs_refuse_by_name_what_they_cannot_run() {
     };
     assert!(on_triangle("lattice.nz=3").contains("lattice.nz"));
     assert!(on_triangle("impact.radius=3").contains("impact.radius"));
+    assert!(on_triangle("impact.center=[3, 4]").contains("impact.center"));
     let e = brittle::Sample::build(&fcc_config(&[]).unwrap()).unwrap_err();
     assert!(e.to_string().contains("lattice.kind"), "{e}");
 }

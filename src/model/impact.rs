@@ -53,7 +53,7 @@ impl Impact {
                 format!("must be between 1 and {what} = {n} {unit} on this edge, got {width}"),
             ));
         }
-        let center = spec.center.unwrap_or((n as f64 - 1.0) / 2.0);
+        let center = spec.center_along().unwrap_or((n as f64 - 1.0) / 2.0);
         let first = (center - (width as f64 - 1.0) / 2.0).round();
         // Compared as floats: a huge centre must not wrap around as an integer.
         if !center.is_finite() || first < 0.0 || first + width as f64 > n as f64 {
@@ -251,7 +251,7 @@ mod tests {
         let cfg = ImpactConfig {
             f_max,
             width,
-            center,
+            center: center.map(crate::config::ImpactCenter::Along),
             radius: None,
             rise_steps: r,
             fall_steps: f,
