@@ -7,7 +7,7 @@ use crate::error::{num, Error, Result};
 use crate::lattice::fcc::FccLattice;
 use crate::microstructure::fcc_grains::{self, FccGrains};
 use crate::microstructure::grains::DEFAULT_Q;
-use crate::microstructure::phases::possible_classes;
+use crate::microstructure::phases::{paint_bonds, possible_classes};
 use crate::microstructure::{matrix_class, microcracks};
 use crate::model::impact::{check_pulse, profile_force, resolve_profile, Profile};
 use crate::model::{fcc, BondClass, Material};
@@ -72,13 +72,12 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
         ("stages", !c.stages.is_empty()),
         ("run.damping", c.run.damping != 0.0),
         ("microstructure.grains.map", gr.map.is_some()),
-        ("microstructure.phases", !c.microstructure.phases.is_empty()),
         ("impact.edge", c.impact.edge != Edge::Top),
     ] {
         if present {
             return Err(Error::config(
                 key,
-                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of layer 0 (impact.radius) of a block with free faces, microcracks and grown grains",
+                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of layer 0 (impact.radius, impact.center) of a block with free faces, microcracks, and grown grains with their phases",
             ));
         }
     }
@@ -106,8 +105,45 @@ pub struct FccSample {
     pub dt: f64,
     /// Whether bonds break.
     pub breaking: bool,
-    /// The grains, when the sample has them (bonds between two are class 1, "gb").
+    /// The grains, when the sample has them (bonds between two are of a boundary class).
     pub grains: Option<FccGrains>,
+    /// The phases of the grains, when `microstructure.phases` lists some.
+    pub phases: Option<FccPhases>,
+}
+
+/// The phases of an FCC sample's grains (MODEL.md sections 5 and 9).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FccPhases {
+    /// Phase names, in class order (phase `k` is class `k`).
+    pub names: Vec<String>,
+    /// Phase of every grain.
+    #[serde(skip)]
+    pub of_grain: Vec<u8>,
+    /// Grains per phase.
+    pub grains_per_phase: Vec<usize>,
+    /// Volume (site) fraction of each phase.
+    pub volume_fraction_per_phase: Vec<f64>,
+}
+
+impl FccPhases {
+    /// The phases of `grains` given by `of_grain`, named `names`.
+    fn of(grains: &FccGrains, of_grain: Vec<u8>, names: Vec<String>) -> Self {
+        let mut count = vec![0usize; names.len()];
+        let mut sites = vec![0usize; names.len()];
+        for &ph in &of_grain {
+            count[ph as usize] += 1;
+        }
+        for &g in &grains.ids {
+            sites[of_grain[g as usize] as usize] += 1;
+        }
+        let n = grains.ids.len() as f64;
+        FccPhases {
+            names,
+            of_grain,
+            grains_per_phase: count,
+            volume_fraction_per_phase: sites.iter().map(|&k| k as f64 / n).collect(),
+        }
+    }
 }
 
 impl FccSample {
@@ -130,6 +166,7 @@ impl FccSample {
             dt,
             breaking: true,
             grains: None,
+            phases: None,
         })
     }
 
@@ -154,12 +191,21 @@ impl FccSample {
         if let Some(radius) = g.radius {
             let q = g.q.unwrap_or(DEFAULT_Q);
             let (grains, _) = fcc_grains::grow(&s.lattice, radius, q, config.seed)?;
-            // The matrix and its grain-boundary class (MODEL.md section 5).
-            s.classes = possible_classes(&config.microstructure, &s.material)?;
-            for (b, &bond) in s.lattice.bonds.iter().enumerate() {
-                if grains.is_boundary(bond) {
-                    s.bond_class[b] = 1;
-                }
+            // One matrix class per phase and one boundary class per pair that meets
+            // (MODEL.md section 5), as in 2D.
+            let painted = paint_bonds(
+                s.lattice.bonds.iter().copied(),
+                &grains.ids,
+                grains.n_grains,
+                &s.material,
+                &config.microstructure,
+                config.seed,
+            )?;
+            s.classes = painted.classes;
+            s.bond_class = painted.bond_class;
+            if !config.microstructure.phases.is_empty() {
+                let p = FccPhases::of(&grains, painted.phase_of_grain, painted.phase_names);
+                s.phases = Some(p);
             }
             s.grains = Some(grains);
         }
@@ -269,6 +315,19 @@ impl FccSample {
         let n = (fraction * self.lattice.n_bonds() as f64).round() as usize;
         self.prebroken = microcracks::choose(self.lattice.n_bonds(), n, seed);
         self
+    }
+
+    /// Bonds of a boundary class (between two grains).
+    pub fn n_boundary_bonds(&self) -> usize {
+        let boundary: Vec<bool> = self
+            .classes
+            .iter()
+            .map(|c| c.kind == crate::model::ClassKind::Boundary)
+            .collect();
+        self.bond_class
+            .iter()
+            .filter(|&&c| boundary[c as usize])
+            .count()
     }
 
     /// The external force per loaded particle at step `n`, N.

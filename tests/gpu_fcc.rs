@@ -145,8 +145,8 @@ fn replicas_in_one_batch_each_run_the_cpu_run_to_the_bit() {
     let Some(g) = gpu("replicas_in_one_batch_each_run_the_cpu_run_to_the_bit") else {
         return;
     };
-    // One block and disc; the replicas differ in their microcracks, grains, peak force
-    // and pulse profile (the batch's per-replica limits and loads).
+    // One block and disc; the replicas differ in their microcracks, grains, phases, peak
+    // force and pulse profile (the batch's per-replica limits and loads).
     let base = [
         "microstructure.grains.radius=2",
         "microstructure.grains.gb_energy_ratio=0.5",
@@ -163,6 +163,17 @@ fn replicas_in_one_batch_each_run_the_cpu_run_to_the_bit() {
                 "impact.profile=rectangle",
             ],
         ),
+        // Two phases of one stiffness (the weak one breaks at a smaller strain).
+        sample(
+            11,
+            10,
+            9,
+            &[
+                "microstructure.grains.radius=2",
+                r#"microstructure.phases=[{"name": "a", "fraction": 0.6},
+                    {"name": "weak", "fraction": 0.4, "rc": 1.0005e-5}]"#,
+            ],
+        ),
     ];
     let refs: Vec<&FccSample> = samples.iter().collect();
     let chunks = [70, 150];
@@ -175,10 +186,10 @@ fn replicas_in_one_batch_each_run_the_cpu_run_to_the_bit() {
     }
     // The replicas are different runs: each breaks its own number of bonds.
     assert!(broken.iter().all(|&b| b > 0), "bonds break: {broken:?}");
-    assert!(
-        broken[0] != broken[1] && broken[1] != broken[2],
-        "{broken:?}"
-    );
+    let mut distinct = broken.clone();
+    distinct.sort_unstable();
+    distinct.dedup();
+    assert_eq!(distinct.len(), broken.len(), "{broken:?}");
 }
 
 #[test]

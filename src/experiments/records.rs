@@ -152,7 +152,7 @@ impl RunRow {
             n_broken_total: last.total + pre,
             n_broken_matrix: last.matrix,
             n_broken_gb: last.gb,
-            n_gb_bonds: sample.bond_class.iter().filter(|&&c| c == 1).count() as u32,
+            n_gb_bonds: sample.n_boundary_bonds() as u32,
             first_break_step: crate::engine::first_break_step(&record.break_steps),
             n_fragments: frags.n_fragments as u32,
             largest_fragment: frags.largest as u32,

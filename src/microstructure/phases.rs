@@ -143,26 +143,29 @@ pub fn possible_classes(cfg: &MicrostructureConfig, material: &Material) -> Resu
 /// Phase of each grain: grains in a seeded random order, each given the phase whose share
 /// of the cumulative area contains the grain's middle, so area fractions are met to within
 /// about one grain.
-fn assign_phases(map: &GrainMap, fractions: &[f64], seed: u64) -> Vec<u8> {
+fn assign_phases(ids: &[u32], n_grains: usize, fractions: &[f64], seed: u64) -> Vec<u8> {
     if fractions.len() <= 1 {
-        return vec![0; map.n_grains];
+        return vec![0; n_grains];
     }
     use rand::Rng;
     let mut rng = seeded_rng(seed, PHASE_STREAM);
-    let mut order: Vec<usize> = (0..map.n_grains).collect();
+    let mut order: Vec<usize> = (0..n_grains).collect();
     for k in (1..order.len()).rev() {
         let r = (((rng.next_u64() >> 32) * (k as u64 + 1)) >> 32) as usize;
         order.swap(k, r);
     }
-    let sizes = map.grain_sizes();
-    let total = map.ids.len() as f64;
+    let mut sizes = vec![0usize; n_grains];
+    for &g in ids {
+        sizes[g as usize] += 1;
+    }
+    let total = ids.len() as f64;
     let mut bounds = Vec::with_capacity(fractions.len());
     let mut acc = 0.0;
     for f in fractions {
         acc += f;
         bounds.push(acc);
     }
-    let mut phase = vec![0u8; map.n_grains];
+    let mut phase = vec![0u8; n_grains];
     let mut done = 0.0;
     for g in order {
         let mid = (done + 0.5 * sizes[g] as f64) / total;
@@ -183,15 +186,29 @@ pub fn paint(
     cfg: &MicrostructureConfig,
     seed: u64,
 ) -> Result<Painted> {
+    let bonds = lattice.bonds.iter().map(|b| [b.p, b.q]);
+    paint_bonds(bonds, &map.ids, map.n_grains, material, cfg, seed)
+}
+
+/// [`paint`] on any lattice: `bonds` (their two ends, in bond order) between sites of
+/// grain `ids` (`0..n_grains`).
+pub fn paint_bonds(
+    bonds: impl ExactSizeIterator<Item = [u32; 2]>,
+    ids: &[u32],
+    n_grains: usize,
+    material: &Material,
+    cfg: &MicrostructureConfig,
+    seed: u64,
+) -> Result<Painted> {
     let mut classes = phase_classes(cfg, material)?;
     let n_phases = classes.len();
     let fractions: Vec<f64> = cfg.phases.iter().map(|p| p.fraction).collect();
-    let phase_of_grain = assign_phases(map, &fractions, seed);
+    let phase_of_grain = assign_phases(ids, n_grains, &fractions, seed);
     let mut pair_class = vec![u8::MAX; n_phases * n_phases];
-    let mut bond_class = Vec::with_capacity(lattice.n_bonds());
+    let mut bond_class = Vec::with_capacity(bonds.len());
     let phase_classes_only = classes.clone();
-    for b in &lattice.bonds {
-        let (gp, gq) = (map.ids[b.p as usize], map.ids[b.q as usize]);
+    for [p, q] in bonds {
+        let (gp, gq) = (ids[p as usize], ids[q as usize]);
         let (pp, pq) = (
             phase_of_grain[gp as usize] as usize,
             phase_of_grain[gq as usize] as usize,
@@ -263,9 +280,9 @@ mod tests {
             .collect();
         let map = GrainMap::from_labels(&l, &labels);
         assert_eq!(map.n_grains, 400);
-        let ph = assign_phases(&map, &[0.8, 0.2], 5);
+        let ph = assign_phases(&map.ids, map.n_grains, &[0.8, 0.2], 5);
         let n1 = ph.iter().filter(|&&p| p == 1).count();
         assert!((75..=85).contains(&n1), "{n1}");
-        assert_eq!(ph, assign_phases(&map, &[0.8, 0.2], 5));
+        assert_eq!(ph, assign_phases(&map.ids, map.n_grains, &[0.8, 0.2], 5));
     }
 }

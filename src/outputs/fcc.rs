@@ -60,6 +60,10 @@ pub struct FccSummary {
     pub grain_radius: Option<f64>,
     /// See `n_grains`.
     pub n_gb_bonds: usize,
+    /// The grains' phases (names, grains and volume fraction per phase), with
+    /// `microstructure.phases`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub phases: Option<crate::sample_fcc::FccPhases>,
     /// Bonds broken before it.
     pub n_prebroken: usize,
     /// Step of the first break, if any.
