@@ -451,7 +451,7 @@ fn auto_runs_a_projectile_on_the_cpu_engine_when_the_gpu_cannot() {
 }
 
 #[test]
-fn an_fcc_study_runs_one_run_with_its_pictures_and_refuses_maps() {
+fn an_fcc_study_runs_one_run_with_its_pictures_and_draws_maps() {
     let d = tmp("fcc-study");
     std::fs::create_dir_all(&d).unwrap();
     let file = d.join("study.json");
@@ -464,10 +464,44 @@ fn an_fcc_study_runs_one_run_with_its_pictures_and_refuses_maps() {
     .unwrap();
     let f = file.to_str().unwrap();
     let maps = d.join("maps");
-    let o = brittle(&["study", f, "--out", maps.to_str().unwrap(), "--maps"]);
+    // The 2D pictures' options are refused on fcc, before anything runs.
+    let o = brittle(&[
+        "study",
+        f,
+        "--out",
+        maps.to_str().unwrap(),
+        "--maps",
+        "--fields",
+        "speed",
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("--maps"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--fields"), "{}", stderr(&o));
     assert!(!maps.exists(), "nothing is written");
+    let o = brittle(&["study", f, "--out", maps.to_str().unwrap(), "--maps"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for c in ["condition_0000", "condition_0001"] {
+        let dir = maps.join("maps").join(c);
+        for file in [
+            "summary.json",
+            "timeseries.csv",
+            "crack.png",
+            "crack_sections.png",
+        ] {
+            assert!(dir.join(file).exists(), "{c}/{file}");
+        }
+    }
+    // The pictured run is the study's record of it.
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(maps.join("maps/condition_0001/summary.json")).unwrap(),
+    )
+    .unwrap();
+    let runs = std::fs::read_to_string(maps.join("runs.jsonl")).unwrap();
+    let record: serde_json::Value = runs
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .find(|r| r["condition"] == 1)
+        .unwrap();
+    assert_eq!(summary["n_broken"], record["n_broken"]);
     let one = d.join("one");
     let o = brittle(&["study", f, "--out", one.to_str().unwrap(), "--single", "1"]);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -14,6 +14,7 @@ use crate::experiments::ensemble::{cpu_engine, open_gpu};
 use crate::experiments::single::run_and_write;
 
 use crate::error::{Error, Result};
+use crate::experiments::fcc_study::is_fcc;
 use crate::experiments::merge::merge;
 use crate::experiments::runner::{
     check_study_dir, check_study_resources, run_study, Shard, StudyOptions,
@@ -51,7 +52,8 @@ pub struct StudyArgs {
     #[arg(long, value_name = "N")]
     single: Option<usize>,
     /// After the study, redo the first seed of each condition and write its full run outputs
-    /// (with the picture options below) to OUT/maps/condition_NNNN.
+    /// (with the picture options below; an fcc condition's `brittle run` outputs, its
+    /// pictures by depth and in sections) to OUT/maps/condition_NNNN.
     #[arg(long)]
     maps: bool,
     #[command(flatten)]
@@ -87,19 +89,17 @@ pub fn study(args: StudyArgs) -> Result<()> {
     if let Some(n) = args.single {
         return single(&args, &study, n);
     }
-    let is_fcc = |c: &crate::config::RunConfig| c.lattice.kind == crate::config::LatticeKind::Fcc;
-    if args.maps && study.runs.iter().any(|r| is_fcc(&r.config)) {
-        return Err(Error::config(
-            "--maps",
-            "draws the triangular lattice's crack maps; an fcc study writes its records and plots, and `--single N` runs one of its runs with the 3D pictures",
-        ));
-    }
     let map_extras = if args.maps {
         study
             .conditions
             .iter()
             .map(|c| {
                 let spec = study.first_run(c.index);
+                if is_fcc(&spec.config) {
+                    if let Some(opt) = args.pictures.first_given() {
+                        return Err(in_condition(c, fcc_draws_its_own(opt)));
+                    }
+                }
                 let extras = args.pictures.extras(spec.config.run.steps);
                 extras.map_err(|e| in_condition(c, e))
             })
@@ -138,11 +138,17 @@ pub fn study(args: StudyArgs) -> Result<()> {
     opts.gpu = open_engine(args.engine, args.adapter.as_deref(), f32_only)?;
     let n = run_study(&study, &args.out, &opts)?;
     for (c, extras) in study.conditions.iter().zip(&map_extras) {
-        let sample = Sample::build(&study.first_run(c.index).config)?;
+        let config = &study.first_run(c.index).config;
         let dir = args
             .out
             .join("maps")
             .join(format!("condition_{:04}", c.index));
+        if is_fcc(config) {
+            let outputs = crate::experiments::fcc_run::FccOutputs::default();
+            crate::experiments::fcc_run::run_fcc(config, &outputs, None, &dir, &mut |_| {})?;
+            continue;
+        }
+        let sample = Sample::build(config)?;
         run_and_write(
             &sample,
             cpu_engine(&sample).as_mut(),
@@ -175,12 +181,9 @@ fn single(args: &StudyArgs, study: &Study, n: usize) -> Result<()> {
             ),
         )
     })?;
-    if spec.config.lattice.kind == crate::config::LatticeKind::Fcc {
+    if is_fcc(&spec.config) {
         if let Some(opt) = args.pictures.first_given() {
-            return Err(Error::config(
-                opt,
-                "applies to the triangular lattice's pictures; an fcc run draws its own (crack.png by depth, crack_sections.png)",
-            ));
+            return Err(fcc_draws_its_own(opt));
         }
     }
     let extras = args
@@ -288,6 +291,14 @@ pub fn paper(args: PaperArgs) -> Result<()> {
         start.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// The error for a picture option `opt` given to an fcc run.
+fn fcc_draws_its_own(opt: &str) -> Error {
+    Error::config(
+        opt,
+        "applies to the triangular lattice's pictures; an fcc run draws its own (crack.png by depth, crack_sections.png)",
+    )
 }
 
 /// `--single N` of an fcc run: the outputs of `brittle run` on its config (summary, time
