@@ -83,6 +83,19 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (li != 0u && loaded[load_at + 1u] != 0u) {
         fz = fl(fz + bitcast<f32>(loaded[load_at]));
     }
+    // A particle of a fixed face feels no force: at rest from the start, it never moves.
+    let held = params.flags.x;
+    let i = site.col - PAD;
+    let k = site.row / params.sizes[1].x - PAD_JK;
+    let on_face = ((held & HELD_TOP) != 0u && k == 0u)
+        || ((held & HELD_BOTTOM) != 0u && k + 1u == params.sizes[0].z)
+        || ((held & HELD_LEFT) != 0u && i == 0u)
+        || ((held & HELD_RIGHT) != 0u && i + 1u == params.sizes[0].x);
+    if (on_face) {
+        fx = 0.0;
+        fy = 0.0;
+        fz = 0.0;
+    }
     let h = params.law[0].w;
     let dt = params.law[1].x;
     var vx = fl(v[base] + fl(h * fx));

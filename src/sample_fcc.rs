@@ -2,13 +2,14 @@
 //! lattice, material, bond classes and pre-broken bonds, the pulse on a disc of layer 0's
 //! particles, and the time integration.
 
-use crate::config::{Boundary, Edge, LatticeKind, RunConfig};
+use crate::config::{Boundary, Edge, LatticeKind, ProfileConfig, RunConfig};
 use crate::error::{num, Error, Result};
 use crate::lattice::fcc::FccLattice;
 use crate::microstructure::fcc_grains::{self, FccGrains};
 use crate::microstructure::grains::DEFAULT_Q;
 use crate::microstructure::phases::{paint_bonds, possible_classes};
 use crate::microstructure::{matrix_class, microcracks};
+use crate::model::held::Held;
 use crate::model::impact::{check_pulse, profile_force, resolve_profile, Profile};
 use crate::model::{fcc, BondClass, Material};
 
@@ -56,9 +57,16 @@ pub const DEFAULT_DISC_RADIUS: f64 = 5.0;
 /// Refuses, naming the key, the parts of a config the FCC engine does not run yet.
 fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
     let b = &c.boundaries;
-    let free = [b.top, b.bottom, b.left, b.right]
-        .iter()
-        .all(|&e| e == Boundary::Free);
+    let periodic = [b.left, b.right].contains(&Boundary::Periodic);
+    // A table's forces are its own, whatever f_max.
+    let table = !matches!(&c.impact.profile, ProfileConfig::Named(n) if n == "triangle" || n == "rectangle");
+    let loads = c.impact.f_max > 0.0 || table;
+    if loads && b.top == Boundary::Fixed {
+        return Err(Error::config(
+            "boundaries.top",
+            "is fixed, but the pulse loads layer 0 (the top face): a pulse needs a free face",
+        ));
+    }
     let g = &c.geometry;
     let gr = &c.microstructure.grains;
     for (key, present) in [
@@ -66,7 +74,7 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
             "geometry",
             g.mask.is_some() || !g.holes.is_empty() || !g.cracks.is_empty(),
         ),
-        ("boundaries", !free),
+        ("boundaries.left", periodic),
         ("tension", c.tension.is_some()),
         ("projectile", c.projectile.is_some()),
         ("stages", !c.stages.is_empty()),
@@ -77,7 +85,7 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
         if present {
             return Err(Error::config(
                 key,
-                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of layer 0 (impact.radius, impact.center) of a block with free faces, microcracks, and grown grains with their phases",
+                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of layer 0 (impact.radius, impact.center) of a block with free or fixed faces (boundaries.top: layer 0, bottom: the last layer, left and right: the first and last site of every row), microcracks, and grown grains with their phases",
             ));
         }
     }
@@ -109,6 +117,9 @@ pub struct FccSample {
     pub grains: Option<FccGrains>,
     /// The phases of the grains, when `microstructure.phases` lists some.
     pub phases: Option<FccPhases>,
+    /// The fixed faces (`boundaries.*`): `top` layer 0, `bottom` the last layer, `left`
+    /// and `right` the first and last site of every row. Their particles never move.
+    pub held: Held,
 }
 
 /// The phases of an FCC sample's grains (MODEL.md sections 5 and 9).
@@ -167,6 +178,7 @@ impl FccSample {
             breaking: true,
             grains: None,
             phases: None,
+            held: Held::default(),
         })
     }
 
@@ -187,6 +199,7 @@ impl FccSample {
         let count = microcrack_count(config, n_bonds);
         s.prebroken = microcracks::choose(n_bonds, count, config.seed);
         s.breaking = config.run.breaking;
+        s.held = Held::of(&config.boundaries);
         let g = &config.microstructure.grains;
         if let Some(radius) = g.radius {
             let q = g.q.unwrap_or(DEFAULT_Q);
@@ -315,6 +328,17 @@ impl FccSample {
         let n = (fraction * self.lattice.n_bonds() as f64).round() as usize;
         self.prebroken = microcracks::choose(self.lattice.n_bonds(), n, seed);
         self
+    }
+
+    /// Whether particle `p` is on a fixed face.
+    pub fn is_held(&self, p: usize) -> bool {
+        let l = &self.lattice;
+        let [i, _, k] = l.ijk(p);
+        let h = &self.held;
+        (h.top && k == 0)
+            || (h.bottom && k + 1 == l.nz)
+            || (h.left && i == 0)
+            || (h.right && i + 1 == l.nx)
     }
 
     /// Bonds of a boundary class (between two grains).

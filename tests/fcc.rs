@@ -327,6 +327,13 @@ fn an_fcc_config_runs_and_writes_its_outputs() {
         (&"cpu".into(), &"f32".into(), &1.into())
     );
     assert_eq!(json["version"], env!("CARGO_PKG_VERSION"));
+    // The resolved config, the total count and the fragments, as in 2D.
+    assert_eq!(json["config"]["lattice"]["nz"], 8);
+    assert_eq!(
+        json["n_broken_total"].as_u64().unwrap(),
+        (s.n_broken as usize + s.n_prebroken) as u64
+    );
+    assert!(s.n_fragments >= 1 && s.largest_fragment <= n);
     assert_eq!(
         read("timeseries.csv").lines().count(),
         1 + 9,
@@ -436,7 +443,11 @@ fn the_disc_is_centred_at_impact_center() {
 fn fcc_configs_refuse_by_name_what_they_cannot_run() {
     for (set, key) in [
         (vec![r#"tension={"strain_rate": 1e5}"#], "tension"),
-        (vec!["boundaries.bottom=fixed"], "boundaries"),
+        (
+            vec!["boundaries.left=periodic", "boundaries.right=periodic"],
+            "boundaries.left",
+        ),
+        (vec!["boundaries.top=fixed"], "boundaries.top"),
         (
             vec!["microstructure.grains.radius=5"],
             "microstructure.grains",

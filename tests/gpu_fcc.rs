@@ -193,6 +193,35 @@ fn replicas_in_one_batch_each_run_the_cpu_run_to_the_bit() {
 }
 
 #[test]
+fn fixed_faces_on_the_gpu_are_the_cpu_run() {
+    let Some(g) = gpu("fixed_faces_on_the_gpu_are_the_cpu_run") else {
+        return;
+    };
+    let s = sample(
+        13,
+        10,
+        9,
+        &[
+            "boundaries.bottom=fixed",
+            "boundaries.left=fixed",
+            "boundaries.right=fixed",
+            "impact.f_max=0.7",
+        ],
+    );
+    let (a, b) = (on_cpu(&s, &[80, 170]), on_gpu(&g, &s, &[80, 170]));
+    same("fixed faces", &a, &b);
+    // The held sites' displacements stay 0 (trace item 4: the displacements at 170).
+    let held: Vec<usize> = (0..s.lattice.n_particles())
+        .filter(|&p| s.is_held(p))
+        .collect();
+    assert!(!held.is_empty());
+    assert!(held.iter().all(|&p| a[4][3 * p..3 * p + 3] == [0, 0, 0]));
+    // Free faces are a different run.
+    let free = sample(13, 10, 9, &["impact.f_max=0.7"]);
+    assert_ne!(on_cpu(&free, &[170])[0], a[4]);
+}
+
+#[test]
 fn samples_of_different_blocks_are_refused_a_batch() {
     let Some(g) = gpu("samples_of_different_blocks_are_refused_a_batch") else {
         return;

@@ -136,6 +136,7 @@ fn fcc_kernels_validate_and_match_their_rust_layouts() {
             offset_of!(FccParams, law),
             offset_of!(FccParams, vectors),
             offset_of!(FccParams, offsets),
+            offset_of!(FccParams, flags),
         ];
         assert_eq!(layout("FccParams"), (size_of::<FccParams>(), want));
         let (span, offsets) = layout("FccStepParams");

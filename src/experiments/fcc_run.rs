@@ -176,6 +176,14 @@ fn summary_of(
     wall: f64,
 ) -> FccSummary {
     let last = obs.last().expect("at least step 0 is observed");
+    let l = &s.lattice;
+    let frags = crate::observers::fragments::fragments_of(
+        l.n_particles(),
+        l.bonds.iter().copied(),
+        states,
+        u32::MAX - 1,
+        |_| true,
+    );
     FccSummary {
         version: env!("CARGO_PKG_VERSION"),
         lattice_kind: "fcc",
@@ -199,11 +207,15 @@ fn summary_of(
         n_gb_bonds: s.n_boundary_bonds(),
         phases: s.phases.clone(),
         n_prebroken: out::count_prebroken(states),
+        n_broken_total: last.broken.total as usize + out::count_prebroken(states),
+        n_fragments: frags.n_fragments,
+        largest_fragment: frags.largest,
         first_break_step: first_break_step(states),
         final_energies_j: [last.kinetic, last.potential, last.external_work],
         wall_seconds: wall,
         particle_steps_per_second: s.lattice.n_particles() as f64 * config.run.steps as f64
             / wall.max(1e-9),
+        config: config.to_value(),
     }
 }
 

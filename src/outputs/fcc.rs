@@ -66,6 +66,12 @@ pub struct FccSummary {
     pub phases: Option<crate::sample_fcc::FccPhases>,
     /// Bonds broken before it.
     pub n_prebroken: usize,
+    /// `n_broken + n_prebroken` (N_t).
+    pub n_broken_total: usize,
+    /// Fragments at the end of the run: sets of particles joined by intact bonds.
+    pub n_fragments: usize,
+    /// Particles in the largest fragment.
+    pub largest_fragment: usize,
     /// Step of the first break, if any.
     pub first_break_step: Option<u32>,
     /// Kinetic, potential energy and external work at the last step, J.
@@ -74,6 +80,8 @@ pub struct FccSummary {
     pub wall_seconds: f64,
     /// See `wall_seconds`.
     pub particle_steps_per_second: f64,
+    /// The run config with every default filled in.
+    pub config: serde_json::Value,
 }
 
 /// The derived constants `summary.json` states.

@@ -51,6 +51,8 @@ pub struct FccReference<'s, T: Real> {
     external_work: f64,
     /// The threads that step it (each flushes subnormals).
     pool: Arc<rayon::ThreadPool>,
+    /// The particles of the fixed faces.
+    held: Vec<usize>,
 }
 
 impl<'s, T: Real> FccReference<'s, T> {
@@ -85,6 +87,7 @@ impl<'s, T: Real> FccReference<'s, T> {
             dt: T::from_f64(sample.dt),
             external_work: 0.0,
             pool: Arc::new(pool),
+            held: (0..n).filter(|&p| sample.is_held(p)).collect(),
         }
     }
 
@@ -217,6 +220,11 @@ impl<'s, T: Real> FccReference<'s, T> {
             for &p in &s.loaded {
                 self.f[p as usize][2] += fz;
             }
+        }
+        // A particle of a fixed face feels no force: at rest from the start, it never
+        // moves (as the fused step).
+        for &p in &self.held {
+            self.f[p] = [T::ZERO; 3];
         }
         self.v
             .par_chunks_mut(CHUNK)

@@ -235,6 +235,7 @@ impl<'s, T: Real> FccFused<'s, T> {
     fn pass(&mut self, load: f64, drift: bool) -> Vec<Vec<u32>> {
         let c = &self.c;
         let (u, limit, loaded, width) = (&self.u, &self.limit, &self.loaded, self.width);
+        let held = self.sample.held;
         let load = (load != 0.0).then(|| T::from_f64(load));
         let chunk = 3 * c.shape.w;
         self.f
@@ -257,6 +258,11 @@ impl<'s, T: Real> FccFused<'s, T> {
                     u_next,
                     load: load.map(|fz| (fz, &loaded[lo..hi])),
                     drift,
+                    held: [
+                        (held.top && k == 0) || (held.bottom && k + 1 == c.shape.nz),
+                        held.left,
+                        held.right,
+                    ],
                     broke: Vec::new(),
                 };
                 step_row_dispatch(width, c, &mut row);

@@ -20,6 +20,8 @@ pub(super) struct Row<'a, T> {
     /// The force on each loaded particle and the row's loaded `(row, i)`.
     pub(super) load: Option<(T, &'a [(usize, usize)])>,
     pub(super) drift: bool,
+    /// Whether the whole row is on a fixed face, and its first and its last particle.
+    pub(super) held: [bool; 3],
     /// Limits of the bonds found broken.
     pub(super) broke: Vec<u32>,
 }
@@ -89,6 +91,19 @@ fn step_row<T: Real>(c: &Consts<T>, row: &mut Row<'_, T>) {
     if let Some((fz_load, loaded)) = row.load {
         for &(_, i) in loaded {
             fz[i] += fz_load;
+        }
+    }
+    // A particle of a fixed face feels no force: at rest from the start, it never moves.
+    let [whole, first, last] = row.held;
+    for f in [&mut *fx, &mut *fy, &mut *fz] {
+        if whole {
+            f.fill(T::ZERO);
+        }
+        if first {
+            f[0] = T::ZERO;
+        }
+        if last {
+            f[n - 1] = T::ZERO;
         }
     }
     let (h, dt) = (c.h, c.dt);

@@ -19,7 +19,7 @@ use crate::error::{Error, Result};
 use crate::sample_fcc::FccSample;
 
 /// What the samples of one batch share: the block, the constants of the step (stiffness,
-/// range, misfit, mass, time step) and the loaded particles. Their bond limits (classes,
+/// range, misfit, mass, time step), the loaded particles and the fixed faces. Their bond limits (classes,
 /// microcracks, grains) and pulses may differ.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FccBatchKey {
@@ -30,6 +30,8 @@ pub struct FccBatchKey {
     law: [u32; 3],
     breaking: bool,
     loaded: Vec<u32>,
+    /// The fixed faces, as bits.
+    held: u32,
 }
 
 impl FccBatchKey {
@@ -43,6 +45,7 @@ impl FccBatchKey {
             law: [c.k12, c.eps0, c.inv_r0sq].map(f32::to_bits),
             breaking: s.breaking,
             loaded: s.loaded.clone(),
+            held: s.held.bits(),
         }
     }
 }
@@ -140,6 +143,7 @@ impl<'s> GpuFccBatch<'s> {
             [stride, stride * gy],
             [u_len as u32, limit_len as u32],
             r as u32,
+            s0.held,
         );
         let dev = &ctx.device;
         let storage = wgpu::BufferUsages::STORAGE

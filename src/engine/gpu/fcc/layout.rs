@@ -8,6 +8,7 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::engine::fcc::fused::layout::{Consts, ABSENT, PAD, PAD_JK, ROW_KINDS};
 use crate::lattice::fcc::{FCC_NEIGHBOURS, FORWARD_SLOTS};
+use crate::model::held::Held;
 
 /// Invocations per workgroup (`WG`).
 pub const WORKGROUP: u32 = 64;
@@ -49,6 +50,8 @@ pub struct FccParams {
     pub vectors: [[f32; 4]; FCC_NEIGHBOURS],
     /// Per kind of row: the 12 slots' partner offsets, then their limit offsets.
     pub offsets: [[i32; 4]; ROW_KINDS * 2 * FCC_NEIGHBOURS / 4],
+    /// The fixed faces as [`Held::bits`] (`HELD_TOP`, ... in WGSL), then padding.
+    pub flags: [u32; 4],
 }
 
 impl FccParams {
@@ -58,18 +61,21 @@ impl FccParams {
     law: array<vec4<f32>, 2>,
     vectors: array<vec4<f32>, 12>,
     offsets: array<vec4<i32>, 36>,
+    flags: vec4<u32>,
 }
 ";
 
     /// The params of `n_replicas` replicas of a fused engine's constants and arrays
-    /// (`u_len` displacements and `limit_len` limits each), `n_loaded` loaded particles
-    /// each, dispatched `stride` sites per grid row and `layer` per layer of rows.
+    /// (`lens`: `u_len` displacements and `limit_len` limits each), `n_loaded` loaded
+    /// particles each, dispatched (`grid`) `stride` sites per grid row and `layer` per
+    /// layer of rows, with the fixed faces `held`.
     pub(crate) fn of(
         c: &Consts<f32>,
         n_loaded: u32,
         grid: [u32; 2],
         lens: [u32; 2],
         n_replicas: u32,
+        held: Held,
     ) -> Self {
         let [stride, layer] = grid;
         let sh = c.shape;
@@ -100,6 +106,7 @@ impl FccParams {
             law: [c.k12, c.eps0, c.inv_r0sq, c.h, c.dt, 0.0, 0.0, 0.0],
             vectors: c.vectors.map(|v| [v[0], v[1], v[2], 0.0]),
             offsets,
+            flags: [held.bits(), 0, 0, 0],
         }
     }
 }
@@ -233,6 +240,10 @@ pub fn prelude() -> String {
         ("WG", WORKGROUP),
         ("PAD", PAD as u32),
         ("PAD_JK", PAD_JK as u32),
+        ("HELD_TOP", Held::TOP),
+        ("HELD_BOTTOM", Held::BOTTOM),
+        ("HELD_LEFT", Held::LEFT),
+        ("HELD_RIGHT", Held::RIGHT),
         ("LOAD_WORDS", (std::mem::size_of::<LoadEntry>() / 4) as u32),
     ] {
         s.push_str(&format!("const {name}: u32 = {value}u;\n"));
@@ -285,7 +296,7 @@ mod tests {
         assert!(p.contains("array<u32, 12>(0u, 1u, 2u, 6u, 6u, 6u, 3u, 4u, 5u, 6u, 6u, 6u)"));
         assert_eq!(
             std::mem::size_of::<FccParams>(),
-            48 + 32 + 12 * 16 + 36 * 16
+            48 + 32 + 12 * 16 + 36 * 16 + 16
         );
         assert_eq!(std::mem::size_of::<FccStepParams>(), 16);
         assert_eq!(std::mem::size_of::<LoadEntry>(), 8);
