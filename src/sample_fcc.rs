@@ -9,6 +9,7 @@ use crate::microstructure::fcc_grains::{self, FccGrains};
 use crate::microstructure::grains::DEFAULT_Q;
 use crate::microstructure::phases::{paint_bonds, possible_classes};
 use crate::microstructure::{matrix_class, microcracks};
+use crate::model::fcc_tension::FccTension;
 use crate::model::held::Held;
 use crate::model::impact::{check_pulse, profile_force, resolve_profile, Profile};
 use crate::model::{fcc, BondClass, Material};
@@ -54,17 +55,27 @@ impl DiscPulse {
 /// loaded particles across.
 pub const DEFAULT_DISC_RADIUS: f64 = 5.0;
 
+/// Whether `c`'s pulse pushes at all: a table's forces are its own, whatever f_max.
+fn pulse_loads(c: &RunConfig) -> bool {
+    let table = !matches!(&c.impact.profile, ProfileConfig::Named(n) if n == "triangle" || n == "rectangle");
+    c.impact.f_max > 0.0 || table
+}
+
 /// Refuses, naming the key, the parts of a config the FCC engine does not run yet.
 fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
     let b = &c.boundaries;
     let periodic = [b.left, b.right].contains(&Boundary::Periodic);
-    // A table's forces are its own, whatever f_max.
-    let table = !matches!(&c.impact.profile, ProfileConfig::Named(n) if n == "triangle" || n == "rectangle");
-    let loads = c.impact.f_max > 0.0 || table;
+    let loads = pulse_loads(c);
     if loads && b.top == Boundary::Fixed {
         return Err(Error::config(
             "boundaries.top",
             "is fixed, but the pulse loads layer 0 (the top face): a pulse needs a free face",
+        ));
+    }
+    if c.tension.is_some() && loads {
+        return Err(Error::config(
+            "impact",
+            "is not yet allowed beside a tension test on the fcc lattice: leave impact out (or set impact.f_max = 0)",
         ));
     }
     let g = &c.geometry;
@@ -75,17 +86,15 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
             g.mask.is_some() || !g.holes.is_empty() || !g.cracks.is_empty(),
         ),
         ("boundaries.left", periodic),
-        ("tension", c.tension.is_some()),
         ("projectile", c.projectile.is_some()),
         ("stages", !c.stages.is_empty()),
-        ("run.damping", c.run.damping != 0.0),
         ("microstructure.grains.map", gr.map.is_some()),
         ("impact.edge", c.impact.edge != Edge::Top),
     ] {
         if present {
             return Err(Error::config(
                 key,
-                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of layer 0 (impact.radius, impact.center) of a block with free or fixed faces (boundaries.top: layer 0, bottom: the last layer, left and right: the first and last site of every row), microcracks, and grown grains with their phases",
+                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of layer 0 (impact.radius, impact.center) or a tension test along z (tension.axis = \"z\", with run.damping) of a block with free or fixed faces (boundaries.top: layer 0, bottom: the last layer, left and right: the first and last site of every row), microcracks, and grown grains with their phases",
             ));
         }
     }
@@ -120,6 +129,11 @@ pub struct FccSample {
     /// The fixed faces (`boundaries.*`): `top` layer 0, `bottom` the last layer, `left`
     /// and `right` the first and last site of every row. Their particles never move.
     pub held: Held,
+    /// A tension test along z (`tension`), if any.
+    pub tension: Option<FccTension>,
+    /// Viscous damping rate (`run.damping`), 1/s: on the velocity relative to the
+    /// tension test's affine field (to rest without one).
+    pub damping: f64,
 }
 
 /// The phases of an FCC sample's grains (MODEL.md sections 5 and 9).
@@ -179,6 +193,8 @@ impl FccSample {
             grains: None,
             phases: None,
             held: Held::default(),
+            tension: None,
+            damping: 0.0,
         })
     }
 
@@ -195,11 +211,19 @@ impl FccSample {
             centre,
             pulse,
         )?;
+        if !pulse_loads(config) {
+            // No pulse (a tension test): no particle is loaded.
+            s.loaded.clear();
+        }
         let n_bonds = s.lattice.n_bonds();
         let count = microcrack_count(config, n_bonds);
         s.prebroken = microcracks::choose(n_bonds, count, config.seed);
         s.breaking = config.run.breaking;
         s.held = Held::of(&config.boundaries);
+        s.damping = config.run.damping;
+        if let Some(t) = &config.tension {
+            s.tension = Some(FccTension::new(t, &config.boundaries, &s.lattice)?);
+        }
         let g = &config.microstructure.grains;
         if let Some(radius) = g.radius {
             let q = g.q.unwrap_or(DEFAULT_Q);
@@ -266,6 +290,9 @@ impl FccSample {
         };
         if let Some(radius) = micro.grains.radius {
             fcc_grains::check_radius(&sites, radius)?;
+        }
+        if let Some(t) = &config.tension {
+            FccTension::new(t, &config.boundaries, &sites)?;
         }
         let radius = config.impact.radius.unwrap_or(DEFAULT_DISC_RADIUS);
         disc(&sites, radius, disc_centre(config, material.r0)).map(|_| ())

@@ -8,7 +8,7 @@ use brittle::engine::fcc::FccFused;
 use brittle::engine::gpu::Gpu;
 use brittle::experiments::fcc_run::{cpu_threads, engine_for, simulate_fcc, write_fcc_run, FccRun};
 use brittle::observers::Cell;
-use brittle::outputs::fcc::{timeseries_row, TIMESERIES_COLUMNS};
+use brittle::outputs::fcc::{timeseries_columns, timeseries_row};
 use brittle::outputs::fcc_export::FccFrame;
 use brittle::outputs::fcc_pictures::crack_pictures;
 use brittle::outputs::files::clear_run_outputs;
@@ -39,10 +39,14 @@ pub fn positions<'py>(py: Python<'py>, s: &FccSample) -> PyResult<Bound<'py, PyA
     xyz(py, &sites)
 }
 
-/// One row of `timeseries.csv` as Python values, column by column.
-pub fn row_dict<'py>(py: Python<'py>, cells: &[Cell]) -> PyResult<Bound<'py, PyDict>> {
+/// One row of `timeseries.csv` of a run of `s` as Python values, column by column.
+pub fn row_dict<'py>(
+    py: Python<'py>,
+    s: &FccSample,
+    cells: &[Cell],
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (name, c) in TIMESERIES_COLUMNS.iter().zip(cells) {
+    for (name, c) in timeseries_columns(s).iter().zip(cells) {
         match *c {
             Cell::Count(n) => d.set_item(name, n)?,
             Cell::Time(x) | Cell::Energy(x) => d.set_item(name, x)?,
@@ -127,14 +131,14 @@ impl FccRunResult {
     /// The columns of `timeseries.csv` at full precision: counts as int64, times and
     /// energies as float64.
     fn timeseries<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let rows: Vec<[Cell; 6]> = self
+        let rows: Vec<Vec<Cell>> = self
             .run
             .observations
             .iter()
             .map(|o| timeseries_row(&self.sample, o))
             .collect();
         let d = PyDict::new(py);
-        for (i, name) in TIMESERIES_COLUMNS.iter().enumerate() {
+        for (i, name) in timeseries_columns(&self.sample).iter().enumerate() {
             if matches!(rows.first().map(|r| r[i]), Some(Cell::Count(_))) {
                 let v: Vec<i64> = rows
                     .iter()

@@ -89,7 +89,7 @@ impl FccLive {
         let cells = self
             .with_dependent_mut(|o, e| e.observe().map(|ob| timeseries_row(&o.sample, &ob)))
             .map_err(crate::to_py)?;
-        row_dict(py, &cells)
+        row_dict(py, &self.borrow_owner().sample, &cells)
     }
 
     /// Displacements (or, with `velocities`, velocities) now, N x 3.

@@ -17,6 +17,8 @@ pub enum Axis {
     /// Across the rows: the grips are row 0 and the last row.
     #[default]
     Y,
+    /// On the fcc lattice, across the layers: the grips are layer 0 and the last layer.
+    Z,
 }
 
 /// `tension.*`: grips on the outermost row (or column) on each side of `axis` move apart

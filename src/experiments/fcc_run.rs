@@ -55,6 +55,19 @@ pub fn engine_for<'s>(
     gpu: Option<&Gpu>,
     threads: usize,
 ) -> Result<Box<dyn FccStepping + Send + 's>> {
+    if gpu.is_some() && !crate::engine::fcc::FccFused::<f32>::applies(sample) {
+        let key = if sample.tension.is_some() {
+            "tension"
+        } else if sample.damping != 0.0 {
+            "run.damping"
+        } else {
+            "microstructure"
+        };
+        return Err(Error::config(
+            key,
+            "is not run by the GPU's FCC kernels yet (they take one bond stiffness, no tension test, no damping): use --engine cpu, or auto",
+        ));
+    }
     Ok(match (gpu, config.precision) {
         (Some(g), Precision::F32) => Box::new(GpuFccEngine::new(g, sample)?),
         (Some(_), Precision::F64) => {
@@ -184,8 +197,11 @@ fn summary_of(
         u32::MAX - 1,
         |_| true,
     );
+    let strength = out::strength(s, obs);
     FccSummary {
         version: env!("CARGO_PKG_VERSION"),
+        strength_pa: strength.map(|(s, _)| s),
+        failure_strain: strength.map(|(_, e)| e),
         lattice_kind: "fcc",
         nx: s.lattice.nx,
         ny: s.lattice.ny,

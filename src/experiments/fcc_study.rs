@@ -23,8 +23,12 @@ pub fn is_fcc(config: &RunConfig) -> bool {
 }
 
 /// Whether the GPU's FCC kernels can run `config` (they run the fused step only: every bond
-/// class of one stiffness), decided from its classes without building the sample.
+/// class of one stiffness, no tension test or damping), decided without building the
+/// sample.
 pub fn runs_on_gpu(config: &RunConfig) -> bool {
+    if config.tension.is_some() || config.run.damping != 0.0 {
+        return false;
+    }
     FccSample::classes_of(config)
         .map(|(c, spacing)| FccFused::<f32>::applies_to(&c, spacing, config.run.breaking))
         .unwrap_or(false)

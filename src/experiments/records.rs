@@ -156,7 +156,7 @@ impl RunRow {
             first_break_step: crate::engine::first_break_step(&record.break_steps),
             n_fragments: frags.n_fragments as u32,
             largest_fragment: frags.largest as u32,
-            strength_pa: None,
+            strength_pa: crate::outputs::fcc::strength(sample, obs).map(|(s, _)| s),
             residual_strength_pa: None,
             series: Series {
                 step: obs.iter().map(|o| o.step).collect(),

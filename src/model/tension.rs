@@ -57,6 +57,12 @@ impl Tension {
                 [("boundaries.left", b.left), ("boundaries.right", b.right)],
                 ny as f64 * h * r0,
             ),
+            Axis::Z => {
+                return Err(Error::config(
+                    "tension.axis",
+                    "\"z\" (across the layers) applies to the fcc lattice; the triangle pulls along \"x\" or \"y\"",
+                ))
+            }
         };
         let centre = centre(axis, nx, ny, r0);
         for (key, e) in edges {

@@ -20,6 +20,12 @@ use crate::sample_fcc::FccSample;
 pub struct FccSummary {
     /// brittle version that produced it.
     pub version: &'static str,
+    /// A tension test's strength: the peak stress observed, Pa (absent without one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub strength_pa: Option<f64>,
+    /// The strain at the peak stress (absent without a tension test).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure_strain: Option<f64>,
     /// `"fcc"`.
     pub lattice_kind: &'static str,
     /// Sites per row, rows per layer, layers.
@@ -123,7 +129,7 @@ impl FccConstants {
     }
 }
 
-/// The columns of `timeseries.csv`.
+/// The columns of `timeseries.csv` every run has.
 pub const TIMESERIES_COLUMNS: [&str; 6] = [
     "step",
     "time_ns",
@@ -133,22 +139,44 @@ pub const TIMESERIES_COLUMNS: [&str; 6] = [
     "external_work_j",
 ];
 
-/// One observation's row of `timeseries.csv` ([`TIMESERIES_COLUMNS`]), full precision.
-pub fn timeseries_row(s: &FccSample, o: &Observation) -> [Cell; 6] {
-    [
+/// The columns of `timeseries.csv` of a run of `s`: [`TIMESERIES_COLUMNS`], then with a
+/// tension test `strain` and `stress_pa`.
+pub fn timeseries_columns(s: &FccSample) -> Vec<&'static str> {
+    let mut c = TIMESERIES_COLUMNS.to_vec();
+    if s.tension.is_some() {
+        c.extend(["strain", "stress_pa"]);
+    }
+    c
+}
+
+/// One observation's row of `timeseries.csv` ([`timeseries_columns`]), full precision.
+pub fn timeseries_row(s: &FccSample, o: &Observation) -> Vec<Cell> {
+    let t = o.step as f64 * s.dt;
+    let mut row = vec![
         Cell::Count(o.step),
-        Cell::Time(o.step as f64 * s.dt * 1e9),
+        Cell::Time(t * 1e9),
         Cell::Count(o.broken.total),
         Cell::Energy(o.kinetic),
         Cell::Energy(o.potential),
         Cell::Energy(o.external_work),
-    ]
+    ];
+    if let Some(tension) = &s.tension {
+        row.extend([Cell::Energy(tension.strain(t)), Cell::Energy(o.stress)]);
+    }
+    row
+}
+
+/// A tension test's strength (the peak stress observed, Pa) and the strain at it.
+pub fn strength(s: &FccSample, obs: &[Observation]) -> Option<(f64, f64)> {
+    let t = s.tension.as_ref()?;
+    let peak = obs.iter().max_by(|a, b| a.stress.total_cmp(&b.stress))?;
+    Some((peak.stress, t.strain(peak.step as f64 * s.dt)))
 }
 
 /// `timeseries.csv` of the observations (times and energies in their shortest exact
 /// form).
 pub fn timeseries_csv(s: &FccSample, obs: &[Observation]) -> String {
-    let mut t = TIMESERIES_COLUMNS.join(",");
+    let mut t = timeseries_columns(s).join(",");
     t.push('\n');
     for o in obs {
         let cells: Vec<String> = timeseries_row(s, o)

@@ -7,6 +7,7 @@
 //! vectorised pass per step over rows of particles. [`FccEngine`] runs the fused one where
 //! it applies (every bond class with the same stiffness, as the fcc samples have today).
 
+mod drive;
 pub mod fused;
 pub mod reference;
 

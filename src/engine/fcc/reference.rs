@@ -13,6 +13,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
+use super::drive::Drive;
 use super::{count, engine_pool, CHUNK};
 use crate::engine::{EngineInfo, Observation, INTACT};
 use crate::error::{Error, Result};
@@ -53,6 +54,8 @@ pub struct FccReference<'s, T: Real> {
     pool: Arc<rayon::ThreadPool>,
     /// The particles of the fixed faces.
     held: Vec<usize>,
+    /// The grips of a tension test and the damping, if any.
+    drive: Option<Drive<T>>,
 }
 
 impl<'s, T: Real> FccReference<'s, T> {
@@ -66,10 +69,22 @@ impl<'s, T: Real> FccReference<'s, T> {
             .map(|r| in_plane_orientation(r.map(T::to_f64), l.spacing))
             .collect();
         let classes = &sample.classes;
+        let drive = Drive::of(sample);
+        let mut v = vec![[T::ZERO; 3]; n];
+        if let Some(d) = &drive {
+            d.start(&mut v);
+        }
+        // The affine start of a tension test is work done on the block.
+        let m = sample.material.mass;
+        let k0 = 0.5
+            * m
+            * v.iter()
+                .map(|v| v.iter().map(|c| c.to_f64() * c.to_f64()).sum::<f64>())
+                .sum::<f64>();
         FccReference {
             sample,
             u: vec![[T::ZERO; 3]; n],
-            v: vec![[T::ZERO; 3]; n],
+            v,
             f: vec![[T::ZERO; 3]; n],
             reference,
             slots,
@@ -85,9 +100,10 @@ impl<'s, T: Real> FccReference<'s, T> {
             step: 0,
             h: T::from_f64(0.5 * sample.dt / sample.material.mass),
             dt: T::from_f64(sample.dt),
-            external_work: 0.0,
+            external_work: k0,
             pool: Arc::new(pool),
             held: (0..n).filter(|&p| sample.is_held(p)).collect(),
+            drive,
         }
     }
 
@@ -136,7 +152,10 @@ impl<'s, T: Real> FccReference<'s, T> {
             kinetic,
             potential,
             external_work: self.external_work,
-            stress: 0.0,
+            stress: match (&self.drive, &self.sample.tension) {
+                (Some(d), Some(t)) => d.pull / (2.0 * t.area),
+                _ => 0.0,
+            },
             projectile: None,
         })
     }
@@ -205,6 +224,9 @@ impl<'s, T: Real> FccReference<'s, T> {
                     }
                 }
             });
+        if let Some(d) = &self.drive {
+            d.hold((self.step + 1) as f64 * s.dt, &mut self.u, &mut self.v);
+        }
         let f_now = s.force_at(self.step);
         let f_next = s.force_at(self.step + 1);
         let sum_v: f64 = s
@@ -226,6 +248,9 @@ impl<'s, T: Real> FccReference<'s, T> {
         for &p in &self.held {
             self.f[p] = [T::ZERO; 3];
         }
+        if let Some(d) = &mut self.drive {
+            self.external_work += d.pull(&self.f, s.dt);
+        }
         self.v
             .par_chunks_mut(CHUNK)
             .zip(self.f.par_chunks(CHUNK))
@@ -236,6 +261,9 @@ impl<'s, T: Real> FccReference<'s, T> {
                     }
                 }
             });
+        if let Some(d) = &self.drive {
+            d.damp(&mut self.v);
+        }
         // Trapezoidal in the force over the drift: exact for the linear pulse.
         self.external_work += 0.5 * (f_now + f_next) * s.dt * sum_v;
         self.step = next;

@@ -75,9 +75,11 @@ pub struct FccFused<'s, T: Real> {
 impl<'s, T: Real> FccFused<'s, T> {
     /// Whether the fused step runs `sample`: every bond class with the matrix's stiffness,
     /// range and misfit (one set of constants) and a positive break strain (so a limit of
-    /// 0 can only mean broken).
+    /// 0 can only mean broken), and no tension test or damping (the reference step's).
     pub fn applies(sample: &FccSample) -> bool {
-        Self::applies_to(&sample.classes, sample.lattice.spacing, sample.breaking)
+        sample.tension.is_none()
+            && sample.damping == 0.0
+            && Self::applies_to(&sample.classes, sample.lattice.spacing, sample.breaking)
     }
 
     /// [`FccFused::applies`] to a sample of bond classes `classes` at `spacing`.
@@ -99,7 +101,7 @@ impl<'s, T: Real> FccFused<'s, T> {
     pub fn with_threads(sample: &'s FccSample, threads: usize) -> Result<Self> {
         if !Self::applies(sample) {
             return Err(Error::Other(
-                "the fused FCC step needs one stiffness for every bond class".into(),
+                "the fused FCC step (and the GPU's FCC kernels) run one stiffness for every bond class and no tension test or damping: use the CPU engine".into(),
             ));
         }
         let l = &sample.lattice;
