@@ -137,8 +137,7 @@ fn tension_on_fcc_is_refused_where_it_does_not_apply() {
         let all: Vec<String> = all.iter().map(|s| s.to_string()).collect();
         RunConfig::from_json_with_overrides(None, &all)
             .and_then(|c| brittle::sample_fcc::FccSample::build(&c))
-            .err()
-            .expect("refused")
+            .expect_err("refused")
             .to_string()
     };
     let x = r#"tension={"axis": "x", "strain_rate": 1e6}"#;
