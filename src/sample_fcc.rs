@@ -9,9 +9,9 @@ use crate::microstructure::fcc_grains::{self, FccGrains};
 use crate::microstructure::grains::DEFAULT_Q;
 use crate::microstructure::phases::{paint_bonds, possible_classes};
 use crate::microstructure::{matrix_class, microcracks};
-use crate::model::fcc_tension::FccTension;
+use crate::model::fcc_stages::{self, FccStage};
 use crate::model::held::Held;
-use crate::model::impact::{check_pulse, profile_force, resolve_profile, Profile};
+use crate::model::impact::{profile_force, Profile};
 use crate::model::{fcc, BondClass, Material};
 
 /// The pulse of MODEL.md sections 4 and 8 (triangle, rectangle or table), normal to
@@ -87,7 +87,6 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
         ),
         ("boundaries.left", periodic),
         ("projectile", c.projectile.is_some()),
-        ("stages", !c.stages.is_empty()),
         ("microstructure.grains.map", gr.map.is_some()),
         ("impact.edge", c.impact.edge != Edge::Top),
     ] {
@@ -129,11 +128,11 @@ pub struct FccSample {
     /// The fixed faces (`boundaries.*`): `top` layer 0, `bottom` the last layer, `left`
     /// and `right` the first and last site of every row. Their particles never move.
     pub held: Held,
-    /// A tension test along z (`tension`), if any.
-    pub tension: Option<FccTension>,
-    /// Viscous damping rate (`run.damping`), 1/s: on the velocity relative to the
-    /// tension test's affine field (to rest without one).
-    pub damping: f64,
+    /// The loads one after another (`stages`; one stage of `run.steps` with the
+    /// top-level tension test and damping without them).
+    pub stages: Vec<FccStage>,
+    /// Whether the config listed `stages`.
+    pub staged: bool,
 }
 
 /// The phases of an FCC sample's grains (MODEL.md sections 5 and 9).
@@ -193,8 +192,14 @@ impl FccSample {
             grains: None,
             phases: None,
             held: Held::default(),
-            tension: None,
-            damping: 0.0,
+            stages: vec![FccStage {
+                name: "stage0".into(),
+                first: 0,
+                steps: 0,
+                tension: None,
+                damping: 0.0,
+            }],
+            staged: false,
         })
     }
 
@@ -204,26 +209,23 @@ impl FccSample {
         Self::check_plan(config)?;
         let l = &config.lattice;
         let material = config.material.resolve_fcc()?;
-        let pulse = pulse_of(config)?;
-        let centre = disc_centre(config, material.r0);
-        let mut s = FccSample::new(material, l.nx, l.ny, l.nz, config.run.dt)?.with_disc_pulse(
-            config.impact.radius.unwrap_or(DEFAULT_DISC_RADIUS),
-            centre,
-            pulse,
-        )?;
-        if !pulse_loads(config) {
+        let mut s = FccSample::new(material, l.nx, l.ny, l.nz, config.run.dt)?;
+        let (stages, pulse, disc_of) = fcc_stages::resolve(config, &s.lattice)?;
+        let centre = disc_of.center_point().map(|p| p.map(|x| x * s.material.r0));
+        let radius = disc_of.radius.unwrap_or(DEFAULT_DISC_RADIUS);
+        let loads = pulse.f_max > 0.0 || matches!(pulse.profile, Profile::Table(_));
+        s = s.with_disc_pulse(radius, centre, pulse)?;
+        if !loads {
             // No pulse (a tension test): no particle is loaded.
             s.loaded.clear();
         }
+        s.stages = stages;
+        s.staged = !config.stages.is_empty();
         let n_bonds = s.lattice.n_bonds();
         let count = microcrack_count(config, n_bonds);
         s.prebroken = microcracks::choose(n_bonds, count, config.seed);
         s.breaking = config.run.breaking;
         s.held = Held::of(&config.boundaries);
-        s.damping = config.run.damping;
-        if let Some(t) = &config.tension {
-            s.tension = Some(FccTension::new(t, &config.boundaries, &s.lattice)?);
-        }
         let g = &config.microstructure.grains;
         if let Some(radius) = g.radius {
             let q = g.q.unwrap_or(DEFAULT_Q);
@@ -271,7 +273,6 @@ impl FccSample {
         let micro = &config.microstructure;
         let (classes, _) = Self::classes_of(config)?;
         check_dt(config.run.dt, &classes, material.mass)?;
-        pulse_of(config)?;
         let n_bonds = FccLattice::bond_count(l.nx, l.ny, l.nz);
         let count = microcrack_count(config, n_bonds);
         if count > n_bonds {
@@ -291,11 +292,10 @@ impl FccSample {
         if let Some(radius) = micro.grains.radius {
             fcc_grains::check_radius(&sites, radius)?;
         }
-        if let Some(t) = &config.tension {
-            FccTension::new(t, &config.boundaries, &sites)?;
-        }
-        let radius = config.impact.radius.unwrap_or(DEFAULT_DISC_RADIUS);
-        disc(&sites, radius, disc_centre(config, material.r0)).map(|_| ())
+        let (_, _, disc_of) = fcc_stages::resolve(config, &sites)?;
+        let radius = disc_of.radius.unwrap_or(DEFAULT_DISC_RADIUS);
+        let centre = disc_of.center_point().map(|p| p.map(|x| x * material.r0));
+        disc(&sites, radius, centre).map(|_| ())
     }
 
     /// The bond classes a sample of `config` has (the matrix, and with grains its
@@ -357,6 +357,16 @@ impl FccSample {
         self
     }
 
+    /// Whether any stage has a tension test.
+    pub fn any_tension(&self) -> bool {
+        self.stages.iter().any(|s| s.tension.is_some())
+    }
+
+    /// Whether any stage damps.
+    pub fn any_damping(&self) -> bool {
+        self.stages.iter().any(|s| s.damping != 0.0)
+    }
+
     /// Whether particle `p` is on a fixed face.
     pub fn is_held(&self, p: usize) -> bool {
         let l = &self.lattice;
@@ -385,11 +395,6 @@ impl FccSample {
     pub fn force_at(&self, n: u32) -> f64 {
         self.pulse.force_at(n)
     }
-}
-
-/// The disc's centre `impact.center` asks for, m (`None`: the middle of layer 0).
-fn disc_centre(config: &RunConfig, r0: f64) -> Option<[f64; 2]> {
-    config.impact.center_point().map(|p| p.map(|x| x * r0))
 }
 
 /// The particles of layer 0 closer than `radius` (r0) to `centre` (m; `None`: the middle
@@ -457,18 +462,4 @@ fn check_dt(dt: f64, classes: &[BondClass], mass: f64) -> Result<()> {
         ));
     }
     Ok(())
-}
-
-/// The pulse `impact` asks for, checked as in 2D ([`check_pulse`]; a table read and
-/// sampled at `run.dt`).
-fn pulse_of(config: &RunConfig) -> Result<DiscPulse> {
-    let i = &config.impact;
-    let profile = resolve_profile(&i.profile, config.run.dt)?;
-    check_pulse(i.f_max, &profile, i.rise_steps, i.fall_steps)?;
-    Ok(DiscPulse {
-        f_max: i.f_max,
-        rise_steps: i.rise_steps,
-        fall_steps: i.fall_steps,
-        profile,
-    })
 }

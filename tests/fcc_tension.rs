@@ -34,7 +34,7 @@ fn pulled(rate: f64, extra: &[&str]) -> brittle::sample_fcc::FccSample {
 /// to the affine field (which adds no stress of its own), over the second half.
 fn elastic_slope(n: usize) -> f64 {
     let s = pulled_n(n, 1e3, &["run.breaking=false", "run.damping=2e8"]);
-    let t = s.tension.as_ref().unwrap();
+    let t = s.stages[0].tension.as_ref().unwrap();
     let mut e = FccEngine::<f64>::with_threads(&s, 2).unwrap();
     assert_eq!(e.step_kind(), "reference");
     let mut points = Vec::new();
@@ -72,7 +72,7 @@ fn the_elastic_slope_is_youngs_modulus_along_111() {
 #[test]
 fn without_breaking_the_energy_balance_holds_and_grips_stay_on_track() {
     let s = pulled(2e5, &["run.breaking=false"]);
-    let t = s.tension.as_ref().unwrap();
+    let t = s.stages[0].tension.as_ref().unwrap();
     let mut e = FccEngine::<f64>::new(&s);
     let k0 = e.observe().unwrap().kinetic;
     assert!(k0 > 0.0, "the affine start");

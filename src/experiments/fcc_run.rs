@@ -56,16 +56,18 @@ pub fn engine_for<'s>(
     threads: usize,
 ) -> Result<Box<dyn FccStepping + Send + 's>> {
     if gpu.is_some() && !crate::engine::fcc::FccFused::<f32>::applies(sample) {
-        let key = if sample.tension.is_some() {
+        let key = if sample.staged {
+            "stages"
+        } else if sample.any_tension() {
             "tension"
-        } else if sample.damping != 0.0 {
+        } else if sample.any_damping() {
             "run.damping"
         } else {
             "microstructure"
         };
         return Err(Error::config(
             key,
-            "is not run by the GPU's FCC kernels yet (they take one bond stiffness, no tension test, no damping): use --engine cpu, or auto",
+            "is not run by the GPU's FCC kernels yet (they take one bond stiffness, no stages, tension test or damping): use --engine cpu, or auto",
         ));
     }
     Ok(match (gpu, config.precision) {
@@ -202,6 +204,8 @@ fn summary_of(
         version: env!("CARGO_PKG_VERSION"),
         strength_pa: strength.map(|(s, _)| s),
         failure_strain: strength.map(|(_, e)| e),
+        residual_strength_pa: out::residual_strength(s, obs),
+        stages: out::stage_summaries(s, obs, states),
         lattice_kind: "fcc",
         nx: s.lattice.nx,
         ny: s.lattice.ny,

@@ -26,7 +26,7 @@ pub fn is_fcc(config: &RunConfig) -> bool {
 /// class of one stiffness, no tension test or damping), decided without building the
 /// sample.
 pub fn runs_on_gpu(config: &RunConfig) -> bool {
-    if config.tension.is_some() || config.run.damping != 0.0 {
+    if config.tension.is_some() || config.run.damping != 0.0 || !config.stages.is_empty() {
         return false;
     }
     FccSample::classes_of(config)

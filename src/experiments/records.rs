@@ -157,7 +157,7 @@ impl RunRow {
             n_fragments: frags.n_fragments as u32,
             largest_fragment: frags.largest as u32,
             strength_pa: crate::outputs::fcc::strength(sample, obs).map(|(s, _)| s),
-            residual_strength_pa: None,
+            residual_strength_pa: crate::outputs::fcc::residual_strength(sample, obs),
             series: Series {
                 step: obs.iter().map(|o| o.step).collect(),
                 n_broken: obs.iter().map(|o| o.broken.total).collect(),

@@ -10,9 +10,11 @@ use serde::Serialize;
 use crate::engine::{EngineInfo, Observation, PREBROKEN};
 use crate::error::Result;
 use crate::model::fcc::{self, FccElastic};
+use crate::model::fcc_stages::stage_of;
 use crate::model::Material;
 use crate::observers::Cell;
 use crate::outputs::files::write_atomic;
+use crate::outputs::summary::StageSummary;
 use crate::sample_fcc::FccSample;
 
 /// What an FCC run wrote into its `summary.json`.
@@ -26,6 +28,12 @@ pub struct FccSummary {
     /// The strain at the peak stress (absent without a tension test).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub failure_strain: Option<f64>,
+    /// With stages: the peak stress of the last tension stage, Pa.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub residual_strength_pa: Option<f64>,
+    /// With stages: each stage's steps, breaks and peak stress.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stages: Option<Vec<StageSummary>>,
     /// `"fcc"`.
     pub lattice_kind: &'static str,
     /// Sites per row, rows per layer, layers.
@@ -139,11 +147,14 @@ pub const TIMESERIES_COLUMNS: [&str; 6] = [
     "external_work_j",
 ];
 
-/// The columns of `timeseries.csv` of a run of `s`: [`TIMESERIES_COLUMNS`], then with a
-/// tension test `strain` and `stress_pa`.
+/// The columns of `timeseries.csv` of a run of `s`: [`TIMESERIES_COLUMNS`], then with
+/// stages `stage`, with a tension test `strain` and `stress_pa`.
 pub fn timeseries_columns(s: &FccSample) -> Vec<&'static str> {
     let mut c = TIMESERIES_COLUMNS.to_vec();
-    if s.tension.is_some() {
+    if s.staged {
+        c.push("stage");
+    }
+    if s.any_tension() {
         c.extend(["strain", "stress_pa"]);
     }
     c
@@ -160,17 +171,93 @@ pub fn timeseries_row(s: &FccSample, o: &Observation) -> Vec<Cell> {
         Cell::Energy(o.potential),
         Cell::Energy(o.external_work),
     ];
-    if let Some(tension) = &s.tension {
-        row.extend([Cell::Energy(tension.strain(t)), Cell::Energy(o.stress)]);
+    let k = stage_of(&s.stages, o.step);
+    if s.staged {
+        row.push(Cell::Count(k as u32));
+    }
+    if s.any_tension() {
+        row.extend([
+            Cell::Energy(stage_strain(s, k, o.step)),
+            Cell::Energy(o.stress),
+        ]);
     }
     row
 }
 
-/// A tension test's strength (the peak stress observed, Pa) and the strain at it.
+/// The strain of stage `k`'s tension test at step `n` (0 without one).
+fn stage_strain(s: &FccSample, k: usize, n: u32) -> f64 {
+    let st = &s.stages[k];
+    let tau = n.saturating_sub(st.first) as f64 * s.dt;
+    st.tension.as_ref().map_or(0.0, |t| t.strain(tau))
+}
+
+/// The peak stress of the observations in `steps` (Pa) and the strain at it, in a run of
+/// `s` with a tension test.
+fn peak(
+    s: &FccSample,
+    obs: &[Observation],
+    steps: std::ops::RangeInclusive<u32>,
+) -> Option<(f64, f64)> {
+    let p = obs
+        .iter()
+        .filter(|o| steps.contains(&o.step))
+        .max_by(|a, b| a.stress.total_cmp(&b.stress))?;
+    Some((
+        p.stress,
+        stage_strain(s, stage_of(&s.stages, p.step), p.step),
+    ))
+}
+
+/// A run's strength (the peak stress observed, Pa) and the strain at it, with a tension
+/// test.
 pub fn strength(s: &FccSample, obs: &[Observation]) -> Option<(f64, f64)> {
-    let t = s.tension.as_ref()?;
-    let peak = obs.iter().max_by(|a, b| a.stress.total_cmp(&b.stress))?;
-    Some((peak.stress, t.strain(peak.step as f64 * s.dt)))
+    s.any_tension()
+        .then(|| peak(s, obs, 0..=u32::MAX))
+        .flatten()
+}
+
+/// With stages: the peak stress of the last tension stage, Pa (the strength left after
+/// what came before).
+pub fn residual_strength(s: &FccSample, obs: &[Observation]) -> Option<f64> {
+    let st = s.stages.iter().rev().find(|st| st.tension.is_some())?;
+    s.staged
+        .then(|| peak(s, obs, st.first + 1..=st.last()).map(|p| p.0))
+        .flatten()
+}
+
+/// With stages: each stage's steps, breaks and (tension) peak stress.
+pub fn stage_summaries(
+    s: &FccSample,
+    obs: &[Observation],
+    states: &[u32],
+) -> Option<Vec<StageSummary>> {
+    if !s.staged {
+        return None;
+    }
+    let list = s
+        .stages
+        .iter()
+        .map(|st| {
+            let n_broken = states
+                .iter()
+                .filter(|&&b| b > st.first && b <= st.last() && b != crate::engine::INTACT)
+                .count() as u32;
+            let p = st
+                .tension
+                .as_ref()
+                .and_then(|_| peak(s, obs, st.first + 1..=st.last()));
+            StageSummary {
+                name: st.name.clone(),
+                first_step: st.first,
+                last_step: st.last(),
+                n_broken,
+                peak_stress_pa: p.map(|p| p.0),
+                failure_strain: p.map(|p| p.1),
+                projectile_exit_velocity: None,
+            }
+        })
+        .collect();
+    Some(list)
 }
 
 /// `timeseries.csv` of the observations (times and energies in their shortest exact

@@ -152,10 +152,7 @@ impl<'s, T: Real> FccReference<'s, T> {
             kinetic,
             potential,
             external_work: self.external_work,
-            stress: match (&self.drive, &self.sample.tension) {
-                (Some(d), Some(t)) => d.pull / (2.0 * t.area),
-                _ => 0.0,
-            },
+            stress: self.drive.as_ref().map_or(0.0, |d| d.stress()),
             projectile: None,
         })
     }
@@ -212,6 +209,9 @@ impl<'s, T: Real> FccReference<'s, T> {
     fn step_once(&mut self) {
         let s = self.sample;
         let (h, dt) = (self.h, self.dt);
+        if let Some(d) = &mut self.drive {
+            self.external_work += d.begin_step(self.step + 1, &self.u, &mut self.v);
+        }
         self.v
             .par_chunks_mut(CHUNK)
             .zip(self.u.par_chunks_mut(CHUNK))
@@ -225,7 +225,7 @@ impl<'s, T: Real> FccReference<'s, T> {
                 }
             });
         if let Some(d) = &self.drive {
-            d.hold((self.step + 1) as f64 * s.dt, &mut self.u, &mut self.v);
+            d.hold(self.step + 1, s.dt, &mut self.u, &mut self.v);
         }
         let f_now = s.force_at(self.step);
         let f_next = s.force_at(self.step + 1);

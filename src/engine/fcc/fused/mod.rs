@@ -75,10 +75,11 @@ pub struct FccFused<'s, T: Real> {
 impl<'s, T: Real> FccFused<'s, T> {
     /// Whether the fused step runs `sample`: every bond class with the matrix's stiffness,
     /// range and misfit (one set of constants) and a positive break strain (so a limit of
-    /// 0 can only mean broken), and no tension test or damping (the reference step's).
+    /// 0 can only mean broken), and no stages, tension test or damping (the reference step's).
     pub fn applies(sample: &FccSample) -> bool {
-        sample.tension.is_none()
-            && sample.damping == 0.0
+        !sample.staged
+            && !sample.any_tension()
+            && !sample.any_damping()
             && Self::applies_to(&sample.classes, sample.lattice.spacing, sample.breaking)
     }
 

@@ -1,0 +1,129 @@
+//! Stages on the FCC lattice (MODEL.md section 8 on section 9's block): an impact, a
+//! damped relaxation, then a tension test of the damaged block across its layers: its
+//! residual strength. The energy balance holds across stages (the stage start's change of
+//! kinetic energy counted as work), a weak pulse leaves the strength as it was, a strong
+//! one lowers it.
+
+use brittle::engine::fcc::FccEngine;
+use brittle::experiments::fcc_run::simulate_fcc;
+use brittle::outputs::fcc::{residual_strength, strength};
+use brittle::sample_fcc::FccSample;
+use brittle::RunConfig;
+
+/// A 14 x 14 x 16 block with `stages` (JSON) and `extra` settings.
+fn staged(stages: &str, extra: &[&str]) -> (RunConfig, FccSample) {
+    let mut o = vec![
+        "lattice.kind=fcc".to_string(),
+        "lattice.nx=14".into(),
+        "lattice.ny=14".into(),
+        "lattice.nz=16".into(),
+        "run.observe_every=25".into(),
+        format!("stages={stages}"),
+    ];
+    o.extend(extra.iter().map(|s| s.to_string()));
+    let c = RunConfig::from_json_with_overrides(None, &o).unwrap();
+    let s = FccSample::build(&c).unwrap();
+    (c, s)
+}
+
+const PULL: &str = r#"{"steps": 1000, "name": "pull", "tension": {"axis": "z", "strain_rate": 1e5}, "damping": 1e8}"#;
+
+/// Impact of `f_max`, relaxation, tension: the run's residual strength, Pa.
+fn residual(f_max: f64) -> (f64, brittle::outputs::fcc::FccSummary) {
+    let stages = format!(
+        r#"[{{"steps": 600, "name": "impact", "impact": {{"f_max": {f_max}, "radius": 4}}}},
+            {{"steps": 400, "name": "relax", "damping": 2e8}}, {PULL}]"#
+    );
+    let (c, s) = staged(&stages, &[]);
+    let mut e = FccEngine::<f32>::new(&s);
+    let run = simulate_fcc(&s, &mut e, &c, &[], &mut |_| Ok(()), &mut |_| Ok(())).unwrap();
+    let r = residual_strength(&s, &run.observations).unwrap();
+    (r, run.summary)
+}
+
+#[test]
+fn an_impact_lowers_the_strength_left_and_a_weak_one_does_not() {
+    let (c, s) = staged(&format!("[{PULL}]"), &[]);
+    let mut e = FccEngine::<f32>::new(&s);
+    let run = simulate_fcc(&s, &mut e, &c, &[], &mut |_| Ok(()), &mut |_| Ok(())).unwrap();
+    let intact = strength(&s, &run.observations).unwrap().0;
+    let (weak, _) = residual(0.01);
+    let (strong, summary) = residual(0.6);
+    println!(
+        "intact {:.3} GPa, after a weak pulse {:.3}, after a strong one {:.3}",
+        intact / 1e9,
+        weak / 1e9,
+        strong / 1e9
+    );
+    assert!((weak / intact - 1.0).abs() < 0.05, "{weak:e} vs {intact:e}");
+    assert!(strong < 0.9 * intact, "{strong:e} vs {intact:e}");
+    // Per stage: its steps and breaks (they add up to the run's) and the pull's peak.
+    let st = summary.stages.as_ref().unwrap();
+    let names: Vec<&str> = st.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["impact", "relax", "pull"]);
+    assert_eq!((st[0].first_step, st[2].last_step), (0, 2000));
+    assert!(st[0].n_broken > 0 && st[2].n_broken > 0);
+    assert_eq!(st.iter().map(|s| s.n_broken).sum::<u32>(), summary.n_broken);
+    assert_eq!(st[2].peak_stress_pa, summary.residual_strength_pa);
+    assert!(st[0].peak_stress_pa.is_none());
+}
+
+#[test]
+fn the_energy_balance_holds_across_stages() {
+    // A pulse, then a pull of the moving block without breaking (no damping: nothing is
+    // dissipated): K + V = W, the stage start's change of kinetic energy counted.
+    let stages = r#"[{"steps": 500, "impact": {"f_max": 0.05, "radius": 4}},
+        {"steps": 500, "tension": {"axis": "z", "strain_rate": 1e5}}]"#;
+    let (c, s) = staged(stages, &["precision=f64", "run.breaking=false"]);
+    let mut e = FccEngine::<f64>::new(&s);
+    assert_eq!(e.step_kind(), "reference");
+    let run = simulate_fcc(&s, &mut e, &c, &[], &mut |_| Ok(()), &mut |_| Ok(())).unwrap();
+    let obs = &run.observations;
+    let work = obs.last().unwrap().external_work;
+    let worst = obs
+        .iter()
+        .map(|o| (o.kinetic + o.potential - o.external_work).abs())
+        .fold(0.0, f64::max);
+    println!("max |K + V - W| = {:.2e} of W", worst / work);
+    assert!(work > 0.0 && worst < 1e-4 * work, "{worst:e} vs {work:e}");
+    // The pull's stress is 0 before its stage and positive in it.
+    let before = obs
+        .iter()
+        .filter(|o| o.step <= 500)
+        .all(|o| o.stress == 0.0);
+    assert!(before && obs.last().unwrap().stress > 0.0);
+    // The time series names its stage.
+    let csv = brittle::outputs::fcc::timeseries_csv(&s, obs);
+    assert!(csv.starts_with(
+        "step,time_ns,n_broken,kinetic_j,potential_j,external_work_j,stage,strain,stress_pa\n"
+    ));
+    assert!(
+        csv.lines().last().unwrap().contains(",1,"),
+        "the last row is stage 1"
+    );
+}
+
+#[test]
+fn stages_on_fcc_refuse_what_they_cannot_run() {
+    let err = |stages: &str| {
+        let o = vec![
+            "lattice.kind=fcc".to_string(),
+            "lattice.nz=8".into(),
+            "lattice.nx=10".into(),
+            "lattice.ny=10".into(),
+            format!("stages={stages}"),
+        ];
+        RunConfig::from_json_with_overrides(None, &o)
+            .and_then(|c| FccSample::build(&c))
+            .expect_err("refused")
+            .to_string()
+    };
+    let both = r#"[{"steps": 10, "impact": {"f_max": 0.1}, "tension": {"axis": "z", "strain_rate": 1e5}}]"#;
+    assert!(err(both).contains("stages.0.impact"));
+    let discs = r#"[{"steps": 10, "impact": {"f_max": 0.1}}, {"steps": 10, "impact": {"f_max": 0.1, "radius": 2}}]"#;
+    assert!(err(discs).contains("stages.1.impact"));
+    let x = r#"[{"steps": 10, "tension": {"axis": "x", "strain_rate": 1e5}}]"#;
+    assert!(err(x).contains("stages.0.tension.axis"));
+    let p = r#"[{"steps": 10, "projectile": {"radius": 5, "mass": 1e-9, "speed": 100}}]"#;
+    assert!(err(p).contains("stages.0.projectile"));
+}
