@@ -100,8 +100,8 @@ fn an_fcc_study_refuses_what_the_fcc_engine_lacks_before_it_runs() {
     };
     let err = |text: String| Study::from_json(&text).unwrap_err().to_string();
     // A key the FCC engine does not run, named.
-    let e = err(with("run.damping", "0, 1e6"));
-    assert!(e.contains("run.damping"), "{e}");
+    let e = err(with("impact.edge", r#""top", "left""#));
+    assert!(e.contains("impact.edge"), "{e}");
     // More microcracks than bonds, with the block's bond count.
     let e = err(with("microstructure.microcracks.count", "1000000"));
     let n = FccLattice::bond_count(12, 12, 9);

@@ -5,9 +5,9 @@
 
 use std::sync::Arc;
 
-use wgpu::util::DeviceExt;
-
-use super::layout::{binding, FccKernel, FccParams, FccStepParams, LoadEntry, WORKGROUP};
+use super::buffers::{bind_groups, Buffers};
+use super::layout::{FccParams, WORKGROUP};
+use super::layout::{FccStepParams, LoadEntry};
 use super::pipelines::Pipelines;
 use super::STEPS_PER_SUBMISSION;
 use crate::engine::fcc::fused::layout::Shape;
@@ -82,15 +82,7 @@ pub struct GpuFccBatch<'s> {
     step_groups: [wgpu::BindGroup; 2],
     kick_groups: [wgpu::BindGroup; 2],
     step_group: wgpu::BindGroup,
-    step_params: wgpu::Buffer,
-    step_stride: u64,
-    u: [wgpu::Buffer; 2],
-    v: wgpu::Buffer,
-    f: wgpu::Buffer,
-    limit: [wgpu::Buffer; 2],
-    state: wgpu::Buffer,
-    loaded: wgpu::Buffer,
-    ext_v: wgpu::Buffer,
+    bufs: Buffers,
     current: usize,
     groups: [u32; 3],
     n_loaded: usize,
@@ -145,98 +137,9 @@ impl<'s> GpuFccBatch<'s> {
             r as u32,
             s0.held,
         );
-        let dev = &ctx.device;
-        let storage = wgpu::BufferUsages::STORAGE
-            | wgpu::BufferUsages::COPY_SRC
-            | wgpu::BufferUsages::COPY_DST;
-        let init = |label: &str, contents: &[u8], usage| {
-            dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage,
-            })
-        };
-        // Replica after replica.
-        let joined = |part: fn(&DeviceState<f32>) -> &[f32]| -> Vec<u8> {
-            let all: Vec<f32> = states.iter().flat_map(|d| part(d).to_vec()).collect();
-            bytemuck::cast_slice::<f32, u8>(&all).to_vec()
-        };
-        let mut loaded = vec![0u32; n];
-        for (i, &p) in s0.loaded.iter().enumerate() {
-            loaded[p as usize] = i as u32 + 1;
-        }
-        // Then room for every replica's load at each step of a submission.
-        let words = std::mem::size_of::<LoadEntry>() / 4;
-        loaded.resize(n + words * STEPS_PER_SUBMISSION as usize * r, 0);
-        let params_buf = init(
-            "fcc params",
-            bytemuck::bytes_of(&params),
-            wgpu::BufferUsages::UNIFORM,
-        );
-        let u = [0, 1].map(|_| init("fcc u", &joined(|d| &d.u), storage));
-        let v = init("fcc v", &joined(|d| &d.v), storage);
-        let f = init("fcc f", &joined(|d| &d.f), storage);
-        let limit = [0, 1].map(|_| init("fcc limit", &joined(|d| &d.limit), storage));
-        let state: Vec<u32> = states.iter().flat_map(|d| d.state_at.clone()).collect();
-        let state = init("fcc state", bytemuck::cast_slice(&state), storage);
-        let loaded = init("fcc loaded", bytemuck::cast_slice(&loaded), storage);
-        let ext_len = (STEPS_PER_SUBMISSION as usize + 1) * n_loaded.max(1) * r;
-        let ext_v = init("fcc ext_v", &vec![0u8; ext_len * 4], storage);
-        let step_stride = (std::mem::size_of::<FccStepParams>() as u64)
-            .next_multiple_of(ctx.limits.min_uniform_buffer_offset_alignment as u64);
-        let step_params = dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("fcc steps"),
-            size: step_stride * STEPS_PER_SUBMISSION as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let bufs = Buffers::new(&ctx, &states, &s0.loaded, n, &params);
         let pipes = Pipelines::new(&ctx)?;
-        // The buffers by binding name, with the current displacements and limits `c`.
-        let buffer = |name: &str, c: usize| -> &wgpu::Buffer {
-            match name {
-                "B_PARAMS" => &params_buf,
-                "B_U" => &u[c],
-                "B_U_NEXT" => &u[1 - c],
-                "B_V" => &v,
-                "B_F" => &f,
-                "B_LIMIT" => &limit[c],
-                "B_LIMIT_NEXT" => &limit[1 - c],
-                "B_STATE" => &state,
-                "B_LOADED" => &loaded,
-                _ => &ext_v,
-            }
-        };
-        let groups_of = |k: FccKernel, layout: &wgpu::BindGroupLayout| {
-            [0, 1].map(|c| {
-                let entries: Vec<wgpu::BindGroupEntry> = k
-                    .bindings()
-                    .iter()
-                    .map(|&(name, _)| wgpu::BindGroupEntry {
-                        binding: binding(name),
-                        resource: buffer(name, c).as_entire_binding(),
-                    })
-                    .collect();
-                dev.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some(k.name()),
-                    layout,
-                    entries: &entries,
-                })
-            })
-        };
-        let step_groups = groups_of(FccKernel::Step, &pipes.step_layout);
-        let kick_groups = groups_of(FccKernel::KickDrift, &pipes.kick_layout);
-        let step_group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("fcc step"),
-            layout: &pipes.step_params_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &step_params,
-                    offset: 0,
-                    size: std::num::NonZeroU64::new(std::mem::size_of::<FccStepParams>() as u64),
-                }),
-            }],
-        });
+        let (step_groups, kick_groups, step_group) = bind_groups(&ctx, &pipes, &bufs);
         ctx.check()?;
         Ok(GpuFccBatch {
             step: states[0].step,
@@ -248,15 +151,7 @@ impl<'s> GpuFccBatch<'s> {
             step_groups,
             kick_groups,
             step_group,
-            step_params,
-            step_stride,
-            u,
-            v,
-            f,
-            limit,
-            state,
-            loaded,
-            ext_v,
+            bufs,
             current: 0,
             groups,
             n_loaded,
@@ -296,7 +191,7 @@ impl<'s> GpuFccBatch<'s> {
             // row 0 from the opening kick (or carried from the last submission), row
             // i + 1 from step i's drift.
             let [ext] = self
-                .read(&[&self.ext_v])?
+                .read(&[&self.bufs.ext_v])?
                 .try_into()
                 .expect("one buffer read");
             let rows: Vec<f32> = bytemuck::pod_collect_to_vec(&ext);
@@ -329,7 +224,7 @@ impl<'s> GpuFccBatch<'s> {
     /// Records and submits `m` steps (the opening kick first on the `first` submission of
     /// an advance; the `last` one's last step does not drift).
     fn submit(&mut self, m: u32, first: bool, last: bool) -> Result<()> {
-        let mut bytes = vec![0u8; (self.step_stride * m as u64) as usize];
+        let mut bytes = vec![0u8; (self.bufs.step_stride * m as u64) as usize];
         let mut loads = Vec::with_capacity(m as usize * self.mirrors.len());
         for i in 0..m {
             let next = self.step + i + 1;
@@ -339,7 +234,7 @@ impl<'s> GpuFccBatch<'s> {
                 ext_row: i + 1,
                 pad: 0,
             };
-            let at = (self.step_stride * i as u64) as usize;
+            let at = (self.bufs.step_stride * i as u64) as usize;
             bytes[at..at + std::mem::size_of::<FccStepParams>()]
                 .copy_from_slice(bytemuck::bytes_of(&p));
             loads.extend(
@@ -349,9 +244,9 @@ impl<'s> GpuFccBatch<'s> {
             );
         }
         let q = &self.ctx.queue;
-        q.write_buffer(&self.step_params, 0, &bytes);
+        q.write_buffer(&self.bufs.step_params, 0, &bytes);
         let n = self.mirrors[0].sample().lattice.n_particles() as u64;
-        q.write_buffer(&self.loaded, n * 4, bytemuck::cast_slice(&loads));
+        q.write_buffer(&self.bufs.loaded, n * 4, bytemuck::cast_slice(&loads));
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
@@ -364,7 +259,7 @@ impl<'s> GpuFccBatch<'s> {
             pass.set_pipeline(&self.pipes.step);
             for i in 0..m {
                 pass.set_bind_group(0, &self.step_groups[self.current], &[]);
-                let offset = (self.step_stride * i as u64) as u32;
+                let offset = (self.bufs.step_stride * i as u64) as u32;
                 pass.set_bind_group(1, &self.step_group, &[offset]);
                 pass.dispatch_workgroups(gx, gy, gz);
                 self.current = 1 - self.current;
@@ -389,7 +284,13 @@ impl<'s> GpuFccBatch<'s> {
         }
         let c = self.current;
         let [u, v, f, limit, state] = self
-            .read(&[&self.u[c], &self.v, &self.f, &self.limit[c], &self.state])?
+            .read(&[
+                &self.bufs.u[c],
+                &self.bufs.v,
+                &self.bufs.f,
+                &self.bufs.limit[c],
+                &self.bufs.state,
+            ])?
             .try_into()
             .expect("five buffers read");
         let f32s = |b: &[u8]| bytemuck::pod_collect_to_vec::<u8, f32>(b);

@@ -14,6 +14,7 @@
 //! steps. [`GpuFccEngine`] is a batch of one.
 
 pub mod batch;
+mod buffers;
 pub mod layout;
 mod pipelines;
 

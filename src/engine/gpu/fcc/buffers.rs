@@ -1,0 +1,156 @@
+//! The buffers of a batch of FCC replicas (replica after replica in each) and the kernels'
+//! bind groups over them.
+
+use wgpu::util::DeviceExt;
+
+use super::layout::{binding, FccKernel, FccParams, FccStepParams, LoadEntry};
+use super::pipelines::Pipelines;
+use super::STEPS_PER_SUBMISSION;
+use crate::engine::fcc::fused::DeviceState;
+use crate::engine::gpu::GpuContext;
+
+/// A batch's buffers; `u` and `limit` alternate between steps.
+pub(super) struct Buffers {
+    pub(super) params: wgpu::Buffer,
+    pub(super) u: [wgpu::Buffer; 2],
+    pub(super) v: wgpu::Buffer,
+    pub(super) f: wgpu::Buffer,
+    pub(super) limit: [wgpu::Buffer; 2],
+    pub(super) state: wgpu::Buffer,
+    /// Each particle's loaded number (from 1; 0 if not loaded), then the loads of a
+    /// submission's steps ([`LoadEntry`]).
+    pub(super) loaded: wgpu::Buffer,
+    pub(super) ext_v: wgpu::Buffer,
+    /// The steps' settings, one per step of a submission, `step_stride` apart.
+    pub(super) step_params: wgpu::Buffer,
+    pub(super) step_stride: u64,
+}
+
+impl Buffers {
+    /// The buffers of replicas in states `states` (`n` particles each, of which
+    /// `loaded_particles` are loaded) with kernel constants `params`.
+    pub(super) fn new(
+        ctx: &GpuContext,
+        states: &[DeviceState<f32>],
+        loaded_particles: &[u32],
+        n: usize,
+        params: &FccParams,
+    ) -> Self {
+        let r = states.len();
+        let n_loaded = loaded_particles.len();
+        let dev = &ctx.device;
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
+        let init = |label: &str, contents: &[u8], usage| {
+            dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        // Replica after replica.
+        let joined = |part: fn(&DeviceState<f32>) -> &[f32]| -> Vec<u8> {
+            let all: Vec<f32> = states.iter().flat_map(|d| part(d).to_vec()).collect();
+            bytemuck::cast_slice::<f32, u8>(&all).to_vec()
+        };
+        let mut loaded = vec![0u32; n];
+        for (i, &p) in loaded_particles.iter().enumerate() {
+            loaded[p as usize] = i as u32 + 1;
+        }
+        // Then room for every replica's load at each step of a submission.
+        let words = std::mem::size_of::<LoadEntry>() / 4;
+        loaded.resize(n + words * STEPS_PER_SUBMISSION as usize * r, 0);
+        let params = init(
+            "fcc params",
+            bytemuck::bytes_of(params),
+            wgpu::BufferUsages::UNIFORM,
+        );
+        let u = [0, 1].map(|_| init("fcc u", &joined(|d| &d.u), storage));
+        let v = init("fcc v", &joined(|d| &d.v), storage);
+        let f = init("fcc f", &joined(|d| &d.f), storage);
+        let limit = [0, 1].map(|_| init("fcc limit", &joined(|d| &d.limit), storage));
+        let state: Vec<u32> = states.iter().flat_map(|d| d.state_at.clone()).collect();
+        let state = init("fcc state", bytemuck::cast_slice(&state), storage);
+        let loaded = init("fcc loaded", bytemuck::cast_slice(&loaded), storage);
+        let ext_len = (STEPS_PER_SUBMISSION as usize + 1) * n_loaded.max(1) * r;
+        let ext_v = init("fcc ext_v", &vec![0u8; ext_len * 4], storage);
+        let step_stride = (std::mem::size_of::<FccStepParams>() as u64)
+            .next_multiple_of(ctx.limits.min_uniform_buffer_offset_alignment as u64);
+        let step_params = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("fcc steps"),
+            size: step_stride * STEPS_PER_SUBMISSION as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Buffers {
+            params,
+            u,
+            v,
+            f,
+            limit,
+            state,
+            loaded,
+            ext_v,
+            step_params,
+            step_stride,
+        }
+    }
+}
+
+/// The step and kick kernels' bind groups (by which `u` and `limit` are current) and the
+/// step settings' group.
+pub(super) fn bind_groups(
+    ctx: &GpuContext,
+    pipes: &Pipelines,
+    b: &Buffers,
+) -> ([wgpu::BindGroup; 2], [wgpu::BindGroup; 2], wgpu::BindGroup) {
+    let dev = &ctx.device;
+    // The buffers by binding name, with the current displacements and limits `c`.
+    let buffer = |name: &str, c: usize| -> &wgpu::Buffer {
+        match name {
+            "B_PARAMS" => &b.params,
+            "B_U" => &b.u[c],
+            "B_U_NEXT" => &b.u[1 - c],
+            "B_V" => &b.v,
+            "B_F" => &b.f,
+            "B_LIMIT" => &b.limit[c],
+            "B_LIMIT_NEXT" => &b.limit[1 - c],
+            "B_STATE" => &b.state,
+            "B_LOADED" => &b.loaded,
+            _ => &b.ext_v,
+        }
+    };
+    let groups_of = |k: FccKernel, layout: &wgpu::BindGroupLayout| {
+        [0, 1].map(|c| {
+            let entries: Vec<wgpu::BindGroupEntry> = k
+                .bindings()
+                .iter()
+                .map(|&(name, _)| wgpu::BindGroupEntry {
+                    binding: binding(name),
+                    resource: buffer(name, c).as_entire_binding(),
+                })
+                .collect();
+            dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(k.name()),
+                layout,
+                entries: &entries,
+            })
+        })
+    };
+    let step_groups = groups_of(FccKernel::Step, &pipes.step_layout);
+    let kick_groups = groups_of(FccKernel::KickDrift, &pipes.kick_layout);
+    let step_group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("fcc step"),
+        layout: &pipes.step_params_layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer: &b.step_params,
+                offset: 0,
+                size: std::num::NonZeroU64::new(std::mem::size_of::<FccStepParams>() as u64),
+            }),
+        }],
+    });
+    (step_groups, kick_groups, step_group)
+}
