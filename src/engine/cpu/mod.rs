@@ -9,6 +9,7 @@ mod grips;
 mod loads;
 mod passes;
 mod rows;
+mod setup;
 mod simd;
 
 use std::ops::Range;
@@ -20,12 +21,11 @@ use self::blocks::{halo, split_blocks};
 use self::grips::{pull_and_power, Damping, GripStep};
 use self::loads::Disc;
 use self::rows::{runs_by_row, step_block, step_block_simd};
-use self::rows::{BlockOut, BondArrays, Consts, Halo, Load, Shared};
+use self::rows::{BlockOut, BondArrays, Halo, Load, Shared};
 pub use self::simd::{simd_width, SimdWidth};
 use crate::engine::tension::initial_velocities;
-use crate::engine::{initial_break_steps, Engine, EngineInfo, Observation, State, INTACT};
+use crate::engine::{Engine, EngineInfo, Observation, State};
 use crate::error::{Error, Result};
-use crate::model::bond_law::BondConstants;
 use crate::model::held::Held;
 use crate::model::{BrokenCounts, ClassKind};
 use crate::real::Real;
@@ -114,68 +114,12 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         let l = &sample.lattice;
         let n = l.n_particles();
         let micro = &sample.microstructure;
-        let class_constants: Vec<BondConstants<T>> = micro
-            .classes
-            .iter()
-            .map(|c| c.constants(l.spacing, sample.breaking))
-            .collect();
-        let each = |f: fn(&BondConstants<T>) -> T| -> Vec<T> {
-            micro
-                .bond_class
-                .iter()
-                .map(|&c| f(&class_constants[c as usize]))
-                .collect()
-        };
-        let first = micro.bond_class.first().copied().unwrap_or(0);
-        let consts = if micro.bond_class.iter().all(|&c| c == first) {
-            let c = &class_constants[first as usize];
-            Consts::Uniform([c.k12, c.inv_r0sq, c.eps0, c.a])
-        } else {
-            Consts::PerBond {
-                k12: each(|c| c.k12),
-                inv_r0sq: each(|c| c.inv_r0sq),
-                eps0: each(|c| c.eps0),
-                a: each(|c| c.a),
-            }
-        };
-        let break_step = initial_break_steps(sample);
-        // The break strain of intact bonds, 0 for pre-broken ones (see `BondArrays`); the
-        // encoding needs every break strain positive, which rc > r0 guarantees.
-        let limit: Vec<T> = break_step
-            .iter()
-            .zip(&micro.bond_class)
-            .map(|(&s, &c)| {
-                let eps_c = class_constants[c as usize].eps_c;
-                assert!(eps_c > T::ZERO, "break strain must be positive (rc > r0)");
-                if s == INTACT {
-                    eps_c
-                } else {
-                    T::ZERO
-                }
-            })
-            .collect();
-        let bonds = BondArrays { consts };
+        let (bonds, limit, break_step) = setup::bond_arrays::<T>(sample);
         let zeros = vec![T::ZERO; n];
         // A tension test starts from the affine velocity field.
         let (vx, vy) = initial_velocities(sample);
         let first_projectile = sample.stages.list[0].projectile.as_ref();
-        let damping = sample
-            .stages
-            .list
-            .iter()
-            .map(|st| {
-                (st.damping > 0.0).then(|| {
-                    Damping::new(
-                        st.damping,
-                        sample.dt,
-                        st.tension.as_ref(),
-                        l.nx,
-                        l.ny,
-                        l.spacing,
-                    )
-                })
-            })
-            .collect();
+        let damping = setup::dampings::<T>(sample);
         CpuEngine {
             sample,
             step: 0,
