@@ -9,6 +9,7 @@ mod grips;
 mod loads;
 mod passes;
 mod rows;
+mod runs;
 mod setup;
 mod simd;
 

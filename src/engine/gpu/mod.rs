@@ -14,6 +14,7 @@
 //! regrouping are in `docs/gpu.md`.
 
 pub mod batch;
+pub mod batch_key;
 pub mod buffers;
 pub mod context;
 pub mod drive;

@@ -13,21 +13,17 @@ mod grips;
 pub use self::energy::energy;
 pub use self::grips::grip_sum;
 use self::grips::{damp, drive, grip_index, grip_slot, hold_grip};
-use super::host::HostSide;
 use super::layout::{
     GpuReplica, Params, BOND_SHIFT, BREAK_COUNT, BROKEN, CLASS_MASK, COUNTS_PER_REPLICA,
     DRIVE_DAMPING, DRIVE_RESET, FIELD_BITS, FIELD_MASK, MAX_BREAK_GROUPS, NO_GRIP, ODD_ROW_BIT,
     PRESENT, WORKGROUP,
 };
 use super::packing::Packed;
-use crate::engine::{Engine, EngineInfo, Observation, State};
-use crate::error::Result;
 use crate::lattice::{slot_offset, NO_BOND, SLOT_STEPS};
 use crate::model::bond_law::{force_coefficient, strain_measure};
 use crate::model::breaks::acts;
 use crate::model::held::Held;
 use crate::model::{BrokenCounts, INTACT};
-use crate::sample::Sample;
 
 /// A batch's buffers on the host, laid out as on the GPU.
 #[derive(Clone, Debug)]
@@ -374,137 +370,5 @@ impl TwinBuffers {
     }
 }
 
-/// The twin of a [`super::Batch`]: its buffers and host side, stepped on the CPU.
-pub struct TwinBatch {
-    /// The buffers, as the GPU would hold them.
-    pub buf: TwinBuffers,
-    host: HostSide,
-    /// Stage starts done.
-    resets_done: usize,
-}
-
-impl TwinBatch {
-    /// `samples` (of one batch key) at step 0, with the first drift done, as
-    /// [`super::Batch::new`] leaves them.
-    pub fn new(samples: &[&Sample]) -> Result<Self> {
-        let packed = Packed::new(samples)?;
-        let host = HostSide::new(samples, packed.params.energy_groups);
-        let mut buf = TwinBuffers::new(packed);
-        kick_drift(&mut buf, 0);
-        Ok(TwinBatch {
-            buf,
-            host,
-            resets_done: 0,
-        })
-    }
-
-    /// Steps done.
-    pub fn step(&self) -> u32 {
-        self.buf.ctrl
-    }
-
-    /// Advances every replica `n` steps.
-    pub fn advance(&mut self, n: u32) {
-        for _ in 0..n {
-            if self.buf.packed.resets.get(self.resets_done) == Some(&self.buf.ctrl) {
-                self.start_stage();
-            }
-            self.buf.step();
-        }
-    }
-
-    /// [`super::Batch::start_stage`] on the twin's buffers.
-    fn start_stage(&mut self) {
-        let f = self.buf.ctrl;
-        self.add_work();
-        let q = self.buf.packed.params;
-        let cur = (f % 2) as usize;
-        let (n, stride) = (q.n_particles as usize, q.grip_stride as usize);
-        let b = &mut self.buf;
-        b.grip_start = self.host.start_stage(f, &b.u[cur], &mut b.v, n, stride);
-        kick_drift(b, cur);
-        self.resets_done += 1;
-    }
-
-    /// The host's work up to the current step, from the recorded velocities and grips.
-    fn add_work(&mut self) {
-        let step = self.buf.ctrl;
-        let (e0, hi) = self.host.ext_pending(step);
-        let row = (self.buf.packed.params.n_replicas * self.host.width) as usize;
-        let ext = &self.buf.ext_v[e0 as usize * row..hi as usize * row];
-        let (g0, g1) = self.host.grip_pending(step);
-        let r = self.buf.packed.params.n_replicas as usize;
-        let grips = &self.buf.grip_record[g0 as usize * r..g1 as usize * r];
-        self.host.add_work(step, ext, e0, grips, g0);
-    }
-
-    /// Counts and energies of every replica at the current step (the energy kernel and the
-    /// host side of the GPU's observation).
-    pub fn observe(&mut self) -> Result<Vec<Observation>> {
-        let step = self.buf.ctrl;
-        energy(&mut self.buf, (step % 2) as usize);
-        self.add_work();
-        self.host
-            .observation(step, &self.buf.counts, &self.buf.partials)
-    }
-
-    /// Break state of every bond of every replica.
-    pub fn break_steps(&self) -> Vec<Vec<u32>> {
-        let nb = self.buf.packed.params.n_bonds as usize;
-        self.buf
-            .packed
-            .break_step
-            .chunks(nb)
-            .map(|c| c.to_vec())
-            .collect()
-    }
-
-    /// Displacements and velocities of every replica.
-    pub fn states(&self) -> Vec<State> {
-        let n = self.buf.packed.params.n_particles as usize;
-        let u = &self.buf.u[(self.buf.ctrl % 2) as usize];
-        super::host::states(u, &self.buf.v, n)
-    }
-}
-
-/// The twin of [`super::GpuEngine`]: one sample behind the [`Engine`] trait.
-pub struct TwinEngine(TwinBatch);
-
-impl TwinEngine {
-    /// `sample` at step 0.
-    pub fn new(sample: &Sample) -> Result<Self> {
-        Ok(TwinEngine(TwinBatch::new(&[sample])?))
-    }
-}
-
-impl Engine for TwinEngine {
-    fn info(&self) -> EngineInfo {
-        EngineInfo {
-            engine: "gpu-twin".into(),
-            precision: "f32".into(),
-            adapter: None,
-            threads: 1,
-        }
-    }
-
-    fn step(&self) -> u32 {
-        self.0.step()
-    }
-
-    fn advance(&mut self, n: u32) -> Result<()> {
-        self.0.advance(n);
-        Ok(())
-    }
-
-    fn observe(&mut self) -> Result<Observation> {
-        Ok(self.0.observe()?.swap_remove(0))
-    }
-
-    fn break_steps(&mut self) -> Result<Vec<u32>> {
-        Ok(self.0.break_steps().swap_remove(0))
-    }
-
-    fn state(&mut self) -> Result<State> {
-        Ok(self.0.states().swap_remove(0))
-    }
-}
+mod batch;
+pub use self::batch::{TwinBatch, TwinEngine};
