@@ -10,6 +10,7 @@ use brittle::lattice::fcc::FccLattice;
 use brittle::model::bond_law::force_coefficient;
 use brittle::model::fcc::{self, FccElastic};
 use brittle::outputs::export::Format;
+use brittle::outputs::fields::Field;
 use brittle::sample_fcc::{DiscPulse, FccSample};
 use common::peak_time;
 
@@ -305,6 +306,7 @@ fn an_fcc_config_runs_and_writes_its_outputs() {
         exports: vec![Format::Xyz, Format::Dump, Format::Data, Format::Vtk],
         threads: 1,
         sections: vec![0.0, 20.0],
+        fields: vec![Field::Speed, Field::Energy],
     };
     let s = brittle::experiments::fcc_run::run_fcc(&c, &outputs, None, &dir, &mut |_| {}).unwrap();
     let l = FccLattice::new(12, 12, 8, 1e-5).unwrap();
@@ -364,6 +366,16 @@ fn an_fcc_config_runs_and_writes_its_outputs() {
     );
     assert!(vtu.contains(&cells), "{cells}");
     assert!(read("vtk/run.pvd").contains("frame_000100.vtu"));
+    // Field pictures at each frame: a coloured picture (more than a few colours) and its
+    // SVG; the energy at step 400 is the bonds' (their halves per particle sum to V).
+    for f in ["fields/speed_000100.png", "fields/energy_000400.png"] {
+        let img = image::open(dir.join(f)).unwrap().to_rgb8();
+        let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+        colours.sort_unstable();
+        colours.dedup();
+        assert!(colours.len() > 20, "{f}: {} colours", colours.len());
+        assert!(dir.join(f).with_extension("svg").exists(), "{f}");
+    }
     // The LAMMPS data file: the counts, every atom at its 3D position, every bond, with
     // those broken by the frame typed `broken` (pre-broken included).
     let data = read("data/sample_000400.data");
@@ -405,6 +417,37 @@ fn an_fcc_config_runs_and_writes_its_outputs() {
         assert!(dir.join(f).with_extension("svg").exists());
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_energy_field_sums_to_the_potential_energy() {
+    use brittle::outputs::fcc_export::FccFrame;
+    use brittle::outputs::fcc_fields::values;
+    let c = fcc_config(&["precision=f64", "microstructure.microcracks.fraction=0.02"]).unwrap();
+    let s = FccSample::build(&c).unwrap();
+    let mut e = FccEngine::<f64>::new(&s);
+    e.advance(300);
+    let o = e.observe().unwrap();
+    let f = FccFrame {
+        step: 300,
+        u: e.displacements(),
+        v: e.velocities(),
+        break_steps: e.break_steps().to_vec(),
+    };
+    let sum: f64 = values(&s, &f, Field::Energy).iter().sum();
+    assert!(o.broken.total > 0 && o.potential > 0.0);
+    assert!(
+        (sum / o.potential - 1.0).abs() < 1e-9,
+        "{sum:e} vs {:e}",
+        o.potential
+    );
+    let speed = values(&s, &f, Field::Speed);
+    let k: f64 = speed.iter().map(|v| 0.5 * s.material.mass * v * v).sum();
+    assert!(
+        (k / o.kinetic - 1.0).abs() < 1e-12,
+        "{k:e} vs {:e}",
+        o.kinetic
+    );
 }
 
 #[test]

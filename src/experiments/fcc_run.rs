@@ -29,6 +29,8 @@ pub struct FccOutputs {
     pub threads: usize,
     /// Depths of the sections picture, um (empty: the quarters' middles).
     pub sections: Vec<f64>,
+    /// Field pictures at each frame (speed, energy).
+    pub fields: Vec<crate::outputs::fields::Field>,
 }
 
 /// Runs `config` (an fcc config) on the GPU engine when `gpu` is given (f32), else on the
@@ -103,7 +105,8 @@ fn go(
     progress: &mut dyn FnMut(u32),
 ) -> Result<FccSummary> {
     let mut exports = FccExports::new(&outputs.exports)?;
-    let frames: &[u32] = if outputs.exports.is_empty() {
+    crate::outputs::fcc_fields::check_fields(&outputs.fields)?;
+    let frames: &[u32] = if outputs.exports.is_empty() && outputs.fields.is_empty() {
         &[]
     } else {
         &outputs.frames
@@ -115,7 +118,16 @@ fn go(
         e,
         config,
         frames,
-        &mut |f| exports.on_frame(dir, s, f),
+        &mut |f| {
+            for &field in &outputs.fields {
+                let pic =
+                    crate::outputs::fcc_fields::field_picture(s, &f, field, &outputs.sections)?;
+                let fields = dir.join("fields");
+                std::fs::create_dir_all(&fields).map_err(|e| Error::io(&fields, e))?;
+                pic.write(&fields.join(format!("{}_{:06}.png", field.name(), f.step)))?;
+            }
+            exports.on_frame(dir, s, f)
+        },
         &mut |t| {
             progress(t);
             Ok(())

@@ -9,6 +9,7 @@ pub mod export;
 pub mod extras;
 pub mod fcc;
 pub mod fcc_export;
+pub mod fcc_fields;
 pub mod fcc_pictures;
 pub mod fields;
 pub mod files;
