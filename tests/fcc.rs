@@ -307,6 +307,7 @@ fn an_fcc_config_runs_and_writes_its_outputs() {
         threads: 1,
         sections: vec![0.0, 20.0],
         fields: vec![Field::Speed, Field::Energy],
+        gif: true,
     };
     let s = brittle::experiments::fcc_run::run_fcc(&c, &outputs, None, &dir, &mut |_| {}).unwrap();
     let l = FccLattice::new(12, 12, 8, 1e-5).unwrap();
@@ -366,6 +367,15 @@ fn an_fcc_config_runs_and_writes_its_outputs() {
     );
     assert!(vtu.contains(&cells), "{cells}");
     assert!(read("vtk/run.pvd").contains("frame_000100.vtu"));
+    // The GIF: frames of the projection as bonds break (the first and last differ).
+    {
+        use image::AnimationDecoder;
+        let file = std::fs::File::open(dir.join("crack.gif")).unwrap();
+        let dec = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(file)).unwrap();
+        let frames = dec.into_frames().collect_frames().unwrap();
+        assert_eq!(frames.len(), 50);
+        assert_ne!(frames[0].buffer(), frames[49].buffer());
+    }
     // Field pictures at each frame: a coloured picture (more than a few colours) and its
     // SVG; the energy at step 400 is the bonds' (their halves per particle sum to V).
     for f in ["fields/speed_000100.png", "fields/energy_000400.png"] {

@@ -264,6 +264,7 @@ fn a_run_on_the_gpu_writes_the_cpu_runs_outputs() {
         threads: 1,
         sections: vec![],
         fields: vec![],
+        gif: false,
     };
     let (a, b) = (dir.join("cpu"), dir.join("gpu"));
     let sc = run_fcc(&c, &out, None, &a, &mut |_| {}).unwrap();

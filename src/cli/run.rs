@@ -89,12 +89,6 @@ fn run_fcc(args: &RunArgs, config: &RunConfig) -> Result<()> {
         crate::engine::gpu::check_precision(config.precision)?;
     }
     let e = args.pictures.extras(config.run.steps)?;
-    if e.gif {
-        return Err(Error::config(
-            "--gif",
-            "is not yet drawn for the fcc lattice; it writes summary.json, timeseries.csv, the crack pictures, --fields speed and energy in sections, and the --export formats xyz, dump, data and vtk at --frames",
-        ));
-    }
     crate::outputs::fcc_fields::check_fields(&e.fields)?;
     let outputs = crate::experiments::fcc_run::FccOutputs {
         frames: e.frames.clone(),
@@ -102,6 +96,7 @@ fn run_fcc(args: &RunArgs, config: &RunConfig) -> Result<()> {
         threads: args.threads,
         sections: args.sections.clone(),
         fields: e.fields.clone(),
+        gif: e.gif,
     };
     crate::outputs::fcc_export::FccExports::new(&outputs.exports)?;
     let sample = crate::sample_fcc::FccSample::build(config)?;

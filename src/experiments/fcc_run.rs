@@ -31,6 +31,8 @@ pub struct FccOutputs {
     pub sections: Vec<f64>,
     /// Field pictures at each frame (speed, energy).
     pub fields: Vec<crate::outputs::fields::Field>,
+    /// Whether to write `crack.gif`.
+    pub gif: bool,
 }
 
 /// Runs `config` (an fcc config) on the GPU engine when `gpu` is given (f32), else on the
@@ -134,6 +136,11 @@ fn go(
         },
     )?;
     exports.finish(dir, s)?;
+    if outputs.gif {
+        let gif =
+            crate::outputs::fcc_pictures::crack_gif(s, &run.break_steps, config.run.steps, 50, 80)?;
+        write_atomic(&dir.join("crack.gif"), &gif)?;
+    }
     write_fcc_run(dir, s, &run, &outputs.sections)?;
     Ok(run.summary)
 }

@@ -2,8 +2,8 @@
 //! `crack.png`, every broken bond projected on the impact face (the layers' plane, as seen
 //! from above layer 0) and coloured by its depth below it; `crack_sections.png`, the
 //! broken bonds within half a layer spacing of each of up to four depths (`--sections`;
-//! by default the middles of the block's quarters), one panel each. Pre-broken bonds are
-//! grey. PNG and SVG alike.
+//! by default the middles of the block's quarters), one panel each; `crack.gif`, the
+//! projection as the run goes. Pre-broken bonds are grey. PNG and SVG alike.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -78,15 +78,8 @@ pub fn crack_pictures(s: &FccSample, states: &[u32], depths: &[f64]) -> Result<[
     register_font();
     let segs = segments(s, states);
     let ext = s.lattice.extent().map(|v| v * UM);
-    let (w, h) = (
-        900u32,
-        (900.0 * (ext[1] / ext[0]).clamp(0.4, 2.0)) as u32 + 60,
-    );
-    let n_run = segs.iter().filter(|g| !g.prebroken).count();
-    let title = format!(
-        "{} fcc {} x {} x {}: {} bonds broken during the run, seen from the impact face",
-        s.material.name, s.lattice.nx, s.lattice.ny, s.lattice.nz, n_run
-    );
+    let (w, h) = projection_size(ext);
+    let title = projection_title(s, &segs, None);
     let png = encode_png(
         w,
         h,
@@ -113,6 +106,64 @@ pub fn crack_pictures(s: &FccSample, states: &[u32], depths: &[f64]) -> Result<[
             svg: svg2,
         },
     ])
+}
+
+/// Size of the projection picture of a block of extent `ext` (um).
+fn projection_size(ext: [f64; 3]) -> (u32, u32) {
+    (
+        900u32,
+        (900.0 * (ext[1] / ext[0]).clamp(0.4, 2.0)) as u32 + 60,
+    )
+}
+
+/// The projection's title; at `step`, for a frame of an animation.
+fn projection_title(s: &FccSample, segs: &[Segment], step: Option<u32>) -> String {
+    let n_run = segs.iter().filter(|g| !g.prebroken).count();
+    let when = match step {
+        Some(n) => format!("by step {n} ({:.1} ns)", n as f64 * s.dt * 1e9),
+        None => "during the run".into(),
+    };
+    format!(
+        "{} fcc {} x {} x {}: {n_run} bonds broken {when}, seen from the impact face",
+        s.material.name, s.lattice.nx, s.lattice.ny, s.lattice.nz
+    )
+}
+
+/// `crack.gif`: the projection at `n` steps evenly spaced over the run's `steps`, `ms` per
+/// frame (the last held four times as long), from the run's final break states.
+pub fn crack_gif(s: &FccSample, states: &[u32], steps: u32, n: u32, ms: u32) -> Result<Vec<u8>> {
+    use image::codecs::gif::{GifEncoder, Repeat};
+    use image::{Delay, Frame};
+    register_font();
+    let ext = s.lattice.extent().map(|v| v * UM);
+    let (w, h) = projection_size(ext);
+    let mut bytes = Vec::new();
+    {
+        let mut enc = GifEncoder::new_with_speed(&mut bytes, 10);
+        let gif = |e: image::ImageError| Error::Other(format!("GIF: {e}"));
+        enc.set_repeat(Repeat::Infinite).map_err(gif)?;
+        for i in 1..=n.max(1) {
+            let step = (steps as u64 * i as u64 / n.max(1) as u64) as u32;
+            let now: Vec<u32> = states
+                .iter()
+                .map(|&b| if b != INTACT && b <= step { b } else { INTACT })
+                .collect();
+            let segs = segments(s, &now);
+            let title = projection_title(s, &segs, Some(step));
+            let rgb = draw_rgb(w, h, |root| projection(root, &segs, ext, &title))?;
+            let img = image::RgbImage::from_raw(w, h, rgb)
+                .ok_or_else(|| err("a frame of the wrong size"))?;
+            let delay = if i == n { 4 * ms } else { ms };
+            enc.encode_frame(Frame::from_parts(
+                image::DynamicImage::ImageRgb8(img).to_rgba8(),
+                0,
+                0,
+                Delay::from_numer_denom_ms(delay, 1),
+            ))
+            .map_err(gif)?;
+        }
+    }
+    Ok(bytes)
 }
 
 fn projection<DB: DrawingBackend>(
