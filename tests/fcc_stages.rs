@@ -122,8 +122,12 @@ fn stages_on_fcc_refuse_what_they_cannot_run() {
     assert!(err(both).contains("stages.0.impact"));
     let discs = r#"[{"steps": 10, "impact": {"f_max": 0.1}}, {"steps": 10, "impact": {"f_max": 0.1, "radius": 2}}]"#;
     assert!(err(discs).contains("stages.1.impact"));
-    let x = r#"[{"steps": 10, "tension": {"axis": "x", "strain_rate": 1e5}}]"#;
-    assert!(err(x).contains("stages.0.tension.axis"));
+    let bad = r#"[{"steps": 10, "tension": {"axis": "x", "strain_rate": -1}}]"#;
+    assert!(
+        err(bad).contains("stages.0.tension.strain_rate"),
+        "{}",
+        err(bad)
+    );
     let p = r#"[{"steps": 10, "projectile": {"radius": 5, "mass": 1e-9, "speed": 100}}]"#;
     assert!(err(p).contains("stages.0.projectile"));
 }

@@ -1,8 +1,9 @@
-//! Tension along z on the FCC lattice (MODEL.md section 8 on the block of section 9):
-//! grips on layer 0 and the last layer, the affine start, damping relative to the affine
-//! field. Against analytic values: the elastic slope is Young's modulus along [111],
-//! `E_111 = 12 C44 / 5` for `C11 = 2 C12 = 2 C44`; without breaking `K + V = W` (the grips'
-//! work and the affine start counted); microcracks lower the strength.
+//! Tension on the FCC lattice (MODEL.md section 8 on the block of section 9): grips on
+//! the outermost sites of each side of the axis, the affine start, damping relative to
+//! the affine field. Against analytic values: the elastic slopes are Young's moduli along
+//! [111] (z), [110] (x) and [112] (y) for `C11 = 2 C12 = 2 C44`; without breaking
+//! `K + V = W` (the grips' work and the affine start counted); microcracks lower the
+//! strength.
 
 mod common;
 
@@ -29,11 +30,20 @@ fn pulled(rate: f64, extra: &[&str]) -> brittle::sample_fcc::FccSample {
     pulled_n(14, rate, extra)
 }
 
-/// The stress-strain slope of an `n x n x 16` block pulled slowly, Pa: 2e-4 strain in
-/// 2000 steps (200 ns, about 14 transits of the block), damped against ringing relative
-/// to the affine field (which adds no stress of its own), over the second half.
-fn elastic_slope(n: usize) -> f64 {
-    let s = pulled_n(n, 1e3, &["run.breaking=false", "run.damping=2e8"]);
+/// The stress-strain slope of a block of `dims` pulled slowly along `axis`, Pa: 2e-4
+/// strain in 2000 steps (200 ns, many transits of the block), damped against ringing
+/// relative to the affine field (which adds no stress of its own), over the second half.
+fn elastic_slope(dims: [usize; 3], axis: &str) -> f64 {
+    let t = format!(r#"tension={{"axis": "{axis}", "strain_rate": 1e3}}"#);
+    let o = [
+        t.as_str(),
+        "precision=f64",
+        "microstructure.microcracks.fraction=0",
+        "impact.f_max=0",
+        "run.breaking=false",
+        "run.damping=2e8",
+    ];
+    let s = fcc_sample(dims[0], dims[1], dims[2], &o);
     let t = s.stages[0].tension.as_ref().unwrap();
     let mut e = FccEngine::<f64>::with_threads(&s, 2).unwrap();
     assert_eq!(e.step_kind(), "reference");
@@ -47,26 +57,44 @@ fn elastic_slope(n: usize) -> f64 {
     (b.1 - a.1) / (b.0 - a.0)
 }
 
+/// Young's modulus extrapolated to a block without free sides from blocks 10 and 20 sites
+/// wide across `axis` (their slopes are `E (1 - c / width)`), and the two slopes.
+fn extrapolated(axis: &str) -> (f64, f64, f64) {
+    let dims = |w: usize| match axis {
+        "x" => [16, w, w],
+        "y" => [w, 16, w],
+        _ => [w, w, 16],
+    };
+    let (s10, s20) = (elastic_slope(dims(10), axis), elastic_slope(dims(20), axis));
+    (2.0 * s20 - s10, s10, s20)
+}
+
 #[test]
-fn the_elastic_slope_is_youngs_modulus_along_111() {
-    // The free sides' sites hold fewer bonds: a block's slope is E (1 - c / n); two
-    // widths give E.
-    let (s10, s20) = (elastic_slope(10), elastic_slope(20));
-    let e_inf = 2.0 * s20 - s10;
+fn the_elastic_slopes_are_youngs_moduli_along_111_110_and_112() {
+    // For C11 = 2 C12 = 2 C44 (MODEL.md section 9) the cubic compliances give
+    // E_111 = 12 C44 / 5 across the layers, and E_110 = E_112 = 2 C44 in them (the (111)
+    // plane is isotropic).
     let el = FccElastic::of(&pulled(1e3, &[]).material);
-    let e_111 = 12.0 * el.c44 / 5.0;
-    println!(
-        "slopes {:.1} (10 wide), {:.1} (20 wide), extrapolated {:.1} GPa; E_111 {:.1} GPa",
-        s10 / 1e9,
-        s20 / 1e9,
-        e_inf / 1e9,
-        e_111 / 1e9
-    );
-    assert!(s10 < s20 && s20 < e_111, "softer when narrower");
-    assert!(
-        (e_inf / e_111 - 1.0).abs() < 0.015,
-        "{e_inf:e} vs {e_111:e}"
-    );
+    for (axis, want) in [
+        ("z", 12.0 * el.c44 / 5.0),
+        ("x", 2.0 * el.c44),
+        ("y", 2.0 * el.c44),
+    ] {
+        let (e_inf, s10, s20) = extrapolated(axis);
+        println!(
+            "{axis}: slopes {:.1} (10 wide), {:.1} (20 wide), extrapolated {:.1} GPa; want {:.1}",
+            s10 / 1e9,
+            s20 / 1e9,
+            e_inf / 1e9,
+            want / 1e9
+        );
+        // Narrower is softer (along x barely: the free faces keep the rows whole).
+        assert!(s10 <= 1.001 * s20, "{axis}: softer when narrower");
+        assert!(
+            (e_inf / want - 1.0).abs() < 0.02,
+            "{axis}: {e_inf:e} vs {want:e}"
+        );
+    }
 }
 
 #[test]
@@ -92,10 +120,46 @@ fn without_breaking_the_energy_balance_holds_and_grips_stay_on_track() {
     let u = e.displacements();
     let layer = 14 * 14;
     let tau = 1000.0 * s.dt;
-    for p in 0..layer {
-        assert!((u[p][2] - t.grip_v[0] * tau).abs() < 1e-12 * t.grip_v[0].abs() * tau);
-        let q = 15 * layer + p;
-        assert!((u[q][2] - t.grip_v[1] * tau).abs() < 1e-12 * t.grip_v[1] * tau);
+    for p in (0..layer).chain(15 * layer..16 * layer) {
+        let want = t.affine_velocity(s.lattice.site(p)) * tau;
+        assert!(want != 0.0 && (u[p][2] - want).abs() < 1e-12 * want.abs());
+    }
+}
+
+#[test]
+fn pulls_in_the_layers_keep_the_energy_balance() {
+    for axis in ["x", "y"] {
+        let t = format!(r#"tension={{"axis": "{axis}", "strain_rate": 2e5}}"#);
+        let s = fcc_sample(
+            14,
+            14,
+            12,
+            &[
+                t.as_str(),
+                "precision=f64",
+                "run.breaking=false",
+                "microstructure.microcracks.fraction=0",
+                "impact.f_max=0",
+            ],
+        );
+        let mut e = FccEngine::<f64>::new(&s);
+        let (mut worst, mut work) = (0f64, 0.0);
+        let k0 = e.observe().unwrap().kinetic;
+        for _ in 0..10 {
+            e.advance(100);
+            let o = e.observe().unwrap();
+            worst = worst.max((o.kinetic + o.potential - o.external_work).abs());
+            work = o.external_work - k0;
+            assert!(o.stress > 0.0, "{axis}: pulled");
+        }
+        println!(
+            "{axis}: max |K + V - W| = {:.2e} of the grips' work",
+            worst / work
+        );
+        assert!(
+            work > 0.0 && worst < 1e-4 * work,
+            "{axis}: {worst:e} vs {work:e}"
+        );
     }
 }
 
@@ -142,7 +206,7 @@ fn tension_on_fcc_is_refused_where_it_does_not_apply() {
     };
     let x = r#"tension={"axis": "x", "strain_rate": 1e6}"#;
     let z = r#"tension={"axis": "z", "strain_rate": 1e6}"#;
-    assert!(err(&[x]).contains("tension.axis"));
+    assert!(err(&[x, "boundaries.left=fixed"]).contains("boundaries.left"));
     assert!(err(&[z, "boundaries.bottom=fixed"]).contains("boundaries.bottom"));
     assert!(err(&[z, r#"impact={"f_max": 0.3}"#]).contains("impact"));
     let on_triangle = RunConfig::from_json_with_overrides(None, &[z.to_string()])

@@ -14,7 +14,7 @@ pub const MAX_STRAIN_RATE: f64 = 1e9;
 pub enum Axis {
     /// Along the rows: the grips are the first and last particle of every row.
     X,
-    /// Across the rows: the grips are row 0 and the last row.
+    /// Across the rows: the grips are row 0 and the last row (on fcc, of every layer).
     #[default]
     Y,
     /// On the fcc lattice, across the layers: the grips are layer 0 and the last layer.

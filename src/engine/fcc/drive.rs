@@ -1,5 +1,5 @@
 //! What drives the FCC reference step besides the pulse (MODEL.md section 8 on the FCC
-//! lattice), stage by stage: the grips of a tension test along z ([`FccTension`]), viscous
+//! lattice), stage by stage: the grips of a tension test ([`FccTension`]), viscous
 //! damping relative to its affine field (to rest without one), and the start of a
 //! tension stage after the first (the centre-of-mass velocity removed, the affine field
 //! added, the grips from where the block is).
@@ -13,9 +13,13 @@ struct StageDrive<T> {
     first: u32,
     last: u32,
     tension: Option<FccTension>,
-    /// `damping dt`, and the affine z velocity of each layer (0 without tension).
+    /// `damping dt`, and each particle's affine velocity along the axis (none without
+    /// tension).
     c: T,
     affine: Vec<T>,
+    /// The grip particles, their grip (0 low, 1 high) and their velocity along the axis
+    /// (f64): in particle order.
+    grips: Vec<(usize, usize, f64)>,
 }
 
 /// The grips and damping of a run's stages, and the grips' pull and power at the last
@@ -23,12 +27,9 @@ struct StageDrive<T> {
 pub(super) struct Drive<T> {
     stages: Vec<StageDrive<T>>,
     current: usize,
-    /// Grip particles and their grip (0 low, 1 high): layer 0 ascending, then the last.
-    grips: Vec<(usize, usize)>,
-    /// The grips' z displacement where the current tension stage started (none: from
-    /// rest, the first stage).
+    /// The grips' displacement along the axis where the current tension stage started
+    /// (none: from rest, the first stage).
     u0: Option<Vec<T>>,
-    layer: usize,
     mass: f64,
     /// The grips' outward pull (both added), N, and their power, W.
     pull: f64,
@@ -42,32 +43,36 @@ impl<T: Real> Drive<T> {
             return None;
         }
         let l = &s.lattice;
-        let layer = l.nx * l.ny;
         let stages = s
             .stages
             .iter()
-            .map(|st| StageDrive {
-                first: st.first,
-                last: st.last(),
-                tension: st.tension.clone(),
-                c: T::from_f64(st.damping * s.dt),
-                affine: (0..l.nz)
-                    .map(|k| {
-                        let z = k as f64 * l.layer_spacing();
-                        T::from_f64(st.tension.as_ref().map_or(0.0, |t| t.affine_velocity(z)))
-                    })
-                    .collect(),
+            .map(|st| {
+                let t = st.tension.as_ref();
+                StageDrive {
+                    first: st.first,
+                    last: st.last(),
+                    tension: st.tension.clone(),
+                    c: T::from_f64(st.damping * s.dt),
+                    affine: t.map_or(Vec::new(), |t| {
+                        (0..l.n_particles())
+                            .map(|p| T::from_f64(t.affine_velocity(l.site(p))))
+                            .collect()
+                    }),
+                    grips: t.map_or(Vec::new(), |t| {
+                        (0..l.n_particles())
+                            .filter_map(|p| {
+                                let g = t.grip_of(l, p)?;
+                                Some((p, g, t.affine_velocity(l.site(p))))
+                            })
+                            .collect()
+                    }),
+                }
             })
             .collect();
         Some(Drive {
             stages,
             current: 0,
-            grips: (0..layer)
-                .map(|p| (p, 0))
-                .chain((0..layer).map(|p| ((l.nz - 1) * layer + p, 1)))
-                .collect(),
             u0: None,
-            layer,
             mass: s.material.mass,
             pull: 0.0,
             power: 0.0,
@@ -80,11 +85,10 @@ impl<T: Real> Drive<T> {
 
     /// The velocities a run starts from: the affine field of its first stage's tension.
     pub(super) fn start(&self, v: &mut [[T; 3]]) {
-        if self.stage().tension.is_none() {
-            return;
-        }
-        for (p, v) in v.iter_mut().enumerate() {
-            v[2] = self.stage().affine[p / self.layer];
+        let st = self.stage();
+        let Some(t) = &st.tension else { return };
+        for (v, &a) in v.iter_mut().zip(&st.affine) {
+            v[t.axis] = a;
         }
     }
 
@@ -98,7 +102,8 @@ impl<T: Real> Drive<T> {
             return 0.0;
         }
         self.current = k;
-        let Some(t) = self.stages[k].tension.clone() else {
+        let st = &self.stages[k];
+        let Some(t) = &st.tension else {
             return 0.0;
         };
         let kinetic = |v: &[[T; 3]]| -> f64 {
@@ -111,17 +116,16 @@ impl<T: Real> Drive<T> {
         let n = v.len() as f64;
         let mean: [f64; 3] =
             std::array::from_fn(|c| v.iter().map(|v| v[c].to_f64()).sum::<f64>() / n);
-        for (p, v) in v.iter_mut().enumerate() {
-            let aff = self.stages[k].affine[p / self.layer].to_f64();
+        for (v, a) in v.iter_mut().zip(&st.affine) {
             for c in 0..3 {
-                let a = if c == 2 { aff } else { 0.0 };
+                let a = if c == t.axis { a.to_f64() } else { 0.0 };
                 v[c] = T::from_f64(v[c].to_f64() - mean[c] + a);
             }
         }
-        for &(p, g) in &self.grips {
-            v[p][2] = T::from_f64(t.grip_v[g]);
+        for &(p, _, vg) in &st.grips {
+            v[p][t.axis] = T::from_f64(vg);
         }
-        self.u0 = Some(self.grips.iter().map(|&(p, _)| u[p][2]).collect());
+        self.u0 = Some(st.grips.iter().map(|&(p, _, _)| u[p][t.axis]).collect());
         kinetic(v) - before
     }
 
@@ -131,29 +135,30 @@ impl<T: Real> Drive<T> {
         let st = self.stage();
         let Some(t) = &st.tension else { return };
         let tau = (next - st.first) as f64 * dt;
-        for (i, &(p, g)) in self.grips.iter().enumerate() {
-            let du = T::from_f64(t.grip_v[g] * tau);
-            u[p][2] = match &self.u0 {
+        for (i, &(p, _, vg)) in st.grips.iter().enumerate() {
+            let du = T::from_f64(vg * tau);
+            u[p][t.axis] = match &self.u0 {
                 None => du,
                 Some(u0) => u0[i] + du,
             };
-            v[p][2] = T::from_f64(t.grip_v[g]);
+            v[p][t.axis] = T::from_f64(vg);
         }
     }
 
     /// From the step's forces: the grips' pull and power (in a tension stage); returns
     /// the work they did over the step (trapezoidal in the power), J.
     pub(super) fn pull(&mut self, f: &[[T; 3]], dt: f64) -> f64 {
-        let Some(t) = &self.stage().tension else {
+        let st = &self.stages[self.current];
+        let Some(t) = &st.tension else {
             self.pull = 0.0;
             return 0.0;
         };
         let (mut pull, mut power) = (0.0, 0.0);
-        for &(p, g) in &self.grips {
+        for &(p, g, vg) in &st.grips {
             // The grip's force on the particle: minus the bonds'.
-            let force = -f[p][2].to_f64();
+            let force = -f[p][t.axis].to_f64();
             pull += if g == 0 { -force } else { force };
-            power += force * t.grip_v[g];
+            power += force * vg;
         }
         let work = 0.5 * (self.power + power) * dt;
         (self.pull, self.power) = (pull, power);
@@ -166,16 +171,21 @@ impl<T: Real> Drive<T> {
         let st = self.stage();
         let c = st.c;
         if c != T::ZERO {
+            let axis = st.tension.as_ref().map(|t| t.axis);
             for (p, v) in v.iter_mut().enumerate() {
-                let a = st.affine[p / self.layer];
-                v[0] -= c * v[0];
-                v[1] -= c * v[1];
-                v[2] -= c * (v[2] - a);
+                for (k, v) in v.iter_mut().enumerate() {
+                    let a = if Some(k) == axis {
+                        st.affine[p]
+                    } else {
+                        T::ZERO
+                    };
+                    *v -= c * (*v - a);
+                }
             }
         }
         if let Some(t) = &st.tension {
-            for &(p, g) in &self.grips {
-                v[p][2] = T::from_f64(t.grip_v[g]);
+            for &(p, _, vg) in &st.grips {
+                v[p][t.axis] = T::from_f64(vg);
             }
         }
     }
