@@ -306,7 +306,7 @@ fn an_fcc_config_runs_and_writes_its_outputs() {
         exports: vec![Format::Xyz, Format::Dump, Format::Data, Format::Vtk],
         threads: 1,
         sections: vec![0.0, 20.0],
-        fields: vec![Field::Speed, Field::Energy],
+        fields: vec![Field::Speed, Field::Energy, Field::Szz],
         gif: true,
     };
     let s = brittle::experiments::fcc_run::run_fcc(&c, &outputs, None, &dir, &mut |_| {}).unwrap();
@@ -378,7 +378,11 @@ fn an_fcc_config_runs_and_writes_its_outputs() {
     }
     // Field pictures at each frame: a coloured picture (more than a few colours) and its
     // SVG; the energy at step 400 is the bonds' (their halves per particle sum to V).
-    for f in ["fields/speed_000100.png", "fields/energy_000400.png"] {
+    for f in [
+        "fields/speed_000100.png",
+        "fields/energy_000400.png",
+        "fields/szz_000100.png",
+    ] {
         let img = image::open(dir.join(f)).unwrap().to_rgb8();
         let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| p.0).collect();
         colours.sort_unstable();
@@ -458,6 +462,40 @@ fn the_energy_field_sums_to_the_potential_energy() {
         "{k:e} vs {:e}",
         o.kinetic
     );
+}
+
+#[test]
+fn the_stress_field_of_a_homogeneous_strain_is_the_rotated_stiffness() {
+    // u = eps z e_z on every site: an interior particle's sigma_zz is C'33 eps, with
+    // C'33 = C11 - 2 (C11 - C12 - 2 C44) / 3 = 8 C44 / 3 along [111] (C11 = 2 C12 = 2 C44),
+    // its sigma_xx = sigma_yy = C'13 eps = (C12 + (C11 - C12 - 2 C44) / 3) eps = 2 C44 eps / 3,
+    // and no shear.
+    use brittle::outputs::fcc_export::FccFrame;
+    use brittle::outputs::fcc_fields::values;
+    let c = fcc_config(&["precision=f64", "microstructure.microcracks.fraction=0"]).unwrap();
+    let s = FccSample::build(&c).unwrap();
+    let l = &s.lattice;
+    let eps = 1e-6;
+    let f = FccFrame {
+        step: 0,
+        u: (0..l.n_particles())
+            .map(|p| [0.0, 0.0, eps * l.site(p)[2]])
+            .collect(),
+        v: vec![[0.0; 3]; l.n_particles()],
+        break_steps: vec![u32::MAX; l.n_bonds()],
+    };
+    let c44 = FccElastic::of(&s.material).c44;
+    let p = l.index(6, 6, 4);
+    let at = |field| values(&s, &f, field)[p] * 1e9 / eps;
+    let (zz, xx, yy) = (at(Field::Szz), at(Field::Sxx), at(Field::Syy));
+    println!("C'33 {:.2} GPa (8 C44 / 3 = {:.2}), C'13 {:.2} {:.2} ({:.2})", zz / 1e9, 8.0 * c44 / 3e9, xx / 1e9, yy / 1e9, 2.0 * c44 / 3e9);
+    assert!((zz / (8.0 * c44 / 3.0) - 1.0).abs() < 1e-4, "{zz:e}");
+    for v in [xx, yy] {
+        assert!((v / (2.0 * c44 / 3.0) - 1.0).abs() < 1e-4, "{v:e}");
+    }
+    for shear in [Field::Sxy, Field::Sxz, Field::Syz] {
+        assert!(at(shear).abs() < 1e-6 * zz, "{shear:?}");
+    }
 }
 
 #[test]

@@ -89,7 +89,6 @@ fn run_fcc(args: &RunArgs, config: &RunConfig) -> Result<()> {
         crate::engine::gpu::check_precision(config.precision)?;
     }
     let e = args.pictures.extras(config.run.steps)?;
-    crate::outputs::fcc_fields::check_fields(&e.fields)?;
     let outputs = crate::experiments::fcc_run::FccOutputs {
         frames: e.frames.clone(),
         exports: e.exports.clone(),
@@ -172,6 +171,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     }
     Sample::check(&config)?;
     let extras = args.pictures.extras(config.run.steps)?;
+    crate::outputs::fields::check_2d(&extras.fields)?;
     if args.engine == EngineChoice::Gpu {
         crate::engine::gpu::check_precision(config.precision)?;
     }

@@ -100,7 +100,10 @@ pub fn study(args: StudyArgs) -> Result<()> {
                         return Err(in_condition(c, fcc_draws_its_own(opt)));
                     }
                 }
-                let extras = args.pictures.extras(spec.config.run.steps);
+                let extras = args
+                    .pictures
+                    .extras(spec.config.run.steps)
+                    .and_then(|x| crate::outputs::fields::check_2d(&x.fields).map(|()| x));
                 extras.map_err(|e| in_condition(c, e))
             })
             .collect::<Result<Vec<_>>>()?
@@ -189,6 +192,7 @@ fn single(args: &StudyArgs, study: &Study, n: usize) -> Result<()> {
     let extras = args
         .pictures
         .extras(spec.config.run.steps)
+        .and_then(|x| crate::outputs::fields::check_2d(&x.fields).map(|()| x))
         .map_err(|e| in_condition(&study.conditions[spec.condition], e))?;
     check_writable(&args.out, "--out")?;
     if args.check {

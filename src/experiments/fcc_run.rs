@@ -107,7 +107,6 @@ fn go(
     progress: &mut dyn FnMut(u32),
 ) -> Result<FccSummary> {
     let mut exports = FccExports::new(&outputs.exports)?;
-    crate::outputs::fcc_fields::check_fields(&outputs.fields)?;
     let frames: &[u32] = if outputs.exports.is_empty() && outputs.fields.is_empty() {
         &[]
     } else {

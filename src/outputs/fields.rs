@@ -29,6 +29,12 @@ pub enum Field {
     Syy,
     /// Virial stress xy, Pa.
     Sxy,
+    /// On the fcc lattice: virial stress zz, Pa.
+    Szz,
+    /// On the fcc lattice: virial stress xz, Pa.
+    Sxz,
+    /// On the fcc lattice: virial stress yz, Pa.
+    Syz,
 }
 
 impl std::str::FromStr for Field {
@@ -40,9 +46,12 @@ impl std::str::FromStr for Field {
             "sxx" => Ok(Field::Sxx),
             "syy" => Ok(Field::Syy),
             "sxy" => Ok(Field::Sxy),
+            "szz" => Ok(Field::Szz),
+            "sxz" => Ok(Field::Sxz),
+            "syz" => Ok(Field::Syz),
             o => Err(Error::config(
                 "--fields",
-                format!("unknown field {o:?}; allowed: speed, energy, sxx, syy, sxy"),
+                format!("unknown field {o:?}; allowed: speed, energy, sxx, syy, sxy (and on fcc szz, sxz, syz)"),
             )),
         }
     }
@@ -57,7 +66,20 @@ impl Field {
             Field::Sxx => "sxx",
             Field::Syy => "syy",
             Field::Sxy => "sxy",
+            Field::Szz => "szz",
+            Field::Sxz => "sxz",
+            Field::Syz => "syz",
         }
+    }
+
+    /// Whether it is a stress component (signed: drawn on a diverging scale on fcc).
+    pub fn is_stress(self) -> bool {
+        !matches!(self, Field::Speed | Field::Energy)
+    }
+
+    /// Whether only the fcc lattice has it (the components along z).
+    pub fn is_3d_only(self) -> bool {
+        matches!(self, Field::Szz | Field::Sxz | Field::Syz)
     }
 
     fn label(self) -> &'static str {
@@ -67,6 +89,9 @@ impl Field {
             Field::Sxx => "virial stress σxx (GPa)",
             Field::Syy => "virial stress σyy (GPa)",
             Field::Sxy => "virial stress σxy (GPa)",
+            Field::Szz => "virial stress σzz (GPa)",
+            Field::Sxz => "virial stress σxz (GPa)",
+            Field::Syz => "virial stress σyz (GPa)",
         }
     }
 
@@ -78,7 +103,41 @@ impl Field {
             Field::Sxx => ("σxx", "Pa", 1e9),
             Field::Syy => ("σyy", "Pa", 1e9),
             Field::Sxy => ("σxy", "Pa", 1e9),
+            Field::Szz => ("σzz", "Pa", 1e9),
+            Field::Sxz => ("σxz", "Pa", 1e9),
+            Field::Syz => ("σyz", "Pa", 1e9),
         }
+    }
+}
+
+/// The colour of a value at `t` (0 to 1) of its scale: viridis, or for a signed field
+/// blue (0) through white (0.5) to red (1).
+pub fn field_colour(t: f64, diverging: bool) -> RGBColor {
+    if diverging {
+        let (r, g, b) = if t < 0.5 {
+            let s = t / 0.5;
+            (40.0 + 215.0 * s, 70.0 + 185.0 * s, 200.0 + 55.0 * s)
+        } else {
+            let s = (t - 0.5) / 0.5;
+            (255.0 - 35.0 * s, 255.0 - 215.0 * s, 255.0 - 215.0 * s)
+        };
+        RGBColor(r as u8, g as u8, b as u8)
+    } else {
+        ViridisRGB::get_color(t)
+    }
+}
+
+/// Refuses, by name, the fields only the fcc lattice draws.
+pub fn check_2d(fields: &[Field]) -> Result<()> {
+    match fields.iter().find(|f| f.is_3d_only()) {
+        Some(f) => Err(Error::config(
+            "--fields",
+            format!(
+                "{} is a stress along z, drawn on the fcc lattice only; the triangle draws speed, energy, sxx, syy, sxy",
+                f.name()
+            ),
+        )),
+        None => Ok(()),
     }
 }
 
@@ -135,6 +194,9 @@ pub fn values(sample: &Sample, frame: &Frame, field: Field) -> Vec<f64> {
                 }
             }
             e
+        }
+        Field::Szz | Field::Sxz | Field::Syz => {
+            unreachable!("{} is refused on the triangle by check_2d", field.name())
         }
         Field::Sxx | Field::Syy | Field::Sxy => {
             let k = match field {
@@ -232,20 +294,7 @@ struct FieldPicture<'a> {
 impl FieldPicture<'_> {
     fn color(&self, x: f64) -> RGBColor {
         let (lo, hi) = self.range;
-        let t = ((x - lo) / (hi - lo)).clamp(0.0, 1.0);
-        if self.diverging {
-            // blue (t=0) -> white (0.5) -> red (1)
-            let (r, g, b) = if t < 0.5 {
-                let s = t / 0.5;
-                (40.0 + 215.0 * s, 70.0 + 185.0 * s, 200.0 + 55.0 * s)
-            } else {
-                let s = (t - 0.5) / 0.5;
-                (255.0 - 35.0 * s, 255.0 - 215.0 * s, 255.0 - 215.0 * s)
-            };
-            RGBColor(r as u8, g as u8, b as u8)
-        } else {
-            ViridisRGB::get_color(t)
-        }
+        field_colour(((x - lo) / (hi - lo)).clamp(0.0, 1.0), self.diverging)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
