@@ -488,7 +488,14 @@ fn the_stress_field_of_a_homogeneous_strain_is_the_rotated_stiffness() {
     let p = l.index(6, 6, 4);
     let at = |field| values(&s, &f, field)[p] * 1e9 / eps;
     let (zz, xx, yy) = (at(Field::Szz), at(Field::Sxx), at(Field::Syy));
-    println!("C'33 {:.2} GPa (8 C44 / 3 = {:.2}), C'13 {:.2} {:.2} ({:.2})", zz / 1e9, 8.0 * c44 / 3e9, xx / 1e9, yy / 1e9, 2.0 * c44 / 3e9);
+    println!(
+        "C'33 {:.2} GPa (8 C44 / 3 = {:.2}), C'13 {:.2} {:.2} ({:.2})",
+        zz / 1e9,
+        8.0 * c44 / 3e9,
+        xx / 1e9,
+        yy / 1e9,
+        2.0 * c44 / 3e9
+    );
     assert!((zz / (8.0 * c44 / 3.0) - 1.0).abs() < 1e-4, "{zz:e}");
     for v in [xx, yy] {
         assert!((v / (2.0 * c44 / 3.0) - 1.0).abs() < 1e-4, "{v:e}");

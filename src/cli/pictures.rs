@@ -24,7 +24,8 @@ pub struct PictureArgs {
     /// Steps for crack-map frames (and field pictures and exports), e.g. 250,500,1000,2500,5000.
     #[arg(long, value_delimiter = ',')]
     frames: Vec<u32>,
-    /// Field pictures at each frame: speed, energy, sxx, syy, sxy.
+    /// Field pictures at each frame: speed, energy, sxx, syy, sxy (on fcc also szz, sxz,
+    /// syz, drawn in sections).
     #[arg(long, value_delimiter = ',', value_parser = parse::<Field>)]
     fields: Vec<Field>,
     /// Displacement magnification of the field pictures [default: 50].
