@@ -5,6 +5,7 @@
 use crate::config::{Boundary, Edge, LatticeKind, ProfileConfig, RunConfig};
 use crate::error::{num, Error, Result};
 use crate::lattice::fcc::FccLattice;
+use crate::lattice::shape;
 use crate::microstructure::fcc_grains::{self, FccGrains};
 use crate::microstructure::grains::DEFAULT_Q;
 use crate::microstructure::phases::{paint_bonds, possible_classes};
@@ -81,10 +82,8 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
     let g = &c.geometry;
     let gr = &c.microstructure.grains;
     for (key, present) in [
-        (
-            "geometry",
-            g.mask.is_some() || !g.holes.is_empty() || !g.cracks.is_empty(),
-        ),
+        ("geometry.mask", g.mask.is_some()),
+        ("geometry.holes", !g.holes.is_empty()),
         ("boundaries.left", periodic),
         ("projectile", c.projectile.is_some()),
         ("microstructure.grains.map", gr.map.is_some()),
@@ -93,7 +92,7 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
         if present {
             return Err(Error::config(
                 key,
-                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of layer 0 (impact.radius, impact.center) or a tension test along z (tension.axis = \"z\", with run.damping) of a block with free or fixed faces (boundaries.top: layer 0, bottom: the last layer, left and right: the first and last site of every row), microcracks, and grown grains with their phases",
+                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of layer 0 (impact.radius, impact.center) or a tension test along z (tension.axis = \"z\", with run.damping) of a block with free or fixed faces (boundaries.top: layer 0, bottom: the last layer, left and right: the first and last site of every row), microcracks, geometry.cracks through the layers, and grown grains with their phases",
             ));
         }
     }
@@ -223,7 +222,30 @@ impl FccSample {
         s.staged = !config.stages.is_empty();
         let n_bonds = s.lattice.n_bonds();
         let count = microcrack_count(config, n_bonds);
-        s.prebroken = microcracks::choose(n_bonds, count, config.seed);
+        // Microcracks among the bonds no crack cuts (so their count is exact), as in 2D.
+        let cut = shape::fcc_crack_bonds(&s.lattice, &config.geometry.cracks);
+        let mut free = vec![true; n_bonds];
+        for &b in &cut {
+            free[b] = false;
+        }
+        let candidates: Vec<usize> = (0..n_bonds).filter(|&b| free[b]).collect();
+        if count > candidates.len() {
+            return Err(Error::config(
+                "microstructure.microcracks",
+                format!(
+                    "pre-breaks {count} bonds, but only {} are left uncut by geometry.cracks",
+                    candidates.len()
+                ),
+            ));
+        }
+        let chosen = microcracks::choose(candidates.len(), count, config.seed);
+        s.prebroken = vec![false; n_bonds];
+        for (k, &b) in candidates.iter().enumerate() {
+            s.prebroken[b] = chosen[k];
+        }
+        for &b in &cut {
+            s.prebroken[b] = true;
+        }
         s.breaking = config.run.breaking;
         s.held = Held::of(&config.boundaries);
         let g = &config.microstructure.grains;

@@ -104,6 +104,29 @@ pub fn crack_bonds(l: &Lattice, cracks: &[Crack]) -> Vec<usize> {
         .collect()
 }
 
+/// The bonds of FCC block `l` that `cracks` cut through its thickness: those whose
+/// projection on the layers' plane properly crosses a segment (in r0, site 0 at the
+/// origin), as [`crack_bonds`] in 2D; in index order.
+pub fn fcc_crack_bonds(l: &crate::lattice::fcc::FccLattice, cracks: &[Crack]) -> Vec<usize> {
+    if cracks.is_empty() {
+        return Vec::new();
+    }
+    let r0 = l.spacing;
+    let at = |p: u32| {
+        let x = l.site(p as usize);
+        [x[0] / r0, x[1] / r0]
+    };
+    (0..l.n_bonds())
+        .filter(|&b| {
+            let [p, q] = l.bonds[b];
+            let (a, c) = (at(p), at(q));
+            cracks
+                .iter()
+                .any(|k| properly_cross(a, c, [k.x0, k.y0], [k.x1, k.y1]))
+        })
+        .collect()
+}
+
 /// Whether the open segments `ab` and `cd` cross at a single point inside both.
 fn properly_cross(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
     let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
