@@ -92,7 +92,7 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
         if present {
             return Err(Error::config(
                 key,
-                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of layer 0 (impact.radius, impact.center) or a tension test along z (tension.axis = \"z\", with run.damping) of a block with free or fixed faces (boundaries.top: layer 0, bottom: the last layer, left and right: the first and last site of every row), microcracks, geometry.cracks through the layers, and grown grains with their phases",
+                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of layer 0 (impact.radius, impact.center) or a tension test (tension, run.damping, stages) of a block with free or fixed faces (boundaries.top: layer 0, bottom: the last layer, left and right: the first and last site of every row), microcracks, geometry.cracks through the layers, and grown grains with their phases",
             ));
         }
     }

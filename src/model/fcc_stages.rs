@@ -3,7 +3,7 @@
 //! ([`crate::model::stages`]). Stage `k` makes the steps `first + 1 ..= first + steps`.
 //! Every stage's pulse is timed from its stage's start, cut at its end and loads the same
 //! disc; together they are one table of the force at every step (the engines' one pulse).
-//! A stage's tension test (along z) starts from where the block is.
+//! A stage's tension test starts from where the block is.
 
 use crate::config::{ImpactConfig, RunConfig};
 use crate::error::{Error, Result};
