@@ -67,12 +67,6 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
     let b = &c.boundaries;
     let periodic = [b.left, b.right].contains(&Boundary::Periodic);
     let loads = pulse_loads(c);
-    if loads && b.top == Boundary::Fixed {
-        return Err(Error::config(
-            "boundaries.top",
-            "is fixed, but the pulse loads layer 0 (the top face): a pulse needs a free face",
-        ));
-    }
     if c.tension.is_some() && loads {
         return Err(Error::config(
             "impact",
@@ -87,12 +81,19 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
         ("boundaries.left", periodic),
         ("projectile", c.projectile.is_some()),
         ("microstructure.grains.map", gr.map.is_some()),
-        ("impact.edge", c.impact.edge != Edge::Top),
+        (
+            "impact.edge",
+            ![Edge::Top, Edge::Bottom].contains(&c.impact.edge)
+                || c.stages
+                    .iter()
+                    .filter_map(|s| s.impact.as_ref())
+                    .any(|i| ![Edge::Top, Edge::Bottom].contains(&i.edge)),
+        ),
     ] {
         if present {
             return Err(Error::config(
                 key,
-                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of layer 0 (impact.radius, impact.center) or a tension test (tension, run.damping, stages) of a block with free or fixed faces (boundaries.top: layer 0, bottom: the last layer, left and right: the first and last site of every row), microcracks, geometry.cracks through the layers, and grown grains with their phases",
+                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of layer 0 or of the last layer (impact.edge top or bottom; impact.radius, impact.center) or a tension test (tension, run.damping, stages) of a block with free or fixed faces (boundaries.top: layer 0, bottom: the last layer, left and right: the first and last site of every row), microcracks, geometry.cracks through the layers, and grown grains with their phases",
             ));
         }
     }
@@ -132,6 +133,9 @@ pub struct FccSample {
     pub stages: Vec<FccStage>,
     /// Whether the config listed `stages`.
     pub staged: bool,
+    /// Whether the pulse loads the last layer (`impact.edge = "bottom"`, pushing along
+    /// `-z`) instead of layer 0.
+    pub from_bottom: bool,
 }
 
 /// The phases of an FCC sample's grains (MODEL.md sections 5 and 9).
@@ -199,6 +203,7 @@ impl FccSample {
                 damping: 0.0,
             }],
             staged: false,
+            from_bottom: false,
         })
     }
 
@@ -210,6 +215,7 @@ impl FccSample {
         let material = config.material.resolve_fcc()?;
         let mut s = FccSample::new(material, l.nx, l.ny, l.nz, config.run.dt)?;
         let (stages, pulse, disc_of) = fcc_stages::resolve(config, &s.lattice)?;
+        s.from_bottom = disc_of.edge == Edge::Bottom;
         let centre = disc_of.center_point().map(|p| p.map(|x| x * s.material.r0));
         let radius = disc_of.radius.unwrap_or(DEFAULT_DISC_RADIUS);
         let loads = pulse.f_max > 0.0 || matches!(pulse.profile, Profile::Table(_));
@@ -314,10 +320,27 @@ impl FccSample {
         if let Some(radius) = micro.grains.radius {
             fcc_grains::check_radius(&sites, radius)?;
         }
-        let (_, _, disc_of) = fcc_stages::resolve(config, &sites)?;
+        let (_, pulse, disc_of) = fcc_stages::resolve(config, &sites)?;
+        let b = &config.boundaries;
+        let (face, held) = match disc_of.edge {
+            Edge::Bottom => ("boundaries.bottom", b.bottom),
+            _ => ("boundaries.top", b.top),
+        };
+        let loads = pulse.f_max > 0.0 || matches!(pulse.profile, Profile::Table(_));
+        if loads && held == Boundary::Fixed {
+            return Err(Error::config(
+                face,
+                "is fixed, but the pulse loads that face: a pulse needs a free face",
+            ));
+        }
         let radius = disc_of.radius.unwrap_or(DEFAULT_DISC_RADIUS);
         let centre = disc_of.center_point().map(|p| p.map(|x| x * material.r0));
-        disc(&sites, radius, centre).map(|_| ())
+        let k = if disc_of.edge == Edge::Bottom {
+            l.nz - 1
+        } else {
+            0
+        };
+        disc(&sites, radius, centre, k).map(|_| ())
     }
 
     /// The bond classes a sample of `config` has (the matrix, and with grains its
@@ -366,7 +389,12 @@ impl FccSample {
         centre: Option<[f64; 2]>,
         pulse: DiscPulse,
     ) -> Result<Self> {
-        self.loaded = disc(&self.lattice, radius, centre)?;
+        let k = if self.from_bottom {
+            self.lattice.nz - 1
+        } else {
+            0
+        };
+        self.loaded = disc(&self.lattice, radius, centre, k)?;
         self.pulse = pulse;
         Ok(self)
     }
@@ -413,18 +441,25 @@ impl FccSample {
             .count()
     }
 
-    /// The external force per loaded particle at step `n`, N.
+    /// The external force per loaded particle at step `n` along z, N (pushing into the
+    /// block: negative from the bottom).
     pub fn force_at(&self, n: u32) -> f64 {
-        self.pulse.force_at(n)
+        let f = self.pulse.force_at(n);
+        if self.from_bottom {
+            -f
+        } else {
+            f
+        }
     }
 }
 
 /// The particles of layer 0 closer than `radius` (r0) to `centre` (m; `None`: the middle
 /// of the layer's bounding box), ascending; an error if there are none.
-fn disc(l: &FccLattice, radius: f64, centre: Option<[f64; 2]>) -> Result<Vec<u32>> {
+fn disc(l: &FccLattice, radius: f64, centre: Option<[f64; 2]>, k: usize) -> Result<Vec<u32>> {
     let layer = l.nx * l.ny;
+    let sites = k * layer..(k + 1) * layer;
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for p in 0..layer {
+    for p in sites.clone() {
         let x = l.site(p);
         for d in 0..2 {
             lo[d] = lo[d].min(x[d]);
@@ -434,7 +469,7 @@ fn disc(l: &FccLattice, radius: f64, centre: Option<[f64; 2]>) -> Result<Vec<u32
     let given = centre.is_some();
     let centre = centre.unwrap_or([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])]);
     let r = radius * l.spacing;
-    let loaded: Vec<u32> = (0..layer)
+    let loaded: Vec<u32> = sites
         .filter(|&p| {
             let x = l.site(p);
             (x[0] - centre[0]).powi(2) + (x[1] - centre[1]).powi(2) < r * r

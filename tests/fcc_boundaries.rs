@@ -159,3 +159,68 @@ fn the_fused_and_reference_steps_agree_on_fixed_faces() {
         assert!(a == b, "{precision}: fused and reference differ");
     }
 }
+
+#[test]
+fn a_pulse_on_the_bottom_face_pushes_up_into_the_block() {
+    // The disc on the last layer, pushing along -z: the energy balance holds (the work's
+    // sign follows the force's) and the damage is near the bottom.
+    let s = fcc_sample(
+        14,
+        14,
+        12,
+        &[
+            "impact.edge=bottom",
+            "precision=f64",
+            "run.breaking=false",
+            "impact.f_max=0.05",
+        ],
+    );
+    let l = &s.lattice;
+    let last = (l.nz - 1) * l.nx * l.ny;
+    assert!(!s.loaded.is_empty() && s.loaded.iter().all(|&p| p as usize >= last));
+    assert!(s.force_at(100) < 0.0);
+    let (err, u, _) = balance(&s, 25);
+    assert!(err < 1e-4, "{err:e}");
+    let p = s.loaded[s.loaded.len() / 2] as usize;
+    assert!(u[p][2] < 0.0, "the loaded face moves up into the block");
+    // The damage sits by the loaded face: deeper than the middle from the bottom, less
+    // deep from the top.
+    let mean_depth = |edge: &str| {
+        let e_ = format!("impact.edge={edge}");
+        let strong = fcc_sample(14, 14, 16, &[&e_, "impact.f_max=0.4"]);
+        let l = &strong.lattice;
+        let mut e = FccEngine::<f32>::new(&strong);
+        e.advance(300);
+        let states = e.break_steps();
+        let depth: Vec<f64> = (0..l.n_bonds())
+            .filter(|&b| states[b] > 0 && states[b] != u32::MAX)
+            .map(|b| {
+                let [p, q] = l.bonds[b];
+                0.5 * (l.site(p as usize)[2] + l.site(q as usize)[2])
+            })
+            .collect();
+        let bottom = l.site(l.n_particles() - 1)[2];
+        assert!(depth.len() > 50, "{edge}: {} bonds broke", depth.len());
+        depth.iter().sum::<f64>() / depth.len() as f64 / bottom
+    };
+    let (from_top, from_bottom) = (mean_depth("top"), mean_depth("bottom"));
+    println!("mean depth of the broken bonds: {from_top:.2} from the top, {from_bottom:.2} from the bottom");
+    assert!(
+        from_top < 0.4 && from_bottom > 0.6,
+        "{from_top} {from_bottom}"
+    );
+    // A fixed bottom under the pulse is refused.
+    let e = brittle::RunConfig::from_json_with_overrides(
+        None,
+        &[
+            "lattice.kind=fcc",
+            "lattice.nz=6",
+            "impact.edge=bottom",
+            "boundaries.bottom=fixed",
+        ]
+        .map(String::from),
+    )
+    .and_then(|c| FccSample::build(&c))
+    .expect_err("refused");
+    assert!(e.to_string().contains("boundaries.bottom"), "{e}");
+}

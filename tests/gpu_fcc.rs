@@ -100,6 +100,9 @@ fn the_gpu_runs_the_cpu_fused_step_to_the_bit() {
     // A thin block: every particle on a face.
     let s = sample(7, 2, 2, &["impact.radius=3"]);
     same("thin", &on_cpu(&s, &[90]), &on_gpu(&g, &s, &[90]));
+    // The pulse on the bottom face, pushing along -z.
+    let s = sample(9, 8, 7, &["impact.edge=bottom", "impact.f_max=0.7"]);
+    same("bottom", &on_cpu(&s, &[120]), &on_gpu(&g, &s, &[120]));
 }
 
 #[test]

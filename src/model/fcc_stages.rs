@@ -98,10 +98,10 @@ pub fn resolve<'c>(config: &'c RunConfig, l: &FccLattice) -> Result<Resolved<'c>
                 ));
             }
             let d = *disc.get_or_insert(ic);
-            if (ic.radius, ic.center) != (d.radius, d.center) {
+            if (ic.radius, ic.center, ic.edge) != (d.radius, d.center, d.edge) {
                 return Err(Error::config(
                     format!("stages.{k}.impact"),
-                    "loads another disc than an earlier stage's pulse: on the fcc lattice every stage's pulse loads the same impact.radius and impact.center",
+                    "loads another disc than an earlier stage's pulse: on the fcc lattice every stage's pulse loads the same impact.edge, impact.radius and impact.center",
                 ));
             }
             let p = pulse_of(ic, dt).map_err(under)?;
