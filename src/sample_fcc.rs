@@ -2,7 +2,7 @@
 //! lattice, material, bond classes and pre-broken bonds, the pulse on a disc of layer 0's
 //! particles, and the time integration.
 
-use crate::config::{Boundary, Edge, LatticeKind, ProfileConfig, RunConfig};
+use crate::config::{Axis, Boundary, Edge, LatticeKind, ProfileConfig, RunConfig};
 use crate::error::{num, Error, Result};
 use crate::lattice::fcc::FccLattice;
 use crate::lattice::shape;
@@ -67,10 +67,10 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
     let b = &c.boundaries;
     let periodic = [b.left, b.right].contains(&Boundary::Periodic);
     let loads = pulse_loads(c);
-    if c.tension.is_some() && loads {
+    if c.tension.as_ref().is_some_and(|t| t.axis == Axis::Z) && loads {
         return Err(Error::config(
             "impact",
-            "is not yet allowed beside a tension test on the fcc lattice: leave impact out (or set impact.f_max = 0)",
+            "loads a grip face of the tension test along z (layer 0 or the last layer): pull along x or y beside a pulse, or leave impact out",
         ));
     }
     let g = &c.geometry;

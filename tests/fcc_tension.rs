@@ -164,6 +164,52 @@ fn pulls_in_the_layers_keep_the_energy_balance() {
 }
 
 #[test]
+fn a_pulse_beside_a_pull_in_the_layers_keeps_the_balance() {
+    // The pulse on layer 0 and the grips on the rows' ends (along x) at once: both works
+    // count; without either the balance would be off by the other's.
+    let s = fcc_sample(
+        14,
+        14,
+        12,
+        &[
+            r#"tension={"axis": "x", "strain_rate": 2e5}"#,
+            r#"impact={"f_max": 0.05, "radius": 4}"#,
+            "precision=f64",
+            "run.breaking=false",
+            "microstructure.microcracks.fraction=0",
+        ],
+    );
+    assert!(!s.loaded.is_empty() && s.force_at(100) > 0.0);
+    let mut e = FccEngine::<f64>::new(&s);
+    let k0 = e.observe().unwrap().kinetic;
+    let (mut worst, mut work) = (0f64, 0.0);
+    for _ in 0..10 {
+        e.advance(100);
+        let o = e.observe().unwrap();
+        worst = worst.max((o.kinetic + o.potential - o.external_work).abs());
+        work = o.external_work - k0;
+    }
+    println!("max |K + V - W| = {:.2e} of the work", worst / work);
+    assert!(work > 0.0 && worst < 1e-4 * work, "{worst:e} vs {work:e}");
+    // The pulse's own work (alone, the same pulse) is far above the imbalance.
+    let alone = fcc_sample(
+        14,
+        14,
+        12,
+        &[
+            r#"impact={"f_max": 0.05, "radius": 4}"#,
+            "precision=f64",
+            "run.breaking=false",
+            "microstructure.microcracks.fraction=0",
+        ],
+    );
+    let mut e = FccEngine::<f64>::new(&alone);
+    e.advance(1000);
+    let pulse_work = e.observe().unwrap().external_work;
+    assert!(pulse_work > 1e3 * worst, "{pulse_work:e} vs {worst:e}");
+}
+
+#[test]
 fn a_block_pulled_to_failure_has_a_strength_and_microcracks_lower_it() {
     let run = |fraction: &str| {
         let f = format!("microstructure.microcracks.fraction={fraction}");

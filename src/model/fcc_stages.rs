@@ -91,10 +91,10 @@ pub fn resolve<'c>(config: &'c RunConfig, l: &FccLattice) -> Result<Resolved<'c>
             .transpose()
             .map_err(under)?;
         if let Some(ic) = &sc.impact {
-            if tension.is_some() {
+            if tension.as_ref().is_some_and(|t| t.axis == 2) {
                 return Err(Error::config(
                     format!("stages.{k}.impact"),
-                    "is not yet allowed beside a tension test on the fcc lattice: give them stages of their own",
+                    "loads a grip face of the stage's tension test along z: pull along x or y beside a pulse, or give them stages of their own",
                 ));
             }
             let d = *disc.get_or_insert(ic);
