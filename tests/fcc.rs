@@ -540,7 +540,11 @@ fn the_disc_is_centred_at_impact_center() {
 #[test]
 fn fcc_configs_refuse_by_name_what_they_cannot_run() {
     for (set, key) in [
-        (vec![r#"tension={"strain_rate": 1e5}"#], "tension"),
+        // A pull along z beside the pulse (its grips hold the loaded face).
+        (
+            vec![r#"tension={"axis": "z", "strain_rate": 1e5}"#],
+            "impact",
+        ),
         (
             vec!["boundaries.left=periodic", "boundaries.right=periodic"],
             "boundaries.left",
