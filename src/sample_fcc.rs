@@ -6,6 +6,7 @@ use crate::config::{Axis, Boundary, Edge, LatticeKind, ProfileConfig, RunConfig}
 use crate::error::{num, Error, Result};
 use crate::lattice::fcc::FccLattice;
 use crate::lattice::shape;
+pub use crate::microstructure::fcc_grains::FccPhases;
 use crate::microstructure::fcc_grains::{self, FccGrains};
 use crate::microstructure::grains::DEFAULT_Q;
 use crate::microstructure::phases::{paint_bonds, possible_classes};
@@ -136,41 +137,6 @@ pub struct FccSample {
     /// Whether the pulse loads the last layer (`impact.edge = "bottom"`, pushing along
     /// `-z`) instead of layer 0.
     pub from_bottom: bool,
-}
-
-/// The phases of an FCC sample's grains (MODEL.md sections 5 and 9).
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct FccPhases {
-    /// Phase names, in class order (phase `k` is class `k`).
-    pub names: Vec<String>,
-    /// Phase of every grain.
-    #[serde(skip)]
-    pub of_grain: Vec<u8>,
-    /// Grains per phase.
-    pub grains_per_phase: Vec<usize>,
-    /// Volume (site) fraction of each phase.
-    pub volume_fraction_per_phase: Vec<f64>,
-}
-
-impl FccPhases {
-    /// The phases of `grains` given by `of_grain`, named `names`.
-    fn of(grains: &FccGrains, of_grain: Vec<u8>, names: Vec<String>) -> Self {
-        let mut count = vec![0usize; names.len()];
-        let mut sites = vec![0usize; names.len()];
-        for &ph in &of_grain {
-            count[ph as usize] += 1;
-        }
-        for &g in &grains.ids {
-            sites[of_grain[g as usize] as usize] += 1;
-        }
-        let n = grains.ids.len() as f64;
-        FccPhases {
-            names,
-            of_grain,
-            grains_per_phase: count,
-            volume_fraction_per_phase: sites.iter().map(|&k| k as f64 / n).collect(),
-        }
-    }
 }
 
 impl FccSample {

@@ -1,6 +1,7 @@
 //! Library data as numpy arrays (each `Vec` becomes its array's memory, no copy).
 
 use brittle::engine::{State, INTACT, PREBROKEN};
+use brittle::observers::Cell;
 use brittle::Sample;
 use numpy::prelude::*;
 use numpy::{PyArray1, PyArray2};
@@ -50,5 +51,38 @@ pub fn state_dict<'py>(
     d.set_item("displacements", xy(py, &state.ux, &state.uy)?)?;
     d.set_item("velocities", xy(py, &state.vx, &state.vy)?)?;
     d.set_item("break_step", break_steps(py, states))?;
+    Ok(d)
+}
+
+/// Time-series rows as numpy columns by name: counts as int64, times and energies as
+/// float64 (a column holds one kind of value).
+pub fn columns<'py, N: AsRef<str>>(
+    py: Python<'py>,
+    names: &[N],
+    rows: &[Vec<Cell>],
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (i, name) in names.iter().enumerate() {
+        let name = name.as_ref();
+        if matches!(rows.first().map(|r| r[i]), Some(Cell::Count(_))) {
+            let v: Vec<i64> = rows
+                .iter()
+                .map(|r| match r[i] {
+                    Cell::Count(n) => n as i64,
+                    _ => unreachable!("a column holds one kind of value"),
+                })
+                .collect();
+            d.set_item(name, PyArray1::from_vec(py, v))?;
+        } else {
+            let v: Vec<f64> = rows
+                .iter()
+                .map(|r| match r[i] {
+                    Cell::Time(x) | Cell::Energy(x) => x,
+                    Cell::Count(n) => n as f64,
+                })
+                .collect();
+            d.set_item(name, PyArray1::from_vec(py, v))?;
+        }
+    }
     Ok(d)
 }

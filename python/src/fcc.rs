@@ -137,29 +137,7 @@ impl FccRunResult {
             .iter()
             .map(|o| timeseries_row(&self.sample, o))
             .collect();
-        let d = PyDict::new(py);
-        for (i, name) in timeseries_columns(&self.sample).iter().enumerate() {
-            if matches!(rows.first().map(|r| r[i]), Some(Cell::Count(_))) {
-                let v: Vec<i64> = rows
-                    .iter()
-                    .map(|r| match r[i] {
-                        Cell::Count(n) => n as i64,
-                        _ => unreachable!("a column holds one kind of value"),
-                    })
-                    .collect();
-                d.set_item(name, PyArray1::from_vec(py, v))?;
-            } else {
-                let v: Vec<f64> = rows
-                    .iter()
-                    .map(|r| match r[i] {
-                        Cell::Time(x) | Cell::Energy(x) => x,
-                        Cell::Count(n) => n as f64,
-                    })
-                    .collect();
-                d.set_item(name, PyArray1::from_vec(py, v))?;
-            }
-        }
-        Ok(d)
+        arrays::columns(py, &timeseries_columns(&self.sample), &rows)
     }
 
     /// The bond table: ends, direction (`0`, `p60`, `m60` within a layer, `layer`

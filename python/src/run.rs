@@ -129,28 +129,7 @@ impl RunResult {
             .iter()
             .map(|o| o.cells(s))
             .collect();
-        let d = PyDict::new(py);
-        for (i, name) in timeseries_header(s).iter().enumerate() {
-            if matches!(rows.first().map(|r| r[i]), Some(Cell::Count(_))) {
-                let v: Vec<i64> = rows
-                    .iter()
-                    .map(|r| match r[i] {
-                        Cell::Count(n) => n as i64,
-                        _ => unreachable!("a column holds one kind of value"),
-                    })
-                    .collect();
-                d.set_item(name, PyArray1::from_vec(py, v))?;
-            } else {
-                let v: Vec<f64> = rows
-                    .iter()
-                    .map(|r| match r[i] {
-                        Cell::Time(x) | Cell::Energy(x) => x,
-                        Cell::Count(n) => n as f64,
-                    })
-                    .collect();
-                d.set_item(name, PyArray1::from_vec(py, v))?;
-            }
-        }
+        let d = arrays::columns(py, &timeseries_header(s), &rows)?;
         let advance = brittle::outputs::files::crack_advance_um(s, &self.record);
         d.set_item(
             brittle::outputs::files::CRACK_ADVANCE_COLUMN,

@@ -89,3 +89,38 @@ pub fn grow(l: &FccLattice, target: f64, q: u32, seed: u64) -> Result<(FccGrains
     };
     grow_potts(potts, target, measure, max, &mut |_, _| {})
 }
+
+/// The phases of an FCC sample's grains (MODEL.md sections 5 and 9).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FccPhases {
+    /// Phase names, in class order (phase `k` is class `k`).
+    pub names: Vec<String>,
+    /// Phase of every grain.
+    #[serde(skip)]
+    pub of_grain: Vec<u8>,
+    /// Grains per phase.
+    pub grains_per_phase: Vec<usize>,
+    /// Volume (site) fraction of each phase.
+    pub volume_fraction_per_phase: Vec<f64>,
+}
+
+impl FccPhases {
+    /// The phases of `grains` given by `of_grain`, named `names`.
+    pub(crate) fn of(grains: &FccGrains, of_grain: Vec<u8>, names: Vec<String>) -> Self {
+        let mut count = vec![0usize; names.len()];
+        let mut sites = vec![0usize; names.len()];
+        for &ph in &of_grain {
+            count[ph as usize] += 1;
+        }
+        for &g in &grains.ids {
+            sites[of_grain[g as usize] as usize] += 1;
+        }
+        let n = grains.ids.len() as f64;
+        FccPhases {
+            names,
+            of_grain,
+            grains_per_phase: count,
+            volume_fraction_per_phase: sites.iter().map(|&k| k as f64 / n).collect(),
+        }
+    }
+}
