@@ -1,6 +1,6 @@
 // The opening half kick and drift of an advance on the FCC engine, per particle, in place:
 // v = v + h f, u = u + dt v (the step kernel does the later ones); the loaded particles'
-// half-kicked z velocity goes to row 0 of `ext_v` (each row: every replica's loaded
+// half-kicked velocity along the load's axis (`params.flags.y`) goes to row 0 of `ext_v` (each row: every replica's loaded
 // particles) for the external work. Results go
 // through `fl`, the prelude's flush of subnormals (as the CPU engine's FTZ threads).
 
@@ -29,6 +29,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let li = loaded[p];
     if (li != 0u) {
-        ext_v[loaded_at(site, li)] = v[base + 2u * w];
+        ext_v[loaded_at(site, li)] = v[base + params.flags.y * w];
     }
 }

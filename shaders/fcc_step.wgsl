@@ -80,8 +80,15 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let li = loaded[p];
     let entry = (step.ext_row - 1u) * params.sizes[2].w + site.replica;
     let load_at = params.sizes[1].y + LOAD_WORDS * entry;
+    // Along the load's axis: z on a layer, x on a side (`params.flags.y`).
+    let along_x = params.flags.y == 0u;
     if (li != 0u && loaded[load_at + 1u] != 0u) {
-        fz = fl(fz + bitcast<f32>(loaded[load_at]));
+        let load = bitcast<f32>(loaded[load_at]);
+        if (along_x) {
+            fx = fl(fx + load);
+        } else {
+            fz = fl(fz + load);
+        }
     }
     // A particle of a fixed face feels no force: at rest from the start, it never moves.
     let held = params.flags.x;
@@ -109,7 +116,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         u_next[base + w] = fl(uy + fl(dt * vy));
         u_next[base + 2u * w] = fl(uz + fl(dt * vz));
         if (li != 0u) {
-            ext_v[step.ext_row * params.sizes[1].z * params.sizes[2].w + loaded_at(site, li)] = vz;
+            ext_v[step.ext_row * params.sizes[1].z * params.sizes[2].w + loaded_at(site, li)] = select(vz, vx, along_x);
         }
     } else {
         u_next[base] = ux;

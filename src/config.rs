@@ -269,7 +269,7 @@ impl RunConfig {
         }
         self.lattice.validate()?;
         self.impact.validate(self.lattice.kind)?;
-        self.geometry.validate()?;
+        self.geometry.validate(self.lattice.kind)?;
         self.boundaries.validate(self.lattice.nx)?;
         self.microstructure.validate()
     }

@@ -4,7 +4,7 @@
 
 use crate::config::{Axis, Boundary, Edge, LatticeKind, ProfileConfig, RunConfig};
 use crate::error::{num, Error, Result};
-use crate::lattice::fcc::FccLattice;
+use crate::lattice::fcc::{face_axes, FccLattice};
 use crate::lattice::shape;
 pub use crate::microstructure::fcc_grains::FccPhases;
 use crate::microstructure::fcc_grains::{self, FccGrains};
@@ -68,33 +68,30 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
     let b = &c.boundaries;
     let periodic = [b.left, b.right].contains(&Boundary::Periodic);
     let loads = pulse_loads(c);
-    if c.tension.as_ref().is_some_and(|t| t.axis == Axis::Z) && loads {
-        return Err(Error::config(
-            "impact",
-            "loads a grip face of the tension test along z (layer 0 or the last layer): pull along x or y beside a pulse, or leave impact out",
-        ));
+    let along = |a: Axis| match a {
+        Axis::X => 0,
+        Axis::Y => 1,
+        Axis::Z => 2,
+    };
+    if let Some(t) = &c.tension {
+        if loads && along(t.axis) == face_axes(c.impact.edge).0 {
+            return Err(Error::config(
+                "impact.edge",
+                format!(
+                    "loads a grip face of the tension test along {}: pull along another axis beside a pulse, load another face, or leave impact out",
+                    ["x", "y", "z"][along(t.axis)]
+                ),
+            ));
+        }
     }
-    let g = &c.geometry;
-    let gr = &c.microstructure.grains;
     for (key, present) in [
-        ("geometry.mask", g.mask.is_some()),
-        ("geometry.holes", !g.holes.is_empty()),
         ("boundaries.left", periodic),
         ("projectile", c.projectile.is_some()),
-        ("microstructure.grains.map", gr.map.is_some()),
-        (
-            "impact.edge",
-            ![Edge::Top, Edge::Bottom].contains(&c.impact.edge)
-                || c.stages
-                    .iter()
-                    .filter_map(|s| s.impact.as_ref())
-                    .any(|i| ![Edge::Top, Edge::Bottom].contains(&i.edge)),
-        ),
     ] {
         if present {
             return Err(Error::config(
                 key,
-                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of layer 0 or of the last layer (impact.edge top or bottom; impact.radius, impact.center) or a tension test (tension, run.damping, stages) of a block with free or fixed faces (boundaries.top: layer 0, bottom: the last layer, left and right: the first and last site of every row), microcracks, geometry.cracks through the layers, and grown grains with their phases",
+                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of a face (impact.edge top: layer 0, bottom: the last layer, left and right: the first and last site of every row; impact.radius, impact.center) or a tension test (tension, run.damping, stages) of a block with free or fixed faces (boundaries.top, bottom, left, right) cut by geometry.mask (the layers' cross-section), geometry.holes (cylinders through the layers, or spherical pores with z) and geometry.cracks (through the layers), microcracks, and grains grown or read from a map, with their phases",
             ));
         }
     }
@@ -134,17 +131,24 @@ pub struct FccSample {
     pub stages: Vec<FccStage>,
     /// Whether the config listed `stages`.
     pub staged: bool,
-    /// Whether the pulse loads the last layer (`impact.edge = "bottom"`, pushing along
-    /// `-z`) instead of layer 0.
-    pub from_bottom: bool,
+    /// The face the pulse loads (`impact.edge`): `top` layer 0 (pushing along +z),
+    /// `bottom` the last layer (-z), `left` the first site of every row (+x), `right` the
+    /// last (-x).
+    pub load_face: Edge,
 }
 
 impl FccSample {
     /// An unloaded, intact `nx x ny x nz` block of `material` stepped with `dt` (below the
     /// FCC stability limit).
     pub fn new(material: Material, nx: usize, ny: usize, nz: usize, dt: f64) -> Result<Self> {
-        material.validate()?;
         let lattice = FccLattice::new(nx, ny, nz, material.r0)?;
+        Self::on(material, lattice, dt)
+    }
+
+    /// An unloaded sample of `material` on `lattice` (whole or cut by a shape), stepped
+    /// with `dt`.
+    pub fn on(material: Material, lattice: FccLattice, dt: f64) -> Result<Self> {
+        material.validate()?;
         let classes = vec![matrix_class(&material)];
         check_dt(dt, &classes, material.mass)?;
         let n_bonds = lattice.n_bonds();
@@ -169,7 +173,7 @@ impl FccSample {
                 damping: 0.0,
             }],
             staged: false,
-            from_bottom: false,
+            load_face: Edge::Top,
         })
     }
 
@@ -179,9 +183,18 @@ impl FccSample {
         Self::check_plan(config)?;
         let l = &config.lattice;
         let material = config.material.resolve_fcc()?;
-        let mut s = FccSample::new(material, l.nx, l.ny, l.nz, config.run.dt)?;
+        let sites = FccLattice::sites(l.nx, l.ny, l.nz, material.r0)?;
+        let present = shape::fcc_present_sites(&sites, &config.geometry)?;
+        let lattice = FccLattice::with_present(sites, present)?;
+        if lattice.n_bonds() == 0 {
+            return Err(Error::config(
+                "geometry",
+                "leaves no bonds: every particle is isolated",
+            ));
+        }
+        let mut s = FccSample::on(material, lattice, config.run.dt)?;
         let (stages, pulse, disc_of) = fcc_stages::resolve(config, &s.lattice)?;
-        s.from_bottom = disc_of.edge == Edge::Bottom;
+        s.load_face = disc_of.edge;
         let centre = disc_of.center_point().map(|p| p.map(|x| x * s.material.r0));
         let radius = disc_of.radius.unwrap_or(DEFAULT_DISC_RADIUS);
         let loads = pulse.f_max > 0.0 || matches!(pulse.profile, Profile::Table(_));
@@ -220,10 +233,7 @@ impl FccSample {
         }
         s.breaking = config.run.breaking;
         s.held = Held::of(&config.boundaries);
-        let g = &config.microstructure.grains;
-        if let Some(radius) = g.radius {
-            let q = g.q.unwrap_or(DEFAULT_Q);
-            let (grains, _) = fcc_grains::grow(&s.lattice, radius, q, config.seed)?;
+        if let Some(grains) = grains_of(config, &s.lattice)? {
             // One matrix class per phase and one boundary class per pair that meets
             // (MODEL.md section 5), as in 2D.
             let painted = paint_bonds(
@@ -237,8 +247,8 @@ impl FccSample {
             s.classes = painted.classes;
             s.bond_class = painted.bond_class;
             if !config.microstructure.phases.is_empty() {
-                let p = FccPhases::of(&grains, painted.phase_of_grain, painted.phase_names);
-                s.phases = Some(p);
+                let (of, names) = (painted.phase_of_grain, painted.phase_names);
+                s.phases = Some(FccPhases::of(&s.lattice, &grains, of, names));
             }
             s.grains = Some(grains);
         }
@@ -276,21 +286,21 @@ impl FccSample {
             ));
         }
         // The sites alone (no bonds) place the disc and bound the grain radius.
-        let sites = FccLattice {
-            nx: l.nx,
-            ny: l.ny,
-            nz: l.nz,
-            spacing: material.r0,
-            bonds: Vec::new(),
-        };
+        let mut sites = FccLattice::sites(l.nx, l.ny, l.nz, material.r0)?;
+        sites.present = shape::fcc_present_sites(&sites, &config.geometry)?;
         if let Some(radius) = micro.grains.radius {
             fcc_grains::check_radius(&sites, radius)?;
+        }
+        if let Some(path) = &micro.grains.map {
+            fcc_grains::read_labels(&sites, std::path::Path::new(path), MAP_KEY)?;
         }
         let (_, pulse, disc_of) = fcc_stages::resolve(config, &sites)?;
         let b = &config.boundaries;
         let (face, held) = match disc_of.edge {
+            Edge::Top => ("boundaries.top", b.top),
             Edge::Bottom => ("boundaries.bottom", b.bottom),
-            _ => ("boundaries.top", b.top),
+            Edge::Left => ("boundaries.left", b.left),
+            Edge::Right => ("boundaries.right", b.right),
         };
         let loads = pulse.f_max > 0.0 || matches!(pulse.profile, Profile::Table(_));
         if loads && held == Boundary::Fixed {
@@ -301,12 +311,7 @@ impl FccSample {
         }
         let radius = disc_of.radius.unwrap_or(DEFAULT_DISC_RADIUS);
         let centre = disc_of.center_point().map(|p| p.map(|x| x * material.r0));
-        let k = if disc_of.edge == Edge::Bottom {
-            l.nz - 1
-        } else {
-            0
-        };
-        disc(&sites, radius, centre, k).map(|_| ())
+        disc(&sites, radius, centre, disc_of.edge).map(|_| ())
     }
 
     /// The bond classes a sample of `config` has (the matrix, and with grains its
@@ -314,7 +319,7 @@ impl FccSample {
     pub fn classes_of(config: &RunConfig) -> Result<(Vec<BondClass>, f64)> {
         let material = config.material.resolve_fcc()?;
         let micro = &config.microstructure;
-        let classes = if micro.grains.radius.is_some() {
+        let classes = if micro.grains.enabled() {
             possible_classes(micro, &material)?
         } else {
             vec![matrix_class(&material)]
@@ -339,7 +344,7 @@ impl FccSample {
         // limits and their bond indices. Per site: the slot table (96) and, with grains,
         // their growth (about 60). Per bond: topology 8, class, pre-broken flag and slot 3,
         // break state 4 and a copy for the outputs 4.
-        let grains = if config.microstructure.grains.radius.is_some() {
+        let grains = if config.microstructure.grains.enabled() {
             60
         } else {
             0
@@ -347,20 +352,16 @@ impl FccSample {
         padded * (18 * real + 24) + n * (96 + grains) + bonds * 19 + (12 << 20)
     }
 
-    /// Loads the particles of layer 0 closer than `radius` (r0) to `centre` (m, in the
-    /// layer; `None`: the middle of its sites' bounding box) with `pulse`.
+    /// Loads the particles of the load face closer than `radius` (r0) to `centre` (m, in
+    /// the face: x, y on a layer, y, z on a side; `None`: the middle of its sites' bounding
+    /// box) with `pulse`.
     pub fn with_disc_pulse(
         mut self,
         radius: f64,
         centre: Option<[f64; 2]>,
         pulse: DiscPulse,
     ) -> Result<Self> {
-        let k = if self.from_bottom {
-            self.lattice.nz - 1
-        } else {
-            0
-        };
-        self.loaded = disc(&self.lattice, radius, centre, k)?;
+        self.loaded = disc(&self.lattice, radius, centre, self.load_face)?;
         self.pulse = pulse;
         Ok(self)
     }
@@ -407,26 +408,40 @@ impl FccSample {
             .count()
     }
 
-    /// The external force per loaded particle at step `n` along z, N (pushing into the
-    /// block: negative from the bottom).
+    /// The external force per loaded particle at step `n` along [`FccSample::load_axis`],
+    /// N (pushing into the block: negative from the bottom and the right).
     pub fn force_at(&self, n: u32) -> f64 {
         let f = self.pulse.force_at(n);
-        if self.from_bottom {
-            -f
-        } else {
-            f
+        match self.load_face {
+            Edge::Top | Edge::Left => f,
+            Edge::Bottom | Edge::Right => -f,
         }
+    }
+
+    /// The axis the pulse pushes along: 2 (z) on a layer, 0 (x) on a side.
+    pub fn load_axis(&self) -> usize {
+        face_axes(self.load_face).0
     }
 }
 
-/// The particles of layer 0 closer than `radius` (r0) to `centre` (m; `None`: the middle
-/// of the layer's bounding box), ascending; an error if there are none.
-fn disc(l: &FccLattice, radius: f64, centre: Option<[f64; 2]>, k: usize) -> Result<Vec<u32>> {
-    let layer = l.nx * l.ny;
-    let sites = k * layer..(k + 1) * layer;
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for p in sites.clone() {
+/// The present particles of `face` closer than `radius` (r0) to `centre` (m, in the
+/// face's two axes; `None`: the middle of the face's bounding box), ascending; an error if
+/// there are none.
+fn disc(l: &FccLattice, radius: f64, centre: Option<[f64; 2]>, face: Edge) -> Result<Vec<u32>> {
+    let (_, axes) = face_axes(face);
+    let sites: Vec<usize> = match face {
+        Edge::Top => (0..l.nx * l.ny).collect(),
+        Edge::Bottom => ((l.nz - 1) * l.nx * l.ny..l.n_particles()).collect(),
+        Edge::Left => (0..l.ny * l.nz).map(|r| r * l.nx).collect(),
+        Edge::Right => (0..l.ny * l.nz).map(|r| r * l.nx + l.nx - 1).collect(),
+    };
+    let at = |p: usize| {
         let x = l.site(p);
+        axes.map(|a| x[a])
+    };
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for &p in &sites {
+        let x = at(p);
         for d in 0..2 {
             lo[d] = lo[d].min(x[d]);
             hi[d] = hi[d].max(x[d]);
@@ -436,15 +451,17 @@ fn disc(l: &FccLattice, radius: f64, centre: Option<[f64; 2]>, k: usize) -> Resu
     let centre = centre.unwrap_or([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])]);
     let r = radius * l.spacing;
     let loaded: Vec<u32> = sites
-        .filter(|&p| {
-            let x = l.site(p);
-            (x[0] - centre[0]).powi(2) + (x[1] - centre[1]).powi(2) < r * r
+        .iter()
+        .filter(|&&p| {
+            let x = at(p);
+            l.is_present(p) && (x[0] - centre[0]).powi(2) + (x[1] - centre[1]).powi(2) < r * r
         })
-        .map(|p| p as u32)
+        .map(|&p| p as u32)
         .collect();
     if loaded.is_empty() {
         let [x, y] = centre.map(|c| c / l.spacing);
-        let [w, h] = [0, 1].map(|d| (hi[d] - lo[d]) / l.spacing);
+        let [a, b] = axes.map(|a| ["x", "y", "z"][a]);
+        let span = |d: usize| format!("[{:.1}, {:.1}]", lo[d] / l.spacing, hi[d] / l.spacing);
         return Err(Error::config(
             if given {
                 "impact.center"
@@ -452,15 +469,50 @@ fn disc(l: &FccLattice, radius: f64, centre: Option<[f64; 2]>, k: usize) -> Resu
                 "impact.radius"
             },
             format!(
-                "a disc of {} r0 around [{}, {}] r0 holds no particle of layer 0 (its sites span [0, {w:.1}] x [0, {h:.1}] r0: move the centre inside, or widen impact.radius)",
+                "a disc of {} r0 around [{}, {}] r0 (in {a}, {b}) holds no particle of the {} face (its sites span {} x {} r0, less those geometry.mask and geometry.holes remove: move the centre onto the sample, or widen impact.radius)",
                 num(radius),
                 num(x),
                 num(y),
+                face.name(),
+                span(0),
+                span(1),
             ),
         ));
     }
     Ok(loaded)
 }
+
+/// The grains of `config` on `lattice` (none without `microstructure.grains`): grown or
+/// read on the whole block, then cut by its shape, as a part is machined from a billet
+/// (so a hole does not make grains of its own).
+fn grains_of(config: &RunConfig, lattice: &FccLattice) -> Result<Option<FccGrains>> {
+    let g = &config.microstructure.grains;
+    if !g.enabled() {
+        return Ok(None);
+    }
+    let full;
+    let whole = if lattice.present.is_some() {
+        full = FccLattice::new(lattice.nx, lattice.ny, lattice.nz, lattice.spacing)?;
+        &full
+    } else {
+        lattice
+    };
+    let grains = match (g.radius, &g.map) {
+        (Some(radius), _) => {
+            let q = g.q.unwrap_or(DEFAULT_Q);
+            fcc_grains::grow(whole, radius, q, config.seed)?.0
+        }
+        (None, Some(path)) => {
+            let labels = fcc_grains::read_labels(whole, std::path::Path::new(path), MAP_KEY)?;
+            FccGrains::from_labels(whole, &labels)
+        }
+        (None, None) => unreachable!("grains are enabled"),
+    };
+    Ok(Some(grains))
+}
+
+/// The key of a grain map file.
+const MAP_KEY: &str = "microstructure.grains.map";
 
 /// Bonds `config` breaks before the run on a block of `n_bonds`.
 fn microcrack_count(config: &RunConfig, n_bonds: usize) -> usize {

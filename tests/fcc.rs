@@ -554,7 +554,14 @@ fn fcc_configs_refuse_by_name_what_they_cannot_run() {
             vec!["microstructure.grains.radius=5"],
             "microstructure.grains",
         ),
-        (vec!["impact.edge=left"], "impact.edge"),
+        // A pull along x beside a pulse on a face it grips.
+        (
+            vec![
+                "impact.edge=left",
+                r#"tension={"axis": "x", "strain_rate": 1e5}"#,
+            ],
+            "impact.edge",
+        ),
         (vec!["impact.radius=0.1"], "impact.radius"),
         (vec!["impact.radius=-1"], "impact.radius"),
         (vec!["impact.center=4"], "impact.center"),

@@ -224,3 +224,95 @@ fn a_pulse_on_the_bottom_face_pushes_up_into_the_block() {
     .expect_err("refused");
     assert!(e.to_string().contains("boundaries.bottom"), "{e}");
 }
+
+#[test]
+fn a_pulse_on_a_side_face_pushes_along_x_and_gives_the_pulse_s_impulse() {
+    for (edge, sign) in [("left", 1.0), ("right", -1.0)] {
+        let e = format!("impact.edge={edge}");
+        let s = fcc_sample(
+            12,
+            14,
+            12,
+            &[
+                &e,
+                "run.breaking=false",
+                "impact.f_max=0.05",
+                "impact.radius=3",
+            ],
+        );
+        let l = &s.lattice;
+        let i = if sign > 0.0 { 0 } else { l.nx - 1 };
+        assert!(!s.loaded.is_empty());
+        assert!(
+            s.loaded.iter().all(|&p| l.ijk(p as usize)[0] == i),
+            "{edge}"
+        );
+        // The disc is centred on the face: its particles' mean y and z are the face's.
+        let mean = |d: usize| {
+            s.loaded.iter().map(|&p| l.site(p as usize)[d]).sum::<f64>() / s.loaded.len() as f64
+        };
+        let ext = l.extent();
+        assert!((mean(1) / ext[1] - 0.5).abs() < 0.1 && (mean(2) / ext[2] - 0.5).abs() < 0.1);
+        assert_eq!(s.load_axis(), 0);
+        assert_eq!(s.force_at(100).signum(), sign);
+        let (err, u, v) = balance(&s, 25);
+        assert!(err < 1e-4, "{edge}: {err:e}");
+        let p = s.loaded[s.loaded.len() / 2] as usize;
+        assert!(
+            u[p][0] * sign > 0.0,
+            "{edge}: the loaded face moves into the block"
+        );
+        // Momentum along x is the pulse's impulse (Verlet's half kicks: the trapezoid of
+        // the force over each step), and none goes along y or z.
+        let steps = 16 * 25;
+        let impulse: f64 = (0..steps)
+            .map(|n| 0.5 * (s.force_at(n) + s.force_at(n + 1)) * s.dt)
+            .sum::<f64>()
+            * s.loaded.len() as f64;
+        let m = s.material.mass;
+        let px: f64 = v.iter().map(|v| m * v[0]).sum();
+        let pz: f64 = v.iter().map(|v| m * v[2]).sum();
+        assert!(
+            (px / impulse - 1.0).abs() < 1e-9,
+            "{edge}: {px:e} vs {impulse:e}"
+        );
+        assert!(pz.abs() < 1e-9 * impulse.abs(), "{edge}: {pz:e}");
+    }
+    // A pull along z beside a pulse on a side: the grips hold layers 0 and the last; the
+    // pulse loads a face they leave free, and the balance holds with the grips' work.
+    let s = fcc_sample(
+        12,
+        12,
+        10,
+        &[
+            "impact.edge=left",
+            "impact.f_max=0.05",
+            "run.breaking=false",
+            r#"tension={"axis": "z", "strain_rate": 1e5}"#,
+        ],
+    );
+    let (err, _, _) = balance(&s, 25);
+    assert!(err < 1e-4, "pull along z beside a side pulse: {err:e}");
+    // A side pulse on a fixed side, or on a face the grips hold, is refused by name.
+    for (extra, key) in [
+        ("boundaries.left=fixed", "boundaries.left"),
+        (
+            r#"tension={"axis": "x", "strain_rate": 1e5}"#,
+            "impact.edge",
+        ),
+    ] {
+        let e = brittle::RunConfig::from_json_with_overrides(
+            None,
+            &[
+                "lattice.kind=fcc",
+                "lattice.nz=6",
+                "impact.edge=left",
+                extra,
+            ]
+            .map(String::from),
+        )
+        .and_then(|c| FccSample::build(&c))
+        .expect_err("refused");
+        assert!(e.to_string().contains(key), "{extra}: {e}");
+    }
+}

@@ -98,7 +98,7 @@ fn an_edge_notch_lowers_the_strength_across_it() {
 }
 
 #[test]
-fn shapes_that_remove_sites_are_refused_on_fcc() {
+fn more_microcracks_than_bonds_are_refused_on_fcc() {
     let err = |o: &str| {
         let all: Vec<String> = [
             "lattice.kind=fcc",
@@ -115,7 +115,6 @@ fn shapes_that_remove_sites_are_refused_on_fcc() {
             .expect_err("refused")
             .to_string()
     };
-    assert!(err(r#"geometry.holes=[{"x": 4, "y": 4, "radius": 2}]"#).contains("geometry.holes"));
     let count = err("microstructure.microcracks.count=100000");
     assert!(count.contains("microcracks"), "{count}");
 }

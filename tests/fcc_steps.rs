@@ -80,6 +80,26 @@ fn the_fused_step_is_the_reference_step_to_the_bit() {
 }
 
 #[test]
+fn a_pulse_on_a_side_face_is_the_reference_step_to_the_bit() {
+    for edge in ["left", "right"] {
+        let e = format!("impact.edge={edge}");
+        let s = sample(
+            13,
+            12,
+            10,
+            &[&e, "impact.f_max=0.6", "impact.center=[5, 4]"],
+        );
+        let t = fused_equals_reference::<f32>(&s, &[40, 211]);
+        let states = &t[t.len() - 2];
+        assert!(
+            states.iter().any(|&x| x > 0 && x != u32::MAX as u64),
+            "{edge}: bonds break"
+        );
+        fused_equals_reference::<f64>(&s, &[70]);
+    }
+}
+
+#[test]
 fn thin_blocks_and_unbreakable_runs_agree_too() {
     // Two rows and two layers: every particle is on a face; no breaking.
     let s = sample(7, 2, 2, &["run.breaking=false", "impact.radius=3"]);

@@ -225,6 +225,47 @@ fn fixed_faces_on_the_gpu_are_the_cpu_run() {
 }
 
 #[test]
+fn a_block_cut_by_a_pore_and_a_hole_on_the_gpu_is_the_cpu_run() {
+    let Some(g) = gpu("a_block_cut_by_a_pore_and_a_hole_on_the_gpu_is_the_cpu_run") else {
+        return;
+    };
+    let holes = r#"geometry.holes=[{"x": 6, "y": 5, "z": 3, "radius": 2.6}, {"x": 9, "y": 2, "radius": 1.5}]"#;
+    let s = sample(13, 10, 9, &[holes, "impact.f_max=0.7"]);
+    assert!(s.lattice.n_present() < s.lattice.n_particles());
+    let (a, b) = (on_cpu(&s, &[80, 170]), on_gpu(&g, &s, &[80, 170]));
+    same("cut block", &a, &b);
+    // The absent sites never move (trace item 4: the displacements at 170).
+    let l = &s.lattice;
+    assert!((0..l.n_particles())
+        .filter(|&p| !l.is_present(p))
+        .all(|p| a[4][3 * p..3 * p + 3] == [0, 0, 0]));
+    assert_ne!(
+        on_cpu(&sample(13, 10, 9, &["impact.f_max=0.7"]), &[170])[0],
+        a[4]
+    );
+}
+
+#[test]
+fn a_pulse_on_a_side_face_on_the_gpu_is_the_cpu_run() {
+    let Some(g) = gpu("a_pulse_on_a_side_face_on_the_gpu_is_the_cpu_run") else {
+        return;
+    };
+    for edge in ["left", "right"] {
+        let e = format!("impact.edge={edge}");
+        let s = sample(
+            11,
+            12,
+            10,
+            &[&e, "impact.f_max=0.7", "impact.center=[5, 4]"],
+        );
+        let (a, b) = (on_cpu(&s, &[80, 170]), on_gpu(&g, &s, &[80, 170]));
+        same(edge, &a, &b);
+        // The work is done along x: a run whose pulse pushed along z would differ.
+        assert!(f64::from_bits(a[7][3]) > 0.0, "{edge}: work done");
+    }
+}
+
+#[test]
 fn samples_of_different_blocks_are_refused_a_batch() {
     let Some(g) = gpu("samples_of_different_blocks_are_refused_a_batch") else {
         return;

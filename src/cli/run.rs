@@ -107,7 +107,7 @@ fn run_fcc(args: &RunArgs, config: &RunConfig) -> Result<()> {
             config.lattice.nx,
             config.lattice.ny,
             config.lattice.nz,
-            sample.lattice.n_particles(),
+            sample.lattice.n_present(),
             sample.lattice.n_bonds(),
             config.run.steps
         );

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::LatticeKind;
 use crate::error::{num, Error, Result};
 
 /// Most holes or cracks a config may list.
@@ -17,7 +18,8 @@ pub struct GeometryConfig {
     /// A picture (PNG) scaled to the lattice: particles where it is dark; its first pixel
     /// row is row 0.
     pub mask: Option<String>,
-    /// Circular holes: sites strictly inside are removed.
+    /// Circular holes: sites strictly inside are removed. On the fcc lattice a hole is a
+    /// cylinder through every layer, or with `z` a spherical pore.
     pub holes: Vec<Hole>,
     /// Straight cracks: every bond that properly crosses a segment starts broken.
     pub cracks: Vec<Crack>,
@@ -33,6 +35,10 @@ pub struct Hole {
     pub y: f64,
     /// Radius, > 0.
     pub radius: f64,
+    /// Centre, depth below layer 0 (fcc only): the hole is then a sphere (a pore), not a
+    /// cylinder through the layers.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z: Option<f64>,
 }
 
 /// One entry of `geometry.cracks`: the segment from `(x0, y0)` to `(x1, y1)`, in r0.
@@ -60,8 +66,8 @@ impl GeometryConfig {
         self.mask.is_some() || !self.holes.is_empty()
     }
 
-    /// Range checks that need no lattice.
-    pub fn validate(&self) -> Result<()> {
+    /// Range checks that need no lattice, on a lattice of `kind`.
+    pub fn validate(&self, kind: LatticeKind) -> Result<()> {
         for (key, n) in [
             ("geometry.holes", self.holes.len()),
             ("geometry.cracks", self.cracks.len()),
@@ -86,6 +92,15 @@ impl GeometryConfig {
         for (i, h) in self.holes.iter().enumerate() {
             finite(format!("geometry.holes.{i}.x"), h.x)?;
             finite(format!("geometry.holes.{i}.y"), h.y)?;
+            if let Some(z) = h.z {
+                if kind == LatticeKind::Triangle {
+                    return Err(Error::config(
+                        format!("geometry.holes.{i}.z"),
+                        "is the depth of a spherical pore on an fcc lattice (lattice.kind = \"fcc\"); a triangular lattice's holes are circles {x, y, radius}",
+                    ));
+                }
+                finite(format!("geometry.holes.{i}.z"), z)?;
+            }
             if !(h.radius.is_finite() && h.radius > 0.0 && h.radius <= 1e7) {
                 return Err(Error::config(
                     format!("geometry.holes.{i}.radius"),

@@ -1,5 +1,5 @@
 //! `impact.*`: the pulse (MODEL.md section 4, profiles of section 8) and where it acts: a
-//! patch of an edge on the triangle, a disc of layer 0 on fcc (section 9).
+//! patch of an edge on the triangle, a disc of a face on fcc (section 9: layer 0 by default).
 
 use serde::{Deserialize, Serialize};
 
@@ -10,14 +10,15 @@ use crate::error::{num, Error, Result};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(
     untagged,
-    expecting = "a number (a column or row along the loaded edge, on the triangle) or [x, y] (a point of layer 0 in r0, on fcc)"
+    expecting = "a number (a column or row along the loaded edge, on the triangle) or [x, y] (a point of the loaded face in r0, on fcc: [y, z] on the left or right face)"
 )]
 pub enum ImpactCenter {
     /// On the triangle: a position along the loaded edge (a column of the top or bottom
     /// row, a row of the left or right column).
     Along(f64),
-    /// On fcc: a point `[x, y]` of layer 0, r0, in the frame of the sites (site 0 at the
-    /// origin, as in the exports).
+    /// On fcc: a point of the loaded face, r0, in the frame of the sites (site 0 at the
+    /// origin, as in the exports): `[x, y]` on layer 0 or the last, `[y, z]` on the left or
+    /// right face.
     Point([f64; 2]),
 }
 
@@ -30,7 +31,7 @@ pub struct ImpactConfig {
     /// Loaded columns of row 0.
     pub width: usize,
     /// Centre of the loaded particles ([`ImpactCenter`]); null = the middle of the edge
-    /// (of layer 0 on fcc).
+    /// (of the loaded face on fcc).
     pub center: Option<ImpactCenter>,
     /// On the fcc lattice, the loaded disc's radius, r0 (default 5).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -96,7 +97,7 @@ impl ImpactConfig {
                 return Err(Error::config(
                     "impact.center",
                     format!(
-                        "is a point [x, y] of layer 0 in r0 on the fcc lattice, got the number {}",
+                        "is a point of the loaded face in r0 on the fcc lattice ([x, y] on top or bottom, [y, z] on left or right), got the number {}",
                         num(c)
                     ),
                 ))

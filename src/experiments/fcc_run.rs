@@ -210,13 +210,7 @@ fn summary_of(
 ) -> FccSummary {
     let last = obs.last().expect("at least step 0 is observed");
     let l = &s.lattice;
-    let frags = crate::observers::fragments::fragments_of(
-        l.n_particles(),
-        l.bonds.iter().copied(),
-        states,
-        u32::MAX - 1,
-        |_| true,
-    );
+    let frags = crate::observers::fragments::fcc_fragments(l, states);
     let strength = out::strength(s, obs);
     FccSummary {
         version: env!("CARGO_PKG_VERSION"),
@@ -228,7 +222,7 @@ fn summary_of(
         nx: s.lattice.nx,
         ny: s.lattice.ny,
         nz: s.lattice.nz,
-        n_particles: s.lattice.n_particles(),
+        n_particles: s.lattice.n_present(),
         n_bonds: s.lattice.n_bonds(),
         material: s.material.clone(),
         lattice_constants: FccConstants::of(s),

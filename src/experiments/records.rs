@@ -133,13 +133,7 @@ impl RunRow {
         let last = obs.last().expect("step 0 is observed").broken;
         let pre = sample.prebroken.iter().filter(|&&b| b).count() as u32;
         let l = &sample.lattice;
-        let frags = crate::observers::fragments::fragments_of(
-            l.n_particles(),
-            l.bonds.iter().copied(),
-            &record.break_steps,
-            u32::MAX - 1,
-            |_| true,
-        );
+        let frags = crate::observers::fragments::fcc_fragments(l, &record.break_steps);
         RunRow {
             run: spec.index,
             condition: spec.condition,

@@ -7,6 +7,7 @@
 //! `z = k r0 sqrt(2/3)`. Layer 0 (`z = 0`) is the impacted face; loads push along `+z`.
 //! Bonds are listed once each, `p < q`, in order of `p` then `q`.
 
+use crate::config::Edge;
 use crate::error::{Error, Result};
 use crate::lattice::NO_BOND;
 
@@ -70,7 +71,18 @@ pub fn in_plane_orientation(r: [f64; 3], r0: f64) -> u8 {
 /// layer, `layer` between layers.
 pub const ORIENTATION_LABELS: [&str; 4] = ["0", "p60", "m60", "layer"];
 
-/// An `nx` x `ny` x `nz` block of the FCC lattice, all sites present, free faces.
+/// The axis normal to a block's `face` (the impact faces: `top` layer 0, `bottom` the
+/// last layer, `left` and `right` the first and last site of every row) and the two axes
+/// that span it.
+pub fn face_axes(face: Edge) -> (usize, [usize; 2]) {
+    match face {
+        Edge::Top | Edge::Bottom => (2, [0, 1]),
+        Edge::Left | Edge::Right => (0, [1, 2]),
+    }
+}
+
+/// An `nx` x `ny` x `nz` block of the FCC lattice with free faces, cut by a shape or not
+/// (absent sites keep their index, hold no bond and never move, as in 2D).
 #[derive(Clone, Debug)]
 pub struct FccLattice {
     /// Sites per row.
@@ -83,21 +95,59 @@ pub struct FccLattice {
     pub spacing: f64,
     /// Every bond `[p, q]`, `p < q`, sorted.
     pub bonds: Vec<[u32; 2]>,
+    /// Which sites hold a particle (`None`: all), from `geometry.mask` and `geometry.holes`.
+    pub present: Option<Vec<bool>>,
 }
 
 impl FccLattice {
     /// Builds the block, refusing sides outside `1..=MAX_FCC_SIDE` (2 for `nx`, `ny`).
     pub fn new(nx: usize, ny: usize, nz: usize, spacing: f64) -> Result<Self> {
+        Self::with_present(Self::sites(nx, ny, nz, spacing)?, None)
+    }
+
+    /// The sites of the block alone, all present, no bonds (where a shape is cut or a disc
+    /// placed before the bonds are listed).
+    pub fn sites(nx: usize, ny: usize, nz: usize, spacing: f64) -> Result<Self> {
         Self::check_size(nx, ny, nz)?;
-        let mut l = FccLattice {
+        Ok(FccLattice {
             nx,
             ny,
             nz,
             spacing,
             bonds: Vec::new(),
-        };
+            present: None,
+        })
+    }
+
+    /// The block of `sites` with only the sites `present` marks (`None`: all), bonding
+    /// only present pairs.
+    pub fn with_present(sites: FccLattice, present: Option<Vec<bool>>) -> Result<Self> {
+        let mut l = sites;
+        if let Some(m) = &present {
+            assert_eq!(m.len(), l.n_particles(), "one flag a site");
+        }
+        l.present = present;
         l.bonds = l.find_bonds();
         Ok(l)
+    }
+
+    /// Whether site `p` holds a particle (see [`FccLattice::present`]).
+    pub fn is_present(&self, p: usize) -> bool {
+        self.present.as_ref().is_none_or(|m| m[p])
+    }
+
+    /// Number of particles (present sites).
+    pub fn n_present(&self) -> usize {
+        self.present
+            .as_ref()
+            .map_or(self.n_particles(), |m| m.iter().filter(|&&x| x).count())
+    }
+
+    /// The present sites, ascending.
+    pub fn present_list(&self) -> Vec<usize> {
+        (0..self.n_particles())
+            .filter(|&p| self.is_present(p))
+            .collect()
     }
 
     /// Checks the sides: `nx`, `ny` from 2, `nz` from 1, each at most [`MAX_FCC_SIDE`].
@@ -117,7 +167,7 @@ impl FccLattice {
         Ok(())
     }
 
-    /// Number of sites.
+    /// Number of sites, present or not (the engines' arrays hold them all).
     pub fn n_particles(&self) -> usize {
         self.nx * self.ny * self.nz
     }
@@ -179,16 +229,10 @@ impl FccLattice {
             .expect("every slot's partner is within two sites")
     }
 
-    /// Number of bonds of an `nx x ny x nz` block, counted without building it (as
+    /// Number of bonds of a whole `nx x ny x nz` block, counted without building it (as
     /// [`FccLattice::new`] would list them).
     pub fn bond_count(nx: usize, ny: usize, nz: usize) -> usize {
-        let probe = FccLattice {
-            nx: 2,
-            ny: 2,
-            nz: 1,
-            spacing: 1.0,
-            bonds: Vec::new(),
-        };
+        let probe = FccLattice::sites(2, 2, 1, 1.0).expect("a valid block");
         let (n, m, l) = (nx as i64, ny as i64, nz as i64);
         let mut count = 0;
         for k in 0..nz.min(3) {
@@ -267,7 +311,7 @@ impl FccLattice {
         let r0sq = self.spacing * self.spacing;
         let mut bonds = Vec::with_capacity(6 * self.n_particles());
         let mut near = Vec::with_capacity(8);
-        for p in 0..self.n_particles() {
+        for p in (0..self.n_particles()).filter(|&p| self.is_present(p)) {
             let [i, j, k] = self.ijk(p).map(|v| v as i64);
             let x = self.site(p);
             near.clear();
@@ -279,7 +323,7 @@ impl FccLattice {
                             continue;
                         }
                         let q = self.index(a as usize, b as usize, c as usize);
-                        if q <= p {
+                        if q <= p || !self.is_present(q) {
                             continue;
                         }
                         let y = self.site(q);

@@ -6,6 +6,7 @@
 
 use crate::config::{Crack, GeometryConfig};
 use crate::error::{Error, Result};
+use crate::lattice::fcc::FccLattice;
 use crate::lattice::Lattice;
 
 /// Position of site `p` of an `nx`-wide lattice, in r0.
@@ -25,7 +26,13 @@ pub fn present_sites(nx: usize, ny: usize, g: &GeometryConfig) -> Result<Option<
         return Ok(None);
     }
     let mut present = match &g.mask {
-        Some(path) => read_mask(nx, ny, std::path::Path::new(path))?,
+        Some(path) => {
+            let img = read_mask(std::path::Path::new(path))?;
+            let ext = [nx as f64 - 0.5, (ny as f64 - 1.0) * 3f64.sqrt() / 2.0];
+            (0..nx * ny)
+                .map(|p| dark(&img, site_r0(nx, p), ext))
+                .collect()
+        }
         None => vec![true; nx * ny],
     };
     for h in &g.holes {
@@ -37,6 +44,68 @@ pub fn present_sites(nx: usize, ny: usize, g: &GeometryConfig) -> Result<Option<
             }
         }
     }
+    enough_left(g, present)
+}
+
+/// The presence flag of every site of FCC block `l` (its sites; bonds unused) under `g`'s
+/// mask and holes, `None` when nothing is cut: the mask is the layers' cross-section (each
+/// site takes the pixel at its position in its layer, the block's x-y bounding box scaled
+/// to the picture, first pixel row at y = 0), a hole without `z` a cylinder through every
+/// layer, a hole with `z` a sphere (coordinates in r0 from site 0, z the depth below layer
+/// 0). Errors as [`present_sites`].
+pub fn fcc_present_sites(l: &FccLattice, g: &GeometryConfig) -> Result<Option<Vec<bool>>> {
+    if !g.cuts_sites() {
+        return Ok(None);
+    }
+    let r0 = l.spacing;
+    let at = |p: usize| l.site(p).map(|v| v / r0);
+    let mut present = match &g.mask {
+        Some(path) => {
+            let img = read_mask(std::path::Path::new(path))?;
+            let [ex, ey, _] = l.extent().map(|v| v / r0);
+            (0..l.n_particles())
+                .map(|p| {
+                    let x = at(p);
+                    dark(&img, [x[0], x[1]], [ex, ey])
+                })
+                .collect()
+        }
+        None => vec![true; l.n_particles()],
+    };
+    let (row, layer) = (3f64.sqrt() / 2.0, l.layer_spacing() / r0);
+    for h in &g.holes {
+        // The sites that can be inside: a box around the hole, widened by the rows' and
+        // layers' shifts (at most 1.5 r0 along x, two thirds of a row along y).
+        let span = |lo: f64, hi: f64, n: usize| {
+            let a = lo.floor().max(0.0) as usize;
+            let b = (hi.ceil() + 1.0).clamp(0.0, n as f64) as usize;
+            a.min(n)..b
+        };
+        let ks = match h.z {
+            Some(z) => span((z - h.radius) / layer, (z + h.radius) / layer, l.nz),
+            None => 0..l.nz,
+        };
+        let js = span((h.y - h.radius) / row - 1.0, (h.y + h.radius) / row, l.ny);
+        let is = span(h.x - h.radius - 2.0, h.x + h.radius, l.nx);
+        let r2 = h.radius * h.radius;
+        for k in ks {
+            for j in js.clone() {
+                for i in is.clone() {
+                    let p = l.index(i, j, k);
+                    let x = at(p);
+                    let dz = h.z.map_or(0.0, |z| x[2] - z);
+                    if (x[0] - h.x).powi(2) + (x[1] - h.y).powi(2) + dz * dz < r2 {
+                        present[p] = false;
+                    }
+                }
+            }
+        }
+    }
+    enough_left(g, present)
+}
+
+/// `present`, or an error naming the key if it leaves fewer than 2 particles.
+fn enough_left(g: &GeometryConfig, present: Vec<bool>) -> Result<Option<Vec<bool>>> {
     let n = present.iter().filter(|&&x| x).count();
     if n < 2 {
         return Err(Error::config(
@@ -47,40 +116,38 @@ pub fn present_sites(nx: usize, ny: usize, g: &GeometryConfig) -> Result<Option<
             },
             format!(
                 "leaves {n} of the {} sites; a sample needs at least 2 particles",
-                nx * ny
+                present.len()
             ),
         ));
     }
     Ok(Some(present))
 }
 
-/// Reads a mask picture: a site holds a particle where the pixel at its position (the
-/// sites' bounding box scaled to the whole picture, first pixel row at row 0, as grain
-/// maps) is dark: luminance below one half and not transparent.
-fn read_mask(nx: usize, ny: usize, path: &std::path::Path) -> Result<Vec<bool>> {
+/// Reads a mask picture (`geometry.mask`).
+fn read_mask(path: &std::path::Path) -> Result<image::RgbaImage> {
     const KEY: &str = "geometry.mask";
     let bytes = std::fs::read(path)
         .map_err(|e| Error::config(KEY, format!("cannot read {}: {e}", path.display())))?;
-    let img = image::load_from_memory(&bytes)
+    Ok(image::load_from_memory(&bytes)
         .map_err(|e| {
             Error::config(
                 KEY,
                 format!("{} is not a readable PNG image: {e}", path.display()),
             )
         })?
-        .to_rgba8();
+        .to_rgba8())
+}
+
+/// Whether a site at `x` (r0) holds a particle under mask `img`: the pixel at its position
+/// (the sites' bounding box `[0, ext]` scaled to the whole picture, first pixel row at
+/// y = 0, as grain maps) is dark: luminance below one half and not transparent.
+fn dark(img: &image::RgbaImage, x: [f64; 2], ext: [f64; 2]) -> bool {
     let (w, h) = img.dimensions();
-    let (ex, ey) = (nx as f64 - 0.5, (ny as f64 - 1.0) * 3f64.sqrt() / 2.0);
-    Ok((0..nx * ny)
-        .map(|p| {
-            let [x, y] = site_r0(nx, p);
-            let px = ((x / ex * w as f64) as u32).min(w - 1);
-            let py = ((y / ey * h as f64) as u32).min(h - 1);
-            let [r, g, b, a] = img.get_pixel(px, py).0;
-            let lum = 0.2126 * r as f64 + 0.7152 * g as f64 + 0.0722 * b as f64;
-            a >= 128 && lum < 127.5
-        })
-        .collect())
+    let px = ((x[0] / ext[0] * w as f64) as u32).min(w - 1);
+    let py = ((x[1] / ext[1] * h as f64) as u32).min(h - 1);
+    let [r, g, b, a] = img.get_pixel(px, py).0;
+    let lum = 0.2126 * r as f64 + 0.7152 * g as f64 + 0.0722 * b as f64;
+    a >= 128 && lum < 127.5
 }
 
 /// The bonds of `l` that properly cross any of `cracks` (endpoints excluded, so a segment
@@ -107,7 +174,7 @@ pub fn crack_bonds(l: &Lattice, cracks: &[Crack]) -> Vec<usize> {
 /// The bonds of FCC block `l` that `cracks` cut through its thickness: those whose
 /// projection on the layers' plane properly crosses a segment (in r0, site 0 at the
 /// origin), as [`crack_bonds`] in 2D; in index order.
-pub fn fcc_crack_bonds(l: &crate::lattice::fcc::FccLattice, cracks: &[Crack]) -> Vec<usize> {
+pub fn fcc_crack_bonds(l: &FccLattice, cracks: &[Crack]) -> Vec<usize> {
     if cracks.is_empty() {
         return Vec::new();
     }
@@ -156,6 +223,7 @@ mod tests {
                     x: 5.0,
                     y: 0.0,
                     radius,
+                    z: None,
                 }],
                 ..Default::default()
             };

@@ -6,6 +6,7 @@
 use crate::error::{Error, Result};
 use crate::lattice::fcc::FccLattice;
 use crate::lattice::NO_BOND;
+use crate::microstructure::grain_map::{id_rows, pixel_label};
 use crate::microstructure::grains::{cluster_ids, grow_potts, Potts};
 
 /// Volume of one site, units of `r0^3`.
@@ -90,6 +91,64 @@ pub fn grow(l: &FccLattice, target: f64, q: u32, seed: u64) -> Result<(FccGrains
     grow_potts(potts, target, measure, max, &mut |_, _| {})
 }
 
+/// The grain label of every site of block `l` (its sites; bonds unused) from the map file
+/// at `path` (`key` names the setting in errors). A `.png` is the layers' cross-section:
+/// each site takes the colour of the pixel at its position in its layer (the block's x-y
+/// bounding box scaled to the picture, first pixel row at y = 0), so its grains are
+/// columns through the layers. A `.csv` (or `.txt`) holds integer ids, rows of `nx`:
+/// `ny` rows (the same ids in every layer) or `nz` x `ny` rows (layer 0's rows first: a
+/// 3D map, as DREAM3D or Neper export on a grid).
+pub fn read_labels(l: &FccLattice, path: &std::path::Path, key: &str) -> Result<Vec<u32>> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let bytes = std::fs::read(path)
+        .map_err(|e| Error::config(key, format!("cannot read {}: {e}", path.display())))?;
+    let layer = l.nx * l.ny;
+    match ext.as_str() {
+        "png" => {
+            let img = image::load_from_memory(&bytes)
+                .map_err(|e| Error::config(key, format!("is not a readable PNG image: {e}")))?
+                .to_rgba8();
+            let [ex, ey, _] = l.extent();
+            Ok((0..l.n_particles())
+                .map(|p| {
+                    let x = l.site(p);
+                    pixel_label(&img, [x[0], x[1]], [ex, ey])
+                })
+                .collect())
+        }
+        "csv" | "txt" => {
+            let text = String::from_utf8(bytes)
+                .map_err(|_| Error::config(key, format!("{} is not UTF-8 text", path.display())))?;
+            let (ids, rows) = id_rows(&text, l.nx, key)?;
+            if rows == l.ny {
+                Ok(ids.iter().copied().cycle().take(layer * l.nz).collect())
+            } else if rows == l.ny * l.nz {
+                Ok(ids)
+            } else {
+                Err(Error::config(
+                    key,
+                    format!(
+                        "has {rows} rows of ids; an fcc block takes lattice.ny = {} rows (every layer alike) or lattice.nz x lattice.ny = {} rows (layer 0's first)",
+                        l.ny,
+                        l.ny * l.nz
+                    ),
+                ))
+            }
+        }
+        _ => Err(Error::config(
+            key,
+            format!(
+                "{}: allowed map files are .png (one colour per grain, the layers' cross-section) or .csv (rows of nx integer ids: ny rows, or nz x ny)",
+                path.display()
+            ),
+        )),
+    }
+}
+
 /// The phases of an FCC sample's grains (MODEL.md sections 5 and 9).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct FccPhases {
@@ -105,17 +164,28 @@ pub struct FccPhases {
 }
 
 impl FccPhases {
-    /// The phases of `grains` given by `of_grain`, named `names`.
-    pub(crate) fn of(grains: &FccGrains, of_grain: Vec<u8>, names: Vec<String>) -> Self {
+    /// The phases of `grains` on block `l` given by `of_grain`, named `names` (volume
+    /// fractions over the present sites).
+    pub(crate) fn of(
+        l: &FccLattice,
+        grains: &FccGrains,
+        of_grain: Vec<u8>,
+        names: Vec<String>,
+    ) -> Self {
         let mut count = vec![0usize; names.len()];
         let mut sites = vec![0usize; names.len()];
         for &ph in &of_grain {
             count[ph as usize] += 1;
         }
-        for &g in &grains.ids {
+        for (_, &g) in grains
+            .ids
+            .iter()
+            .enumerate()
+            .filter(|&(p, _)| l.is_present(p))
+        {
             sites[of_grain[g as usize] as usize] += 1;
         }
-        let n = grains.ids.len() as f64;
+        let n = l.n_present() as f64;
         FccPhases {
             names,
             of_grain,

@@ -90,42 +90,7 @@ impl GrainMap {
     /// between ids; blank lines and lines starting with `#` ignored). `key` names the
     /// setting in errors.
     pub fn from_csv(lattice: &Lattice, text: &str, key: &str) -> Result<Self> {
-        let mut labels = Vec::with_capacity(lattice.n_particles());
-        let mut rows = 0;
-        for (ln, line) in text.lines().enumerate() {
-            let line = line.trim();
-            if line.is_empty() || line.starts_with('#') {
-                continue;
-            }
-            let row: Vec<&str> = line
-                .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
-                .filter(|t| !t.is_empty())
-                .collect();
-            if row.len() != lattice.nx {
-                return Err(Error::config(
-                    key,
-                    format!(
-                        "line {} has {} ids; every row must have lattice.nx = {} ids",
-                        ln + 1,
-                        row.len(),
-                        lattice.nx
-                    ),
-                ));
-            }
-            for t in row {
-                let v: u32 = t.parse().map_err(|_| {
-                    Error::config(
-                        key,
-                        format!(
-                            "line {}: {t:?} is not a grain id (an integer in 0..=4294967295)",
-                            ln + 1
-                        ),
-                    )
-                })?;
-                labels.push(v);
-            }
-            rows += 1;
-        }
+        let (labels, rows) = id_rows(text, lattice.nx, key)?;
         if rows != lattice.ny {
             return Err(Error::config(
                 key,
@@ -164,15 +129,9 @@ impl GrainMap {
     /// position scaled to the image (the sites' bounding box spans the whole image, row 0
     /// at the top), and each connected cluster of one colour is a grain.
     pub fn from_image(lattice: &Lattice, img: &image::RgbaImage) -> Self {
-        let (w, h) = img.dimensions();
-        let [ex, ey] = lattice.extent();
+        let ext = lattice.extent();
         let labels: Vec<u32> = (0..lattice.n_particles())
-            .map(|p| {
-                let [x, y] = lattice.site(p);
-                let px = ((x / ex * w as f64) as u32).min(w - 1);
-                let py = ((y / ey * h as f64) as u32).min(h - 1);
-                u32::from_be_bytes(img.get_pixel(px, py).0)
-            })
+            .map(|p| pixel_label(img, lattice.site(p), ext))
             .collect();
         Self::from_labels(lattice, &labels)
     }
@@ -202,6 +161,57 @@ impl GrainMap {
             _ => Err(Error::config(key, format!("{}: allowed map files are .png (one colour per grain) or .csv (ny rows of nx integer ids)", path.display()))),
         }
     }
+}
+
+/// The integer ids of a map's text, row after row, and the number of rows: every row of
+/// `nx` ids (commas, semicolons or whitespace between them; blank lines and lines starting
+/// with `#` ignored). `key` names the setting in errors.
+pub(crate) fn id_rows(text: &str, nx: usize, key: &str) -> Result<(Vec<u32>, usize)> {
+    let mut labels = Vec::new();
+    let mut rows = 0;
+    for (ln, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let row: Vec<&str> = line
+            .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
+            .filter(|t| !t.is_empty())
+            .collect();
+        if row.len() != nx {
+            return Err(Error::config(
+                key,
+                format!(
+                    "line {} has {} ids; every row must have lattice.nx = {nx} ids",
+                    ln + 1,
+                    row.len(),
+                ),
+            ));
+        }
+        for t in row {
+            let v: u32 = t.parse().map_err(|_| {
+                Error::config(
+                    key,
+                    format!(
+                        "line {}: {t:?} is not a grain id (an integer in 0..=4294967295)",
+                        ln + 1
+                    ),
+                )
+            })?;
+            labels.push(v);
+        }
+        rows += 1;
+    }
+    Ok((labels, rows))
+}
+
+/// The colour of an image's pixel at `x` (the bounding box `[0, ext]` scaled to the whole
+/// image, first pixel row at y = 0) as one integer label.
+pub(crate) fn pixel_label(img: &image::RgbaImage, x: [f64; 2], ext: [f64; 2]) -> u32 {
+    let (w, h) = img.dimensions();
+    let px = ((x[0] / ext[0] * w as f64) as u32).min(w - 1);
+    let py = ((x[1] / ext[1] * h as f64) as u32).min(h - 1);
+    u32::from_be_bytes(img.get_pixel(px, py).0)
 }
 
 /// Size in pixels of a written map image.

@@ -91,10 +91,11 @@ pub fn resolve<'c>(config: &'c RunConfig, l: &FccLattice) -> Result<Resolved<'c>
             .transpose()
             .map_err(under)?;
         if let Some(ic) = &sc.impact {
-            if tension.as_ref().is_some_and(|t| t.axis == 2) {
+            let normal = crate::lattice::fcc::face_axes(ic.edge).0;
+            if tension.as_ref().is_some_and(|t| t.axis == normal) {
                 return Err(Error::config(
-                    format!("stages.{k}.impact"),
-                    "loads a grip face of the stage's tension test along z: pull along x or y beside a pulse, or give them stages of their own",
+                    format!("stages.{k}.impact.edge"),
+                    "loads a grip face of the stage's tension test: pull along another axis beside a pulse, load another face, or give them stages of their own",
                 ));
             }
             let d = *disc.get_or_insert(ic);

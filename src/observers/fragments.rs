@@ -85,6 +85,18 @@ pub fn fragments(lattice: &Lattice, break_steps: &[u32], up_to: u32) -> Fragment
     )
 }
 
+/// The final fragments of FCC block `l` (present particles only) after a run whose
+/// bonds end in `break_steps`.
+pub fn fcc_fragments(l: &crate::lattice::fcc::FccLattice, break_steps: &[u32]) -> Fragments {
+    fragments_of(
+        l.n_particles(),
+        l.bonds.iter().copied(),
+        break_steps,
+        u32::MAX - 1,
+        |p| l.is_present(p),
+    )
+}
+
 /// [`fragments`] of any lattice: `n` particles (those `present` count), `bonds` as
 /// `[p, q]` with their break states `break_steps`.
 pub fn fragments_of(

@@ -3,7 +3,8 @@
 //! trajectory (`trajectory.xyz`: ASE, OVITO), the LAMMPS text dump (`trajectory.dump`),
 //! LAMMPS data files (`data/sample_STEP.data`: LAMMPS `read_data`, ASE, OVITO), and a VTK XML UnstructuredGrid per frame with the bonds as lines (`vtk/frame_STEP.vtu`,
 //! `vtk/run.pvd`: ParaView, meshio, OVITO). Every face is free (`pbc="F F F"`, dump
-//! `ff ff ff`).
+//! `ff ff ff`). Only present particles are written (a cut shape's absent sites are not);
+//! ids stay site index + 1, as in 2D, and the `.vtu` points are the present ones in order.
 
 use std::path::Path;
 
@@ -131,8 +132,9 @@ impl FccExports {
 fn box_holding(s: &FccSample, frames: &[FccFrame]) -> [[f64; 3]; 2] {
     let r0 = s.lattice.spacing;
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    let listed = s.lattice.present_list();
     for f in frames {
-        for p in 0..s.lattice.n_particles() {
+        for &p in &listed {
             let x = f.position(s, p);
             for d in 0..3 {
                 lo[d] = lo[d].min(x[d]);
@@ -151,7 +153,8 @@ fn box_holding(s: &FccSample, frames: &[FccFrame]) -> [[f64; 3]; 2] {
 /// grain id + 1 (0 without grains), every bond typed by its class or `broken`.
 fn data_file(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame, bx: &[[f64; 3]; 2]) {
     let l = &s.lattice;
-    let (n, nb) = (l.n_particles(), l.n_bonds());
+    let (n, nb) = (l.n_present(), l.n_bonds());
+    let listed = l.present_list();
     let labels = labels_of(s.classes.iter().map(|c| c.name.as_str()));
     let broken_type = labels.len();
     let (n_broken, n_total) = broken_counts_of(&f.break_steps);
@@ -181,7 +184,7 @@ fn data_file(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame, bx: &[
     let m = short(s.material.mass * PG);
     let _ = writeln!(out, "\nMasses\n\n1 {m}\n\nAtoms # bond\n");
     let with_grains = s.grains.is_some();
-    for p in 0..n {
+    for &p in &listed {
         let x = f.position(s, p).map(|v| v * UM);
         let mol = if with_grains {
             FccFrame::grain(s, p) + 1
@@ -191,7 +194,8 @@ fn data_file(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame, bx: &[
         let _ = writeln!(out, "{} {mol} 1 {:.6} {:.6} {:.6}", p + 1, x[0], x[1], x[2]);
     }
     let _ = writeln!(out, "\nVelocities\n");
-    for (p, v) in f.v.iter().enumerate() {
+    for &p in &listed {
+        let v = f.v[p];
         let _ = writeln!(out, "{} {:.6e} {:.6e} {:.6e}", p + 1, v[0], v[1], v[2]);
     }
     let _ = writeln!(out, "\nBonds\n");
@@ -209,7 +213,7 @@ fn data_file(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame, bx: &[
 fn xyz_frame(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame, bx: &[[f64; 3]; 2]) {
     let [lo, hi] = bx;
     let (n_broken, n_total) = broken_counts_of(&f.break_steps);
-    let _ = writeln!(out, "{}", s.lattice.n_particles());
+    let _ = writeln!(out, "{}", s.lattice.n_present());
     let _ = writeln!(
         out,
         "Lattice=\"{} 0 0 0 {} 0 0 0 {}\" Origin=\"{} {} {}\" Properties={XYZ_PROPERTIES} \
@@ -227,8 +231,9 @@ fn xyz_frame(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame, bx: &[
     let species = species_of(&s.material.name);
     let m = short(s.material.mass * PG);
     let radius = short(0.5 * s.lattice.spacing * UM);
-    for (p, broken) in f.broken_per_particle(s).into_iter().enumerate() {
-        let x = f.position(s, p).map(|v| v * UM);
+    let per = f.broken_per_particle(s);
+    for p in s.lattice.present_list() {
+        let (broken, x) = (per[p], f.position(s, p).map(|v| v * UM));
         let [vx, vy, vz] = f.v[p];
         let d = f.u[p].map(|v| v * UM);
         let _ = writeln!(
@@ -266,7 +271,7 @@ fn dump_frame(
         "ITEM: TIME\n{}\nITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS ff ff ff\n{} {}\n{} {}\n{} {}\nITEM: ATOMS {DUMP_COLUMNS}",
         short(f.step as f64 * s.dt * 1e6),
         f.step,
-        s.lattice.n_particles(),
+        s.lattice.n_present(),
         lo[0],
         hi[0],
         lo[1],
@@ -275,8 +280,9 @@ fn dump_frame(
         hi[2]
     );
     let element = species_of(&s.material.name);
-    for (p, broken) in f.broken_per_particle(s).into_iter().enumerate() {
-        let x = f.position(s, p).map(|v| v * UM);
+    let per = f.broken_per_particle(s);
+    for p in s.lattice.present_list() {
+        let (broken, x) = (per[p], f.position(s, p).map(|v| v * UM));
         let [vx, vy, vz] = f.v[p];
         let d = f.u[p].map(|v| v * UM);
         let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
@@ -300,7 +306,13 @@ fn dump_frame(
 /// of the 2D `.vtu` ([`crate::outputs::vtk`]).
 fn write_vtu(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame) {
     let l = &s.lattice;
-    let (n, nb) = (l.n_particles(), l.n_bonds());
+    let (n, nb) = (l.n_present(), l.n_bonds());
+    // Point k is present particle listed[k]; a bond's ends are points.
+    let listed = l.present_list();
+    let mut point = vec![u32::MAX; l.n_particles()];
+    for (k, &p) in listed.iter().enumerate() {
+        point[p] = k as u32;
+    }
     let t = step_time_ns(s.dt, f.step);
     let _ = writeln!(
         out,
@@ -319,18 +331,22 @@ fn write_vtu(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame) {
     );
     let per = f.broken_per_particle(s);
     let _ = out.write_str("<PointData>\n");
-    data_array(out, "Int32", "id", 1, n, |o, p| {
+    data_array(out, "Int32", "id", 1, n, |o, k| {
+        let p = listed[k];
         let _ = write!(o, "{}", p + 1);
     });
-    data_array(out, "Float64", "displacement_um", 3, n, |o, p| {
+    data_array(out, "Float64", "displacement_um", 3, n, |o, k| {
+        let p = listed[k];
         let d = f.u[p];
         let _ = write!(o, "{:.6e} {:.6e} {:.6e}", d[0] * UM, d[1] * UM, d[2] * UM);
     });
-    data_array(out, "Float64", "velocity_m_per_s", 3, n, |o, p| {
+    data_array(out, "Float64", "velocity_m_per_s", 3, n, |o, k| {
+        let p = listed[k];
         let v = f.v[p];
         let _ = write!(o, "{:.6e} {:.6e} {:.6e}", v[0], v[1], v[2]);
     });
-    data_array(out, "Float64", "speed_m_per_s", 1, n, |o, p| {
+    data_array(out, "Float64", "speed_m_per_s", 1, n, |o, k| {
+        let p = listed[k];
         let v = f.v[p];
         let _ = write!(
             o,
@@ -338,16 +354,19 @@ fn write_vtu(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame) {
             (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
         );
     });
-    data_array(out, "Int32", "broken_bonds", 1, n, |o, p| {
+    data_array(out, "Int32", "broken_bonds", 1, n, |o, k| {
+        let p = listed[k];
         let _ = write!(o, "{}", per[p]);
     });
-    data_array(out, "Int32", "grain", 1, n, |o, p| {
+    data_array(out, "Int32", "grain", 1, n, |o, k| {
+        let p = listed[k];
         let _ = write!(o, "{}", FccFrame::grain(s, p));
     });
     let _ = out.write_str("</PointData>\n");
     write_cell_data(out, n, &s.bond_class, &f.break_steps);
     let _ = out.write_str("<Points>\n");
-    data_array(out, "Float64", "position_um", 3, n, |o, p| {
+    data_array(out, "Float64", "position_um", 3, n, |o, k| {
+        let p = listed[k];
         let x = f.position(s, p).map(|v| v * UM);
         let _ = write!(o, "{:.6} {:.6} {:.6}", x[0], x[1], x[2]);
     });
@@ -355,7 +374,7 @@ fn write_vtu(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame) {
     data_array(out, "Int64", "connectivity", 1, nb + n, |o, c| {
         let _ = if c < nb {
             let [p, q] = l.bonds[c];
-            write!(o, "{p} {q}")
+            write!(o, "{} {}", point[p as usize], point[q as usize])
         } else {
             write!(o, "{}", c - nb)
         };

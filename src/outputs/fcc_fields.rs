@@ -126,6 +126,7 @@ pub fn field_picture(s: &FccSample, f: &FccFrame, field: Field, depths: &[f64]) 
         .iter()
         .map(|&z| {
             (0..l.n_particles())
+                .filter(|&p| l.is_present(p))
                 .filter_map(|p| {
                     let x = l.site(p);
                     ((x[2] * UM - z).abs() <= half).then_some((x[0] * UM, x[1] * UM, vals[p]))

@@ -112,3 +112,44 @@ def test_ase_and_ovito_read_the_data_file_in_3d(fcc_dir, summary):
     assert data.particles.count == N and data.particles.bonds.count == summary["n_bonds"]
     assert [t.name for t in data.particles.bonds.bond_types.types] == ["matrix", "broken"]
     np.testing.assert_allclose(data.particles["Position"][...], x.positions, atol=1e-5)
+
+
+def test_a_block_cut_by_a_pore_reads_with_its_particles_only(tmp_path):
+    """geometry.holes on fcc: a spherical pore and a cylinder through the layers. The
+    exports hold the present particles only (ids keep their site's number, with gaps)."""
+    import ase.io
+    import meshio
+
+    holes = '[{"x": 5, "y": 4, "z": 3, "radius": 2.5}, {"x": 2, "y": 7, "radius": 1.6}]'
+    cmd = [
+        brittle_bin(), "run", "--out", str(tmp_path),
+        "--set", "lattice.kind=fcc", "--set", f"lattice.nx={NX}", "--set", f"lattice.ny={NY}",
+        "--set", f"lattice.nz={NZ}", "--set", "impact.radius=3", "--set", "impact.f_max=0.6",
+        "--set", "run.steps=200", "--set", f"geometry.holes={holes}",
+        "--frames", "0,200", "--export", "xyz,data,vtk",
+    ]
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    n = s["n_particles"]
+    assert n < N
+    frames = ase.io.read(tmp_path / "trajectory.xyz", index=":")
+    assert [len(f) for f in frames] == [n, n]
+    ids = frames[0].arrays["id"]
+    assert len(set(ids)) == n and ids.max() <= N
+    # No particle inside the pore (z in um from layer 0; r0 = 10 um).
+    x = frames[0].positions
+    r0 = s["material"]["r0"] * 1e6
+    centre = np.array([5.0, 4.0, 3.0]) * r0
+    assert np.linalg.norm(x - centre, axis=1).min() >= 2.5 * r0 * 0.999
+    m = meshio.read(tmp_path / "vtk" / "frame_000200.vtu")
+    assert m.points.shape == (n, 3)
+    assert len(m.cells_dict["line"]) == s["n_bonds"] and m.cells_dict["line"].max() == n - 1
+    d = ase.io.read(tmp_path / "data" / "sample_000200.data", format="lammps-data",
+                    atom_style="bond", units="micro", Z_of_type={1: 13})
+    assert len(d) == n
+    try:
+        import ovito.io
+    except ImportError:
+        return
+    data = ovito.io.import_file(str(tmp_path / "data" / "sample_000200.data")).compute()
+    assert data.particles.count == n and data.particles.bonds.count == s["n_bonds"]

@@ -31,6 +31,8 @@ pub(super) struct Drive<T> {
     /// (none: from rest, the first stage).
     u0: Option<Vec<T>>,
     mass: f64,
+    /// The lattice's present sites (`None`: all), which alone take the stage start.
+    present: Option<Vec<bool>>,
     /// The grips' outward pull (both added), N, and their power, W.
     pull: f64,
     power: f64,
@@ -53,13 +55,18 @@ impl<T: Real> Drive<T> {
                     last: st.last(),
                     tension: st.tension.clone(),
                     c: T::from_f64(st.damping * s.dt),
+                    // Absent sites (a cut shape) stay at rest: no affine velocity, no grip.
                     affine: t.map_or(Vec::new(), |t| {
                         (0..l.n_particles())
-                            .map(|p| T::from_f64(t.affine_velocity(l.site(p))))
+                            .map(|p| match l.is_present(p) {
+                                true => T::from_f64(t.affine_velocity(l.site(p))),
+                                false => T::ZERO,
+                            })
                             .collect()
                     }),
                     grips: t.map_or(Vec::new(), |t| {
                         (0..l.n_particles())
+                            .filter(|&p| l.is_present(p))
                             .filter_map(|p| {
                                 let g = t.grip_of(l, p)?;
                                 Some((p, g, t.affine_velocity(l.site(p))))
@@ -74,6 +81,7 @@ impl<T: Real> Drive<T> {
             current: 0,
             u0: None,
             mass: s.material.mass,
+            present: l.present.clone(),
             pull: 0.0,
             power: 0.0,
         })
@@ -125,10 +133,13 @@ impl<T: Real> Drive<T> {
                     .sum::<f64>()
         };
         let before = kinetic(v);
-        let n = v.len() as f64;
+        let here = |p: usize| self.present.as_ref().is_none_or(|m| m[p]);
+        let listed: Vec<usize> = (0..v.len()).filter(|&p| here(p)).collect();
+        let n = listed.len() as f64;
         let mean: [f64; 3] =
-            std::array::from_fn(|c| v.iter().map(|v| v[c].to_f64()).sum::<f64>() / n);
-        for (v, a) in v.iter_mut().zip(&st.affine) {
+            std::array::from_fn(|c| listed.iter().map(|&p| v[p][c].to_f64()).sum::<f64>() / n);
+        for &p in &listed {
+            let (v, a) = (&mut v[p], &st.affine[p]);
             for c in 0..3 {
                 let a = if c == t.axis { a.to_f64() } else { 0.0 };
                 v[c] = T::from_f64(v[c].to_f64() - mean[c] + a);

@@ -229,18 +229,19 @@ impl<'s, T: Real> FccReference<'s, T> {
         }
         let f_now = s.force_at(self.step);
         let f_next = s.force_at(self.step + 1);
+        let axis = s.load_axis();
         let sum_v: f64 = s
             .loaded
             .iter()
-            .map(|&p| self.v[p as usize][2].to_f64())
+            .map(|&p| self.v[p as usize][axis].to_f64())
             .sum();
         let next = self.step + 1;
         self.bond_pass(next);
         self.gather_forces();
         if f_next != 0.0 {
-            let fz = T::from_f64(f_next);
+            let load = T::from_f64(f_next);
             for &p in &s.loaded {
-                self.f[p as usize][2] += fz;
+                self.f[p as usize][axis] += load;
             }
         }
         // A particle of a fixed face feels no force: at rest from the start, it never

@@ -60,9 +60,10 @@ pub struct FccFused<'s, T: Real> {
     class_a: Vec<T>,
     /// Orientation of each forward slot (as the reference step counts them).
     orientation: [u8; 6],
-    /// The loaded particles as `(padded row, i)`, ascending, and their z velocity index.
+    /// The loaded particles as `(padded row, i)`, ascending, and the index of their
+    /// velocity along the load axis.
     loaded: Vec<(usize, usize)>,
-    loaded_vz: Vec<usize>,
+    loaded_v: Vec<usize>,
     /// Break state of every bond, in the lattice's bond order.
     state: Vec<u32>,
     broken: BrokenCounts,
@@ -166,10 +167,10 @@ impl<'s, T: Real> FccFused<'s, T> {
                 .map(|k| k.constants::<T>(l.spacing, sample.breaking).a)
                 .collect(),
             orientation: FORWARD_SLOTS.map(|s| in_plane_orientation(slot_vector(s, 1.0), 1.0)),
-            loaded_vz: sample
+            loaded_v: sample
                 .loaded
                 .iter()
-                .map(|&p| shape.at(p as usize, 2))
+                .map(|&p| shape.at(p as usize, sample.load_axis()))
                 .collect(),
             loaded,
             state,
@@ -204,7 +205,7 @@ impl<'s, T: Real> FccFused<'s, T> {
                 let s = self.sample;
                 let next = self.step + 1;
                 let (f_now, f_next) = (s.force_at(self.step), s.force_at(next));
-                let sum_v: f64 = self.loaded_vz.iter().map(|&z| self.v[z].to_f64()).sum();
+                let sum_v: f64 = self.loaded_v.iter().map(|&a| self.v[a].to_f64()).sum();
                 let broke = self.pass(f_next, !last);
                 self.record_breaks(&broke, next);
                 // Trapezoidal in the force over the drift: exact for the linear pulse.
@@ -239,6 +240,7 @@ impl<'s, T: Real> FccFused<'s, T> {
         let c = &self.c;
         let (u, limit, loaded, width) = (&self.u, &self.limit, &self.loaded, self.width);
         let held = self.sample.held;
+        let axis = self.sample.load_axis();
         let load = (load != 0.0).then(|| T::from_f64(load));
         let chunk = 3 * c.shape.w;
         self.f
@@ -259,7 +261,7 @@ impl<'s, T: Real> FccFused<'s, T> {
                     f,
                     v,
                     u_next,
-                    load: load.map(|fz| (fz, &loaded[lo..hi])),
+                    load: load.map(|f| (f, axis, &loaded[lo..hi])),
                     drift,
                     held: [
                         (held.top && k == 0) || (held.bottom && k + 1 == c.shape.nz),

@@ -17,14 +17,17 @@ pub(super) struct Row<'a, T> {
     pub(super) f: &'a mut [T],
     pub(super) v: &'a mut [T],
     pub(super) u_next: &'a mut [T],
-    /// The force on each loaded particle and the row's loaded `(row, i)`.
-    pub(super) load: Option<(T, &'a [(usize, usize)])>,
+    /// The row's load, if it has one this step.
+    pub(super) load: Option<RowLoad<'a, T>>,
     pub(super) drift: bool,
     /// Whether the whole row is on a fixed face, and its first and its last particle.
     pub(super) held: [bool; 3],
     /// Limits of the bonds found broken.
     pub(super) broke: Vec<u32>,
 }
+
+/// The force on each loaded particle, its axis (0 x, 2 z) and the row's loaded `(row, i)`.
+pub(super) type RowLoad<'a, T> = (T, usize, &'a [(usize, usize)]);
 
 /// [`step_row`] on the widest vector instructions `width` names.
 pub(super) fn step_row_dispatch<T: Real>(width: SimdWidth, c: &Consts<T>, row: &mut Row<'_, T>) {
@@ -88,9 +91,10 @@ fn step_row<T: Real>(c: &Consts<T>, row: &mut Row<'_, T>) {
             }
         }
     }
-    if let Some((fz_load, loaded)) = row.load {
+    if let Some((load, axis, loaded)) = row.load {
+        let f = if axis == 0 { &mut *fx } else { &mut *fz };
         for &(_, i) in loaded {
-            fz[i] += fz_load;
+            f[i] += load;
         }
     }
     // A particle of a fixed face feels no force: at rest from the start, it never moves.

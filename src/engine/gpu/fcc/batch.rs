@@ -30,8 +30,9 @@ pub struct FccBatchKey {
     law: [u32; 3],
     breaking: bool,
     loaded: Vec<u32>,
-    /// The fixed faces, as bits.
+    /// The fixed faces, as bits, and the load's axis.
     held: u32,
+    load_axis: usize,
 }
 
 impl FccBatchKey {
@@ -46,6 +47,7 @@ impl FccBatchKey {
             breaking: s.breaking,
             loaded: s.loaded.clone(),
             held: s.held.bits(),
+            load_axis: s.load_axis(),
         }
     }
 }
@@ -135,7 +137,7 @@ impl<'s> GpuFccBatch<'s> {
             [stride, stride * gy],
             [u_len as u32, limit_len as u32],
             r as u32,
-            s0.held,
+            (s0.held, s0.load_axis()),
         );
         let bufs = Buffers::new(&ctx, &states, &s0.loaded, n, &params);
         let pipes = Pipelines::new(&ctx)?;

@@ -50,7 +50,8 @@ pub struct FccParams {
     pub vectors: [[f32; 4]; FCC_NEIGHBOURS],
     /// Per kind of row: the 12 slots' partner offsets, then their limit offsets.
     pub offsets: [[i32; 4]; ROW_KINDS * 2 * FCC_NEIGHBOURS / 4],
-    /// The fixed faces as [`Held::bits`] (`HELD_TOP`, ... in WGSL), then padding.
+    /// The fixed faces as [`Held::bits`] (`HELD_TOP`, ... in WGSL), the load's axis (0 x,
+    /// 2 z: [`crate::sample_fcc::FccSample::load_axis`]), then padding.
     pub flags: [u32; 4],
 }
 
@@ -68,14 +69,14 @@ impl FccParams {
     /// The params of `n_replicas` replicas of a fused engine's constants and arrays
     /// (`lens`: `u_len` displacements and `limit_len` limits each), `n_loaded` loaded
     /// particles each, dispatched (`grid`) `stride` sites per grid row and `layer` per
-    /// layer of rows, with the fixed faces `held`.
+    /// layer of rows, with the fixed faces `held` and the load along `load_axis`.
     pub(crate) fn of(
         c: &Consts<f32>,
         n_loaded: u32,
         grid: [u32; 2],
         lens: [u32; 2],
         n_replicas: u32,
-        held: Held,
+        (held, load_axis): (Held, usize),
     ) -> Self {
         let [stride, layer] = grid;
         let sh = c.shape;
@@ -106,7 +107,7 @@ impl FccParams {
             law: [c.k12, c.eps0, c.inv_r0sq, c.h, c.dt, 0.0, 0.0, 0.0],
             vectors: c.vectors.map(|v| [v[0], v[1], v[2], 0.0]),
             offsets,
-            flags: [held.bits(), 0, 0, 0],
+            flags: [held.bits(), load_axis as u32, 0, 0],
         }
     }
 }
