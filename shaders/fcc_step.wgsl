@@ -28,6 +28,12 @@ fn offset(kind: u32, n: u32) -> i32 {
     return params.offsets[at / 4u][at % 4u];
 }
 
+// The step along the row (di, -2 to 2) of a partner offset `o` (rows * 3w + di).
+fn step_along_row(o: i32, w: u32) -> i32 {
+    let m = 3 * i32(w);
+    return ((o % m) + m + 2) % m - 2;
+}
+
 @compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let site = site_of(gid);
@@ -49,10 +55,25 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var fy = 0.0;
     var fz = 0.0;
     var broke = 0u;
+    // Where the rows wrap (`params.flags.z`), a partner past either end of the row is the
+    // site one period (nx) back or on: its index shifts by -+nx (the CPU reads the same
+    // values from its ghost columns).
+    let seam = params.flags.z != 0u;
+    let nx = i32(params.sizes[0].x);
+    let i_row = i32(site.col) - i32(PAD);
     for (var s = 0u; s < 12u; s++) {
-        let q = u32(i32(base) + offset(kind, s));
+        let o = offset(kind, s);
+        var shift = 0;
+        if (seam) {
+            let a = i_row + step_along_row(o, w);
+            shift = select(select(0, -nx, a >= nx), nx, a < 0);
+        }
+        let q = u32(i32(base) + o + shift);
         let d = vec3<f32>(fl(u[q] - ux), fl(u[q + w] - uy), fl(u[q + 2u * w] - uz));
-        let l = limit[u32(i32(lim_base) + offset(kind, 12u + s))];
+        // A bond's limit is its holder's: this site's own for a forward slot, else the
+        // partner's (across the seam too).
+        let own = FORWARD[s] < 6u;
+        let l = limit[u32(i32(lim_base) + offset(kind, 12u + s) + select(shift, 0, own))];
         let r = params.vectors[s].xyz;
         let eps = strain_measure3(r, d, eps0, inv_r0sq);
         let coef = force_coefficient(eps, k12);

@@ -265,7 +265,7 @@ impl RunConfig {
             t.validate()?;
         }
         if let Some(p) = &self.projectile {
-            p.validate()?;
+            p.validate(self.lattice.kind)?;
         }
         self.lattice.validate()?;
         self.impact.validate(self.lattice.kind)?;

@@ -2,6 +2,7 @@
 //! lattice, material, bond classes and pre-broken bonds, the pulse on a disc of layer 0's
 //! particles, and the time integration.
 
+use crate::config::microstructure::GrainMethod;
 use crate::config::{Axis, Boundary, Edge, LatticeKind, ProfileConfig, RunConfig};
 use crate::error::{num, Error, Result};
 use crate::lattice::fcc::{face_axes, FccLattice};
@@ -10,7 +11,8 @@ pub use crate::microstructure::fcc_grains::FccPhases;
 use crate::microstructure::fcc_grains::{self, FccGrains};
 use crate::microstructure::grains::DEFAULT_Q;
 use crate::microstructure::phases::{paint_bonds, possible_classes};
-use crate::microstructure::{matrix_class, microcracks};
+use crate::microstructure::{matrix_class, microcracks, voronoi};
+use crate::model::fcc_projectile::Sphere;
 use crate::model::fcc_stages::{self, FccStage};
 use crate::model::held::Held;
 use crate::model::impact::{profile_force, Profile};
@@ -84,14 +86,30 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
             ));
         }
     }
-    for (key, present) in [
-        ("boundaries.left", periodic),
-        ("projectile", c.projectile.is_some()),
-    ] {
-        if present {
+    if periodic && c.lattice.nx < 5 {
+        return Err(Error::config(
+            "lattice.nx",
+            format!(
+                "must be at least 5 with periodic left and right faces on the fcc lattice (a partner is up to two sites along the row), got {}",
+                c.lattice.nx
+            ),
+        ));
+    }
+    if let Some(p) = &c.projectile {
+        let (face, b) = match p.edge {
+            Edge::Bottom => ("boundaries.bottom", c.boundaries.bottom),
+            _ => ("boundaries.top", c.boundaries.top),
+        };
+        if b != Boundary::Free {
             return Err(Error::config(
-                key,
-                "is not yet available on the fcc lattice: it runs a pulse (impact.profile) on a disc of a face (impact.edge top: layer 0, bottom: the last layer, left and right: the first and last site of every row; impact.radius, impact.center) or a tension test (tension, run.damping, stages) of a block with free or fixed faces (boundaries.top, bottom, left, right) cut by geometry.mask (the layers' cross-section), geometry.holes (cylinders through the layers, or spherical pores with z) and geometry.cracks (through the layers), microcracks, and grains grown or read from a map, with their phases",
+                face,
+                "is not free, but the projectile strikes it: a projectile needs a free face",
+            ));
+        }
+        if c.tension.is_some() || c.run.damping != 0.0 {
+            return Err(Error::config(
+                "projectile",
+                "runs beside a pulse on the fcc lattice, not yet beside a tension test or damping: give them a run of their own",
             ));
         }
     }
@@ -131,6 +149,8 @@ pub struct FccSample {
     pub stages: Vec<FccStage>,
     /// Whether the config listed `stages`.
     pub staged: bool,
+    /// The projectile (`projectile`: a sphere), if any.
+    pub projectile: Option<Sphere>,
     /// The face the pulse loads (`impact.edge`): `top` layer 0 (pushing along +z),
     /// `bottom` the last layer (-z), `left` the first site of every row (+x), `right` the
     /// last (-x).
@@ -174,6 +194,7 @@ impl FccSample {
             }],
             staged: false,
             load_face: Edge::Top,
+            projectile: None,
         })
     }
 
@@ -183,7 +204,8 @@ impl FccSample {
         Self::check_plan(config)?;
         let l = &config.lattice;
         let material = config.material.resolve_fcc()?;
-        let sites = FccLattice::sites(l.nx, l.ny, l.nz, material.r0)?;
+        let mut sites = FccLattice::sites(l.nx, l.ny, l.nz, material.r0)?;
+        sites.periodic_x = config.boundaries.periodic_x();
         let present = shape::fcc_present_sites(&sites, &config.geometry)?;
         let lattice = FccLattice::with_present(sites, present)?;
         if lattice.n_bonds() == 0 {
@@ -205,6 +227,9 @@ impl FccSample {
         }
         s.stages = stages;
         s.staged = !config.stages.is_empty();
+        if let Some(pc) = &config.projectile {
+            s.projectile = Some(Sphere::new(pc, &s.lattice, s.material.a)?);
+        }
         let n_bonds = s.lattice.n_bonds();
         let count = microcrack_count(config, n_bonds);
         // Microcracks among the bonds no crack cuts (so their count is exact), as in 2D.
@@ -277,7 +302,7 @@ impl FccSample {
         let micro = &config.microstructure;
         let (classes, _) = Self::classes_of(config)?;
         check_dt(config.run.dt, &classes, material.mass)?;
-        let n_bonds = FccLattice::bond_count(l.nx, l.ny, l.nz);
+        let n_bonds = FccLattice::bond_count_of(l.nx, l.ny, l.nz, config.boundaries.periodic_x());
         let count = microcrack_count(config, n_bonds);
         if count > n_bonds {
             return Err(Error::config(
@@ -303,14 +328,17 @@ impl FccSample {
             Edge::Right => ("boundaries.right", b.right),
         };
         let loads = pulse.f_max > 0.0 || matches!(pulse.profile, Profile::Table(_));
-        if loads && held == Boundary::Fixed {
+        if loads && held != Boundary::Free {
             return Err(Error::config(
                 face,
-                "is fixed, but the pulse loads that face: a pulse needs a free face",
+                "is not free, but the pulse loads that face: a pulse needs a free face (periodic left and right faces wrap onto each other)",
             ));
         }
         let radius = disc_of.radius.unwrap_or(DEFAULT_DISC_RADIUS);
         let centre = disc_of.center_point().map(|p| p.map(|x| x * material.r0));
+        if let Some(pc) = &config.projectile {
+            Sphere::new(pc, &sites, material.a)?;
+        }
         disc(&sites, radius, centre, disc_of.edge).map(|_| ())
     }
 
@@ -492,12 +520,24 @@ fn grains_of(config: &RunConfig, lattice: &FccLattice) -> Result<Option<FccGrain
     }
     let full;
     let whole = if lattice.present.is_some() {
-        full = FccLattice::new(lattice.nx, lattice.ny, lattice.nz, lattice.spacing)?;
+        let mut sites = FccLattice::sites(lattice.nx, lattice.ny, lattice.nz, lattice.spacing)?;
+        sites.periodic_x = lattice.periodic_x;
+        full = FccLattice::with_present(sites, None)?;
         &full
     } else {
         lattice
     };
     let grains = match (g.radius, &g.map) {
+        (Some(radius), _) if g.method == GrainMethod::Voronoi => {
+            fcc_grains::check_radius(whole, radius)?;
+            let r0 = whole.spacing;
+            let x: Vec<[f64; 3]> = (0..whole.n_particles())
+                .map(|p| whole.site(p).map(|v| v / r0))
+                .collect();
+            let n = voronoi::seed_count(x.len(), fcc_grains::site_volume(), radius, 3);
+            let period = whole.periodic_x.then_some(whole.nx as f64);
+            FccGrains::from_labels(whole, &voronoi::labels(&x, n, config.seed, period))
+        }
         (Some(radius), _) => {
             let q = g.q.unwrap_or(DEFAULT_Q);
             fcc_grains::grow(whole, radius, q, config.seed)?.0

@@ -546,8 +546,12 @@ fn fcc_configs_refuse_by_name_what_they_cannot_run() {
             "impact",
         ),
         (
-            vec!["boundaries.left=periodic", "boundaries.right=periodic"],
-            "boundaries.left",
+            vec![
+                "boundaries.left=periodic",
+                "boundaries.right=periodic",
+                "lattice.nx=4",
+            ],
+            "lattice.nx",
         ),
         (vec!["boundaries.top=fixed"], "boundaries.top"),
         (

@@ -91,16 +91,7 @@ fn held_block(precision: &str, breaking: bool, f_max: f64, extra: &[&str]) -> Fc
 /// The worst `|K + V - W|` over a run of 16 x `chunk` steps of `s` (f64), relative to
 /// the final work, and the final displacements and velocities.
 fn balance(s: &FccSample, chunk: u32) -> (f64, Vec<[f64; 3]>, Vec<[f64; 3]>) {
-    let mut e = FccEngine::<f64>::new(s);
-    let (mut worst, mut work) = (0f64, 0.0);
-    for _ in 0..16 {
-        e.advance(chunk);
-        let o = e.observe().unwrap();
-        worst = worst.max((o.kinetic + o.potential - o.external_work).abs());
-        work = o.external_work;
-    }
-    assert!(work > 0.0);
-    (worst / work, e.displacements(), e.velocities())
+    common::fcc_balance(s, chunk, 16)
 }
 
 #[test]

@@ -153,3 +153,53 @@ fn grains_are_made_before_the_shape_is_cut() {
         );
     }
 }
+
+#[test]
+fn voronoi_grains_reach_radii_potts_growth_does_not() {
+    // Zero-temperature Potts growth on the FCC lattice stalls near R = 4 r0; the Voronoi
+    // cells of one seed per mean grain volume have the target radius.
+    let v = [
+        "microstructure.grains.radius=6",
+        "microstructure.grains.method=\"voronoi\"",
+    ];
+    let s = fcc_sample(30, 30, 30, &[v[0], v[1], "seed=3"]);
+    let g = s.grains.as_ref().unwrap();
+    let r = g.mean_radius();
+    println!("{} grains, mean radius {r:.2} r0", g.n_grains);
+    assert!((r / 6.0 - 1.0).abs() < 0.1, "{r}");
+    // Boundary bonds are those between grains; the same seed gives the same grains.
+    for (b, &pair) in s.lattice.bonds.iter().enumerate() {
+        let boundary = s.classes[s.bond_class[b] as usize].kind == ClassKind::Boundary;
+        assert_eq!(boundary, g.is_boundary(pair), "bond {b}");
+    }
+    assert_eq!(
+        fcc_sample(30, 30, 30, &[v[0], v[1], "seed=3"]).grains,
+        s.grains
+    );
+    assert_ne!(
+        fcc_sample(30, 30, 30, &[v[0], v[1], "seed=4"]).grains,
+        s.grains
+    );
+    // On the triangle too: the 2D reference lattice's small grains.
+    let c = brittle::RunConfig::from_json_with_overrides(
+        None,
+        &["microstructure.grains.radius=7".into(), v[1].into()],
+    )
+    .unwrap();
+    let flat = brittle::Sample::build(&c).unwrap();
+    let info = flat.microstructure.grains.as_ref().unwrap();
+    assert_eq!(info.source, "voronoi");
+    assert!((info.radius / 7.0 - 1.0).abs() < 0.1, "{}", info.radius);
+    // A method without a radius, or Potts states with Voronoi, is refused by name.
+    for (extra, key) in [
+        (vec![v[1]], "microstructure.grains.method"),
+        (
+            vec![v[0], v[1], "microstructure.grains.q=64"],
+            "microstructure.grains.q",
+        ),
+    ] {
+        let o: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+        let e = brittle::RunConfig::from_json_with_overrides(None, &o).unwrap_err();
+        assert!(e.to_string().contains(key), "{e}");
+    }
+}

@@ -9,7 +9,7 @@ mod common;
 use brittle::engine::fcc::FccEngine;
 use brittle::lattice::fcc::FccLattice;
 use brittle::sample_fcc::FccSample;
-use common::fcc_sample;
+use common::{fcc_balance, fcc_sample};
 
 const PORE: &str = r#"geometry.holes=[{"x": 6, "y": 5, "z": 3.2, "radius": 2.6}, {"x": 2, "y": 7.5, "radius": 1.8}]"#;
 
@@ -110,17 +110,8 @@ fn a_cut_block_conserves_energy_and_its_absent_sites_stay_at_rest() {
             "microstructure.microcracks.fraction=0",
         ],
     );
-    let mut e = FccEngine::<f64>::new(&s);
-    let (mut worst, mut work) = (0.0f64, 0.0);
-    for _ in 0..10 {
-        e.advance(50);
-        let o = e.observe().unwrap();
-        worst = worst.max((o.kinetic + o.potential - o.external_work).abs());
-        work = o.external_work;
-    }
-    println!("max |K + V - W| / W = {:.3e}", worst / work);
-    assert!(work > 0.0 && worst < 1e-4 * work);
-    let (u, v) = (e.displacements(), e.velocities());
+    let (err, u, v) = fcc_balance(&s, 50, 10);
+    assert!(err < 1e-4, "{err:e}");
     let absent: Vec<usize> = (0..u.len()).filter(|&p| !s.lattice.is_present(p)).collect();
     assert!(!absent.is_empty());
     assert!(absent.iter().all(|&p| u[p] == [0.0; 3] && v[p] == [0.0; 3]));
@@ -191,35 +182,20 @@ fn shapes_that_leave_nothing_to_load_or_run_are_refused_by_name() {
 
 #[test]
 fn the_exports_of_a_cut_block_list_only_its_particles() {
-    let dir = std::env::temp_dir().join(format!("brittle-fcc-shapes-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let holes = PORE.replace("geometry.holes=", "");
-    let set = [
-        "lattice.kind=fcc",
-        "lattice.nx=12",
-        "lattice.ny=11",
-        "lattice.nz=9",
-        "impact.radius=4",
-        "impact.f_max=0.5",
-        "run.steps=200",
-        "run.observe_every=100",
-    ];
-    let mut args = vec![
-        "run",
-        "--out",
-        dir.to_str().unwrap(),
-        "--export",
-        "xyz,dump,data,vtk",
-    ];
-    let hole_arg = format!("geometry.holes={holes}");
-    for s in set.iter().chain([&hole_arg.as_str()]) {
-        args.extend(["--set", s]);
-    }
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_brittle"))
-        .args(&args)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let dir = common::run_with_exports(
+        "fcc-shapes",
+        &[
+            "lattice.kind=fcc",
+            "lattice.nx=12",
+            "lattice.ny=11",
+            "lattice.nz=9",
+            "impact.radius=4",
+            "impact.f_max=0.5",
+            "run.steps=200",
+            "run.observe_every=100",
+            PORE,
+        ],
+    );
     let s = fcc_sample(12, 11, 9, &[PORE, "impact.f_max=0.5"]);
     let l = &s.lattice;
     let n = l.n_present();

@@ -100,11 +100,9 @@ fn an_fcc_study_refuses_what_the_fcc_engine_lacks_before_it_runs() {
     };
     let err = |text: String| Study::from_json(&text).unwrap_err().to_string();
     // A key the FCC engine does not run, named.
-    let e = err(with(
-        "projectile",
-        r#"null, {"radius": 5, "speed": 100, "density": 3800}"#,
-    ));
-    assert!(e.contains("projectile"), "{e}");
+    let side = r#"null, {"radius": 5, "speed": 100, "density": 3800, "edge": "left"}"#;
+    let e = err(with("projectile", side));
+    assert!(e.contains("projectile.edge"), "{e}");
     // More microcracks than bonds, with the block's bond count.
     let e = err(with("microstructure.microcracks.count", "1000000"));
     let n = FccLattice::bond_count(12, 12, 9);

@@ -243,6 +243,10 @@ pub struct PaperArgs {
     /// A reduced version (a few seeds, fewer conditions) for a first look.
     #[arg(long)]
     quick: bool,
+    /// Run the study in 3D: on an fcc block of 100 x 101 x N layers (at least 8, for the
+    /// polycrystals' grains; docs/3d.md).
+    #[arg(long, value_name = "N")]
+    fcc_layers: Option<usize>,
     /// CPU worker threads (0 = all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -280,9 +284,14 @@ pub fn paper(args: PaperArgs) -> Result<()> {
         eprintln!("{n}");
     }
     check_writable(&args.out, "--out")?;
+    let lattice = args.fcc_layers.map_or(
+        crate::experiments::paper::Lattice::Triangle,
+        crate::experiments::paper::Lattice::Fcc,
+    );
     crate::experiments::paper::run_paper(
         &args.out,
         args.quick,
+        lattice,
         &StudyOptions {
             gpu: open_engine(args.engine, args.adapter.as_deref(), true)?,
             ..StudyOptions::cpu(threads, None)

@@ -114,7 +114,8 @@ impl StageConfig {
                 .map_err(|e| prefix(e, &format!("stages.{k}.")))?;
         }
         if let Some(p) = &self.projectile {
-            p.validate()
+            // A stage's projectile runs on the triangle only (fcc refuses it by name).
+            p.validate(super::LatticeKind::Triangle)
                 .map_err(|e| prefix(e, &format!("stages.{k}.")))?;
         }
         Ok(())
@@ -163,8 +164,8 @@ pub struct ProjectileConfig {
 }
 
 impl ProjectileConfig {
-    /// Range checks.
-    pub fn validate(&self) -> Result<()> {
+    /// Range checks, on a lattice of `kind`.
+    pub fn validate(&self, kind: super::LatticeKind) -> Result<()> {
         let pos = |key: &str, v: f64, max: f64| {
             if v.is_finite() && v > 0.0 && v <= max {
                 Ok(())
@@ -196,10 +197,12 @@ impl ProjectileConfig {
                 ),
             ));
         }
+        // On fcc the top and bottom faces take an aim point [x, y] of the layer.
         let sides = matches!(self.edge, super::Edge::Left | super::Edge::Right);
+        let fcc = kind == super::LatticeKind::Fcc;
         for (key, v, wrong) in [
             ("projectile.x", self.x, sides),
-            ("projectile.y", self.y, !sides),
+            ("projectile.y", self.y, !sides && !fcc),
         ] {
             let Some(v) = v else { continue };
             if wrong {

@@ -37,6 +37,29 @@ pub struct GrainsConfig {
     pub gb_energy_ratio: f64,
     /// Number of Potts states (>= 48); null = 64.
     pub q: Option<u32>,
+    /// How grains of `radius` are made: `"potts"` (the source's normal grain growth, the
+    /// default) or `"voronoi"` (the cells of random seeds, one per mean grain volume: for
+    /// radii zero-temperature Potts growth does not reach, as on the fcc lattice).
+    #[serde(skip_serializing_if = "GrainMethod::is_potts")]
+    pub method: GrainMethod,
+}
+
+/// `microstructure.grains.method`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GrainMethod {
+    /// Q-state Potts normal grain growth at zero temperature (MODEL.md section 5).
+    #[default]
+    Potts,
+    /// The Voronoi cells of seeds at random sites.
+    Voronoi,
+}
+
+impl GrainMethod {
+    /// Whether it is the default, Potts growth.
+    pub fn is_potts(&self) -> bool {
+        *self == GrainMethod::Potts
+    }
 }
 
 impl Default for GrainsConfig {
@@ -46,6 +69,7 @@ impl Default for GrainsConfig {
             map: None,
             gb_energy_ratio: 1.0,
             q: None,
+            method: GrainMethod::Potts,
         }
     }
 }
@@ -168,6 +192,20 @@ impl MicrostructureConfig {
                 "microstructure.grains.gb_energy_ratio",
                 format!("must be in (0, 1], got {}", num(ratio)),
             ));
+        }
+        if g.method == GrainMethod::Voronoi {
+            if g.radius.is_none() {
+                return Err(Error::config(
+                    "microstructure.grains.method",
+                    "\"voronoi\" makes grains of microstructure.grains.radius: give a radius (a map's grains are its own)",
+                ));
+            }
+            if g.q.is_some() {
+                return Err(Error::config(
+                    "microstructure.grains.q",
+                    "is the number of Potts states; microstructure.grains.method \"voronoi\" takes none",
+                ));
+            }
         }
         if let Some(q) = g.q {
             if !(MIN_Q..=MAX_Q).contains(&q) {

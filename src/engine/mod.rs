@@ -115,6 +115,10 @@ pub struct Observation {
     /// A projectile's centre (x, y, m), velocity (m/s) and the contact force on it (N):
     /// `[x, y, vx, vy, fx, fy]`; none without one.
     pub projectile: Option<[f64; 6]>,
+    /// An fcc run's sphere: `[x, y, z, vx, vy, vz, fx, fy, fz]` (m, m/s, N); none without
+    /// one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sphere: Option<[f64; 9]>,
 }
 
 /// What a finished run produced.

@@ -62,6 +62,8 @@ pub fn engine_for<'s>(
     if gpu.is_some() && !crate::engine::fcc::FccFused::<f32>::applies(sample) {
         let key = if sample.staged {
             "stages"
+        } else if sample.projectile.is_some() {
+            "projectile"
         } else if sample.any_tension() {
             "tension"
         } else if sample.any_damping() {
@@ -71,7 +73,7 @@ pub fn engine_for<'s>(
         };
         return Err(Error::config(
             key,
-            "is not run by the GPU's FCC kernels yet (they take one bond stiffness, no stages, tension test or damping): use --engine cpu, or auto",
+            "is not run by the GPU's FCC kernels yet (they take one bond stiffness, no stages, tension test, damping or projectile): use --engine cpu, or auto",
         ));
     }
     Ok(match (gpu, config.precision) {

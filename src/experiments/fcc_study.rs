@@ -23,10 +23,14 @@ pub fn is_fcc(config: &RunConfig) -> bool {
 }
 
 /// Whether the GPU's FCC kernels can run `config` (they run the fused step only: every bond
-/// class of one stiffness, no tension test or damping), decided without building the
+/// class of one stiffness, no tension test, damping or projectile), decided without building the
 /// sample.
 pub fn runs_on_gpu(config: &RunConfig) -> bool {
-    if config.tension.is_some() || config.run.damping != 0.0 || !config.stages.is_empty() {
+    if config.tension.is_some()
+        || config.run.damping != 0.0
+        || !config.stages.is_empty()
+        || config.projectile.is_some()
+    {
         return false;
     }
     FccSample::classes_of(config)

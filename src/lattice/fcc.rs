@@ -97,6 +97,9 @@ pub struct FccLattice {
     pub bonds: Vec<[u32; 2]>,
     /// Which sites hold a particle (`None`: all), from `geometry.mask` and `geometry.holes`.
     pub present: Option<Vec<bool>>,
+    /// Whether the rows wrap (`boundaries.left = right = "periodic"`): site `i` of a row
+    /// bonds across the seam to the sites at `i +- nx`, one period `nx r0` along x over.
+    pub periodic_x: bool,
 }
 
 impl FccLattice {
@@ -116,11 +119,12 @@ impl FccLattice {
             spacing,
             bonds: Vec::new(),
             present: None,
+            periodic_x: false,
         })
     }
 
-    /// The block of `sites` with only the sites `present` marks (`None`: all), bonding
-    /// only present pairs.
+    /// The block of `sites` (wrapping in x if they say so) with only the sites `present`
+    /// marks (`None`: all), bonding only present pairs.
     pub fn with_present(sites: FccLattice, present: Option<Vec<bool>>) -> Result<Self> {
         let mut l = sites;
         if let Some(m) = &present {
@@ -232,6 +236,12 @@ impl FccLattice {
     /// Number of bonds of a whole `nx x ny x nz` block, counted without building it (as
     /// [`FccLattice::new`] would list them).
     pub fn bond_count(nx: usize, ny: usize, nz: usize) -> usize {
+        Self::bond_count_of(nx, ny, nz, false)
+    }
+
+    /// [`FccLattice::bond_count`], with rows that wrap if `periodic_x` (every site then
+    /// has its partners along x).
+    pub fn bond_count_of(nx: usize, ny: usize, nz: usize, periodic_x: bool) -> usize {
         let probe = FccLattice::sites(2, 2, 1, 1.0).expect("a valid block");
         let (n, m, l) = (nx as i64, ny as i64, nz as i64);
         let mut count = 0;
@@ -247,7 +257,7 @@ impl FccLattice {
                     let layers = (k as i64..l)
                         .step_by(3)
                         .filter(|&z| (0..l).contains(&(z + dk)));
-                    let sites = (n - di.abs()).max(0);
+                    let sites = if periodic_x { n } else { (n - di.abs()).max(0) };
                     count += (rows.count() * layers.count()) as i64 * sites;
                 }
             }
@@ -260,11 +270,34 @@ impl FccLattice {
         ORIENTATION_LABELS[in_plane_orientation(self.reference_vector(b), self.spacing) as usize]
     }
 
-    /// `X_q - X_p` of bond `b`, m.
+    /// `X_q - X_p` of bond `b`, m (across the seam of wrapping rows, to q's image beside
+    /// p).
     pub fn reference_vector(&self, b: usize) -> [f64; 3] {
         let [p, q] = self.bonds[b];
         let (a, c) = (self.site(p as usize), self.site(q as usize));
-        [c[0] - a[0], c[1] - a[1], c[2] - a[2]]
+        [self.along_x(c[0] - a[0]), c[1] - a[1], c[2] - a[2]]
+    }
+
+    /// The period along x, m (`nx r0`): wrapping rows repeat the block this far over.
+    pub fn period_x(&self) -> f64 {
+        self.nx as f64 * self.spacing
+    }
+
+    /// `dx` (m) as the nearest image's along x when the rows wrap.
+    pub fn along_x(&self, dx: f64) -> f64 {
+        if self.periodic_x {
+            let l = self.period_x();
+            dx - l * (dx / l).round()
+        } else {
+            dx
+        }
+    }
+
+    /// Whether bond `b` crosses the seam of wrapping rows.
+    pub fn wraps(&self, b: usize) -> bool {
+        let [p, q] = self.bonds[b];
+        let dx = self.site(q as usize)[0] - self.site(p as usize)[0];
+        self.periodic_x && (dx - self.along_x(dx)).abs() > 0.5 * self.spacing
     }
 
     /// Extent of the sites' bounding box along x, y and z, m.
@@ -284,20 +317,20 @@ impl FccLattice {
     /// Every site's 12 neighbour slots: `(bond, q)` per slot, `NO_BOND` where the block ends.
     /// Slot `s` is always the direction [`slot_vector`]`(s)`: 0-5 in the layer at `60 s`
     /// degrees (the 2D slots); 6-8 the layer above (`k + 1`), 9-11 the layer below. Within
-    /// each group the present partners come in ascending `q`. The engines add a particle's
-    /// bond forces in slot order.
+    /// each group the present partners come in ascending `q` (but across the seam of
+    /// wrapping rows). The engines add a particle's bond forces in slot order.
     pub fn neighbour_slots(&self) -> Vec<[[u32; 2]; FCC_NEIGHBOURS]> {
         let none = [NO_BOND, NO_BOND];
         let mut t = vec![[none; FCC_NEIGHBOURS]; self.n_particles()];
-        let dirs: Vec<[f64; 3]> = FORWARD_SLOTS
-            .iter()
-            .map(|&s| slot_vector(s, self.spacing))
+        let dirs: Vec<[f64; 3]> = (0..FCC_NEIGHBOURS)
+            .map(|s| slot_vector(s, self.spacing))
             .collect();
         for b in 0..self.n_bonds() {
             let [p, q] = self.bonds[b];
             let r = self.reference_vector(b);
             let near = |d: &[f64; 3]| (0..3).all(|c| (d[c] - r[c]).abs() < 1e-6 * self.spacing);
-            let s = FORWARD_SLOTS[dirs.iter().position(near).expect("a bond along a slot")];
+            // A forward slot from p, or (across the seam of wrapping rows) a backward one.
+            let s = dirs.iter().position(near).expect("a bond along a slot");
             t[p as usize][s] = [b as u32, q];
             t[q as usize][opposite_slot(s)] = [b as u32, p];
         }
@@ -318,7 +351,10 @@ impl FccLattice {
             for (dk, rows) in [(0, 0..=1), (1, -1..=1)] {
                 for dj in rows {
                     for di in -2..=2 {
-                        let (a, b, c) = (i + di, j + dj, k + dk);
+                        let (mut a, b, c) = (i + di, j + dj, k + dk);
+                        // Across the seam of wrapping rows: the site one period over.
+                        let shift = if self.periodic_x { a.div_euclid(nx) } else { 0 };
+                        a -= shift * nx;
                         if a < 0 || b < 0 || a >= nx || b >= ny || c >= nz {
                             continue;
                         }
@@ -326,7 +362,8 @@ impl FccLattice {
                         if q <= p || !self.is_present(q) {
                             continue;
                         }
-                        let y = self.site(q);
+                        let mut y = self.site(q);
+                        y[0] += shift as f64 * self.period_x();
                         let d2: f64 = (0..3).map(|d| (y[d] - x[d]).powi(2)).sum();
                         if (d2 / r0sq - 1.0).abs() < 1e-9 {
                             near.push(q as u32);

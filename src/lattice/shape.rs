@@ -173,20 +173,22 @@ pub fn crack_bonds(l: &Lattice, cracks: &[Crack]) -> Vec<usize> {
 
 /// The bonds of FCC block `l` that `cracks` cut through its thickness: those whose
 /// projection on the layers' plane properly crosses a segment (in r0, site 0 at the
-/// origin), as [`crack_bonds`] in 2D; in index order.
+/// origin), as [`crack_bonds`] in 2D (a bond across a periodic seam where it lies beside
+/// its first end); in index order.
 pub fn fcc_crack_bonds(l: &FccLattice, cracks: &[Crack]) -> Vec<usize> {
     if cracks.is_empty() {
         return Vec::new();
     }
     let r0 = l.spacing;
-    let at = |p: u32| {
-        let x = l.site(p as usize);
-        [x[0] / r0, x[1] / r0]
-    };
     (0..l.n_bonds())
         .filter(|&b| {
-            let [p, q] = l.bonds[b];
-            let (a, c) = (at(p), at(q));
+            // From the first end along the bond (across a periodic seam, beside it).
+            let x = l.site(l.bonds[b][0] as usize);
+            let r = l.reference_vector(b);
+            let (a, c) = (
+                [x[0] / r0, x[1] / r0],
+                [(x[0] + r[0]) / r0, (x[1] + r[1]) / r0],
+            );
             cracks
                 .iter()
                 .any(|k| properly_cross(a, c, [k.x0, k.y0], [k.x1, k.y1]))

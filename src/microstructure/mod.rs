@@ -6,9 +6,11 @@ pub mod grain_map;
 pub mod grains;
 pub mod microcracks;
 pub mod phases;
+pub mod voronoi;
 
 use serde::Serialize;
 
+use crate::config::microstructure::GrainMethod;
 use crate::config::MicrostructureConfig;
 use crate::error::Result;
 use crate::lattice::Lattice;
@@ -32,7 +34,7 @@ pub struct Microstructure {
 /// Statistics of a sample's grains (`grains.json`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct GrainInfo {
-    /// `"potts"` (grown) or the map file read.
+    /// `"potts"` (grown), `"voronoi"` or the map file read.
     pub source: String,
     /// Target mean radius, units of r0 (grown grains only).
     pub target_radius: Option<f64>,
@@ -91,6 +93,23 @@ impl Microstructure {
         let t0 = std::time::Instant::now();
         let q = g.q.unwrap_or(grains::DEFAULT_Q);
         let (map, source, mc_steps) = match (&g.radius, &g.map) {
+            (Some(r), _) if g.method == GrainMethod::Voronoi => {
+                grains::check_radius(lattice.nx, lattice.ny, *r)?;
+                let x: Vec<[f64; 3]> = (0..lattice.n_particles())
+                    .map(|p| {
+                        let [a, b] = lattice.site(p);
+                        [a / lattice.spacing, b / lattice.spacing, 0.0]
+                    })
+                    .collect();
+                let n = voronoi::seed_count(x.len(), grain_map::site_area(), *r, 2);
+                let period = lattice.periodic_x.then_some(lattice.nx as f64);
+                let labels = voronoi::labels(&x, n, seed, period);
+                (
+                    grains::GrainMap::from_labels(lattice, &labels),
+                    "voronoi".to_string(),
+                    None,
+                )
+            }
             (Some(r), _) => {
                 grains::check_radius(lattice.nx, lattice.ny, *r)?;
                 let growth = grains::grow(lattice, *r, q, seed, &mut |_, _| {})?;

@@ -5,6 +5,7 @@
 pub mod bond_law;
 pub mod breaks;
 pub mod fcc;
+pub mod fcc_projectile;
 pub mod fcc_stages;
 pub mod fcc_tension;
 pub mod held;

@@ -11,6 +11,17 @@
 use crate::config::{Edge, ProjectileConfig};
 use crate::error::{Error, Result};
 
+/// The contact law at a gap `h` (m, below the rest length `reach`, above the floor): the
+/// repulsive force magnitude (N) and the energy (J) of the bond law's compressive branch,
+/// `Phi(h) = a (1 - (s/h)^6)^2`, `F = (12 a / s)((s/h)^13 - (s/h)^7)`. The 2D disc's and
+/// the 3D sphere's.
+pub fn contact_law(h: f64, reach: f64, a: f64) -> (f64, f64) {
+    let q = reach / h;
+    let q6 = q.powi(6);
+    let f = 12.0 * a / reach * (q6 * q6 * q - q6 * q);
+    (f, a * (1.0 - q6).powi(2))
+}
+
 /// A resolved projectile, SI units.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Projectile {
@@ -96,11 +107,7 @@ impl Projectile {
         if h >= self.reach || d == 0.0 {
             return ([0.0, 0.0], 0.0);
         }
-        let h = h.max(self.floor());
-        let q = self.reach / h;
-        let q6 = q.powi(6);
-        let f = 12.0 * self.a / self.reach * (q6 * q6 * q - q6 * q);
-        let e = self.a * (1.0 - q6).powi(2);
+        let (f, e) = contact_law(h.max(self.floor()), self.reach, self.a);
         ([f * dx / d, f * dy / d], e)
     }
 

@@ -148,7 +148,8 @@ pub const TIMESERIES_COLUMNS: [&str; 6] = [
 ];
 
 /// The columns of `timeseries.csv` of a run of `s`: [`TIMESERIES_COLUMNS`], then with
-/// stages `stage`, with a tension test `strain` and `stress_pa`.
+/// stages `stage`, with a tension test `strain` and `stress_pa`, with a projectile
+/// [`SPHERE_COLUMNS`].
 pub fn timeseries_columns(s: &FccSample) -> Vec<&'static str> {
     let mut c = TIMESERIES_COLUMNS.to_vec();
     if s.staged {
@@ -157,8 +158,25 @@ pub fn timeseries_columns(s: &FccSample) -> Vec<&'static str> {
     if s.any_tension() {
         c.extend(["strain", "stress_pa"]);
     }
+    if s.projectile.is_some() {
+        c.extend(SPHERE_COLUMNS);
+    }
     c
 }
+
+/// A projectile's columns, as the 2D ones with z: its centre (um, the sites' frame),
+/// velocity (m/s) and the contact force on it (N).
+pub const SPHERE_COLUMNS: [&str; 9] = [
+    "projectile_x_um",
+    "projectile_y_um",
+    "projectile_z_um",
+    "projectile_vx_m_s",
+    "projectile_vy_m_s",
+    "projectile_vz_m_s",
+    "contact_force_x_n",
+    "contact_force_y_n",
+    "contact_force_z_n",
+];
 
 /// One observation's row of `timeseries.csv` ([`timeseries_columns`]), full precision.
 pub fn timeseries_row(s: &FccSample, o: &Observation) -> Vec<Cell> {
@@ -180,6 +198,11 @@ pub fn timeseries_row(s: &FccSample, o: &Observation) -> Vec<Cell> {
             Cell::Energy(stage_strain(s, k, o.step)),
             Cell::Energy(o.stress),
         ]);
+    }
+    if s.projectile.is_some() {
+        let p = o.sphere.unwrap_or([0.0; 9]);
+        let scale = [1e6, 1e6, 1e6, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+        row.extend(p.iter().zip(scale).map(|(x, k)| Cell::Energy(x * k)));
     }
     row
 }

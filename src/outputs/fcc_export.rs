@@ -3,7 +3,11 @@
 //! trajectory (`trajectory.xyz`: ASE, OVITO), the LAMMPS text dump (`trajectory.dump`),
 //! LAMMPS data files (`data/sample_STEP.data`: LAMMPS `read_data`, ASE, OVITO), and a VTK XML UnstructuredGrid per frame with the bonds as lines (`vtk/frame_STEP.vtu`,
 //! `vtk/run.pvd`: ParaView, meshio, OVITO). Every face is free (`pbc="F F F"`, dump
-//! `ff ff ff`). Only present particles are written (a cut shape's absent sites are not);
+//! `ff ff ff`) but with wrapping rows, where x is periodic (`pbc="T F F"`, dump `pp ff ff`)
+//! and the box's x side is the period `nx r0` from a quarter r0 left of site 0 (positions
+//! are not wrapped: readers wrap particles that have moved across, as in 2D), and in the
+//! `.vtu` a bond across the seam ends at an image of its far particle, one period over,
+//! beside the near one (points after the particles, with their data). Only present particles are written (a cut shape's absent sites are not);
 //! ids stay site index + 1, as in 2D, and the `.vtu` points are the present ones in order.
 
 use std::path::Path;
@@ -142,10 +146,24 @@ fn box_holding(s: &FccSample, frames: &[FccFrame]) -> [[f64; 3]; 2] {
             }
         }
     }
-    [
+    let mut bx = [
         lo.map(|v| short(((v / r0).floor() - 1.0) * r0 * UM)),
         hi.map(|v| short(((v / r0).ceil() + 1.0) * r0 * UM)),
-    ]
+    ];
+    if s.lattice.periodic_x {
+        bx[0][0] = short(-0.25 * r0 * UM);
+        bx[1][0] = short((s.lattice.nx as f64 - 0.25) * r0 * UM);
+    }
+    bx
+}
+
+/// The exports' periodic flags: x when the rows wrap.
+fn pbc(s: &FccSample) -> (&'static str, &'static str) {
+    if s.lattice.periodic_x {
+        ("T F F", "pp ff ff")
+    } else {
+        ("F F F", "ff ff ff")
+    }
 }
 
 /// The block at frame `f` as a LAMMPS data file (`atom_style bond`), as the 2D one
@@ -218,7 +236,7 @@ fn xyz_frame(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame, bx: &[
         out,
         "Lattice=\"{} 0 0 0 {} 0 0 0 {}\" Origin=\"{} {} {}\" Properties={XYZ_PROPERTIES} \
          Time={} step={} n_broken={n_broken} n_broken_total={n_total} lattice_kind=fcc \
-         time_unit=ns length_unit=um velocity_unit=m/s mass_unit=pg momentum_unit=pg*m/s pbc=\"F F F\"",
+         time_unit=ns length_unit=um velocity_unit=m/s mass_unit=pg momentum_unit=pg*m/s pbc=\"{}\"",
         short(hi[0] - lo[0]),
         short(hi[1] - lo[1]),
         short(hi[2] - lo[2]),
@@ -226,7 +244,8 @@ fn xyz_frame(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame, bx: &[
         lo[1],
         lo[2],
         step_time_ns(s.dt, f.step),
-        f.step
+        f.step,
+        pbc(s).0
     );
     let species = species_of(&s.material.name);
     let m = short(s.material.mass * PG);
@@ -268,10 +287,11 @@ fn dump_frame(
     let [lo, hi] = bx;
     let _ = writeln!(
         out,
-        "ITEM: TIME\n{}\nITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS ff ff ff\n{} {}\n{} {}\n{} {}\nITEM: ATOMS {DUMP_COLUMNS}",
+        "ITEM: TIME\n{}\nITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS {}\n{} {}\n{} {}\n{} {}\nITEM: ATOMS {DUMP_COLUMNS}",
         short(f.step as f64 * s.dt * 1e6),
         f.step,
         s.lattice.n_present(),
+        pbc(s).1,
         lo[0],
         hi[0],
         lo[1],
@@ -307,12 +327,21 @@ fn dump_frame(
 fn write_vtu(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame) {
     let l = &s.lattice;
     let (n, nb) = (l.n_present(), l.n_bonds());
-    // Point k is present particle listed[k]; a bond's ends are points.
-    let listed = l.present_list();
+    // Point k is present particle listed[k], then the images of the far ends of the bonds
+    // across a periodic seam, each shifted along x (m) beside its near end.
+    let mut listed: Vec<(usize, f64)> = l.present_list().into_iter().map(|p| (p, 0.0)).collect();
     let mut point = vec![u32::MAX; l.n_particles()];
-    for (k, &p) in listed.iter().enumerate() {
+    for (k, &(p, _)) in listed.iter().enumerate() {
         point[p] = k as u32;
     }
+    let mut far = vec![u32::MAX; nb];
+    for b in (0..nb).filter(|&b| l.wraps(b)) {
+        let [p, q] = l.bonds[b].map(|x| x as usize);
+        let shift = l.site(p)[0] + l.reference_vector(b)[0] - l.site(q)[0];
+        far[b] = listed.len() as u32;
+        listed.push((q, shift));
+    }
+    let n_points = listed.len();
     let t = step_time_ns(s.dt, f.step);
     let _ = writeln!(
         out,
@@ -325,28 +354,28 @@ fn write_vtu(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame) {
     }
     let _ = writeln!(
         out,
-        "<DataArray type=\"Int32\" Name=\"step\" NumberOfTuples=\"1\" format=\"ascii\">\n{}\n</DataArray>\n</FieldData>\n<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{}\">",
+        "<DataArray type=\"Int32\" Name=\"step\" NumberOfTuples=\"1\" format=\"ascii\">\n{}\n</DataArray>\n</FieldData>\n<Piece NumberOfPoints=\"{n_points}\" NumberOfCells=\"{}\">",
         f.step,
         nb + n
     );
     let per = f.broken_per_particle(s);
     let _ = out.write_str("<PointData>\n");
-    data_array(out, "Int32", "id", 1, n, |o, k| {
-        let p = listed[k];
+    data_array(out, "Int32", "id", 1, n_points, |o, k| {
+        let p = listed[k].0;
         let _ = write!(o, "{}", p + 1);
     });
-    data_array(out, "Float64", "displacement_um", 3, n, |o, k| {
-        let p = listed[k];
+    data_array(out, "Float64", "displacement_um", 3, n_points, |o, k| {
+        let p = listed[k].0;
         let d = f.u[p];
         let _ = write!(o, "{:.6e} {:.6e} {:.6e}", d[0] * UM, d[1] * UM, d[2] * UM);
     });
-    data_array(out, "Float64", "velocity_m_per_s", 3, n, |o, k| {
-        let p = listed[k];
+    data_array(out, "Float64", "velocity_m_per_s", 3, n_points, |o, k| {
+        let p = listed[k].0;
         let v = f.v[p];
         let _ = write!(o, "{:.6e} {:.6e} {:.6e}", v[0], v[1], v[2]);
     });
-    data_array(out, "Float64", "speed_m_per_s", 1, n, |o, k| {
-        let p = listed[k];
+    data_array(out, "Float64", "speed_m_per_s", 1, n_points, |o, k| {
+        let p = listed[k].0;
         let v = f.v[p];
         let _ = write!(
             o,
@@ -354,27 +383,34 @@ fn write_vtu(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame) {
             (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
         );
     });
-    data_array(out, "Int32", "broken_bonds", 1, n, |o, k| {
-        let p = listed[k];
+    data_array(out, "Int32", "broken_bonds", 1, n_points, |o, k| {
+        let p = listed[k].0;
         let _ = write!(o, "{}", per[p]);
     });
-    data_array(out, "Int32", "grain", 1, n, |o, k| {
-        let p = listed[k];
+    data_array(out, "Int32", "grain", 1, n_points, |o, k| {
+        let p = listed[k].0;
         let _ = write!(o, "{}", FccFrame::grain(s, p));
     });
     let _ = out.write_str("</PointData>\n");
     write_cell_data(out, n, &s.bond_class, &f.break_steps);
     let _ = out.write_str("<Points>\n");
-    data_array(out, "Float64", "position_um", 3, n, |o, k| {
-        let p = listed[k];
-        let x = f.position(s, p).map(|v| v * UM);
+    data_array(out, "Float64", "position_um", 3, n_points, |o, k| {
+        let (p, shift) = listed[k];
+        let mut x = f.position(s, p);
+        x[0] += shift;
+        let x = x.map(|v| v * UM);
         let _ = write!(o, "{:.6} {:.6} {:.6}", x[0], x[1], x[2]);
     });
     let _ = out.write_str("</Points>\n<Cells>\n");
     data_array(out, "Int64", "connectivity", 1, nb + n, |o, c| {
         let _ = if c < nb {
             let [p, q] = l.bonds[c];
-            write!(o, "{} {}", point[p as usize], point[q as usize])
+            let q = if far[c] == u32::MAX {
+                point[q as usize]
+            } else {
+                far[c]
+            };
+            write!(o, "{} {q}", point[p as usize])
         } else {
             write!(o, "{}", c - nb)
         };

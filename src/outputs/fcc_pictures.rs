@@ -34,8 +34,10 @@ fn segments(s: &FccSample, states: &[u32]) -> Vec<Segment> {
     (0..l.n_bonds())
         .filter(|&b| states[b] != INTACT)
         .map(|b| {
-            let [p, q] = l.bonds[b];
-            let (a, c) = (l.site(p as usize), l.site(q as usize));
+            // From the first end along the bond (across a periodic seam, beside it).
+            let a = l.site(l.bonds[b][0] as usize);
+            let r = l.reference_vector(b);
+            let c = [a[0] + r[0], a[1] + r[1], a[2] + r[2]];
             Segment {
                 ends: [(a[0] * UM, a[1] * UM), (c[0] * UM, c[1] * UM)],
                 depth: 0.5 * (a[2] + c[2]) * UM,

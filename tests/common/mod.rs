@@ -207,6 +207,53 @@ pub fn fcc_sample(
     brittle::sample_fcc::FccSample::build(&c).unwrap()
 }
 
+/// The f64 FCC run of `s` advanced `chunks` times `chunk` steps: the largest
+/// `|K + V - W|` over the observations after each, over the last work `W` (which must be
+/// positive), and the final displacements and velocities.
+#[allow(dead_code)]
+pub fn fcc_balance(
+    s: &brittle::sample_fcc::FccSample,
+    chunk: u32,
+    chunks: usize,
+) -> (f64, Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    let mut e = brittle::engine::fcc::FccEngine::<f64>::new(s);
+    let (mut worst, mut work) = (0f64, 0.0);
+    for _ in 0..chunks {
+        e.advance(chunk);
+        let o = e.observe().unwrap();
+        worst = worst.max((o.kinetic + o.potential - o.external_work).abs());
+        work = o.external_work;
+    }
+    assert!(work > 0.0, "the load does work");
+    println!("max |K + V - W| / W = {:.3e}", worst / work);
+    (worst / work, e.displacements(), e.velocities())
+}
+
+/// Runs `brittle run` into a fresh temporary directory named for `name`, with every
+/// export and `--set` for each of `set`; panics with its stderr if it fails. Returns the
+/// directory.
+#[allow(dead_code)]
+pub fn run_with_exports(name: &str, set: &[&str]) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("brittle-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut args = vec![
+        "run",
+        "--out",
+        dir.to_str().unwrap(),
+        "--export",
+        "xyz,dump,data,vtk",
+    ];
+    for s in set {
+        args.extend(["--set", s]);
+    }
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_brittle"))
+        .args(&args)
+        .output()
+        .expect("brittle runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    dir
+}
+
 /// Three strikes: a fast disc at an angle that breaks bonds, a lighter one elsewhere,
 /// then one on the left face while the grips pull the struck sample across the rows.
 #[allow(dead_code)]

@@ -153,3 +153,41 @@ def test_a_block_cut_by_a_pore_reads_with_its_particles_only(tmp_path):
         return
     data = ovito.io.import_file(str(tmp_path / "data" / "sample_000200.data")).compute()
     assert data.particles.count == n and data.particles.bonds.count == s["n_bonds"]
+
+
+def test_a_periodic_block_reads_as_periodic_along_x(tmp_path):
+    """boundaries.left = right = periodic on fcc: ASE sees pbc along x with the period as
+    the cell's x side; OVITO reads the data file's bonds across the seam at about r0."""
+    import ase.io
+
+    cmd = [
+        brittle_bin(), "run", "--out", str(tmp_path),
+        "--set", "lattice.kind=fcc", "--set", f"lattice.nx={NX}", "--set", f"lattice.ny={NY}",
+        "--set", f"lattice.nz={NZ}", "--set", "impact.radius=3", "--set", "impact.f_max=0.3",
+        "--set", "run.steps=200", "--set", "boundaries.left=periodic",
+        "--set", "boundaries.right=periodic", "--frames", "0,200", "--export", "xyz,data",
+    ]
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    r0 = s["material"]["r0"] * 1e6
+    frames = ase.io.read(tmp_path / "trajectory.xyz", index=":")
+    assert list(frames[0].pbc) == [True, False, False]
+    np.testing.assert_allclose(frames[0].cell.array[0, 0], NX * r0)
+    # With the nearest image along x, every site's nearest neighbour is r0 away.
+    d = frames[0].get_all_distances(mic=True)
+    np.fill_diagonal(d, np.inf)
+    np.testing.assert_allclose(d.min(axis=1), r0, rtol=1e-5)
+    try:
+        import ovito.io
+    except ImportError:
+        return
+    data = ovito.io.import_file(str(tmp_path / "data" / "sample_000000.data")).compute()
+    # A data file has no boundary flags (LAMMPS's `boundary` command sets them): OVITO
+    # takes every side as periodic; the x side is the period.
+    np.testing.assert_allclose(data.cell[0, 0], NX * r0, rtol=1e-6)
+    assert data.particles.bonds.count == s["n_bonds"]
+    pos = data.particles["Position"][...]
+    topo = data.particles.bonds["Topology"][...]
+    vec = pos[topo[:, 1]] - pos[topo[:, 0]]
+    vec[:, 0] -= NX * r0 * np.round(vec[:, 0] / (NX * r0))
+    np.testing.assert_allclose(np.linalg.norm(vec, axis=1), r0, rtol=1e-4)

@@ -436,6 +436,7 @@ impl<T: Real> Engine for CpuEngine<'_, T> {
                 .as_ref()
                 .map_or(0.0, |t| self.pull / (2.0 * t.area)),
             projectile: disc.map(|(d, _)| d.observed()),
+            sphere: None,
         })
     }
 

@@ -10,6 +10,7 @@
 mod drive;
 pub mod fused;
 pub mod reference;
+mod sphere;
 
 use crate::engine::{EngineInfo, Observation};
 use crate::error::{Error, Result};

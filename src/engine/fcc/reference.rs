@@ -26,6 +26,8 @@ use crate::model::{BrokenCounts, ClassKind};
 use crate::real::Real;
 use crate::sample_fcc::FccSample;
 
+use super::sphere::Strike;
+
 /// A running FCC simulation on the reference step.
 pub struct FccReference<'s, T: Real> {
     sample: &'s FccSample,
@@ -56,6 +58,8 @@ pub struct FccReference<'s, T: Real> {
     held: Vec<usize>,
     /// The grips of a tension test and the damping, if any.
     drive: Option<Drive<T>>,
+    /// The projectile, if any.
+    strike: Option<Strike>,
 }
 
 impl<'s, T: Real> FccReference<'s, T> {
@@ -81,6 +85,7 @@ impl<'s, T: Real> FccReference<'s, T> {
             * v.iter()
                 .map(|v| v.iter().map(|c| c.to_f64() * c.to_f64()).sum::<f64>())
                 .sum::<f64>();
+        let strike = Strike::of(sample);
         FccReference {
             sample,
             u: vec![[T::ZERO; 3]; n],
@@ -100,10 +105,12 @@ impl<'s, T: Real> FccReference<'s, T> {
             step: 0,
             h: T::from_f64(0.5 * sample.dt / sample.material.mass),
             dt: T::from_f64(sample.dt),
-            external_work: k0,
+            // The projectile's kinetic energy is work done on the block.
+            external_work: k0 + strike.as_ref().map_or(0.0, Strike::initial_work),
             pool: Arc::new(pool),
             held: (0..n).filter(|&p| sample.is_held(p)).collect(),
             drive,
+            strike,
         }
     }
 
@@ -146,14 +153,20 @@ impl<'s, T: Real> FccReference<'s, T> {
                 self.step
             )));
         }
+        if let Some(n) = self.strike.as_ref().and_then(|s| s.through) {
+            return Err(crate::engine::contact::through_error(n));
+        }
+        // The sphere's kinetic and contact energy count with the block's.
+        let (sphere_k, contact) = self.strike.as_ref().map_or((0.0, 0.0), Strike::energies);
         Ok(Observation {
             step: self.step,
             broken: self.broken,
-            kinetic,
-            potential,
+            kinetic: kinetic + sphere_k,
+            potential: potential + contact,
             external_work: self.external_work,
             stress: self.drive.as_ref().map_or(0.0, |d| d.stress()),
             projectile: None,
+            sphere: self.strike.as_ref().map(|s| s.flight.observed()),
         })
     }
 
@@ -227,6 +240,9 @@ impl<'s, T: Real> FccReference<'s, T> {
         if let Some(d) = &self.drive {
             d.hold(self.step + 1, s.dt, &mut self.u, &mut self.v);
         }
+        if let Some(st) = &mut self.strike {
+            st.drift(s.dt);
+        }
         let f_now = s.force_at(self.step);
         let f_next = s.force_at(self.step + 1);
         let axis = s.load_axis();
@@ -243,6 +259,10 @@ impl<'s, T: Real> FccReference<'s, T> {
             for &p in &s.loaded {
                 self.f[p as usize][axis] += load;
             }
+        }
+        if let Some(st) = &mut self.strike {
+            st.touch(&self.u, &mut self.f, next);
+            st.kick(s.dt);
         }
         // A particle of a fixed face feels no force: at rest from the start, it never
         // moves (as the fused step).
@@ -373,11 +393,15 @@ fn sub<T: Real>(a: [T; 3], b: [T; 3]) -> [T; 3] {
 /// (every bond along one slot gets the same numbers, as in the fused step).
 fn forward_vectors<T: Real>(l: &FccLattice, slots: &[[[u32; 2]; FCC_NEIGHBOURS]]) -> Vec<[T; 3]> {
     let mut r = vec![[T::ZERO; 3]; l.n_bonds()];
-    for p_slots in slots {
+    for (p, p_slots) in slots.iter().enumerate() {
         for &s in &FORWARD_SLOTS {
-            let b = p_slots[s][0];
-            if b != NO_BOND {
-                r[b as usize] = slot_vector(s, l.spacing).map(T::from_f64);
+            let b = p_slots[s][0] & !REVERSED;
+            if p_slots[s][0] != NO_BOND {
+                // Across the seam of wrapping rows the slot may be forward from q: then
+                // X_q - X_p is its exact negative.
+                let v = slot_vector(s, l.spacing).map(T::from_f64);
+                let first = l.bonds[b as usize][0] as usize == p;
+                r[b as usize] = if first { v } else { v.map(|x| -x) };
             }
         }
     }

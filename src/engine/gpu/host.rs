@@ -289,6 +289,7 @@ impl HostSide {
                 external_work: h.external_work,
                 stress: tension.map_or(0.0, |t| h.pull / (2.0 * t.area)),
                 projectile: disc.map(|d| d.2),
+                sphere: None,
             });
         }
         self.last_finite_step = step;

@@ -68,10 +68,9 @@ fn line(
 }
 
 pub(super) fn figures(
-    mc: &Study,
-    mc_rows: &[RunRow],
-    pc: &Study,
-    pc_rows: &[RunRow],
+    (mc, mc_rows): (&Study, &[RunRow]),
+    (pc, pc_rows): (&Study, &[RunRow]),
+    sample: &str,
 ) -> Vec<Figure> {
     let mut figs = Vec::new();
     let fractions = [0.0, 0.01, 0.03, 0.065, 0.10];
@@ -87,7 +86,7 @@ pub(super) fn figures(
         y: "bonds broken during the impact, N_d".into(),
         lines: mean_curve_lines(mc, mc_rows, &singles, |r, i| r.series.n_broken[i]),
         markers: false,
-        about: "One run per pulse height on the intact 100 x 101 lattice.".into(),
+        about: format!("One run per pulse height on the intact {sample}."),
         source: (1, "broken bonds vs time for single runs"),
     });
     // 2. N_d and N_t vs concentration.

@@ -78,6 +78,9 @@ impl<'s, T: Real> FccFused<'s, T> {
         }
         self.broken = broken;
         (self.u, self.v, self.f, self.limit) = (d.u, d.v, d.f, d.limit);
+        // The device indexes across the seam; the host's pass reads the ghost columns.
+        self.mirror(super::Mirrored::U);
+        self.mirror(super::Mirrored::Limits);
         self.step = d.step;
         self.external_work = d.external_work;
     }

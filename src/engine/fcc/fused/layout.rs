@@ -80,6 +80,23 @@ impl Shape {
     }
 }
 
+/// For rows that wrap: copies each real row's sites at the seam into its ghost columns
+/// (the `PAD` ghosts before site 0 hold sites `nx - PAD..nx`, those after the last hold
+/// `0..PAD`), so a slot whose partner is across the seam reads its image there. `x` holds
+/// `per_row` arrays of `w` entries a row (3: a component array; 6: the limits).
+pub(crate) fn mirror_seam<T: Copy>(sh: &Shape, x: &mut [T], per_row: usize) {
+    let (w, nx) = (sh.w, sh.nx);
+    for r in (0..x.len() / (per_row * w)).filter(|&r| sh.real_row(r).is_some()) {
+        for c in 0..per_row {
+            let row = &mut x[(r * per_row + c) * w..][..w];
+            for g in 0..PAD {
+                row[g] = row[nx + g];
+                row[PAD + nx + g] = row[PAD + g];
+            }
+        }
+    }
+}
+
 /// Where each slot's partner is, for one kind of row.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Offsets {

@@ -21,7 +21,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use self::layout::{row_offsets, Consts, Shape, ABSENT};
+use self::layout::{mirror_seam, row_offsets, Consts, Shape, ABSENT};
 use self::row::{step_row_dispatch, Row};
 use super::{count, engine_pool};
 use crate::engine::cpu::{simd_width, SimdWidth};
@@ -40,6 +40,33 @@ mod device;
 pub(crate) use device::DeviceState;
 pub(crate) mod layout;
 mod row;
+
+/// Bond `b`'s ends, the one whose forward slot `slot` holds it first: `[p, q]` of the
+/// lattice's list but across the seam of wrapping rows, where it can be `q`.
+fn holder_first(l: &crate::lattice::fcc::FccLattice, b: usize, slot: usize) -> [usize; 2] {
+    let [p, q] = l.bonds[b].map(|x| x as usize);
+    if !l.periodic_x {
+        return [p, q];
+    }
+    let [i, j, k] = l.ijk(p);
+    let [di, dj, dk] = l.slot_step(j, k, slot);
+    let to = [
+        (i as i64 + di).rem_euclid(l.nx as i64) as usize,
+        (j as i64 + dj) as usize,
+        (k as i64 + dk) as usize,
+    ];
+    if to == l.ijk(q) {
+        [p, q]
+    } else {
+        [q, p]
+    }
+}
+
+/// Which array [`FccFused::mirror`] mirrors.
+enum Mirrored {
+    U,
+    Limits,
+}
 
 /// A running FCC simulation on the fused step.
 pub struct FccFused<'s, T: Real> {
@@ -81,6 +108,7 @@ impl<'s, T: Real> FccFused<'s, T> {
         !sample.staged
             && !sample.any_tension()
             && !sample.any_damping()
+            && sample.projectile.is_none()
             && Self::applies_to(&sample.classes, sample.lattice.spacing, sample.breaking)
     }
 
@@ -103,7 +131,7 @@ impl<'s, T: Real> FccFused<'s, T> {
     pub fn with_threads(sample: &'s FccSample, threads: usize) -> Result<Self> {
         if !Self::applies(sample) {
             return Err(Error::Other(
-                "the fused FCC step (and the GPU's FCC kernels) run one stiffness for every bond class and no tension test or damping: use the CPU engine".into(),
+                "the fused FCC step (and the GPU's FCC kernels) run one stiffness for every bond class and no tension test, damping or projectile: use the CPU engine".into(),
             ));
         }
         let l = &sample.lattice;
@@ -150,6 +178,9 @@ impl<'s, T: Real> FccFused<'s, T> {
                 (shape.row((p / l.nx) % l.ny, p / (l.nx * l.ny)), p % l.nx)
             })
             .collect();
+        if l.periodic_x {
+            mirror_seam(&shape, &mut limit, 6);
+        }
         let len = shape.len3();
         Ok(FccFused {
             sample,
@@ -200,6 +231,7 @@ impl<'s, T: Real> FccFused<'s, T> {
         let pool = Arc::clone(&self.pool);
         pool.install(|| {
             self.first_half_kick_and_drift();
+            self.mirror(Mirrored::U);
             for i in 0..n {
                 let last = i + 1 == n;
                 let s = self.sample;
@@ -208,14 +240,31 @@ impl<'s, T: Real> FccFused<'s, T> {
                 let sum_v: f64 = self.loaded_v.iter().map(|&a| self.v[a].to_f64()).sum();
                 let broke = self.pass(f_next, !last);
                 self.record_breaks(&broke, next);
+                if !broke.is_empty() {
+                    self.mirror(Mirrored::Limits);
+                }
                 // Trapezoidal in the force over the drift: exact for the linear pulse.
                 self.external_work += 0.5 * (f_now + f_next) * s.dt * sum_v;
                 self.step = next;
                 if !last {
                     std::mem::swap(&mut self.u, &mut self.u_next);
+                    self.mirror(Mirrored::U);
                 }
             }
         });
+    }
+
+    /// Where the rows wrap, mirrors the seam of `which` into its ghost columns
+    /// ([`mirror_seam`]): after every drift and every change of limits.
+    fn mirror(&mut self, which: Mirrored) {
+        if !self.sample.lattice.periodic_x {
+            return;
+        }
+        let sh = self.c.shape;
+        match which {
+            Mirrored::U => mirror_seam(&sh, &mut self.u, 3),
+            Mirrored::Limits => mirror_seam(&sh, &mut self.limit, 6),
+        }
     }
 
     /// The opening half kick and drift of the first step of an `advance` (the pass does
@@ -321,6 +370,7 @@ impl<'s, T: Real> FccFused<'s, T> {
             external_work: self.external_work,
             stress: 0.0,
             projectile: None,
+            sphere: None,
         })
     }
 
@@ -330,8 +380,8 @@ impl<'s, T: Real> FccFused<'s, T> {
         let l = &s.lattice;
         (0..l.n_bonds())
             .map(|b| {
-                let [p, q] = l.bonds[b].map(|x| x as usize);
                 let slot = FORWARD_SLOTS[self.bond_slot[b] as usize];
+                let [p, q] = holder_first(l, b, slot);
                 let d: [T; 3] =
                     std::array::from_fn(|k| self.u[c.shape.at(q, k)] - self.u[c.shape.at(p, k)]);
                 let eps = strain_measure3(c.vectors[slot], d, c.eps0, c.inv_r0sq);

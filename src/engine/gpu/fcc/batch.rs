@@ -30,9 +30,10 @@ pub struct FccBatchKey {
     law: [u32; 3],
     breaking: bool,
     loaded: Vec<u32>,
-    /// The fixed faces, as bits, and the load's axis.
+    /// The fixed faces, as bits, the load's axis and whether the rows wrap.
     held: u32,
     load_axis: usize,
+    periodic: bool,
 }
 
 impl FccBatchKey {
@@ -48,6 +49,7 @@ impl FccBatchKey {
             loaded: s.loaded.clone(),
             held: s.held.bits(),
             load_axis: s.load_axis(),
+            periodic: l.periodic_x,
         }
     }
 }
@@ -137,7 +139,7 @@ impl<'s> GpuFccBatch<'s> {
             [stride, stride * gy],
             [u_len as u32, limit_len as u32],
             r as u32,
-            (s0.held, s0.load_axis()),
+            (s0.held, s0.load_axis(), s0.lattice.periodic_x),
         );
         let bufs = Buffers::new(&ctx, &states, &s0.loaded, n, &params);
         let pipes = Pipelines::new(&ctx)?;

@@ -51,7 +51,8 @@ pub struct FccParams {
     /// Per kind of row: the 12 slots' partner offsets, then their limit offsets.
     pub offsets: [[i32; 4]; ROW_KINDS * 2 * FCC_NEIGHBOURS / 4],
     /// The fixed faces as [`Held::bits`] (`HELD_TOP`, ... in WGSL), the load's axis (0 x,
-    /// 2 z: [`crate::sample_fcc::FccSample::load_axis`]), then padding.
+    /// 2 z: [`crate::sample_fcc::FccSample::load_axis`]), whether the rows wrap, then
+    /// padding.
     pub flags: [u32; 4],
 }
 
@@ -69,14 +70,15 @@ impl FccParams {
     /// The params of `n_replicas` replicas of a fused engine's constants and arrays
     /// (`lens`: `u_len` displacements and `limit_len` limits each), `n_loaded` loaded
     /// particles each, dispatched (`grid`) `stride` sites per grid row and `layer` per
-    /// layer of rows, with the fixed faces `held` and the load along `load_axis`.
+    /// layer of rows, with the fixed faces `held`, the load along `load_axis` and rows that
+    /// wrap if `periodic`.
     pub(crate) fn of(
         c: &Consts<f32>,
         n_loaded: u32,
         grid: [u32; 2],
         lens: [u32; 2],
         n_replicas: u32,
-        (held, load_axis): (Held, usize),
+        (held, load_axis, periodic): (Held, usize, bool),
     ) -> Self {
         let [stride, layer] = grid;
         let sh = c.shape;
@@ -107,7 +109,7 @@ impl FccParams {
             law: [c.k12, c.eps0, c.inv_r0sq, c.h, c.dt, 0.0, 0.0, 0.0],
             vectors: c.vectors.map(|v| [v[0], v[1], v[2], 0.0]),
             offsets,
-            flags: [held.bits(), load_axis as u32, 0, 0],
+            flags: [held.bits(), load_axis as u32, periodic as u32, 0],
         }
     }
 }

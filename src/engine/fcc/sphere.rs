@@ -1,0 +1,83 @@
+//! A sphere striking the block on the FCC reference step ([`crate::model::fcc_projectile`]):
+//! its half kicks and drift in f64, and its contact forces on the particles within reach
+//! at their drifted positions, added to theirs (fixed particles take none).
+
+use crate::model::fcc_projectile::{Flight, Sphere};
+use crate::real::Real;
+use crate::sample_fcc::FccSample;
+
+/// The sphere of a run, in flight.
+pub(super) struct Strike {
+    sphere: Sphere,
+    pub(super) flight: Flight,
+    /// The first step at which a particle went past the contact's floor.
+    pub(super) through: Option<u32>,
+    /// The particles it may touch (present, not fixed) and their sites, m.
+    free: Vec<(usize, [f64; 3])>,
+}
+
+impl Strike {
+    /// The strike of `s`, if it has a projectile.
+    pub(super) fn of(s: &FccSample) -> Option<Self> {
+        let sphere = s.projectile.clone()?;
+        let l = &s.lattice;
+        let free = (0..l.n_particles())
+            .filter(|&p| l.is_present(p) && !s.is_held(p))
+            .map(|p| (p, l.site(p)))
+            .collect();
+        Some(Strike {
+            flight: Flight::start(&sphere),
+            sphere,
+            through: None,
+            free,
+        })
+    }
+
+    /// Its kinetic energy at the start, J: work done on the block.
+    pub(super) fn initial_work(&self) -> f64 {
+        self.sphere.kinetic(self.sphere.velocity)
+    }
+
+    /// The first half kick and drift of a step of `dt`.
+    pub(super) fn drift(&mut self, dt: f64) {
+        self.flight.drift(&self.sphere, dt);
+    }
+
+    /// The contact forces at displacements `u`, added to `f` in particle order; the
+    /// sphere's force is minus their sum as the particles get them, its contact energy
+    /// theirs. `next` is the step being made (for a particle that goes through).
+    pub(super) fn touch<T: Real>(&mut self, u: &[[T; 3]], f: &mut [[T; 3]], next: u32) {
+        let (c, reach) = (self.flight.x, self.sphere.radius + self.sphere.reach);
+        let (mut force, mut energy) = ([0.0; 3], 0.0);
+        for &(p, site) in &self.free {
+            let x: [f64; 3] = std::array::from_fn(|k| site[k] + u[p][k].to_f64());
+            if (0..3).any(|k| (x[k] - c[k]).abs() >= reach) {
+                continue;
+            }
+            let (fc, e, through) = self.sphere.contact(x, c);
+            if through && self.through.is_none() {
+                self.through = Some(next);
+            }
+            if e > 0.0 || fc != [0.0; 3] {
+                for k in 0..3 {
+                    let fk = T::from_f64(fc[k]);
+                    f[p][k] += fk;
+                    force[k] -= fk.to_f64();
+                }
+                energy += e;
+            }
+        }
+        self.flight.f = force;
+        self.flight.energy = energy;
+    }
+
+    /// The second half kick of a step of `dt`.
+    pub(super) fn kick(&mut self, dt: f64) {
+        self.flight.kick(&self.sphere, dt);
+    }
+
+    /// Its kinetic and contact energy now, J.
+    pub(super) fn energies(&self) -> (f64, f64) {
+        (self.sphere.kinetic(self.flight.v), self.flight.energy)
+    }
+}

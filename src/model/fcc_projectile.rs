@@ -1,0 +1,154 @@
+//! The projectile of MODEL.md section 8 on the FCC lattice: a rigid sphere (radius, mass
+//! or density, speed, angle) that strikes layer 0 (`projectile.edge = "top"`) or the last
+//! layer (`"bottom"`) at the point `[x, y]` of the face (r0; default its middle), its
+//! velocity tilted `angle` degrees from the face's normal towards +x. It touches particles
+//! through the 2D disc's contact law ([`contact_law`]) between a particle and the nearest
+//! point of its surface, and moves with velocity Verlet in f64 in the engine's step; the
+//! forces on it are the exact negatives of those on the particles.
+
+use crate::config::{Edge, ProjectileConfig};
+use crate::error::{Error, Result};
+use crate::lattice::fcc::FccLattice;
+use crate::model::projectile::contact_law;
+
+/// A resolved sphere, SI units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sphere {
+    /// Radius, m.
+    pub radius: f64,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre at step 0, m (the sites' frame).
+    pub start: [f64; 3],
+    /// Velocity at step 0, m/s.
+    pub velocity: [f64; 3],
+    /// Contact rest length `s` (half a spacing: a particle's radius), m.
+    pub reach: f64,
+    /// Depth of the contact law, J (the material's A).
+    pub a: f64,
+}
+
+impl Sphere {
+    /// The sphere `cfg` describes on block `l`, its contact law of depth `a`: its centre
+    /// starts on the line of its velocity through the aim point, its surface just out of
+    /// reach of the struck face.
+    pub fn new(cfg: &ProjectileConfig, l: &FccLattice, a: f64) -> Result<Self> {
+        let r0 = l.spacing;
+        let radius = cfg.radius * r0;
+        let mass = match (cfg.mass, cfg.density) {
+            (Some(m), _) => m,
+            (None, Some(d)) => d * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3),
+            (None, None) => unreachable!("validated"),
+        };
+        let [ex, ey, ez] = l.extent().map(|v| v / r0);
+        let (z, normal) = match cfg.edge {
+            Edge::Top => (0.0, 1.0),
+            Edge::Bottom => (ez, -1.0),
+            Edge::Left | Edge::Right => return Err(Error::config(
+                "projectile.edge",
+                "on the fcc lattice a projectile strikes layer 0 (top) or the last layer (bottom)",
+            )),
+        };
+        let within = |key: &str, v: Option<f64>, max: f64| {
+            let v = v.unwrap_or(max / 2.0);
+            if (0.0..=max).contains(&v) {
+                Ok(v)
+            } else {
+                Err(Error::config(
+                    key,
+                    format!("must be within the face, 0 to {max:.2} r0, got {v}"),
+                ))
+            }
+        };
+        let aim = [
+            within("projectile.x", cfg.x, ex)?,
+            within("projectile.y", cfg.y, ey)?,
+            z,
+        ];
+        let th = cfg.angle.to_radians();
+        let dir = [th.sin(), 0.0, normal * th.cos()];
+        let reach = 0.5 * r0;
+        let back = (radius + reach * 1.05) / th.cos();
+        Ok(Sphere {
+            radius,
+            mass,
+            start: [0, 1, 2].map(|k| aim[k] * r0 - back * dir[k]),
+            velocity: dir.map(|d| cfg.speed * d),
+            reach,
+            a,
+        })
+    }
+
+    /// The gap below which a contact has gone through (a twentieth of its reach).
+    pub fn floor(&self) -> f64 {
+        0.05 * self.reach
+    }
+
+    /// The contact force on a particle at `x` from the sphere centred at `c`, N, and the
+    /// contact's energy, J (zero out of reach); the gap is floored at [`Self::floor`].
+    /// Also whether the particle is past the floor.
+    pub fn contact(&self, x: [f64; 3], c: [f64; 3]) -> ([f64; 3], f64, bool) {
+        let d = [x[0] - c[0], x[1] - c[1], x[2] - c[2]];
+        let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let h = n - self.radius;
+        if h >= self.reach || n == 0.0 {
+            return ([0.0; 3], 0.0, false);
+        }
+        let (f, e) = contact_law(h.max(self.floor()), self.reach, self.a);
+        (d.map(|v| f * v / n), e, h < self.floor())
+    }
+
+    /// Kinetic energy at velocity `v`, J.
+    pub fn kinetic(&self, v: [f64; 3]) -> f64 {
+        0.5 * self.mass * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    }
+}
+
+/// A sphere in flight: centre (m), velocity (m/s), the contact force on it (N) and the
+/// contacts' energy (J) at the current step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Flight {
+    /// Centre, m.
+    pub x: [f64; 3],
+    /// Velocity, m/s.
+    pub v: [f64; 3],
+    /// Contact force on the sphere, N.
+    pub f: [f64; 3],
+    /// Contact energy, J.
+    pub energy: f64,
+}
+
+impl Flight {
+    /// Sphere `s` where it starts.
+    pub fn start(s: &Sphere) -> Self {
+        Flight {
+            x: s.start,
+            v: s.velocity,
+            f: [0.0; 3],
+            energy: 0.0,
+        }
+    }
+
+    /// The first half kick and the drift of a step of `dt`.
+    pub fn drift(&mut self, s: &Sphere, dt: f64) {
+        for k in 0..3 {
+            self.v[k] += 0.5 * dt / s.mass * self.f[k];
+            self.x[k] += dt * self.v[k];
+        }
+    }
+
+    /// The second half kick, with the contact force at the new positions.
+    pub fn kick(&mut self, s: &Sphere, dt: f64) {
+        for k in 0..3 {
+            self.v[k] += 0.5 * dt / s.mass * self.f[k];
+        }
+    }
+
+    /// The observation's entry: `[x, y, z, vx, vy, vz, fx, fy, fz]`.
+    pub fn observed(&self) -> [f64; 9] {
+        let [x, y, z] = self.x;
+        let [vx, vy, vz] = self.v;
+        let [fx, fy, fz] = self.f;
+        [x, y, z, vx, vy, vz, fx, fy, fz]
+    }
+}

@@ -1,0 +1,169 @@
+//! A projectile on the FCC lattice (`projectile` with `lattice.kind = "fcc"`): a rigid
+//! sphere that strikes layer 0 or the last layer through the 2D disc's contact law. Without
+//! breaking, particles and sphere conserve momentum exactly and energy to the
+//! integrator's accuracy; a fast sphere breaks bonds under it; one that goes through is an
+//! error; what it cannot run beside is refused by name.
+
+mod common;
+
+use brittle::engine::fcc::FccEngine;
+use brittle::sample_fcc::FccSample;
+use common::fcc_sample;
+
+fn sphere(speed: f64, extra: &[&str]) -> FccSample {
+    let p = format!(
+        r#"projectile={{"radius": 4, "density": 3800, "speed": {speed}, "angle": 20, "x": 8, "y": 7}}"#
+    );
+    let mut o = vec![
+        "impact.f_max=0",
+        "microstructure.microcracks.fraction=0",
+        p.as_str(),
+    ];
+    o.extend_from_slice(extra);
+    fcc_sample(16, 16, 12, &o)
+}
+
+#[test]
+fn a_sphere_conserves_momentum_and_energy_with_the_block() {
+    let s = sphere(400.0, &["run.breaking=false"]);
+    let sp = s.projectile.as_ref().unwrap();
+    // It starts out of reach, aimed at [8, 7] r0 of layer 0 at 20 degrees from the normal.
+    assert!(sp.start[2] < -(sp.radius + sp.reach));
+    assert!(sp.velocity[2] > 0.0 && sp.velocity[0] > 0.0 && sp.velocity[1] == 0.0);
+    let m = s.material.mass;
+    let p0: [f64; 3] = sp.velocity.map(|v| sp.mass * v);
+    let mut e = FccEngine::<f64>::new(&s);
+    assert_eq!(e.step_kind(), "reference");
+    let (mut worst, mut touched) = (0f64, false);
+    let w = e.observe().unwrap().external_work;
+    assert!(
+        (w / sp.kinetic(sp.velocity) - 1.0).abs() < 1e-12,
+        "its kinetic energy is work"
+    );
+    for _ in 0..30 {
+        e.advance(20);
+        let o = e.observe().unwrap();
+        worst = worst.max((o.kinetic + o.potential - o.external_work).abs());
+        let f = o.sphere.unwrap();
+        touched |= f[6..].iter().any(|&x| x != 0.0);
+        // Momentum: the particles' and the sphere's add up to the sphere's at the start.
+        let v = e.velocities();
+        for k in 0..3 {
+            let total = v.iter().map(|v| m * v[k]).sum::<f64>() + sp.mass * f[3 + k];
+            assert!(
+                (total - p0[k]).abs() < 1e-9 * p0[2].abs(),
+                "component {k}: {total:e} vs {:e}",
+                p0[k]
+            );
+        }
+    }
+    println!("max |K + V - W| / W = {:.3e}", worst / w);
+    assert!(touched, "the sphere touched the block");
+    assert!(worst < 1e-3 * w, "{worst:e} of {w:e}");
+    // It has given the block some of its energy and slowed down.
+    let f = e.observe().unwrap().sphere.unwrap();
+    assert!(f[5] < sp.velocity[2]);
+}
+
+#[test]
+fn a_fast_sphere_breaks_bonds_under_it_and_one_too_fast_goes_through() {
+    let s = sphere(1500.0, &[]);
+    let mut e = FccEngine::<f32>::new(&s);
+    e.advance(400);
+    let o = e.observe().unwrap();
+    assert!(o.broken.total > 20, "{} bonds broke", o.broken.total);
+    // The broken bonds lie under the aim point, near layer 0.
+    let l = &s.lattice;
+    let states = e.break_steps();
+    let broken: Vec<[f64; 3]> = (0..l.n_bonds())
+        .filter(|&b| states[b] > 0 && states[b] != u32::MAX)
+        .map(|b| l.site(l.bonds[b][0] as usize).map(|v| v / l.spacing))
+        .collect();
+    let mean_z = broken.iter().map(|x| x[2]).sum::<f64>() / broken.len() as f64;
+    assert!(mean_z < 0.5 * l.extent()[2] / l.spacing, "{mean_z}");
+    // A sphere far too fast for the time step goes through: an error naming the key.
+    let s = sphere(60_000.0, &[]);
+    let mut e = FccEngine::<f32>::new(&s);
+    e.advance(200);
+    let err = e.observe().unwrap_err().to_string();
+    assert!(
+        err.contains("projectile") && err.contains("went through"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_sphere_is_refused_where_the_fcc_engine_cannot_run_it() {
+    let err = |extra: &[&str]| {
+        let mut o: Vec<String> = [
+            "lattice.kind=fcc",
+            "lattice.nx=10",
+            "lattice.ny=10",
+            "lattice.nz=6",
+        ]
+        .map(String::from)
+        .to_vec();
+        o.push(r#"projectile={"radius": 3, "mass": 1e-9, "speed": 300}"#.into());
+        o.extend(extra.iter().map(|s| s.to_string()));
+        brittle::RunConfig::from_json_with_overrides(None, &o)
+            .and_then(|c| FccSample::check_plan(&c).and_then(|_| FccSample::build(&c)))
+            .err()
+            .map(|e| e.to_string())
+    };
+    assert_eq!(err(&[]), None);
+    let left = r#"projectile={"radius": 3, "mass": 1e-9, "speed": 300, "edge": "left"}"#;
+    assert!(err(&[left]).unwrap().contains("projectile.edge"));
+    assert!(err(&["boundaries.top=fixed"])
+        .unwrap()
+        .contains("boundaries.top"));
+    let far = r#"projectile={"radius": 3, "mass": 1e-9, "speed": 300, "x": 50}"#;
+    assert!(err(&[far]).unwrap().contains("projectile.x"));
+    let pull = r#"tension={"axis": "y", "strain_rate": 1e5}"#;
+    assert!(err(&[pull]).unwrap().contains("projectile"));
+    // The GPU's kernels do not run it: the engine says so, naming the key.
+    let c = brittle::RunConfig::from_json_with_overrides(
+        None,
+        &[
+            "lattice.kind=fcc".into(),
+            "lattice.nz=6".into(),
+            r#"projectile={"radius": 3, "mass": 1e-9, "speed": 300}"#.into(),
+        ],
+    )
+    .unwrap();
+    let s = FccSample::build(&c).unwrap();
+    assert!(!brittle::engine::fcc::FccFused::<f32>::applies(&s));
+    assert!(!brittle::experiments::fcc_study::runs_on_gpu(&c));
+}
+
+#[test]
+fn a_run_with_a_sphere_writes_its_path() {
+    let dir = common::run_with_exports(
+        "fcc-projectile",
+        &[
+            "lattice.kind=fcc",
+            "lattice.nx=12",
+            "lattice.ny=12",
+            "lattice.nz=8",
+            "impact.f_max=0",
+            r#"projectile={"radius": 3, "density": 3800, "speed": 800}"#,
+            "run.steps=300",
+            "run.observe_every=50",
+        ],
+    );
+    let ts = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let mut lines = ts.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| {
+        head.iter()
+            .position(|&c| c == name)
+            .unwrap_or_else(|| panic!("{name}"))
+    };
+    let (z, vz) = (col("projectile_z_um"), col("projectile_vz_m_s"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 7);
+    // It moves towards the block (+z), and the block slows it.
+    assert!(rows[0][z] < 0.0 && rows[0][vz] == 800.0);
+    assert!(rows[6][z] > rows[0][z] && rows[6][vz] < 800.0);
+}
