@@ -377,7 +377,9 @@ impl FccSample {
         } else {
             0
         };
-        padded * (18 * real + 24) + n * (96 + grains) + bonds * 19 + (12 << 20)
+        // A projectile keeps the sites it may touch (32 bytes each).
+        let sphere = if config.projectile.is_some() { 32 } else { 0 };
+        padded * (18 * real + 24) + n * (96 + grains + sphere) + bonds * 19 + (12 << 20)
     }
 
     /// Loads the particles of the load face closer than `radius` (r0) to `centre` (m, in

@@ -167,3 +167,41 @@ fn a_run_with_a_sphere_writes_its_path() {
     assert!(rows[0][z] < 0.0 && rows[0][vz] == 800.0);
     assert!(rows[6][z] > rows[0][z] && rows[6][vz] < 800.0);
 }
+
+#[test]
+fn a_sphere_on_the_seam_of_a_periodic_block_touches_both_sides() {
+    // Aimed at x = 0: half the contact is across the seam, by the nearest image.
+    let p = r#"projectile={"radius": 4, "density": 3800, "speed": 400, "x": 0, "y": 7}"#;
+    let s = fcc_sample(
+        16,
+        16,
+        10,
+        &[
+            "boundaries.left=periodic",
+            "boundaries.right=periodic",
+            "run.breaking=false",
+            "microstructure.microcracks.fraction=0",
+            "impact.f_max=0",
+            p,
+        ],
+    );
+    let mut e = FccEngine::<f64>::new(&s);
+    e.advance(300);
+    let o = e.observe().unwrap();
+    let f = o.sphere.unwrap();
+    let (u, l) = (e.displacements(), &s.lattice);
+    let moved = |i: usize| (0..l.n_particles()).any(|q| l.ijk(q)[0] == i && u[q][2] > 1e-9);
+    assert!(
+        moved(0) && moved(l.nx - 1),
+        "both sides of the seam are pushed"
+    );
+    // The block is mirror-symmetric about x = 0 across the seam, so the sphere coming in
+    // straight bounces straight back (seeing one side only, it leaves at 52 m/s along x).
+    assert!(f[5] < 0.0 && f[3].abs() < 1e-9 * f[5].abs(), "{f:?}");
+    // Momentum is conserved as on a free block.
+    let m = s.material.mass;
+    let pz = e.velocities().iter().map(|v| m * v[2]).sum::<f64>()
+        + s.projectile.as_ref().unwrap().mass * f[5];
+    let p0 = s.projectile.as_ref().unwrap().mass * 400.0;
+    assert!((pz / p0 - 1.0).abs() < 1e-9, "{pz:e} vs {p0:e}");
+}

@@ -332,3 +332,31 @@ fn summary_reports_grains() {
     let v = serde_json::to_value(brittle::outputs::Summary::new(&plain, &rec)).unwrap();
     assert!(v["grain_radius"].is_null() && v["n_grains"].is_null() && v["n_gb_bonds"].is_null());
 }
+
+#[test]
+fn grains_are_grown_before_holes_are_cut() {
+    // A hole removes about 800 sites: before, each was a grain of its own (radius and
+    // grain count off); now the grains are the whole lattice's, cut by the hole.
+    let g = ["microstructure.grains.radius=7", "seed=5"];
+    let hole = r#"geometry.holes=[{"x": 50, "y": 43, "radius": 16}]"#;
+    let whole = Sample::build(&config(&g)).unwrap();
+    let cut = Sample::build(&config(&[g[0], g[1], hole])).unwrap();
+    assert!(cut.lattice.n_present() + 700 < cut.lattice.n_particles());
+    let (a, b) = (
+        whole.microstructure.grains.as_ref().unwrap(),
+        cut.microstructure.grains.as_ref().unwrap(),
+    );
+    assert_eq!((a.n_grains, a.radius), (b.n_grains, b.radius));
+    assert!((b.radius / 7.0 - 1.0).abs() < 0.1, "{}", b.radius);
+    assert_eq!(
+        whole.microstructure.grain_of_particle,
+        cut.microstructure.grain_of_particle
+    );
+    // The cut sample's GB bonds are the whole one's that remain.
+    let ids = cut.microstructure.grain_of_particle.as_ref().unwrap();
+    for (k, bond) in cut.lattice.bonds.iter().enumerate() {
+        let class = &cut.microstructure.classes[cut.microstructure.bond_class[k] as usize];
+        let across = ids[bond.p as usize] != ids[bond.q as usize];
+        assert_eq!(class.kind == ClassKind::Boundary, across, "bond {k}");
+    }
+}

@@ -92,6 +92,16 @@ impl Microstructure {
         }
         let t0 = std::time::Instant::now();
         let q = g.q.unwrap_or(grains::DEFAULT_Q);
+        // Grains are made on the whole lattice, then cut by the shape (as a part is
+        // machined from a billet): an absent site is no grain of its own.
+        let full;
+        let cut = lattice;
+        let lattice = if cut.present.is_some() {
+            full = Lattice::with_shape(cut.nx, cut.ny, cut.spacing, None, cut.periodic_x)?;
+            &full
+        } else {
+            cut
+        };
         let (map, source, mc_steps) = match (&g.radius, &g.map) {
             (Some(r), _) if g.method == GrainMethod::Voronoi => {
                 grains::check_radius(lattice.nx, lattice.ny, *r)?;
@@ -126,14 +136,21 @@ impl Microstructure {
             ),
             (None, None) => unreachable!("enabled"),
         };
-        let painted = phases::paint(lattice, material, &map, cfg, seed)?;
+        let painted = phases::paint(cut, material, &map, cfg, seed)?;
         let n_phases = painted.phase_names.len();
         let mut grains_per_phase = vec![0; n_phases];
+        for &ph in &painted.phase_of_grain {
+            grains_per_phase[ph as usize] += 1;
+        }
+        // Area fractions over the sites that hold particles.
         let mut sites_per_phase = vec![0usize; n_phases];
-        for (gr, size) in map.grain_sizes().into_iter().enumerate() {
-            let ph = painted.phase_of_grain[gr] as usize;
-            grains_per_phase[ph] += 1;
-            sites_per_phase[ph] += size;
+        for (_, &gr) in map
+            .ids
+            .iter()
+            .enumerate()
+            .filter(|&(p, _)| cut.is_present(p))
+        {
+            sites_per_phase[painted.phase_of_grain[gr as usize] as usize] += 1;
         }
         self.classes = painted.classes;
         self.bond_class = painted.bond_class;
@@ -154,7 +171,7 @@ impl Microstructure {
             grains_per_phase,
             area_fraction_per_phase: sites_per_phase
                 .iter()
-                .map(|&s| s as f64 / map.ids.len() as f64)
+                .map(|&s| s as f64 / cut.n_present() as f64)
                 .collect(),
         });
         self.grain_of_particle = Some(map.ids);

@@ -14,6 +14,9 @@ pub(super) struct Strike {
     pub(super) through: Option<u32>,
     /// The particles it may touch (present, not fixed) and their sites, m.
     free: Vec<(usize, [f64; 3])>,
+    /// The period along x where the rows wrap, m: a particle is then seen at its nearest
+    /// image.
+    period_x: Option<f64>,
 }
 
 impl Strike {
@@ -30,6 +33,7 @@ impl Strike {
             sphere,
             through: None,
             free,
+            period_x: l.periodic_x.then(|| l.period_x()),
         })
     }
 
@@ -50,7 +54,10 @@ impl Strike {
         let (c, reach) = (self.flight.x, self.sphere.radius + self.sphere.reach);
         let (mut force, mut energy) = ([0.0; 3], 0.0);
         for &(p, site) in &self.free {
-            let x: [f64; 3] = std::array::from_fn(|k| site[k] + u[p][k].to_f64());
+            let mut x: [f64; 3] = std::array::from_fn(|k| site[k] + u[p][k].to_f64());
+            if let Some(l) = self.period_x {
+                x[0] -= l * ((x[0] - c[0]) / l).round();
+            }
             if (0..3).any(|k| (x[k] - c[k]).abs() >= reach) {
                 continue;
             }
