@@ -2,16 +2,15 @@
 //! lattice, material, bond classes and pre-broken bonds, the pulse on a disc of layer 0's
 //! particles, and the time integration.
 
-use crate::config::microstructure::GrainMethod;
 use crate::config::{Axis, Boundary, Edge, LatticeKind, ProfileConfig, RunConfig};
 use crate::error::{num, Error, Result};
-use crate::lattice::fcc::{face_axes, FccLattice};
+use crate::lattice::fcc::FccLattice;
+use crate::lattice::fcc_faces::{face_axes, face_disc};
 use crate::lattice::shape;
 pub use crate::microstructure::fcc_grains::FccPhases;
 use crate::microstructure::fcc_grains::{self, FccGrains};
-use crate::microstructure::grains::DEFAULT_Q;
 use crate::microstructure::phases::{paint_bonds, possible_classes};
-use crate::microstructure::{matrix_class, microcracks, voronoi};
+use crate::microstructure::{matrix_class, microcracks};
 use crate::model::fcc_projectile::Sphere;
 use crate::model::fcc_stages::{self, FccStage};
 use crate::model::held::Held;
@@ -258,7 +257,7 @@ impl FccSample {
         }
         s.breaking = config.run.breaking;
         s.held = Held::of(&config.boundaries);
-        if let Some(grains) = grains_of(config, &s.lattice)? {
+        if let Some(grains) = fcc_grains::of_config(config, &s.lattice)? {
             // One matrix class per phase and one boundary class per pair that meets
             // (MODEL.md section 5), as in 2D.
             let painted = paint_bonds(
@@ -317,7 +316,7 @@ impl FccSample {
             fcc_grains::check_radius(&sites, radius)?;
         }
         if let Some(path) = &micro.grains.map {
-            fcc_grains::read_labels(&sites, std::path::Path::new(path), MAP_KEY)?;
+            fcc_grains::read_labels(&sites, std::path::Path::new(path), fcc_grains::MAP_KEY)?;
         }
         let (_, pulse, disc_of) = fcc_stages::resolve(config, &sites)?;
         let b = &config.boundaries;
@@ -339,7 +338,7 @@ impl FccSample {
         if let Some(pc) = &config.projectile {
             Sphere::new(pc, &sites, material.a)?;
         }
-        disc(&sites, radius, centre, disc_of.edge).map(|_| ())
+        face_disc(&sites, radius, centre, disc_of.edge).map(|_| ())
     }
 
     /// The bond classes a sample of `config` has (the matrix, and with grains its
@@ -391,7 +390,7 @@ impl FccSample {
         centre: Option<[f64; 2]>,
         pulse: DiscPulse,
     ) -> Result<Self> {
-        self.loaded = disc(&self.lattice, radius, centre, self.load_face)?;
+        self.loaded = face_disc(&self.lattice, radius, centre, self.load_face)?;
         self.pulse = pulse;
         Ok(self)
     }
@@ -453,108 +452,6 @@ impl FccSample {
         face_axes(self.load_face).0
     }
 }
-
-/// The present particles of `face` closer than `radius` (r0) to `centre` (m, in the
-/// face's two axes; `None`: the middle of the face's bounding box), ascending; an error if
-/// there are none.
-fn disc(l: &FccLattice, radius: f64, centre: Option<[f64; 2]>, face: Edge) -> Result<Vec<u32>> {
-    let (_, axes) = face_axes(face);
-    let sites: Vec<usize> = match face {
-        Edge::Top => (0..l.nx * l.ny).collect(),
-        Edge::Bottom => ((l.nz - 1) * l.nx * l.ny..l.n_particles()).collect(),
-        Edge::Left => (0..l.ny * l.nz).map(|r| r * l.nx).collect(),
-        Edge::Right => (0..l.ny * l.nz).map(|r| r * l.nx + l.nx - 1).collect(),
-    };
-    let at = |p: usize| {
-        let x = l.site(p);
-        axes.map(|a| x[a])
-    };
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for &p in &sites {
-        let x = at(p);
-        for d in 0..2 {
-            lo[d] = lo[d].min(x[d]);
-            hi[d] = hi[d].max(x[d]);
-        }
-    }
-    let given = centre.is_some();
-    let centre = centre.unwrap_or([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])]);
-    let r = radius * l.spacing;
-    let loaded: Vec<u32> = sites
-        .iter()
-        .filter(|&&p| {
-            let x = at(p);
-            l.is_present(p) && (x[0] - centre[0]).powi(2) + (x[1] - centre[1]).powi(2) < r * r
-        })
-        .map(|&p| p as u32)
-        .collect();
-    if loaded.is_empty() {
-        let [x, y] = centre.map(|c| c / l.spacing);
-        let [a, b] = axes.map(|a| ["x", "y", "z"][a]);
-        let span = |d: usize| format!("[{:.1}, {:.1}]", lo[d] / l.spacing, hi[d] / l.spacing);
-        return Err(Error::config(
-            if given {
-                "impact.center"
-            } else {
-                "impact.radius"
-            },
-            format!(
-                "a disc of {} r0 around [{}, {}] r0 (in {a}, {b}) holds no particle of the {} face (its sites span {} x {} r0, less those geometry.mask and geometry.holes remove: move the centre onto the sample, or widen impact.radius)",
-                num(radius),
-                num(x),
-                num(y),
-                face.name(),
-                span(0),
-                span(1),
-            ),
-        ));
-    }
-    Ok(loaded)
-}
-
-/// The grains of `config` on `lattice` (none without `microstructure.grains`): grown or
-/// read on the whole block, then cut by its shape, as a part is machined from a billet
-/// (so a hole does not make grains of its own).
-fn grains_of(config: &RunConfig, lattice: &FccLattice) -> Result<Option<FccGrains>> {
-    let g = &config.microstructure.grains;
-    if !g.enabled() {
-        return Ok(None);
-    }
-    let full;
-    let whole = if lattice.present.is_some() {
-        let mut sites = FccLattice::sites(lattice.nx, lattice.ny, lattice.nz, lattice.spacing)?;
-        sites.periodic_x = lattice.periodic_x;
-        full = FccLattice::with_present(sites, None)?;
-        &full
-    } else {
-        lattice
-    };
-    let grains = match (g.radius, &g.map) {
-        (Some(radius), _) if g.method == GrainMethod::Voronoi => {
-            fcc_grains::check_radius(whole, radius)?;
-            let r0 = whole.spacing;
-            let x: Vec<[f64; 3]> = (0..whole.n_particles())
-                .map(|p| whole.site(p).map(|v| v / r0))
-                .collect();
-            let n = voronoi::seed_count(x.len(), fcc_grains::site_volume(), radius, 3);
-            let period = whole.periodic_x.then_some(whole.nx as f64);
-            FccGrains::from_labels(whole, &voronoi::labels(&x, n, config.seed, period))
-        }
-        (Some(radius), _) => {
-            let q = g.q.unwrap_or(DEFAULT_Q);
-            fcc_grains::grow(whole, radius, q, config.seed)?.0
-        }
-        (None, Some(path)) => {
-            let labels = fcc_grains::read_labels(whole, std::path::Path::new(path), MAP_KEY)?;
-            FccGrains::from_labels(whole, &labels)
-        }
-        (None, None) => unreachable!("grains are enabled"),
-    };
-    Ok(Some(grains))
-}
-
-/// The key of a grain map file.
-const MAP_KEY: &str = "microstructure.grains.map";
 
 /// Bonds `config` breaks before the run on a block of `n_bonds`.
 fn microcrack_count(config: &RunConfig, n_bonds: usize) -> usize {

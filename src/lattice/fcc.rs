@@ -7,7 +7,6 @@
 //! `z = k r0 sqrt(2/3)`. Layer 0 (`z = 0`) is the impacted face; loads push along `+z`.
 //! Bonds are listed once each, `p < q`, in order of `p` then `q`.
 
-use crate::config::Edge;
 use crate::error::{Error, Result};
 use crate::lattice::NO_BOND;
 
@@ -70,16 +69,6 @@ pub fn in_plane_orientation(r: [f64; 3], r0: f64) -> u8 {
 /// Names of [`in_plane_orientation`]'s values: the 2D lattice's `0`, `p60`, `m60` within a
 /// layer, `layer` between layers.
 pub const ORIENTATION_LABELS: [&str; 4] = ["0", "p60", "m60", "layer"];
-
-/// The axis normal to a block's `face` (the impact faces: `top` layer 0, `bottom` the
-/// last layer, `left` and `right` the first and last site of every row) and the two axes
-/// that span it.
-pub fn face_axes(face: Edge) -> (usize, [usize; 2]) {
-    match face {
-        Edge::Top | Edge::Bottom => (2, [0, 1]),
-        Edge::Left | Edge::Right => (0, [1, 2]),
-    }
-}
 
 /// An `nx` x `ny` x `nz` block of the FCC lattice with free faces, cut by a shape or not
 /// (absent sites keep their index, hold no bond and never move, as in 2D).

@@ -9,6 +9,7 @@
 //! which lets the CPU engine stream them.
 
 pub mod fcc;
+pub mod fcc_faces;
 pub mod shape;
 
 use serde::Serialize;

@@ -3,11 +3,14 @@
 //! grain radius `R = (3 V / (4 pi))^(1/3)` (site volume `r0^3 / sqrt 2`) reaches the
 //! target; a bond between two grains is a grain-boundary bond, as in 2D.
 
+use crate::config::microstructure::GrainMethod;
+use crate::config::RunConfig;
 use crate::error::{Error, Result};
 use crate::lattice::fcc::FccLattice;
 use crate::lattice::NO_BOND;
 use crate::microstructure::grain_map::{id_rows, pixel_label};
-use crate::microstructure::grains::{cluster_ids, grow_potts, Potts};
+use crate::microstructure::grains::{cluster_ids, grow_potts, Potts, DEFAULT_Q};
+use crate::microstructure::voronoi;
 
 /// Volume of one site, units of `r0^3`.
 pub fn site_volume() -> f64 {
@@ -194,3 +197,47 @@ impl FccPhases {
         }
     }
 }
+
+/// The grains of `config` on `lattice` (none without `microstructure.grains`): grown or
+/// read on the whole block, then cut by its shape, as a part is machined from a billet
+/// (so a hole does not make grains of its own).
+pub fn of_config(config: &RunConfig, lattice: &FccLattice) -> Result<Option<FccGrains>> {
+    let g = &config.microstructure.grains;
+    if !g.enabled() {
+        return Ok(None);
+    }
+    let full;
+    let whole = if lattice.present.is_some() {
+        let mut sites = FccLattice::sites(lattice.nx, lattice.ny, lattice.nz, lattice.spacing)?;
+        sites.periodic_x = lattice.periodic_x;
+        full = FccLattice::with_present(sites, None)?;
+        &full
+    } else {
+        lattice
+    };
+    let grains = match (g.radius, &g.map) {
+        (Some(radius), _) if g.method == GrainMethod::Voronoi => {
+            check_radius(whole, radius)?;
+            let r0 = whole.spacing;
+            let x: Vec<[f64; 3]> = (0..whole.n_particles())
+                .map(|p| whole.site(p).map(|v| v / r0))
+                .collect();
+            let n = voronoi::seed_count(x.len(), site_volume(), radius, 3);
+            let period = whole.periodic_x.then_some(whole.nx as f64);
+            FccGrains::from_labels(whole, &voronoi::labels(&x, n, config.seed, period))
+        }
+        (Some(radius), _) => {
+            let q = g.q.unwrap_or(DEFAULT_Q);
+            grow(whole, radius, q, config.seed)?.0
+        }
+        (None, Some(path)) => {
+            let labels = read_labels(whole, std::path::Path::new(path), MAP_KEY)?;
+            FccGrains::from_labels(whole, &labels)
+        }
+        (None, None) => unreachable!("grains are enabled"),
+    };
+    Ok(Some(grains))
+}
+
+/// The key of a grain map file.
+pub const MAP_KEY: &str = "microstructure.grains.map";

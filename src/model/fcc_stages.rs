@@ -91,7 +91,7 @@ pub fn resolve<'c>(config: &'c RunConfig, l: &FccLattice) -> Result<Resolved<'c>
             .transpose()
             .map_err(under)?;
         if let Some(ic) = &sc.impact {
-            let normal = crate::lattice::fcc::face_axes(ic.edge).0;
+            let normal = crate::lattice::fcc_faces::face_axes(ic.edge).0;
             if tension.as_ref().is_some_and(|t| t.axis == normal) {
                 return Err(Error::config(
                     format!("stages.{k}.impact.edge"),
