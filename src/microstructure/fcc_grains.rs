@@ -8,7 +8,7 @@ use crate::config::RunConfig;
 use crate::error::{Error, Result};
 use crate::lattice::fcc::FccLattice;
 use crate::lattice::NO_BOND;
-use crate::microstructure::grain_map::{id_rows, pixel_label};
+use crate::microstructure::grain_map::{id_rows, pixel_label, read_map_file, MapFile};
 use crate::microstructure::grains::{cluster_ids, grow_potts, Potts, DEFAULT_Q};
 use crate::microstructure::voronoi;
 
@@ -102,19 +102,9 @@ pub fn grow(l: &FccLattice, target: f64, q: u32, seed: u64) -> Result<(FccGrains
 /// `ny` rows (the same ids in every layer) or `nz` x `ny` rows (layer 0's rows first: a
 /// 3D map, as DREAM3D or Neper export on a grid).
 pub fn read_labels(l: &FccLattice, path: &std::path::Path, key: &str) -> Result<Vec<u32>> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    let bytes = std::fs::read(path)
-        .map_err(|e| Error::config(key, format!("cannot read {}: {e}", path.display())))?;
-    let layer = l.nx * l.ny;
-    match ext.as_str() {
-        "png" => {
-            let img = image::load_from_memory(&bytes)
-                .map_err(|e| Error::config(key, format!("is not a readable PNG image: {e}")))?
-                .to_rgba8();
+    let allowed = ".png (one colour per grain, the layers' cross-section) or .csv (rows of nx integer ids: ny rows, or nz x ny)";
+    match read_map_file(path, key, allowed)? {
+        MapFile::Image(img) => {
             let [ex, ey, _] = l.extent();
             Ok((0..l.n_particles())
                 .map(|p| {
@@ -123,12 +113,10 @@ pub fn read_labels(l: &FccLattice, path: &std::path::Path, key: &str) -> Result<
                 })
                 .collect())
         }
-        "csv" | "txt" => {
-            let text = String::from_utf8(bytes)
-                .map_err(|_| Error::config(key, format!("{} is not UTF-8 text", path.display())))?;
+        MapFile::Text(text) => {
             let (ids, rows) = id_rows(&text, l.nx, key)?;
             if rows == l.ny {
-                Ok(ids.iter().copied().cycle().take(layer * l.nz).collect())
+                Ok(ids.iter().copied().cycle().take(l.n_particles()).collect())
             } else if rows == l.ny * l.nz {
                 Ok(ids)
             } else {
@@ -142,13 +130,6 @@ pub fn read_labels(l: &FccLattice, path: &std::path::Path, key: &str) -> Result<
                 ))
             }
         }
-        _ => Err(Error::config(
-            key,
-            format!(
-                "{}: allowed map files are .png (one colour per grain, the layers' cross-section) or .csv (rows of nx integer ids: ny rows, or nz x ny)",
-                path.display()
-            ),
-        )),
     }
 }
 

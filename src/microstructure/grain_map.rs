@@ -145,21 +145,45 @@ impl GrainMap {
 
     /// Reads a map file: `.png` as an image, `.csv` or `.txt` as ids.
     pub fn read(lattice: &Lattice, path: &std::path::Path, key: &str) -> Result<Self> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .unwrap_or("")
-            .to_ascii_lowercase();
-        let bytes = std::fs::read(path)
-            .map_err(|e| Error::config(key, format!("cannot read {}: {e}", path.display())))?;
-        match ext.as_str() {
-            "png" => Self::from_png(lattice, &bytes, key),
-            "csv" | "txt" => {
-                let text = String::from_utf8(bytes).map_err(|_| Error::config(key, format!("{} is not UTF-8 text", path.display())))?;
-                Self::from_csv(lattice, &text, key)
-            }
-            _ => Err(Error::config(key, format!("{}: allowed map files are .png (one colour per grain) or .csv (ny rows of nx integer ids)", path.display()))),
+        let allowed = ".png (one colour per grain) or .csv (ny rows of nx integer ids)";
+        match read_map_file(path, key, allowed)? {
+            MapFile::Image(img) => Ok(Self::from_image(lattice, &img)),
+            MapFile::Text(text) => Self::from_csv(lattice, &text, key),
         }
+    }
+}
+
+/// A grain-map file's content: a picture, or a text of integer ids.
+pub(crate) enum MapFile {
+    /// A `.png` (or any format the image crate decodes), decoded.
+    Image(image::RgbaImage),
+    /// A `.csv` or `.txt`.
+    Text(String),
+}
+
+/// Reads the map file at `path` (`key` names the setting in errors; `allowed` describes
+/// the files a lattice takes, for any other extension).
+pub(crate) fn read_map_file(path: &std::path::Path, key: &str, allowed: &str) -> Result<MapFile> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let bytes = std::fs::read(path)
+        .map_err(|e| Error::config(key, format!("cannot read {}: {e}", path.display())))?;
+    match ext.as_str() {
+        "png" => Ok(MapFile::Image(
+            image::load_from_memory(&bytes)
+                .map_err(|e| Error::config(key, format!("is not a readable PNG image: {e}")))?
+                .to_rgba8(),
+        )),
+        "csv" | "txt" => String::from_utf8(bytes)
+            .map(MapFile::Text)
+            .map_err(|_| Error::config(key, format!("{} is not UTF-8 text", path.display()))),
+        _ => Err(Error::config(
+            key,
+            format!("{}: allowed map files are {allowed}", path.display()),
+        )),
     }
 }
 

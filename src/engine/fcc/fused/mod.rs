@@ -41,27 +41,6 @@ pub(crate) use device::DeviceState;
 pub(crate) mod layout;
 mod row;
 
-/// Bond `b`'s ends, the one whose forward slot `slot` holds it first: `[p, q]` of the
-/// lattice's list but across the seam of wrapping rows, where it can be `q`.
-fn holder_first(l: &crate::lattice::fcc::FccLattice, b: usize, slot: usize) -> [usize; 2] {
-    let [p, q] = l.bonds[b].map(|x| x as usize);
-    if !l.periodic_x {
-        return [p, q];
-    }
-    let [i, j, k] = l.ijk(p);
-    let [di, dj, dk] = l.slot_step(j, k, slot);
-    let to = [
-        (i as i64 + di).rem_euclid(l.nx as i64) as usize,
-        (j as i64 + dj) as usize,
-        (k as i64 + dk) as usize,
-    ];
-    if to == l.ijk(q) {
-        [p, q]
-    } else {
-        [q, p]
-    }
-}
-
 /// Which array [`FccFused::mirror`] mirrors.
 enum Mirrored {
     U,
@@ -81,8 +60,11 @@ pub struct FccFused<'s, T: Real> {
     limit: Vec<T>,
     /// Bond held at each limit (`NO_BOND` where none).
     bond_at: Vec<u32>,
-    /// Each bond's forward slot number (into [`FORWARD_SLOTS`]) at its first end.
+    /// Each bond's forward slot number (into [`FORWARD_SLOTS`]) at the end that holds it.
     bond_slot: Vec<u8>,
+    /// Whether bond `b` is held by its second end (across the seam of wrapping rows,
+    /// where its forward slot can be `q`'s); empty when the rows do not wrap.
+    held_by_second: Vec<bool>,
     /// `A` of each class, rounded to `T`.
     class_a: Vec<T>,
     /// Orientation of each forward slot (as the reference step counts them).
@@ -152,6 +134,7 @@ impl<'s, T: Real> FccFused<'s, T> {
         let mut limit = vec![T::from_f64(ABSENT as f64); n_limits];
         let mut bond_at = vec![NO_BOND; n_limits];
         let mut bond_slot = vec![0u8; l.n_bonds()];
+        let mut held_by_second = vec![false; if l.periodic_x { l.n_bonds() } else { 0 }];
         for (p, slots) in l.neighbour_slots().iter().enumerate() {
             for (f, &s) in FORWARD_SLOTS.iter().enumerate() {
                 let b = slots[s][0];
@@ -168,6 +151,9 @@ impl<'s, T: Real> FccFused<'s, T> {
                 };
                 bond_at[at] = b;
                 bond_slot[b as usize] = f as u8;
+                if l.periodic_x {
+                    held_by_second[b as usize] = l.bonds[b as usize][0] as usize != p;
+                }
             }
         }
         let loaded: Vec<(usize, usize)> = sample
@@ -192,6 +178,7 @@ impl<'s, T: Real> FccFused<'s, T> {
             limit,
             bond_at,
             bond_slot,
+            held_by_second,
             class_a: sample
                 .classes
                 .iter()
@@ -381,7 +368,11 @@ impl<'s, T: Real> FccFused<'s, T> {
         (0..l.n_bonds())
             .map(|b| {
                 let slot = FORWARD_SLOTS[self.bond_slot[b] as usize];
-                let [p, q] = holder_first(l, b, slot);
+                // From the end that holds it (its slot's vector is from there).
+                let [mut p, mut q] = l.bonds[b].map(|x| x as usize);
+                if self.held_by_second.get(b) == Some(&true) {
+                    (p, q) = (q, p);
+                }
                 let d: [T; 3] =
                     std::array::from_fn(|k| self.u[c.shape.at(q, k)] - self.u[c.shape.at(p, k)]);
                 let eps = strain_measure3(c.vectors[slot], d, c.eps0, c.inv_r0sq);
