@@ -105,10 +105,13 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
                 "is not free, but the projectile strikes it: a projectile needs a free face",
             ));
         }
-        if c.tension.is_some() || c.run.damping != 0.0 {
+        if c.tension
+            .as_ref()
+            .is_some_and(|t| t.axis == crate::config::Axis::Z)
+        {
             return Err(Error::config(
-                "projectile",
-                "runs beside a pulse on the fcc lattice, not yet beside a tension test or damping: give them a run of their own",
+                "projectile.edge",
+                format!("strikes the {} face, which the tension test's grips hold (tension.axis = z); pull along x or y beside a projectile", p.edge.name()),
             ));
         }
     }

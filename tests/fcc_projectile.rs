@@ -33,7 +33,7 @@ fn a_sphere_conserves_momentum_and_energy_with_the_block() {
     let m = s.material.mass;
     let p0: [f64; 3] = sp.velocity.map(|v| sp.mass * v);
     let mut e = FccEngine::<f64>::new(&s);
-    assert_eq!(e.step_kind(), "reference");
+    assert_eq!(e.step_kind(), "fused");
     let (mut worst, mut touched) = (0f64, false);
     let w = e.observe().unwrap().external_work;
     assert!(
@@ -118,8 +118,11 @@ fn a_sphere_is_refused_where_the_fcc_engine_cannot_run_it() {
         .contains("boundaries.top"));
     let far = r#"projectile={"radius": 3, "mass": 1e-9, "speed": 300, "x": 50}"#;
     assert!(err(&[far]).unwrap().contains("projectile.x"));
+    // Beside a pull in the layers and damping it runs; grips on the struck face it refuses.
     let pull = r#"tension={"axis": "y", "strain_rate": 1e5}"#;
-    assert!(err(&[pull]).unwrap().contains("projectile"));
+    assert_eq!(err(&[pull, "run.damping=1e8"]), None);
+    let across = r#"tension={"axis": "z", "strain_rate": 1e5}"#;
+    assert!(err(&[across]).unwrap().contains("projectile.edge"));
     // The GPU's kernels do not run it: the engine says so, naming the key.
     let c = brittle::RunConfig::from_json_with_overrides(
         None,
@@ -131,7 +134,8 @@ fn a_sphere_is_refused_where_the_fcc_engine_cannot_run_it() {
     )
     .unwrap();
     let s = FccSample::build(&c).unwrap();
-    assert!(!brittle::engine::fcc::FccFused::<f32>::applies(&s));
+    assert!(brittle::engine::fcc::FccFused::<f32>::applies(&s));
+    assert!(!brittle::engine::fcc::FccFused::<f32>::kernels_apply(&s));
     assert!(!brittle::experiments::fcc_study::runs_on_gpu(&c));
 }
 
@@ -204,4 +208,18 @@ fn a_sphere_on_the_seam_of_a_periodic_block_touches_both_sides() {
         + s.projectile.as_ref().unwrap().mass * f[5];
     let p0 = s.projectile.as_ref().unwrap().mass * 400.0;
     assert!((pz / p0 - 1.0).abs() < 1e-9, "{pz:e} vs {p0:e}");
+}
+
+#[test]
+fn a_sphere_striking_a_block_pulled_in_its_layers_keeps_the_balance() {
+    // A plate under load struck from above: the grips' work and the sphere's kinetic
+    // energy are the work done, K + V = W without breaking.
+    let pull = r#"tension={"axis": "x", "strain_rate": 1e5}"#;
+    let s = sphere(600.0, &["run.breaking=false", "precision=f64", pull]);
+    assert!(s.any_tension() && s.projectile.is_some());
+    let (drift, _, v) = common::fcc_balance(&s, 50, 12);
+    assert!(drift < 1e-3, "{drift:e}");
+    // The sphere pushed the block along +z beyond what the grips' field gives it.
+    let vz: f64 = v.iter().map(|v| v[2]).sum();
+    assert!(vz > 0.0, "{vz:e}");
 }

@@ -76,7 +76,7 @@ fn the_energy_balance_holds_across_stages() {
         {"steps": 500, "tension": {"axis": "z", "strain_rate": 1e5}}]"#;
     let (c, s) = staged(stages, &["precision=f64", "run.breaking=false"]);
     let mut e = FccEngine::<f64>::new(&s);
-    assert_eq!(e.step_kind(), "reference");
+    assert_eq!(e.step_kind(), "fused");
     let run = simulate_fcc(&s, &mut e, &c, &[], &mut |_| Ok(()), &mut |_| Ok(())).unwrap();
     let obs = &run.observations;
     let work = obs.last().unwrap().external_work;

@@ -2,7 +2,9 @@
 //! plain three-pass reference step, to the bit, with breaking, microcracks, grain
 //! boundaries and the pulse, in f32 and f64, on one and two threads, on every SIMD width
 //! the CPU has (`BRITTLE_SIMD` caps it for the whole process, so the width is the one
-//! detected); and the reference step where the fused one does not apply.
+//! detected); with the drives of the experiments (tension, damping, stages, a sphere),
+//! which the fused step takes from the reference step's own code; and the reference step
+//! where the fused one does not apply.
 
 mod common;
 
@@ -26,10 +28,15 @@ fn trace<T: Real>(e: &mut FccEngine<'_, T>, chunks: &[u32]) -> Vec<Vec<u64>> {
             o.kinetic.to_bits(),
             o.potential.to_bits(),
             o.external_work.to_bits(),
+            o.stress.to_bits(),
             o.broken.total as u64,
             o.broken.gb as u64,
             o.broken.matrix as u64,
         ]);
+        out.push(
+            o.sphere
+                .map_or(Vec::new(), |s| s.map(f64::to_bits).to_vec()),
+        );
     }
     out
 }
@@ -70,7 +77,7 @@ fn the_fused_step_is_the_reference_step_to_the_bit() {
     assert!(s.classes.len() > 1, "a grain-boundary class");
     let chunks = [1, 37, 200, 262];
     let t = fused_equals_reference::<f32>(&s, &chunks);
-    let states = &t[t.len() - 2];
+    let states = &t[t.len() - 3];
     let broke = states
         .iter()
         .filter(|&&x| x > 0 && x != u32::MAX as u64)
@@ -90,11 +97,7 @@ fn a_pulse_on_a_side_face_is_the_reference_step_to_the_bit() {
             &[&e, "impact.f_max=0.6", "impact.center=[5, 4]"],
         );
         let t = fused_equals_reference::<f32>(&s, &[40, 211]);
-        let states = &t[t.len() - 2];
-        assert!(
-            states.iter().any(|&x| x > 0 && x != u32::MAX as u64),
-            "{edge}: bonds break"
-        );
+        assert!(any_broke(&t), "{edge}: bonds break");
         fused_equals_reference::<f64>(&s, &[70]);
     }
 }
@@ -116,4 +119,80 @@ fn classes_of_different_stiffness_run_on_the_reference_step() {
     let e = FccEngine::<f32>::new(&s);
     assert_eq!(e.step_kind(), "reference");
     assert!(brittle::engine::fcc::FccFused::<f32>::with_threads(&s, 1).is_err());
+}
+
+/// Whether any bond broke in the run `trace` recorded.
+fn any_broke(t: &[Vec<u64>]) -> bool {
+    let states = &t[t.len() - 3];
+    states.iter().any(|&x| x > 0 && x != u32::MAX as u64)
+}
+
+#[test]
+fn tension_and_damping_run_on_the_fused_step_to_the_bit() {
+    // A pull to failure along each axis, damped relative to the affine field, with a pulse
+    // and microcracks; advances that end inside the run (the grips' state between them).
+    for axis in ["z", "x", "y"] {
+        let t = format!(r#"tension={{"axis": "{axis}", "strain_rate": 1e6}}"#);
+        // Beside a pulse on layer 0 where the pull is in the layers.
+        let f = if axis == "z" { "0" } else { "0.3" };
+        let f = format!("impact.f_max={f}");
+        let s = sample(11, 10, 9, &[&t, "run.damping=3e8", &f, "impact.radius=3"]);
+        let got = fused_equals_reference::<f32>(&s, &[1, 60, 239]);
+        assert!(any_broke(&got), "{axis}: bonds break under the pull");
+        let stress = f64::from_bits(got[got.len() - 2][3]);
+        assert!(stress != 0.0, "{axis}: the grips pull");
+        fused_equals_reference::<f64>(&s, &[90, 10]);
+    }
+    // Damping alone, to rest, after a pulse.
+    let s = sample(9, 8, 7, &["run.damping=1e9", "impact.f_max=0.4"]);
+    fused_equals_reference::<f32>(&s, &[33, 100]);
+}
+
+#[test]
+fn stages_run_on_the_fused_step_to_the_bit() {
+    // An impact, a damped rest, a pull of what is left: the stage starts (centre-of-mass
+    // velocity removed, affine field added, grips from where they are) fall inside
+    // advances and on their ends.
+    let stages = r#"stages=[{"steps": 80, "impact": {"f_max": 0.5, "radius": 3}},
+        {"steps": 40, "damping": 5e8},
+        {"steps": 300, "tension": {"axis": "z", "strain_rate": 1e6}, "damping": 1e8}]"#;
+    let o: Vec<String> = [
+        "lattice.kind=fcc",
+        "lattice.nx=10",
+        "lattice.ny=10",
+        "lattice.nz=9",
+        "microstructure.microcracks.fraction=0.03",
+        stages,
+    ]
+    .map(String::from)
+    .to_vec();
+    let c = brittle::RunConfig::from_json_with_overrides(None, &o).unwrap();
+    let s = FccSample::build(&c).unwrap();
+    assert!(s.staged);
+    let got = fused_equals_reference::<f32>(&s, &[50, 70, 1, 299]);
+    assert!(any_broke(&got));
+    fused_equals_reference::<f64>(&s, &[80, 40, 120]);
+}
+
+#[test]
+fn a_sphere_runs_on_the_fused_step_to_the_bit() {
+    // A fast sphere at an angle breaks bonds; on a periodic block, aimed near the seam.
+    let p =
+        r#"projectile={"radius": 3, "density": 3800, "speed": 2500, "angle": 25, "x": 1, "y": 5}"#;
+    // Then beside a damped pull along y (a plate under load struck from above).
+    let pull = r#"tension={"axis": "y", "strain_rate": 1e6}"#;
+    for case in ["alone", "periodic", "pulled"] {
+        let mut o = vec!["impact.f_max=0", p];
+        match case {
+            "periodic" => o.extend(["boundaries.left=periodic", "boundaries.right=periodic"]),
+            "pulled" => o.extend([pull, "run.damping=2e8"]),
+            _ => {}
+        }
+        let s = sample(12, 11, 8, &o);
+        let got = fused_equals_reference::<f32>(&s, &[40, 161]);
+        assert!(any_broke(&got), "{case}: the sphere breaks bonds");
+        let sphere = &got[got.len() - 1];
+        assert_eq!(sphere.len(), 9, "the sphere is observed");
+        fused_equals_reference::<f64>(&s, &[120]);
+    }
 }

@@ -64,7 +64,7 @@ fn elastic_slope(dims: [usize; 3], axis: &str) -> f64 {
     let s = fcc_sample(dims[0], dims[1], dims[2], &o);
     let t = s.stages[0].tension.as_ref().unwrap();
     let mut e = FccEngine::<f64>::with_threads(&s, 2).unwrap();
-    assert_eq!(e.step_kind(), "reference");
+    assert_eq!(e.step_kind(), "fused");
     let mut points = Vec::new();
     for _ in 0..20 {
         e.advance(100);

@@ -54,6 +54,10 @@ pub struct BenchArgs {
     /// Steps of each --fcc row.
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..=100_000_000))]
     fcc_steps: u32,
+    /// A `key=value` setting of the --fcc block's config (as `brittle run --set`), e.g. a
+    /// tension test, damping, stages or a sphere; repeatable.
+    #[arg(long = "fcc-set", value_name = "KEY=VALUE")]
+    fcc_set: Vec<String>,
     /// Replicas of the --fcc block in the GPU's batch row (beside its row of one).
     #[arg(long, default_value_t = 4, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=4096))]
     fcc_replicas: usize,
@@ -139,7 +143,9 @@ fn fcc_rows(args: &BenchArgs, n: usize) -> Result<()> {
     );
     let base = bench_cpu(Precision::F32, 1, 1, steps)?;
     let mut rows = vec![(base.clone(), None)];
-    let fcc = crate::experiments::bench::bench_fcc;
+    let set = &args.fcc_set;
+    let fcc =
+        |n, p, t, steps, fused| crate::experiments::bench::bench_fcc(n, p, t, steps, fused, set);
     let mut f32_reference = None;
     if args.engine != BenchEngine::Gpu {
         for p in [Precision::F32, Precision::F64] {
@@ -157,7 +163,7 @@ fn fcc_rows(args: &BenchArgs, n: usize) -> Result<()> {
         let gpu = Gpu::new(args.adapter.as_deref())?;
         println!("gpu: {}", gpu.adapter_name());
         for r in [1, args.fcc_replicas] {
-            let row = crate::experiments::bench::bench_fcc_gpu(&gpu, n, steps, r)?;
+            let row = crate::experiments::bench::bench_fcc_gpu(&gpu, n, steps, r, set)?;
             rows.push((row, f32_reference));
             if args.fcc_replicas == 1 {
                 break;

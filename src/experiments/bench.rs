@@ -134,17 +134,20 @@ pub fn bench_cpu(
 
 /// Times `steps` steps of the FCC engine on an `n` x `n` x `n`-layer block of the 3D
 /// `al2o3` with the reference pulse on its disc (MODEL.md section 9), on `threads` threads,
-/// on the fused step (engine `cpu-fcc`) or the reference one (`cpu-fcc-reference`).
+/// on the fused step (engine `cpu-fcc`) or the reference one (`cpu-fcc-reference`);
+/// `set` are `key=value` overrides of its config (a tension test, damping, stages, a
+/// sphere, ...).
 pub fn bench_fcc(
     n: usize,
     precision: Precision,
     threads: usize,
     steps: u32,
     fused: bool,
+    set: &[String],
 ) -> Result<BenchRow> {
     use crate::engine::fcc::FccEngine;
     use crate::sample_fcc::FccSample;
-    let s = fcc_bench_sample(n, steps)?;
+    let s = fcc_bench_sample(n, steps, set)?;
     let time = |s: &FccSample, threads: usize, steps: u32| -> Result<f64> {
         fn go<T: crate::real::Real>(mut e: FccEngine<'_, T>, steps: u32) -> Result<f64> {
             let start = Instant::now();
@@ -176,14 +179,18 @@ pub fn bench_fcc(
     })
 }
 
-/// The block of [`bench_fcc`].
-fn fcc_bench_sample(n: usize, steps: u32) -> Result<crate::sample_fcc::FccSample> {
-    let mut c = RunConfig::default();
-    c.lattice.kind = crate::config::LatticeKind::Fcc;
-    (c.lattice.nx, c.lattice.ny, c.lattice.nz) = (n, n, n);
-    c.run.steps = steps;
-    c.run.observe_every = steps;
-    crate::sample_fcc::FccSample::build(&c)
+/// The block of [`bench_fcc`], with the overrides `set`.
+fn fcc_bench_sample(n: usize, steps: u32, set: &[String]) -> Result<crate::sample_fcc::FccSample> {
+    let mut o = vec![
+        "lattice.kind=fcc".to_string(),
+        format!("lattice.nx={n}"),
+        format!("lattice.ny={n}"),
+        format!("lattice.nz={n}"),
+        format!("run.steps={steps}"),
+        format!("run.observe_every={steps}"),
+    ];
+    o.extend(set.iter().cloned());
+    crate::sample_fcc::FccSample::build(&RunConfig::from_json_with_overrides(None, &o)?)
 }
 
 /// [`bench_fcc`] on the GPU engine (engine `gpu-fcc`, f32; `threads` 0 in the row):
@@ -193,8 +200,9 @@ pub fn bench_fcc_gpu(
     n: usize,
     steps: u32,
     replicas: usize,
+    set: &[String],
 ) -> Result<BenchRow> {
-    let s = fcc_bench_sample(n, steps)?;
+    let s = fcc_bench_sample(n, steps, set)?;
     let samples = vec![&s; replicas.max(1)];
     let mut e = crate::engine::gpu::fcc::GpuFccBatch::new(gpu, &samples)?;
     let start = Instant::now();

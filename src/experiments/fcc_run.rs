@@ -59,7 +59,7 @@ pub fn engine_for<'s>(
     gpu: Option<&Gpu>,
     threads: usize,
 ) -> Result<Box<dyn FccStepping + Send + 's>> {
-    if gpu.is_some() && !crate::engine::fcc::FccFused::<f32>::applies(sample) {
+    if gpu.is_some() && !crate::engine::fcc::FccFused::<f32>::kernels_apply(sample) {
         let key = if sample.staged {
             "stages"
         } else if sample.projectile.is_some() {

@@ -8,6 +8,58 @@ use crate::model::fcc_tension::FccTension;
 use crate::real::Real;
 use crate::sample_fcc::FccSample;
 
+/// Per-particle vectors as the drive and the sphere read them: the reference step's
+/// `[[T; 3]]` or the fused step's padded component arrays.
+pub(super) trait Field3<T> {
+    /// Number of particles (sites of the block).
+    fn n(&self) -> usize;
+    /// Component `c` of particle `p`.
+    fn get(&self, p: usize, c: usize) -> T;
+}
+
+/// A [`Field3`] that can be written.
+pub(super) trait Field3Mut<T>: Field3<T> {
+    /// Sets component `c` of particle `p`.
+    fn set(&mut self, p: usize, c: usize, x: T);
+}
+
+impl<T: Copy> Field3<T> for [[T; 3]] {
+    fn n(&self) -> usize {
+        self.len()
+    }
+    fn get(&self, p: usize, c: usize) -> T {
+        self[p][c]
+    }
+}
+
+impl<T: Copy> Field3Mut<T> for [[T; 3]] {
+    fn set(&mut self, p: usize, c: usize, x: T) {
+        self[p][c] = x;
+    }
+}
+
+/// `damping dt`, the tension axis and each particle's affine velocity along it (none
+/// without a tension test), and the stage's index: [`Drive::damping`].
+pub(super) type StageDamping<'a, T> = (T, Option<(usize, &'a [T])>, usize);
+
+/// The sum of every component squared, in particle order (`2 K / m` of velocities `v`).
+pub(super) fn sum_squares<T: Real, F: Field3<T> + ?Sized>(v: &F) -> f64 {
+    (0..v.n())
+        .map(|p| {
+            (0..3)
+                .map(|c| v.get(p, c).to_f64() * v.get(p, c).to_f64())
+                .sum::<f64>()
+        })
+        .sum::<f64>()
+}
+
+/// Damping of one velocity component `v` towards `a` with `c = damping dt`: the one
+/// formula of both steps.
+#[inline(always)]
+pub(super) fn damped<T: Real>(v: T, c: T, a: T) -> T {
+    v - c * (v - a)
+}
+
 /// One stage's drive.
 struct StageDrive<T> {
     first: u32,
@@ -92,12 +144,32 @@ impl<T: Real> Drive<T> {
     }
 
     /// The velocities a run starts from: the affine field of its first stage's tension.
-    pub(super) fn start(&self, v: &mut [[T; 3]]) {
+    pub(super) fn start<V: Field3Mut<T> + ?Sized>(&self, v: &mut V) {
         let st = self.stage();
         let Some(t) = &st.tension else { return };
-        for (v, &a) in v.iter_mut().zip(&st.affine) {
-            v[t.axis] = a;
+        for (p, &a) in st.affine.iter().enumerate() {
+            v.set(p, t.axis, a);
         }
+    }
+
+    /// The last step of the current stage, `u32::MAX` for the last stage: where a run
+    /// must stop to begin the next one.
+    pub(super) fn stage_end(&self) -> u32 {
+        match self.current + 1 < self.stages.len() {
+            true => self.stages[self.current].last,
+            false => u32::MAX,
+        }
+    }
+
+    /// The current stage's `damping dt` (none where 0), its tension axis and each
+    /// particle's affine velocity along it, and the stage's index (which changes when the
+    /// affine field does).
+    pub(super) fn damping(&self) -> Option<StageDamping<'_, T>> {
+        let st = self.stage();
+        (st.c != T::ZERO).then(|| {
+            let affine = st.tension.as_ref().map(|t| (t.axis, st.affine.as_slice()));
+            (st.c, affine, self.current)
+        })
     }
 
     /// Before making step `next`: where a new stage with a tension test starts, the
@@ -105,11 +177,11 @@ impl<T: Real> Drive<T> {
     /// once) and the grips start from where they are, their pull and power from the
     /// forces `f` at their starting velocity (the first point of the trapezoid of their
     /// work). Returns the change of kinetic energy, work done on the block.
-    pub(super) fn begin_step(
+    pub(super) fn begin_step<F: Field3<T> + ?Sized, V: Field3Mut<T> + ?Sized>(
         &mut self,
         next: u32,
-        (u, f): (&[[T; 3]], &[[T; 3]]),
-        v: &mut [[T; 3]],
+        (u, f): (&F, &F),
+        v: &mut V,
     ) -> f64 {
         let k = stage_of_drive(&self.stages, next);
         if k == self.current {
@@ -122,55 +194,51 @@ impl<T: Real> Drive<T> {
             return 0.0;
         };
         for &(p, g, vg) in &st.grips {
-            let force = -f[p][t.axis].to_f64();
+            let force = -f.get(p, t.axis).to_f64();
             self.pull += if g == 0 { -force } else { force };
             self.power += force * vg;
         }
-        let kinetic = |v: &[[T; 3]]| -> f64 {
-            0.5 * self.mass
-                * v.iter()
-                    .map(|v| v.iter().map(|c| c.to_f64() * c.to_f64()).sum::<f64>())
-                    .sum::<f64>()
-        };
+        let kinetic = |v: &V| 0.5 * self.mass * sum_squares(v);
         let before = kinetic(v);
         let here = |p: usize| self.present.as_ref().is_none_or(|m| m[p]);
-        let listed: Vec<usize> = (0..v.len()).filter(|&p| here(p)).collect();
+        let listed: Vec<usize> = (0..v.n()).filter(|&p| here(p)).collect();
         let n = listed.len() as f64;
         let mean: [f64; 3] =
-            std::array::from_fn(|c| listed.iter().map(|&p| v[p][c].to_f64()).sum::<f64>() / n);
+            std::array::from_fn(|c| listed.iter().map(|&p| v.get(p, c).to_f64()).sum::<f64>() / n);
         for &p in &listed {
-            let (v, a) = (&mut v[p], &st.affine[p]);
-            for c in 0..3 {
+            let a = st.affine[p];
+            for (c, m) in mean.iter().enumerate() {
                 let a = if c == t.axis { a.to_f64() } else { 0.0 };
-                v[c] = T::from_f64(v[c].to_f64() - mean[c] + a);
+                v.set(p, c, T::from_f64(v.get(p, c).to_f64() - m + a));
             }
         }
         for &(p, _, vg) in &st.grips {
-            v[p][t.axis] = T::from_f64(vg);
+            v.set(p, t.axis, T::from_f64(vg));
         }
-        self.u0 = Some(st.grips.iter().map(|&(p, _, _)| u[p][t.axis]).collect());
+        self.u0 = Some(st.grips.iter().map(|&(p, _, _)| u.get(p, t.axis)).collect());
         kinetic(v) - before
     }
 
     /// After the drift to step `next` (time step `dt`): the grips of a tension stage
     /// where they are prescribed, moving at their velocity.
-    pub(super) fn hold(&self, next: u32, dt: f64, u: &mut [[T; 3]], v: &mut [[T; 3]]) {
+    pub(super) fn hold<F: Field3Mut<T> + ?Sized>(&self, next: u32, dt: f64, u: &mut F, v: &mut F) {
         let st = self.stage();
         let Some(t) = &st.tension else { return };
         let tau = (next - st.first) as f64 * dt;
         for (i, &(p, _, vg)) in st.grips.iter().enumerate() {
             let du = T::from_f64(vg * tau);
-            u[p][t.axis] = match &self.u0 {
+            let x = match &self.u0 {
                 None => du,
                 Some(u0) => u0[i] + du,
             };
-            v[p][t.axis] = T::from_f64(vg);
+            u.set(p, t.axis, x);
+            v.set(p, t.axis, T::from_f64(vg));
         }
     }
 
     /// From the step's forces: the grips' pull and power (in a tension stage); returns
     /// the work they did over the step (trapezoidal in the power), J.
-    pub(super) fn pull(&mut self, f: &[[T; 3]], dt: f64) -> f64 {
+    pub(super) fn pull<F: Field3<T> + ?Sized>(&mut self, f: &F, dt: f64) -> f64 {
         let st = &self.stages[self.current];
         let Some(t) = &st.tension else {
             self.pull = 0.0;
@@ -179,7 +247,7 @@ impl<T: Real> Drive<T> {
         let (mut pull, mut power) = (0.0, 0.0);
         for &(p, g, vg) in &st.grips {
             // The grip's force on the particle: minus the bonds'.
-            let force = -f[p][t.axis].to_f64();
+            let force = -f.get(p, t.axis).to_f64();
             pull += if g == 0 { -force } else { force };
             power += force * vg;
         }
@@ -202,13 +270,20 @@ impl<T: Real> Drive<T> {
                     } else {
                         T::ZERO
                     };
-                    *v -= c * (*v - a);
+                    *v = damped(*v, c, a);
                 }
             }
         }
+        self.hold_velocity(v);
+    }
+
+    /// The grips of a tension stage at their velocity (after the closing half kick and
+    /// the damping).
+    pub(super) fn hold_velocity<V: Field3Mut<T> + ?Sized>(&self, v: &mut V) {
+        let st = self.stage();
         if let Some(t) = &st.tension {
             for &(p, _, vg) in &st.grips {
-                v[p][t.axis] = T::from_f64(vg);
+                v.set(p, t.axis, T::from_f64(vg));
             }
         }
     }

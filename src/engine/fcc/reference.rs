@@ -13,7 +13,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::drive::Drive;
+use super::drive::{sum_squares, Drive};
 use super::{count, engine_pool, CHUNK};
 use crate::engine::{EngineInfo, Observation, INTACT};
 use crate::error::{Error, Result};
@@ -76,15 +76,11 @@ impl<'s, T: Real> FccReference<'s, T> {
         let drive = Drive::of(sample);
         let mut v = vec![[T::ZERO; 3]; n];
         if let Some(d) = &drive {
-            d.start(&mut v);
+            d.start(v.as_mut_slice());
         }
         // The affine start of a tension test is work done on the block.
         let m = sample.material.mass;
-        let k0 = 0.5
-            * m
-            * v.iter()
-                .map(|v| v.iter().map(|c| c.to_f64() * c.to_f64()).sum::<f64>())
-                .sum::<f64>();
+        let k0 = 0.5 * m * sum_squares(v.as_slice());
         let strike = Strike::of(sample);
         FccReference {
             sample,
@@ -139,13 +135,7 @@ impl<'s, T: Real> FccReference<'s, T> {
     /// Counts and energies at the current step; an error if the state went non-finite.
     pub fn observe(&self) -> Result<Observation> {
         let m = self.sample.material.mass;
-        let kinetic = 0.5
-            * m
-            * self
-                .v
-                .iter()
-                .map(|v| v.iter().map(|c| c.to_f64() * c.to_f64()).sum::<f64>())
-                .sum::<f64>();
+        let kinetic = 0.5 * m * sum_squares(self.v.as_slice());
         let potential = self.potential();
         if !(kinetic.is_finite() && potential.is_finite()) {
             return Err(Error::Other(format!(
@@ -223,7 +213,8 @@ impl<'s, T: Real> FccReference<'s, T> {
         let s = self.sample;
         let (h, dt) = (self.h, self.dt);
         if let Some(d) = &mut self.drive {
-            self.external_work += d.begin_step(self.step + 1, (&self.u, &self.f), &mut self.v);
+            let uf = (self.u.as_slice(), self.f.as_slice());
+            self.external_work += d.begin_step(self.step + 1, uf, self.v.as_mut_slice());
         }
         self.v
             .par_chunks_mut(CHUNK)
@@ -238,7 +229,12 @@ impl<'s, T: Real> FccReference<'s, T> {
                 }
             });
         if let Some(d) = &self.drive {
-            d.hold(self.step + 1, s.dt, &mut self.u, &mut self.v);
+            d.hold(
+                self.step + 1,
+                s.dt,
+                self.u.as_mut_slice(),
+                self.v.as_mut_slice(),
+            );
         }
         if let Some(st) = &mut self.strike {
             st.drift(s.dt);
@@ -261,7 +257,11 @@ impl<'s, T: Real> FccReference<'s, T> {
             }
         }
         if let Some(st) = &mut self.strike {
-            st.touch(&self.u, &mut self.f, next);
+            for (p, fc) in st.touch(self.u.as_slice(), next) {
+                for (f, c) in self.f[p].iter_mut().zip(fc) {
+                    *f += c;
+                }
+            }
             st.kick(s.dt);
         }
         // A particle of a fixed face feels no force: at rest from the start, it never
@@ -270,7 +270,7 @@ impl<'s, T: Real> FccReference<'s, T> {
             self.f[p] = [T::ZERO; 3];
         }
         if let Some(d) = &mut self.drive {
-            self.external_work += d.pull(&self.f, s.dt);
+            self.external_work += d.pull(self.f.as_slice(), s.dt);
         }
         self.v
             .par_chunks_mut(CHUNK)

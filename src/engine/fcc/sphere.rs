@@ -1,7 +1,8 @@
-//! A sphere striking the block on the FCC reference step ([`crate::model::fcc_projectile`]):
+//! A sphere striking the block on the FCC CPU steps ([`crate::model::fcc_projectile`]):
 //! its half kicks and drift in f64, and its contact forces on the particles within reach
-//! at their drifted positions, added to theirs (fixed particles take none).
+//! at their drifted positions, which the step adds to theirs (fixed particles take none).
 
+use super::drive::Field3;
 use crate::model::fcc_projectile::{Flight, Sphere};
 use crate::real::Real;
 use crate::sample_fcc::FccSample;
@@ -47,14 +48,20 @@ impl Strike {
         self.flight.drift(&self.sphere, dt);
     }
 
-    /// The contact forces at displacements `u`, added to `f` in particle order; the
-    /// sphere's force is minus their sum as the particles get them, its contact energy
-    /// theirs. `next` is the step being made (for a particle that goes through).
-    pub(super) fn touch<T: Real>(&mut self, u: &[[T; 3]], f: &mut [[T; 3]], next: u32) {
+    /// The contact forces at displacements `u`, in particle order, as the particles get
+    /// them (to add to their bond forces); the sphere's force is minus their sum, its
+    /// contact energy theirs. `next` is the step being made (for a particle that goes
+    /// through).
+    pub(super) fn touch<T: Real, F: Field3<T> + ?Sized>(
+        &mut self,
+        u: &F,
+        next: u32,
+    ) -> Vec<(usize, [T; 3])> {
         let (c, reach) = (self.flight.x, self.sphere.radius + self.sphere.reach);
         let (mut force, mut energy) = ([0.0; 3], 0.0);
+        let mut out = Vec::new();
         for &(p, site) in &self.free {
-            let mut x: [f64; 3] = std::array::from_fn(|k| site[k] + u[p][k].to_f64());
+            let mut x: [f64; 3] = std::array::from_fn(|k| site[k] + u.get(p, k).to_f64());
             if let Some(l) = self.period_x {
                 x[0] -= l * ((x[0] - c[0]) / l).round();
             }
@@ -66,16 +73,17 @@ impl Strike {
                 self.through = Some(next);
             }
             if e > 0.0 || fc != [0.0; 3] {
+                let fp = fc.map(T::from_f64);
                 for k in 0..3 {
-                    let fk = T::from_f64(fc[k]);
-                    f[p][k] += fk;
-                    force[k] -= fk.to_f64();
+                    force[k] -= fp[k].to_f64();
                 }
+                out.push((p, fp));
                 energy += e;
             }
         }
         self.flight.f = force;
         self.flight.energy = energy;
+        out
     }
 
     /// The second half kick of a step of `dt`.

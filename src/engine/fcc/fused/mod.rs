@@ -21,8 +21,11 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
+use self::driven::{Damping, Padded, PaddedMut};
 use self::layout::{mirror_seam, row_offsets, Consts, Shape, ABSENT};
 use self::row::{step_row_dispatch, Row};
+use super::drive::{sum_squares, Drive};
+use super::sphere::Strike;
 use super::{count, engine_pool};
 use crate::engine::cpu::{simd_width, SimdWidth};
 use crate::engine::{EngineInfo, Observation, INTACT};
@@ -37,6 +40,7 @@ use crate::real::Real;
 use crate::sample_fcc::FccSample;
 
 mod device;
+mod driven;
 pub(crate) use device::DeviceState;
 pub(crate) mod layout;
 mod row;
@@ -80,18 +84,35 @@ pub struct FccFused<'s, T: Real> {
     external_work: f64,
     width: SimdWidth,
     pool: Arc<rayon::ThreadPool>,
+    /// The grips of a tension test, the damping and the stages, if any (the reference
+    /// step's own).
+    drive: Option<Drive<T>>,
+    /// The current stage's damping in the padded layout.
+    damping: Option<Damping<T>>,
+    /// The projectile, if any.
+    strike: Option<Strike>,
 }
+
+/// A contact force of the sphere: `(padded row, i, force)`.
+type Contact<T> = (usize, usize, [T; 3]);
 
 impl<'s, T: Real> FccFused<'s, T> {
     /// Whether the fused step runs `sample`: every bond class with the matrix's stiffness,
     /// range and misfit (one set of constants) and a positive break strain (so a limit of
-    /// 0 can only mean broken), and no stages, tension test or damping (the reference step's).
+    /// 0 can only mean broken).
     pub fn applies(sample: &FccSample) -> bool {
+        Self::applies_to(&sample.classes, sample.lattice.spacing, sample.breaking)
+    }
+
+    /// Whether the GPU's FCC kernels, which run the fused step's pass without the rest of
+    /// its run, run `sample`: where [`FccFused::applies`], with no stages, tension test,
+    /// damping or projectile.
+    pub fn kernels_apply(sample: &FccSample) -> bool {
         !sample.staged
             && !sample.any_tension()
             && !sample.any_damping()
             && sample.projectile.is_none()
-            && Self::applies_to(&sample.classes, sample.lattice.spacing, sample.breaking)
+            && Self::applies(sample)
     }
 
     /// [`FccFused::applies`] to a sample of bond classes `classes` at `spacing`.
@@ -113,7 +134,7 @@ impl<'s, T: Real> FccFused<'s, T> {
     pub fn with_threads(sample: &'s FccSample, threads: usize) -> Result<Self> {
         if !Self::applies(sample) {
             return Err(Error::Other(
-                "the fused FCC step (and the GPU's FCC kernels) run one stiffness for every bond class and no tension test, damping or projectile: use the CPU engine".into(),
+                "the fused FCC step (and the GPU's FCC kernels) run one stiffness for every bond class: use the CPU reference step".into(),
             ));
         }
         let l = &sample.lattice;
@@ -168,12 +189,24 @@ impl<'s, T: Real> FccFused<'s, T> {
             mirror_seam(&shape, &mut limit, 6);
         }
         let len = shape.len3();
+        let drive = Drive::of(sample);
+        let mut v = vec![T::ZERO; len];
+        if let Some(d) = &drive {
+            d.start(&mut PaddedMut {
+                sh: &shape,
+                x: &mut v,
+            });
+        }
+        // The affine start of a tension test and the sphere's kinetic energy are work done
+        // on the block (as on the reference step).
+        let k0 = 0.5 * sample.material.mass * sum_squares(&Padded { sh: &shape, x: &v });
+        let strike = Strike::of(sample);
         Ok(FccFused {
             sample,
             c,
             u: vec![T::ZERO; len],
             u_next: vec![T::ZERO; len],
-            v: vec![T::ZERO; len],
+            v,
             f: vec![T::ZERO; len],
             limit,
             bond_at,
@@ -194,9 +227,12 @@ impl<'s, T: Real> FccFused<'s, T> {
             state,
             broken: BrokenCounts::default(),
             step: 0,
-            external_work: 0.0,
+            external_work: k0 + strike.as_ref().map_or(0.0, Strike::initial_work),
             width: simd_width(),
             pool: Arc::new(engine_pool(threads)?),
+            drive,
+            damping: None,
+            strike,
         })
     }
 
@@ -212,33 +248,107 @@ impl<'s, T: Real> FccFused<'s, T> {
 
     /// Advances `n` steps (on the engine's threads, which flush subnormal numbers).
     pub fn advance(&mut self, n: u32) {
-        if n == 0 {
-            return;
-        }
         let pool = Arc::clone(&self.pool);
         pool.install(|| {
-            self.first_half_kick_and_drift();
-            self.mirror(Mirrored::U);
-            for i in 0..n {
-                let last = i + 1 == n;
-                let s = self.sample;
-                let next = self.step + 1;
-                let (f_now, f_next) = (s.force_at(self.step), s.force_at(next));
-                let sum_v: f64 = self.loaded_v.iter().map(|&a| self.v[a].to_f64()).sum();
-                let broke = self.pass(f_next, !last);
-                self.record_breaks(&broke, next);
-                if !broke.is_empty() {
-                    self.mirror(Mirrored::Limits);
-                }
-                // Trapezoidal in the force over the drift: exact for the linear pulse.
-                self.external_work += 0.5 * (f_now + f_next) * s.dt * sum_v;
-                self.step = next;
-                if !last {
-                    std::mem::swap(&mut self.u, &mut self.u_next);
-                    self.mirror(Mirrored::U);
-                }
+            let end = self.step + n;
+            while self.step < end {
+                let stop = self.begin_stage_if_due().min(end);
+                self.advance_in_stage(stop - self.step);
             }
         });
+    }
+
+    /// Where step `step + 1` starts a stage, begins it ([`Drive::begin_step`], at the
+    /// closed step, as the reference step does); the last step of the stage it is in.
+    fn begin_stage_if_due(&mut self) -> u32 {
+        let Some(d) = &mut self.drive else {
+            return u32::MAX;
+        };
+        let sh = &self.c.shape;
+        let (u, f) = (Padded { sh, x: &self.u }, Padded { sh, x: &self.f });
+        let mut v = PaddedMut { sh, x: &mut self.v };
+        self.external_work += d.begin_step(self.step + 1, (&u, &f), &mut v);
+        self.damping = Damping::of(d, sh, self.damping.take());
+        d.stage_end()
+    }
+
+    /// `n > 0` steps of one stage: the opening half kick and drift, then one pass a step
+    /// that also makes the next step's (all but the last).
+    fn advance_in_stage(&mut self, n: u32) {
+        let dt = self.sample.dt;
+        self.first_half_kick_and_drift();
+        self.hold(self.step + 1, false);
+        self.mirror(Mirrored::U);
+        for i in 0..n {
+            let last = i + 1 == n;
+            let s = self.sample;
+            let next = self.step + 1;
+            let (f_now, f_next) = (s.force_at(self.step), s.force_at(next));
+            let sum_v: f64 = self.loaded_v.iter().map(|&a| self.v[a].to_f64()).sum();
+            let contacts = self.touch(next);
+            let broke = self.pass(f_next, !last, &contacts);
+            self.record_breaks(&broke, next);
+            if !broke.is_empty() {
+                self.mirror(Mirrored::Limits);
+            }
+            if let Some(st) = &mut self.strike {
+                st.kick(dt);
+            }
+            if let Some(d) = &mut self.drive {
+                let f = Padded {
+                    sh: &self.c.shape,
+                    x: &self.f,
+                };
+                self.external_work += d.pull(&f, dt);
+            }
+            // Trapezoidal in the force over the drift: exact for the linear pulse.
+            self.external_work += 0.5 * (f_now + f_next) * dt * sum_v;
+            self.step = next;
+            if last {
+                if let Some(d) = &self.drive {
+                    let sh = &self.c.shape;
+                    d.hold_velocity(&mut PaddedMut { sh, x: &mut self.v });
+                }
+            } else {
+                self.hold(next + 1, true);
+                std::mem::swap(&mut self.u, &mut self.u_next);
+                self.mirror(Mirrored::U);
+            }
+        }
+    }
+
+    /// After the drift to step `next`: the grips where they are prescribed
+    /// ([`Drive::hold`]), in the next displacements (`next_u`) or the current ones.
+    fn hold(&mut self, next: u32, next_u: bool) {
+        let Some(d) = &self.drive else { return };
+        let sh = &self.c.shape;
+        let u = if next_u {
+            &mut self.u_next
+        } else {
+            &mut self.u
+        };
+        let mut u = PaddedMut { sh, x: u };
+        d.hold(
+            next,
+            self.sample.dt,
+            &mut u,
+            &mut PaddedMut { sh, x: &mut self.v },
+        );
+    }
+
+    /// The sphere's first half kick and drift of step `next`, and its contact forces at
+    /// the drifted positions, by padded row.
+    fn touch(&mut self, next: u32) -> Vec<Contact<T>> {
+        let Some(st) = &mut self.strike else {
+            return Vec::new();
+        };
+        st.drift(self.sample.dt);
+        let sh = &self.c.shape;
+        let l = &self.sample.lattice;
+        st.touch(&Padded { sh, x: &self.u }, next)
+            .into_iter()
+            .map(|(p, f)| (sh.row((p / l.nx) % l.ny, p / (l.nx * l.ny)), p % l.nx, f))
+            .collect()
     }
 
     /// Where the rows wrap, mirrors the seam of `which` into its ghost columns
@@ -272,9 +382,10 @@ impl<'s, T: Real> FccFused<'s, T> {
     }
 
     /// One step's pass over every real row; the limits of the bonds that broke.
-    fn pass(&mut self, load: f64, drift: bool) -> Vec<Vec<u32>> {
+    fn pass(&mut self, load: f64, drift: bool, contacts: &[Contact<T>]) -> Vec<Vec<u32>> {
         let c = &self.c;
         let (u, limit, loaded, width) = (&self.u, &self.limit, &self.loaded, self.width);
+        let damping = self.damping.as_ref();
         let held = self.sample.held;
         let axis = self.sample.load_axis();
         let load = (load != 0.0).then(|| T::from_f64(load));
@@ -289,6 +400,10 @@ impl<'s, T: Real> FccFused<'s, T> {
                 let (j, k) = c.shape.real_row(r)?;
                 let lo = loaded.partition_point(|&(lr, _)| lr < r);
                 let hi = loaded.partition_point(|&(lr, _)| lr <= r);
+                let (c_lo, c_hi) = (
+                    contacts.partition_point(|x| x.0 < r),
+                    contacts.partition_point(|x| x.0 <= r),
+                );
                 let mut row = Row {
                     r,
                     kind: (k % 3) * 2 + j % 2,
@@ -298,6 +413,8 @@ impl<'s, T: Real> FccFused<'s, T> {
                     v,
                     u_next,
                     load: load.map(|f| (f, axis, &loaded[lo..hi])),
+                    contact: &contacts[c_lo..c_hi],
+                    damping: damping.map(|d| (d.c, &d.affine[r * chunk..][..chunk])),
                     drift,
                     held: [
                         (held.top && k == 0) || (held.bottom && k + 1 == c.shape.nz),
@@ -328,20 +445,8 @@ impl<'s, T: Real> FccFused<'s, T> {
 
     /// Counts and energies at the current step; an error if the state went non-finite.
     pub fn observe(&self) -> Result<Observation> {
-        let n = self.sample.lattice.n_particles();
         let sh = &self.c.shape;
-        let kinetic = 0.5
-            * self.sample.material.mass
-            * (0..n)
-                .map(|p| {
-                    (0..3)
-                        .map(|c| {
-                            let x = self.v[sh.at(p, c)].to_f64();
-                            x * x
-                        })
-                        .sum::<f64>()
-                })
-                .sum::<f64>();
+        let kinetic = 0.5 * self.sample.material.mass * sum_squares(&Padded { sh, x: &self.v });
         let potential = self.potential();
         if !(kinetic.is_finite() && potential.is_finite()) {
             return Err(Error::Other(format!(
@@ -349,15 +454,20 @@ impl<'s, T: Real> FccFused<'s, T> {
                 self.step
             )));
         }
+        if let Some(n) = self.strike.as_ref().and_then(|s| s.through) {
+            return Err(crate::engine::contact::through_error(n));
+        }
+        // The sphere's kinetic and contact energy count with the block's.
+        let (sphere_k, contact) = self.strike.as_ref().map_or((0.0, 0.0), Strike::energies);
         Ok(Observation {
             step: self.step,
             broken: self.broken,
-            kinetic,
-            potential,
+            kinetic: kinetic + sphere_k,
+            potential: potential + contact,
             external_work: self.external_work,
-            stress: 0.0,
+            stress: self.drive.as_ref().map_or(0.0, |d| d.stress()),
             projectile: None,
-            sphere: None,
+            sphere: self.strike.as_ref().map(|s| s.flight.observed()),
         })
     }
 

@@ -3,6 +3,7 @@
 
 use super::layout::{Consts, PAD};
 use crate::engine::cpu::SimdWidth;
+use crate::engine::fcc::drive::damped;
 use crate::lattice::fcc::{FCC_NEIGHBOURS, FORWARD_SLOTS};
 use crate::model::bond_law::{force_coefficient, strain_measure3};
 use crate::real::Real;
@@ -19,6 +20,10 @@ pub(super) struct Row<'a, T> {
     pub(super) u_next: &'a mut [T],
     /// The row's load, if it has one this step.
     pub(super) load: Option<RowLoad<'a, T>>,
+    /// The sphere's contact forces on the row, `(row, i, force)` by `i`.
+    pub(super) contact: &'a [(usize, usize, [T; 3])],
+    /// `damping dt` and the affine velocities of the row (`3 w`), where damped.
+    pub(super) damping: Option<(T, &'a [T])>,
     pub(super) drift: bool,
     /// Whether the whole row is on a fixed face, and its first and its last particle.
     pub(super) held: [bool; 3],
@@ -97,6 +102,11 @@ fn step_row<T: Real>(c: &Consts<T>, row: &mut Row<'_, T>) {
             f[i] += load;
         }
     }
+    for &(_, i, fc) in row.contact {
+        fx[i] += fc[0];
+        fy[i] += fc[1];
+        fz[i] += fc[2];
+    }
     // A particle of a fixed face feels no force: at rest from the start, it never moves.
     let [whole, first, last] = row.held;
     for f in [&mut *fx, &mut *fy, &mut *fz] {
@@ -113,18 +123,37 @@ fn step_row<T: Real>(c: &Consts<T>, row: &mut Row<'_, T>) {
     let (h, dt) = (c.h, c.dt);
     for (k, f) in [&*fx, &*fy, &*fz].into_iter().enumerate() {
         let v = &mut row.v[k * w + PAD..][..n];
-        if row.drift {
-            let u = &row.u[base + k * w..][..n];
-            let un = &mut row.u_next[k * w + PAD..][..n];
-            for i in 0..n {
-                let vi = v[i] + h * f[i];
-                let vi = vi + h * f[i];
-                v[i] = vi;
-                un[i] = u[i] + dt * vi;
+        let u = &row.u[base + k * w..][..n];
+        let un = &mut row.u_next[k * w + PAD..][..n];
+        match (row.drift, row.damping) {
+            (true, None) => {
+                for i in 0..n {
+                    let vi = v[i] + h * f[i];
+                    let vi = vi + h * f[i];
+                    v[i] = vi;
+                    un[i] = u[i] + dt * vi;
+                }
             }
-        } else {
-            for i in 0..n {
-                v[i] += h * f[i];
+            (false, None) => {
+                for i in 0..n {
+                    v[i] += h * f[i];
+                }
+            }
+            // Damping between the closing half kick and the next opening one.
+            (true, Some((cd, a))) => {
+                let a = &a[k * w + PAD..][..n];
+                for i in 0..n {
+                    let vi = damped(v[i] + h * f[i], cd, a[i]);
+                    let vi = vi + h * f[i];
+                    v[i] = vi;
+                    un[i] = u[i] + dt * vi;
+                }
+            }
+            (false, Some((cd, a))) => {
+                let a = &a[k * w + PAD..][..n];
+                for i in 0..n {
+                    v[i] = damped(v[i] + h * f[i], cd, a[i]);
+                }
             }
         }
     }

@@ -97,7 +97,7 @@ pub struct GpuFccBatch<'s> {
 impl<'s> GpuFccBatch<'s> {
     /// A batch of `samples` (at least one, all of one [`FccBatchKey`], at most
     /// [`max_replicas`]) at rest in their undeformed lattices on `gpu`; an error where the
-    /// fused step does not apply to one ([`FccFused::applies`]).
+    /// kernels do not run one ([`FccFused::kernels_apply`]).
     pub fn new(gpu: &Gpu, samples: &[&'s FccSample]) -> Result<Self> {
         let Some(&s0) = samples.first() else {
             return Err(Error::Gpu("a batch of no replicas".into()));
@@ -107,6 +107,11 @@ impl<'s> GpuFccBatch<'s> {
             return Err(Error::Gpu(format!(
                 "replica {i} differs from replica 0 in its block, constants or loaded disc: they cannot share a batch"
             )));
+        }
+        if !samples.iter().all(|s| FccFused::<f32>::kernels_apply(s)) {
+            return Err(Error::Gpu(
+                "the GPU's FCC kernels run one bond stiffness and no stages, tension test, damping or projectile: use the CPU engine".into(),
+            ));
         }
         let ctx = gpu.ctx.clone();
         let most = max_replicas(&ctx.limits, s0)?;

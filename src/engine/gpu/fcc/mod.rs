@@ -33,7 +33,7 @@ pub struct GpuFccEngine<'s>(GpuFccBatch<'s>);
 
 impl<'s> GpuFccEngine<'s> {
     /// An engine at rest in the undeformed lattice of `sample` on `gpu`; an error where
-    /// the fused step does not apply ([`crate::engine::fcc::FccFused::applies`]) or a
+    /// the kernels do not run it ([`crate::engine::fcc::FccFused::kernels_apply`]) or a
     /// buffer is past the device's binding limit.
     pub fn new(gpu: &Gpu, sample: &'s FccSample) -> Result<Self> {
         Ok(GpuFccEngine(GpuFccBatch::new(gpu, &[sample])?))
