@@ -1,8 +1,9 @@
 // The opening half kick and drift of an advance on the FCC engine, per particle, in place:
 // v = v + h f, u = u + dt v (the step kernel does the later ones); the loaded particles'
 // half-kicked velocity along the load's axis (`params.flags.y`) goes to row 0 of `ext_v` (each row: every replica's loaded
-// particles) for the external work. Results go
-// through `fl`, the prelude's flush of subnormals (as the CPU engine's FTZ threads).
+// particles) for the external work, after a stage's grips take their prescribed motion.
+// Results go through `fl`, the prelude's flush of subnormals (as the CPU engine's FTZ
+// threads).
 
 @group(0) @binding(B_U) var<storage, read_write> u: array<f32>;
 @group(0) @binding(B_V) var<storage, read_write> v: array<f32>;
@@ -26,6 +27,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let vc = fl(v[at] + fl(h * f[at]));
         v[at] = vc;
         u[at] = fl(u[at] + fl(dt * vc));
+    }
+    // A stage's grips where the drift reaches (fcc_grips.wgsl).
+    let g = grip_of(p);
+    if (g != NO_GRIP) {
+        let at = base + step.axis * w;
+        u[at] = grip_u(g, site.replica);
+        v[at] = grip_v(g);
     }
     let li = loaded[p];
     if (li != 0u) {

@@ -1,8 +1,10 @@
 // Where an FCC kernel's invocation is in the fused step's layout
-// (src/engine/fcc/fused/layout.rs), replica after replica: placed in front of both FCC
-// kernels.
+// (src/engine/fcc/fused/layout.rs), replica after replica, and the uniforms both read:
+// placed in front of both FCC kernels.
 
 @group(0) @binding(B_PARAMS) var<uniform> params: FccParams;
+// The step's settings (for the opening kick, the entry after a submission's steps).
+@group(1) @binding(0) var<uniform> step: FccStepParams;
 
 struct Site {
     // The particle (its index in the block) and its replica (n_replicas past the end).

@@ -1,7 +1,8 @@
 // One step of the FCC engine's fused step (src/engine/fcc/fused), per particle: the
 // forces of its 12 slots in slot order on the displacements of the step (`u`), the break
 // test of the bonds it holds (its forward slots), the load, the closing half kick and,
-// where the step drifts on, the next half kick and the drift to `u_next`. Bit for bit the
+// where the step drifts on, the next half kick and the drift to `u_next`; a stage's
+// damping between the kicks and its grips after them (fcc_grips.wgsl). Bit for bit the
 // CPU's arithmetic: the same terms in the same order, nothing fused. A bond seen from its
 // other end has the exact negative vector and difference, so both ends compute the same
 // strain and force; the end that holds the bond writes its limit for the next step
@@ -20,7 +21,8 @@
 @group(0) @binding(B_STATE) var<storage, read_write> state: array<u32>;
 @group(0) @binding(B_LOADED) var<storage, read> loaded: array<u32>;
 @group(0) @binding(B_EXT_V) var<storage, read_write> ext_v: array<f32>;
-@group(1) @binding(0) var<uniform> step: FccStepParams;
+// Per step of the submission, replica and grip: the grip's force along the axis.
+@group(0) @binding(B_GRIP_FORCE) var<storage, read_write> grip_force: array<f32>;
 
 // Offset number n (0-11: partners, 12-23: limits) of a kind of row.
 fn offset(kind: u32, n: u32) -> i32 {
@@ -124,29 +126,46 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         fy = 0.0;
         fz = 0.0;
     }
+    // The grips' forces along the axis, for their pull and power (the host adds them up).
+    let g = grip_of(p);
+    if (g != NO_GRIP) {
+        let rec = ((step.ext_row - 1u) * params.sizes[2].w + site.replica) * step.n_grips + g;
+        grip_force[rec] = vec3<f32>(fx, fy, fz)[step.axis];
+    }
     let h = params.law[0].w;
     let dt = params.law[1].x;
-    var vx = fl(v[base] + fl(h * fx));
-    var vy = fl(v[base + w] + fl(h * fy));
-    var vz = fl(v[base + 2u * w] + fl(h * fz));
+    var vv = vec3<f32>(
+        fl(v[base] + fl(h * fx)),
+        fl(v[base + w] + fl(h * fy)),
+        fl(v[base + 2u * w] + fl(h * fz)),
+    );
+    if (step.damping != 0.0) {
+        vv = damp(vv, p);
+    }
     if (step.drift != 0u) {
-        vx = fl(vx + fl(h * fx));
-        vy = fl(vy + fl(h * fy));
-        vz = fl(vz + fl(h * fz));
-        u_next[base] = fl(ux + fl(dt * vx));
-        u_next[base + w] = fl(uy + fl(dt * vy));
-        u_next[base + 2u * w] = fl(uz + fl(dt * vz));
+        vv = vec3<f32>(fl(vv.x + fl(h * fx)), fl(vv.y + fl(h * fy)), fl(vv.z + fl(h * fz)));
+        var un = vec3<f32>(fl(ux + fl(dt * vv.x)), fl(uy + fl(dt * vv.y)), fl(uz + fl(dt * vv.z)));
+        if (g != NO_GRIP) {
+            un[step.axis] = grip_u(g, site.replica);
+            vv[step.axis] = grip_v(g);
+        }
+        u_next[base] = un.x;
+        u_next[base + w] = un.y;
+        u_next[base + 2u * w] = un.z;
         if (li != 0u) {
-            ext_v[step.ext_row * params.sizes[1].z * params.sizes[2].w + loaded_at(site, li)] = select(vz, vx, along_x);
+            ext_v[step.ext_row * params.sizes[1].z * params.sizes[2].w + loaded_at(site, li)] = select(vv.z, vv.x, along_x);
         }
     } else {
         u_next[base] = ux;
         u_next[base + w] = uy;
         u_next[base + 2u * w] = uz;
+        if (g != NO_GRIP) {
+            vv[step.axis] = grip_v(g);
+        }
     }
-    v[base] = vx;
-    v[base + w] = vy;
-    v[base + 2u * w] = vz;
+    v[base] = vv.x;
+    v[base + w] = vv.y;
+    v[base + 2u * w] = vv.z;
     f[base] = fx;
     f[base + w] = fy;
     f[base + 2u * w] = fz;

@@ -28,6 +28,7 @@ fn obs_bits(o: &brittle::engine::Observation) -> Vec<u64> {
         o.external_work.to_bits(),
         o.broken.total as u64,
         o.broken.gb as u64,
+        o.stress.to_bits(),
     ]
 }
 
@@ -382,4 +383,53 @@ fn a_wave_tail_through_the_subnormal_range_is_the_same_run() {
         &on_cpu(&s, &[250]),
         &on_gpu(&g, &s, &[250]),
     );
+}
+
+/// A 10 x 10 x 9 block with `stages` and microcracks.
+fn staged(stages: &str, seed: u64) -> FccSample {
+    let o: Vec<String> = vec![
+        "lattice.kind=fcc".into(),
+        "lattice.nx=10".into(),
+        "lattice.ny=10".into(),
+        "lattice.nz=9".into(),
+        "microstructure.microcracks.fraction=0.03".into(),
+        format!("seed={seed}"),
+        format!("stages={stages}"),
+    ];
+    FccSample::build(&RunConfig::from_json_with_overrides(None, &o).unwrap()).unwrap()
+}
+
+#[test]
+fn tension_damping_and_stages_on_the_gpu_are_the_cpu_run() {
+    let Some(g) = gpu("tension_damping_and_stages_on_the_gpu_are_the_cpu_run") else {
+        return;
+    };
+    // A damped pull to failure along each axis (beside a pulse where the pull is in the
+    // layers), over advances within and across submissions.
+    for axis in ["z", "x", "y"] {
+        let t = format!(r#"tension={{"axis": "{axis}", "strain_rate": 1e6}}"#);
+        let f = format!("impact.f_max={}", if axis == "z" { 0.0 } else { 0.3 });
+        let s = sample(11, 10, 9, &[&t, "run.damping=3e8", &f, "impact.radius=3"]);
+        let chunks = [1, 70, 129];
+        let a = on_cpu(&s, &chunks);
+        same(&format!("tension {axis}"), &a, &on_gpu(&g, &s, &chunks));
+        let last = &a[a.len() - 1];
+        assert!(
+            last[4] > 0 && f64::from_bits(last[6]) != 0.0,
+            "{axis}: {last:?}"
+        );
+    }
+    // An impact, a damped rest, a damped pull: the stage starts on the host; two seeds in
+    // one batch (their grips start from where each block is).
+    let stages = r#"[{"steps": 80, "impact": {"f_max": 0.5, "radius": 3}},
+        {"steps": 40, "damping": 5e8},
+        {"steps": 300, "tension": {"axis": "z", "strain_rate": 1e6}, "damping": 1e8}]"#;
+    let samples = [staged(stages, 1), staged(stages, 2)];
+    let chunks = [50, 70, 1, 299];
+    let refs: Vec<&FccSample> = samples.iter().collect();
+    let batch = on_gpu_batch(&g, &refs, &chunks);
+    for (k, (s, b)) in samples.iter().zip(&batch).enumerate() {
+        same(&format!("stages, replica {k}"), &on_cpu(s, &chunks), b);
+    }
+    assert_ne!(batch[0], batch[1], "two runs");
 }

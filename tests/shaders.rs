@@ -144,9 +144,20 @@ fn fcc_kernels_validate_and_match_their_rust_layouts() {
         assert_eq!(layout("FccParams"), (size_of::<FccParams>(), want));
         let (span, offsets) = layout("FccStepParams");
         assert_eq!(span, size_of::<FccStepParams>());
-        assert_eq!(offsets, [0, 4, 8, 12]);
-        assert_eq!(offset_of!(FccStepParams, ext_row), 8);
-        // Group 0 as the host binds it; the step kernel's group 1 is its step uniform.
+        let want = vec![
+            offset_of!(FccStepParams, next),
+            offset_of!(FccStepParams, drift),
+            offset_of!(FccStepParams, ext_row),
+            offset_of!(FccStepParams, axis),
+            offset_of!(FccStepParams, from_rest),
+            offset_of!(FccStepParams, n_grips),
+            offset_of!(FccStepParams, damping),
+            offset_of!(FccStepParams, pad),
+            offset_of!(FccStepParams, travel),
+            offset_of!(FccStepParams, grip_v),
+        ];
+        assert_eq!(offsets, want);
+        // Group 0 as the host binds it; group 1 is the step's uniform.
         let mut got = Vec::new();
         for (_, g) in m.global_variables.iter() {
             let Some(b) = &g.binding else { continue };
@@ -169,9 +180,8 @@ fn fcc_kernels_validate_and_match_their_rust_layouts() {
             .iter()
             .map(|&(name, a)| (0, fl::binding(name), a))
             .collect();
-        if k == FccKernel::Step {
-            want.push((1, 0, Access::Uniform));
-        }
+        // Both kernels' group 1: the step's uniform.
+        want.push((1, 0, Access::Uniform));
         want.sort_by_key(|&(g, b, _)| (g, b));
         assert_eq!(got, want, "{}", k.name());
     }

@@ -60,20 +60,14 @@ pub fn engine_for<'s>(
     threads: usize,
 ) -> Result<Box<dyn FccStepping + Send + 's>> {
     if gpu.is_some() && !crate::engine::fcc::FccFused::<f32>::kernels_apply(sample) {
-        let key = if sample.staged {
-            "stages"
-        } else if sample.projectile.is_some() {
+        let key = if sample.projectile.is_some() {
             "projectile"
-        } else if sample.any_tension() {
-            "tension"
-        } else if sample.any_damping() {
-            "run.damping"
         } else {
             "microstructure"
         };
         return Err(Error::config(
             key,
-            "is not run by the GPU's FCC kernels yet (they take one bond stiffness, no stages, tension test, damping or projectile): use --engine cpu, or auto",
+            "is not run by the GPU's FCC kernels yet (they take one bond stiffness and no projectile): use --engine cpu, or auto",
         ));
     }
     Ok(match (gpu, config.precision) {

@@ -22,15 +22,10 @@ pub fn is_fcc(config: &RunConfig) -> bool {
     config.lattice.kind == LatticeKind::Fcc
 }
 
-/// Whether the GPU's FCC kernels can run `config` (they run the fused step only: every bond
-/// class of one stiffness, no tension test, damping or projectile), decided without building the
-/// sample.
+/// Whether the GPU's FCC kernels can run `config` (every bond class of one stiffness, no
+/// projectile), decided without building the sample.
 pub fn runs_on_gpu(config: &RunConfig) -> bool {
-    if config.tension.is_some()
-        || config.run.damping != 0.0
-        || !config.stages.is_empty()
-        || config.projectile.is_some()
-    {
+    if config.projectile.is_some() {
         return false;
     }
     FccSample::classes_of(config)

@@ -224,9 +224,8 @@ impl<T: Real> Drive<T> {
     pub(super) fn hold<F: Field3Mut<T> + ?Sized>(&self, next: u32, dt: f64, u: &mut F, v: &mut F) {
         let st = self.stage();
         let Some(t) = &st.tension else { return };
-        let tau = (next - st.first) as f64 * dt;
         for (i, &(p, _, vg)) in st.grips.iter().enumerate() {
-            let du = T::from_f64(vg * tau);
+            let du = grip_travel(vg, st.first, next, dt);
             let x = match &self.u0 {
                 None => du,
                 Some(u0) => u0[i] + du,
@@ -277,6 +276,23 @@ impl<T: Real> Drive<T> {
         self.hold_velocity(v);
     }
 
+    /// The current stage's grips (none without a tension test).
+    pub(super) fn grips(&self) -> Option<GripList<'_, T>> {
+        let st = self.stage();
+        let t = st.tension.as_ref()?;
+        Some(GripList {
+            axis: t.axis,
+            first: st.first,
+            grips: st.grips.iter().map(|&(p, _, vg)| (p, vg)).collect(),
+            u0: self.u0.as_deref(),
+        })
+    }
+
+    /// Whether step `next` starts a stage other than the current one.
+    pub(super) fn starts_stage(&self, next: u32) -> bool {
+        stage_of_drive(&self.stages, next) != self.current
+    }
+
     /// The grips of a tension stage at their velocity (after the closing half kick and
     /// the damping).
     pub(super) fn hold_velocity<V: Field3Mut<T> + ?Sized>(&self, v: &mut V) {
@@ -295,6 +311,23 @@ impl<T: Real> Drive<T> {
             .as_ref()
             .map_or(0.0, |t| self.pull / (2.0 * t.area))
     }
+}
+
+/// How far a grip of velocity `vg` has moved along the axis at step `next` of a stage
+/// that started at step `first` (time step `dt`), rounded once.
+pub(super) fn grip_travel<T: Real>(vg: f64, first: u32, next: u32, dt: f64) -> T {
+    T::from_f64(vg * ((next - first) as f64 * dt))
+}
+
+/// The current stage's grips as a device takes them ([`Drive::grips`]).
+pub(super) struct GripList<'a, T> {
+    /// The tension axis and the step the stage started from.
+    pub axis: usize,
+    pub first: u32,
+    /// The grip particles and their velocities along the axis, in the drive's order.
+    pub grips: Vec<(usize, f64)>,
+    /// Their displacements along the axis where the stage started (none: from rest).
+    pub u0: Option<&'a [T]>,
 }
 
 /// The stage that makes step `n` ([`crate::model::fcc_stages::stage_of`]'s rule).

@@ -41,7 +41,7 @@ use crate::sample_fcc::FccSample;
 
 mod device;
 mod driven;
-pub(crate) use device::DeviceState;
+pub(crate) use device::{DeviceDrive, DeviceState, GRIP_CLASSES};
 pub(crate) mod layout;
 mod row;
 
@@ -104,15 +104,10 @@ impl<'s, T: Real> FccFused<'s, T> {
         Self::applies_to(&sample.classes, sample.lattice.spacing, sample.breaking)
     }
 
-    /// Whether the GPU's FCC kernels, which run the fused step's pass without the rest of
-    /// its run, run `sample`: where [`FccFused::applies`], with no stages, tension test,
-    /// damping or projectile.
+    /// Whether the GPU's FCC kernels run `sample`: where [`FccFused::applies`], without a
+    /// projectile (tension, damping and stages they run).
     pub fn kernels_apply(sample: &FccSample) -> bool {
-        !sample.staged
-            && !sample.any_tension()
-            && !sample.any_damping()
-            && sample.projectile.is_none()
-            && Self::applies(sample)
+        sample.projectile.is_none() && Self::applies(sample)
     }
 
     /// [`FccFused::applies`] to a sample of bond classes `classes` at `spacing`.

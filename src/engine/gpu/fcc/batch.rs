@@ -11,7 +11,7 @@ use super::layout::{FccStepParams, LoadEntry};
 use super::pipelines::Pipelines;
 use super::STEPS_PER_SUBMISSION;
 use crate::engine::fcc::fused::layout::Shape;
-use crate::engine::fcc::fused::DeviceState;
+use crate::engine::fcc::fused::{DeviceDrive, DeviceState};
 use crate::engine::fcc::FccFused;
 use crate::engine::gpu::{Gpu, GpuContext};
 use crate::engine::{EngineInfo, Observation};
@@ -34,6 +34,9 @@ pub struct FccBatchKey {
     held: u32,
     load_axis: usize,
     periodic: bool,
+    /// Each stage's first step, steps, tension axis (3: none) and rate, and damping, as
+    /// bits: the drive every replica runs alike.
+    stages: Vec<[u64; 5]>,
 }
 
 impl FccBatchKey {
@@ -50,6 +53,20 @@ impl FccBatchKey {
             held: s.held.bits(),
             load_axis: s.load_axis(),
             periodic: l.periodic_x,
+            stages: s
+                .stages
+                .iter()
+                .map(|st| {
+                    let t = st.tension.as_ref();
+                    [
+                        st.first as u64,
+                        st.steps as u64,
+                        t.map_or(3, |t| t.axis as u64),
+                        t.map_or(0, |t| t.rate.to_bits()),
+                        st.damping.to_bits(),
+                    ]
+                })
+                .collect(),
         }
     }
 }
@@ -77,21 +94,24 @@ pub fn max_replicas(limits: &wgpu::Limits, s: &FccSample) -> Result<usize> {
 
 /// A running batch of FCC replicas on the GPU.
 pub struct GpuFccBatch<'s> {
-    mirrors: Vec<FccFused<'s, f32>>,
+    pub(super) mirrors: Vec<FccFused<'s, f32>>,
     /// Whether the mirrors hold the device's current state.
     synced: bool,
-    ctx: Arc<GpuContext>,
+    pub(super) ctx: Arc<GpuContext>,
     pipes: Pipelines,
     /// Bind groups by which displacement and limit buffers are current (0: the first).
     step_groups: [wgpu::BindGroup; 2],
     kick_groups: [wgpu::BindGroup; 2],
     step_group: wgpu::BindGroup,
-    bufs: Buffers,
+    pub(super) bufs: Buffers,
     current: usize,
     groups: [u32; 3],
     n_loaded: usize,
-    step: u32,
-    external_work: Vec<f64>,
+    pub(super) step: u32,
+    pub(super) external_work: Vec<f64>,
+    /// The current stage's drive (replica 0's; the grips' starts are each replica's),
+    /// none without tension, damping or stages.
+    pub(super) drive: Option<DeviceDrive>,
 }
 
 impl<'s> GpuFccBatch<'s> {
@@ -110,7 +130,7 @@ impl<'s> GpuFccBatch<'s> {
         }
         if !samples.iter().all(|s| FccFused::<f32>::kernels_apply(s)) {
             return Err(Error::Gpu(
-                "the GPU's FCC kernels run one bond stiffness and no stages, tension test, damping or projectile: use the CPU engine".into(),
+                "the GPU's FCC kernels run one bond stiffness and no projectile: use the CPU engine".into(),
             ));
         }
         let ctx = gpu.ctx.clone();
@@ -146,7 +166,14 @@ impl<'s> GpuFccBatch<'s> {
             r as u32,
             (s0.held, s0.load_axis(), s0.lattice.periodic_x),
         );
-        let bufs = Buffers::new(&ctx, &states, &s0.loaded, n, &params);
+        let l = &s0.lattice;
+        let faces = [l.nx * l.ny, l.ny * l.nz, l.nx * l.nz];
+        let grips = if s0.any_tension() {
+            2 * faces.into_iter().max().unwrap_or(0)
+        } else {
+            0
+        };
+        let bufs = Buffers::new(&ctx, &states, &s0.loaded, (n, grips), &params);
         let pipes = Pipelines::new(&ctx)?;
         let (step_groups, kick_groups, step_group) = bind_groups(&ctx, &pipes, &bufs);
         ctx.check()?;
@@ -164,6 +191,7 @@ impl<'s> GpuFccBatch<'s> {
             current: 0,
             groups,
             n_loaded,
+            drive: None,
         })
     }
 
@@ -187,8 +215,27 @@ impl<'s> GpuFccBatch<'s> {
         self.step
     }
 
-    /// Advances every replica `n` steps, [`STEPS_PER_SUBMISSION`] to a submission.
+    /// Advances every replica `n` steps, [`STEPS_PER_SUBMISSION`] to a submission, a
+    /// stage at a time (each begun on the host, [`GpuFccBatch::begin_stage`]).
     pub fn advance(&mut self, n: u32) -> Result<()> {
+        let end = self.step + n;
+        while self.step < end {
+            let stop = self.begin_stage()?.min(end);
+            if stop <= self.step {
+                return Err(Error::Gpu(format!(
+                    "a stage ends at step {stop}, not after step {}",
+                    self.step
+                )));
+            }
+            self.advance_in_stage(stop - self.step)?;
+            // The mirrors are behind the device now (a stage start syncs them again).
+            self.synced = false;
+        }
+        Ok(())
+    }
+
+    /// `n > 0` steps of one stage.
+    fn advance_in_stage(&mut self, n: u32) -> Result<()> {
         let (nl, r) = (self.n_loaded, self.mirrors.len());
         let mut carry: Vec<f32> = Vec::new();
         let mut done = 0;
@@ -203,6 +250,7 @@ impl<'s> GpuFccBatch<'s> {
                 .read(&[&self.bufs.ext_v])?
                 .try_into()
                 .expect("one buffer read");
+            let grips = self.grip_forces(m)?;
             let rows: Vec<f32> = bytemuck::pod_collect_to_vec(&ext);
             let row_len = nl * r;
             for i in 0..m as usize {
@@ -212,6 +260,8 @@ impl<'s> GpuFccBatch<'s> {
                     &rows[i * row_len..(i + 1) * row_len]
                 };
                 let (now, next) = (self.step, self.step + 1);
+                // As on the CPU: the grips' work over the step, then the pulse's.
+                self.pull_grips(i, &grips);
                 for (k, mirror) in self.mirrors.iter().enumerate() {
                     let s = mirror.sample();
                     let sum_v: f64 = row[k * nl..(k + 1) * nl].iter().map(|&x| x as f64).sum();
@@ -224,28 +274,29 @@ impl<'s> GpuFccBatch<'s> {
             carry = rows[m * row_len..(m + 1) * row_len].to_vec();
             done += m as u32;
         }
-        if n > 0 {
-            self.synced = false;
-        }
         Ok(())
     }
 
     /// Records and submits `m` steps (the opening kick first on the `first` submission of
     /// an advance; the `last` one's last step does not drift).
     fn submit(&mut self, m: u32, first: bool, last: bool) -> Result<()> {
-        let mut bytes = vec![0u8; (self.bufs.step_stride * m as u64) as usize];
+        let stride = self.bufs.step_stride;
+        let mut bytes = vec![0u8; (stride * (STEPS_PER_SUBMISSION as u64 + 1)) as usize];
         let mut loads = Vec::with_capacity(m as usize * self.mirrors.len());
-        for i in 0..m {
-            let next = self.step + i + 1;
-            let p = FccStepParams {
-                next,
-                drift: u32::from(!(last && i + 1 == m)),
-                ext_row: i + 1,
-                pad: 0,
-            };
-            let at = (self.bufs.step_stride * i as u64) as usize;
+        let mut put = |slot: u64, p: FccStepParams| {
+            let at = (stride * slot) as usize;
             bytes[at..at + std::mem::size_of::<FccStepParams>()]
                 .copy_from_slice(bytemuck::bytes_of(&p));
+        };
+        // The opening kick's entry after the steps': its drift reaches the first step.
+        put(
+            STEPS_PER_SUBMISSION as u64,
+            self.step_params(self.step + 1, false, 0, self.step + 1),
+        );
+        for i in 0..m {
+            let next = self.step + i + 1;
+            let drift = !(last && i + 1 == m);
+            put(i as u64, self.step_params(next, drift, i + 1, next + 1));
             loads.extend(
                 self.mirrors
                     .iter()
@@ -263,6 +314,8 @@ impl<'s> GpuFccBatch<'s> {
             if first {
                 pass.set_pipeline(&self.pipes.kick);
                 pass.set_bind_group(0, &self.kick_groups[self.current], &[]);
+                let offset = (self.bufs.step_stride * STEPS_PER_SUBMISSION as u64) as u32;
+                pass.set_bind_group(1, &self.step_group, &[offset]);
                 pass.dispatch_workgroups(gx, gy, gz);
             }
             pass.set_pipeline(&self.pipes.step);
@@ -279,7 +332,7 @@ impl<'s> GpuFccBatch<'s> {
     }
 
     /// Copies whole buffers to the host, in one submission.
-    fn read(&self, buffers: &[&wgpu::Buffer]) -> Result<Vec<Vec<u8>>> {
+    pub(super) fn read(&self, buffers: &[&wgpu::Buffer]) -> Result<Vec<Vec<u8>>> {
         let ranges: Vec<(&wgpu::Buffer, u64, u64)> =
             buffers.iter().map(|&b| (b, 0, b.size())).collect();
         let enc = self.ctx.device.create_command_encoder(&Default::default());
@@ -287,7 +340,7 @@ impl<'s> GpuFccBatch<'s> {
     }
 
     /// Loads the device's state into the mirrors (once per state).
-    fn sync(&mut self) -> Result<()> {
+    pub(super) fn sync(&mut self) -> Result<()> {
         if self.synced {
             return Ok(());
         }

@@ -21,19 +21,25 @@ pub(super) struct Buffers {
     /// submission's steps ([`LoadEntry`]).
     pub(super) loaded: wgpu::Buffer,
     pub(super) ext_v: wgpu::Buffer,
-    /// The steps' settings, one per step of a submission, `step_stride` apart.
+    /// The stage's drive ([`crate::engine::fcc::fused::DeviceDrive`]'s words, then each
+    /// replica's grip starts) and the grips' forces at each step of a submission.
+    pub(super) drive_sites: wgpu::Buffer,
+    pub(super) grip_force: wgpu::Buffer,
+    /// The steps' settings, one per step of a submission and one for the opening kick,
+    /// `step_stride` apart.
     pub(super) step_params: wgpu::Buffer,
     pub(super) step_stride: u64,
 }
 
 impl Buffers {
     /// The buffers of replicas in states `states` (`n` particles each, of which
-    /// `loaded_particles` are loaded) with kernel constants `params`.
+    /// `loaded_particles` are loaded) with kernel constants `params`, and room for a
+    /// drive of `grips` grips at most (0: none).
     pub(super) fn new(
         ctx: &GpuContext,
         states: &[DeviceState<f32>],
         loaded_particles: &[u32],
-        n: usize,
+        (n, grips): (usize, usize),
         params: &FccParams,
     ) -> Self {
         let r = states.len();
@@ -77,9 +83,15 @@ impl Buffers {
         let ext_v = init("fcc ext_v", &vec![0u8; ext_len * 4], storage);
         let step_stride = (std::mem::size_of::<FccStepParams>() as u64)
             .next_multiple_of(ctx.limits.min_uniform_buffer_offset_alignment as u64);
+        // Per particle its grip and affine velocity, per grip its class, per replica and
+        // grip its start (4 bytes each; one word where there is no drive).
+        let words = (2 * n + grips * (1 + r)).max(1);
+        let drive_sites = init("fcc drive", &vec![0u8; words * 4], storage);
+        let record = (STEPS_PER_SUBMISSION as usize * r * grips).max(1);
+        let grip_force = init("fcc grip force", &vec![0u8; record * 4], storage);
         let step_params = dev.create_buffer(&wgpu::BufferDescriptor {
             label: Some("fcc steps"),
-            size: step_stride * STEPS_PER_SUBMISSION as u64,
+            size: step_stride * (STEPS_PER_SUBMISSION as u64 + 1),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -92,6 +104,8 @@ impl Buffers {
             state,
             loaded,
             ext_v,
+            drive_sites,
+            grip_force,
             step_params,
             step_stride,
         }
@@ -99,7 +113,7 @@ impl Buffers {
 }
 
 /// The step and kick kernels' bind groups (by which `u` and `limit` are current) and the
-/// step settings' group.
+/// step settings' group (both kernels').
 pub(super) fn bind_groups(
     ctx: &GpuContext,
     pipes: &Pipelines,
@@ -118,6 +132,8 @@ pub(super) fn bind_groups(
             "B_LIMIT_NEXT" => &b.limit[1 - c],
             "B_STATE" => &b.state,
             "B_LOADED" => &b.loaded,
+            "B_DRIVE_SITES" => &b.drive_sites,
+            "B_GRIP_FORCE" => &b.grip_force,
             _ => &b.ext_v,
         }
     };

@@ -7,6 +7,7 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::engine::fcc::fused::layout::{Consts, ABSENT, PAD, PAD_JK, ROW_KINDS};
+use crate::engine::fcc::fused::GRIP_CLASSES;
 use crate::lattice::fcc::{FCC_NEIGHBOURS, FORWARD_SLOTS};
 use crate::model::held::Held;
 
@@ -14,7 +15,7 @@ use crate::model::held::Held;
 pub const WORKGROUP: u32 = 64;
 
 /// Binding numbers of group 0 (group 1 binding 0 is the step's [`FccStepParams`]).
-pub const BINDINGS: [(&str, u32); 10] = [
+pub const BINDINGS: [(&str, u32); 12] = [
     ("B_PARAMS", 0),
     ("B_U", 1),
     ("B_U_NEXT", 2),
@@ -25,6 +26,8 @@ pub const BINDINGS: [(&str, u32); 10] = [
     ("B_STATE", 7),
     ("B_LOADED", 8),
     ("B_EXT_V", 9),
+    ("B_DRIVE_SITES", 10),
+    ("B_GRIP_FORCE", 11),
 ];
 
 /// The binding number of `name` in [`BINDINGS`].
@@ -115,7 +118,10 @@ impl FccParams {
 }
 
 /// One step's settings (a uniform at a dynamic offset, one entry per step of a
-/// submission). Each replica's load at the step is in the loaded buffer ([`LoadEntry`]).
+/// submission, then one for the opening kick). Each replica's load at the step is in the
+/// loaded buffer ([`LoadEntry`]). The drive's part (the stage's grips and damping,
+/// [`crate::engine::fcc::fused::DeviceDrive`]) is the same in every entry of a stage but
+/// the grips' travel.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct FccStepParams {
@@ -124,10 +130,23 @@ pub struct FccStepParams {
     /// 1 where the step drifts on to the next one (all but an advance's last).
     pub drift: u32,
     /// Row of `ext_v` for the loaded particles' half-kicked velocities, and (less one)
-    /// of the loads.
+    /// of the loads and of the grips' force record.
     pub ext_row: u32,
+    /// The tension axis (0, 1, 2; 3: none).
+    pub axis: u32,
+    /// 1 where the grips start from rest (their displacement is their travel).
+    pub from_rest: u32,
+    /// Grips of the stage.
+    pub n_grips: u32,
+    /// `damping dt` (0: none).
+    pub damping: f32,
     /// Padding.
     pub pad: u32,
+    /// Each grip class's travel at the step the drift reaches (the step after `next`; for
+    /// the opening kick, `next`).
+    pub travel: [[f32; 4]; GRIP_CLASSES / 4],
+    /// Each grip class's velocity.
+    pub grip_v: [[f32; 4]; GRIP_CLASSES / 4],
 }
 
 impl FccStepParams {
@@ -136,7 +155,13 @@ impl FccStepParams {
     next: u32,
     drift: u32,
     ext_row: u32,
+    axis: u32,
+    from_rest: u32,
+    n_grips: u32,
+    damping: f32,
     pad: u32,
+    travel: array<vec4<f32>, 3>,
+    grip_v: array<vec4<f32>, 3>,
 }
 ";
 }
@@ -195,8 +220,8 @@ impl FccKernel {
         }
     }
 
-    /// Its bindings of group 0 and how it uses each (the host's bind group layouts; the
-    /// step kernel also has group 1 binding 0, its [`FccStepParams`] at a dynamic offset).
+    /// Its bindings of group 0 and how it uses each (the host's bind group layouts; both
+    /// kernels also have group 1 binding 0, their [`FccStepParams`] at a dynamic offset).
     pub fn bindings(self) -> &'static [(&'static str, Access)] {
         use Access::{Read, ReadWrite, Uniform};
         match self {
@@ -207,6 +232,7 @@ impl FccKernel {
                 ("B_F", Read),
                 ("B_LOADED", Read),
                 ("B_EXT_V", ReadWrite),
+                ("B_DRIVE_SITES", Read),
             ],
             FccKernel::Step => &[
                 ("B_PARAMS", Uniform),
@@ -219,6 +245,8 @@ impl FccKernel {
                 ("B_STATE", ReadWrite),
                 ("B_LOADED", Read),
                 ("B_EXT_V", ReadWrite),
+                ("B_DRIVE_SITES", Read),
+                ("B_GRIP_FORCE", ReadWrite),
             ],
         }
     }
@@ -228,6 +256,7 @@ impl FccKernel {
         let mut s = prelude();
         s.push_str(crate::engine::gpu::kernels::BOND_LAW);
         s.push_str(include_str!("../../../../shaders/fcc_site.wgsl"));
+        s.push_str(include_str!("../../../../shaders/fcc_grips.wgsl"));
         s.push_str(match self {
             FccKernel::KickDrift => include_str!("../../../../shaders/fcc_kick_drift.wgsl"),
             FccKernel::Step => include_str!("../../../../shaders/fcc_step.wgsl"),
@@ -248,6 +277,7 @@ pub fn prelude() -> String {
         ("HELD_LEFT", Held::LEFT),
         ("HELD_RIGHT", Held::RIGHT),
         ("LOAD_WORDS", (std::mem::size_of::<LoadEntry>() / 4) as u32),
+        ("GRIP_CLASSES", GRIP_CLASSES as u32),
     ] {
         s.push_str(&format!("const {name}: u32 = {value}u;\n"));
     }
@@ -301,8 +331,10 @@ mod tests {
             std::mem::size_of::<FccParams>(),
             48 + 32 + 12 * 16 + 36 * 16 + 16
         );
-        assert_eq!(std::mem::size_of::<FccStepParams>(), 16);
+        assert_eq!(std::mem::size_of::<FccStepParams>(), 32 + 2 * 48);
+        assert!(p.contains("const GRIP_CLASSES: u32 = 12u;"));
         assert_eq!(std::mem::size_of::<LoadEntry>(), 8);
         assert_eq!(binding("B_EXT_V"), 9);
+        assert_eq!(binding("B_GRIP_FORCE"), 11);
     }
 }

@@ -15,6 +15,7 @@
 
 pub mod batch;
 mod buffers;
+mod drive;
 pub mod layout;
 mod pipelines;
 

@@ -81,7 +81,10 @@ impl Pipelines {
                 FccKernel::Step,
                 &[Some(&step_layout), Some(&step_params_layout)],
             )?,
-            kick: pipeline(FccKernel::KickDrift, &[Some(&kick_layout)])?,
+            kick: pipeline(
+                FccKernel::KickDrift,
+                &[Some(&kick_layout), Some(&step_params_layout)],
+            )?,
             step_layout,
             kick_layout,
             step_params_layout,
