@@ -15,6 +15,10 @@ pub(super) trait Field3<T> {
     fn n(&self) -> usize;
     /// Component `c` of particle `p`.
     fn get(&self, p: usize, c: usize) -> T;
+    /// The vector of particle `p`.
+    fn get3(&self, p: usize) -> [T; 3] {
+        [self.get(p, 0), self.get(p, 1), self.get(p, 2)]
+    }
 }
 
 /// A [`Field3`] that can be written.

@@ -2,7 +2,10 @@
 //! its half kicks and drift in f64, and its contact forces on the particles within reach
 //! at their drifted positions, which the step adds to theirs (fixed particles take none).
 
+use rayon::prelude::*;
+
 use super::drive::Field3;
+use super::CHUNK;
 use crate::model::fcc_projectile::{Flight, Sphere};
 use crate::real::Real;
 use crate::sample_fcc::FccSample;
@@ -52,23 +55,38 @@ impl Strike {
     /// them (to add to their bond forces); the sphere's force is minus their sum, its
     /// contact energy theirs. `next` is the step being made (for a particle that goes
     /// through).
-    pub(super) fn touch<T: Real, F: Field3<T> + ?Sized>(
+    pub(super) fn touch<T: Real, F: Field3<T> + Sync + ?Sized>(
         &mut self,
         u: &F,
         next: u32,
     ) -> Vec<(usize, [T; 3])> {
         let (c, reach) = (self.flight.x, self.sphere.radius + self.sphere.reach);
+        let (sphere, period) = (&self.sphere, self.period_x);
+        // The particles within reach, found on the engine's threads in chunks of the
+        // particle order, then added up in that order (the same sums on any threads).
+        let hits: Vec<Vec<_>> = self
+            .free
+            .par_chunks(CHUNK)
+            .map(|chunk| {
+                chunk
+                    .iter()
+                    .filter_map(|&(p, site)| {
+                        let up = u.get3(p);
+                        let mut x: [f64; 3] = std::array::from_fn(|k| site[k] + up[k].to_f64());
+                        if let Some(l) = period {
+                            x[0] -= l * ((x[0] - c[0]) / l).round();
+                        }
+                        if (0..3).any(|k| (x[k] - c[k]).abs() >= reach) {
+                            return None;
+                        }
+                        Some((p, sphere.contact(x, c)))
+                    })
+                    .collect()
+            })
+            .collect();
         let (mut force, mut energy) = ([0.0; 3], 0.0);
         let mut out = Vec::new();
-        for &(p, site) in &self.free {
-            let mut x: [f64; 3] = std::array::from_fn(|k| site[k] + u.get(p, k).to_f64());
-            if let Some(l) = self.period_x {
-                x[0] -= l * ((x[0] - c[0]) / l).round();
-            }
-            if (0..3).any(|k| (x[k] - c[k]).abs() >= reach) {
-                continue;
-            }
-            let (fc, e, through) = self.sphere.contact(x, c);
+        for (p, (fc, e, through)) in hits.into_iter().flatten() {
             if through && self.through.is_none() {
                 self.through = Some(next);
             }

@@ -13,6 +13,28 @@ pub(super) struct Padded<'a, T> {
     pub(super) x: &'a [T],
 }
 
+/// A padded component array read as per-particle vectors through a table of each
+/// particle's index (`at[p]`, its x component; y and z `w` and `2 w` on): for the sphere,
+/// which reads every particle each step.
+pub(super) struct Located<'a, T> {
+    pub(super) w: usize,
+    pub(super) at: &'a [u32],
+    pub(super) x: &'a [T],
+}
+
+impl<T: Copy> Field3<T> for Located<'_, T> {
+    fn n(&self) -> usize {
+        self.at.len()
+    }
+    fn get(&self, p: usize, c: usize) -> T {
+        self.x[self.at[p] as usize + c * self.w]
+    }
+    fn get3(&self, p: usize) -> [T; 3] {
+        let a = self.at[p] as usize;
+        [self.x[a], self.x[a + self.w], self.x[a + 2 * self.w]]
+    }
+}
+
 /// A padded component array written as per-particle vectors.
 pub(super) struct PaddedMut<'a, T> {
     pub(super) sh: &'a Shape,
@@ -25,6 +47,10 @@ impl<T: Copy> Field3<T> for Padded<'_, T> {
     }
     fn get(&self, p: usize, c: usize) -> T {
         self.x[self.sh.at(p, c)]
+    }
+    fn get3(&self, p: usize) -> [T; 3] {
+        let (at, w) = (self.sh.at(p, 0), self.sh.w);
+        [self.x[at], self.x[at + w], self.x[at + 2 * w]]
     }
 }
 

@@ -21,7 +21,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use self::driven::{Damping, Padded, PaddedMut};
+use self::driven::{Damping, Located, Padded, PaddedMut};
 use self::layout::{mirror_seam, row_offsets, Consts, Shape, ABSENT};
 use self::row::{step_row_dispatch, Row};
 use super::drive::{sum_squares, Drive};
@@ -89,8 +89,10 @@ pub struct FccFused<'s, T: Real> {
     drive: Option<Drive<T>>,
     /// The current stage's damping in the padded layout.
     damping: Option<Damping<T>>,
-    /// The projectile, if any.
+    /// The projectile, if any, and each particle's index in the padded layout (none
+    /// without one).
     strike: Option<Strike>,
+    located: Vec<u32>,
 }
 
 /// A contact force of the sphere: `(padded row, i, force)`.
@@ -227,6 +229,10 @@ impl<'s, T: Real> FccFused<'s, T> {
             pool: Arc::new(engine_pool(threads)?),
             drive,
             damping: None,
+            located: match strike {
+                Some(_) => (0..l.n_particles()).map(|p| shape.at(p, 0) as u32).collect(),
+                None => Vec::new(),
+            },
             strike,
         })
     }
@@ -340,7 +346,12 @@ impl<'s, T: Real> FccFused<'s, T> {
         st.drift(self.sample.dt);
         let sh = &self.c.shape;
         let l = &self.sample.lattice;
-        st.touch(&Padded { sh, x: &self.u }, next)
+        let u = Located {
+            w: sh.w,
+            at: &self.located,
+            x: &self.u,
+        };
+        st.touch(&u, next)
             .into_iter()
             .map(|(p, f)| (sh.row((p / l.nx) % l.ny, p / (l.nx * l.ny)), p % l.nx, f))
             .collect()
