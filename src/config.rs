@@ -221,7 +221,7 @@ impl RunConfig {
         }
         self.run.steps = total as u32;
         for (k, s) in self.stages.iter().enumerate() {
-            s.validate(k, self.run.dt)?;
+            s.validate(k, self.run.dt, self.lattice.kind)?;
         }
         Ok(())
     }

@@ -94,7 +94,17 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
             ),
         ));
     }
-    if let Some(p) = &c.projectile {
+    // A sphere strikes a free face, not one that its stage's grips hold.
+    let spheres = c
+        .projectile
+        .iter()
+        .map(|p| ("projectile".to_string(), p, c.tension.as_ref()))
+        .chain(c.stages.iter().enumerate().filter_map(|(k, st)| {
+            st.projectile
+                .as_ref()
+                .map(|p| (format!("stages.{k}.projectile"), p, st.tension.as_ref()))
+        }));
+    for (key, p, tension) in spheres {
         let (face, b) = match p.edge {
             Edge::Bottom => ("boundaries.bottom", c.boundaries.bottom),
             _ => ("boundaries.top", c.boundaries.top),
@@ -102,15 +112,12 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
         if b != Boundary::Free {
             return Err(Error::config(
                 face,
-                "is not free, but the projectile strikes it: a projectile needs a free face",
+                format!("is not free, but {key} strikes it: a projectile needs a free face"),
             ));
         }
-        if c.tension
-            .as_ref()
-            .is_some_and(|t| t.axis == crate::config::Axis::Z)
-        {
+        if tension.is_some_and(|t| t.axis == crate::config::Axis::Z) {
             return Err(Error::config(
-                "projectile.edge",
+                format!("{key}.edge"),
                 format!("strikes the {} face, which the tension test's grips hold (tension.axis = z); pull along x or y beside a projectile", p.edge.name()),
             ));
         }
@@ -151,8 +158,6 @@ pub struct FccSample {
     pub stages: Vec<FccStage>,
     /// Whether the config listed `stages`.
     pub staged: bool,
-    /// The projectile (`projectile`: a sphere), if any.
-    pub projectile: Option<Sphere>,
     /// The face the pulse loads (`impact.edge`): `top` layer 0 (pushing along +z),
     /// `bottom` the last layer (-z), `left` the first site of every row (+x), `right` the
     /// last (-x).
@@ -193,10 +198,10 @@ impl FccSample {
                 steps: 0,
                 tension: None,
                 damping: 0.0,
+                projectile: None,
             }],
             staged: false,
             load_face: Edge::Top,
-            projectile: None,
         })
     }
 
@@ -229,8 +234,9 @@ impl FccSample {
         }
         s.stages = stages;
         s.staged = !config.stages.is_empty();
-        if let Some(pc) = &config.projectile {
-            s.projectile = Some(Sphere::new(pc, &s.lattice, s.material.a)?);
+        let spheres = fcc_stages::spheres(config, &s.lattice, s.material.a)?;
+        for (st, sphere) in s.stages.iter_mut().zip(spheres) {
+            st.projectile = sphere;
         }
         let n_bonds = s.lattice.n_bonds();
         let count = microcrack_count(config, n_bonds);
@@ -338,9 +344,7 @@ impl FccSample {
         }
         let radius = disc_of.radius.unwrap_or(DEFAULT_DISC_RADIUS);
         let centre = disc_of.center_point().map(|p| p.map(|x| x * material.r0));
-        if let Some(pc) = &config.projectile {
-            Sphere::new(pc, &sites, material.a)?;
-        }
+        fcc_stages::spheres(config, &sites, material.a)?;
         face_disc(&sites, radius, centre, disc_of.edge).map(|_| ())
     }
 
@@ -380,7 +384,12 @@ impl FccSample {
             0
         };
         // A projectile keeps the sites it may touch (32 bytes each).
-        let sphere = if config.projectile.is_some() { 32 } else { 0 };
+        let staged = config.stages.iter().any(|s| s.projectile.is_some());
+        let sphere = if config.projectile.is_some() || staged {
+            32
+        } else {
+            0
+        };
         padded * (18 * real + 24) + n * (96 + grains + sphere) + bonds * 19 + (12 << 20)
     }
 
@@ -414,6 +423,16 @@ impl FccSample {
     /// Whether any stage damps.
     pub fn any_damping(&self) -> bool {
         self.stages.iter().any(|s| s.damping != 0.0)
+    }
+
+    /// Whether any stage has a projectile (a sphere).
+    pub fn any_projectile(&self) -> bool {
+        self.stages.iter().any(|s| s.projectile.is_some())
+    }
+
+    /// The first stage's projectile, if any (a run without `stages`: `projectile`).
+    pub fn projectile(&self) -> Option<&Sphere> {
+        self.stages.iter().find_map(|s| s.projectile.as_ref())
     }
 
     /// Whether particle `p` is on a fixed face.

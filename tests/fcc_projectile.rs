@@ -26,7 +26,7 @@ fn sphere(speed: f64, extra: &[&str]) -> FccSample {
 #[test]
 fn a_sphere_conserves_momentum_and_energy_with_the_block() {
     let s = sphere(400.0, &["run.breaking=false"]);
-    let sp = s.projectile.as_ref().unwrap();
+    let sp = s.projectile().unwrap();
     // It starts out of reach, aimed at [8, 7] r0 of layer 0 at 20 degrees from the normal.
     assert!(sp.start[2] < -(sp.radius + sp.reach));
     assert!(sp.velocity[2] > 0.0 && sp.velocity[0] > 0.0 && sp.velocity[1] == 0.0);
@@ -204,9 +204,9 @@ fn a_sphere_on_the_seam_of_a_periodic_block_touches_both_sides() {
     assert!(f[5] < 0.0 && f[3].abs() < 1e-9 * f[5].abs(), "{f:?}");
     // Momentum is conserved as on a free block.
     let m = s.material.mass;
-    let pz = e.velocities().iter().map(|v| m * v[2]).sum::<f64>()
-        + s.projectile.as_ref().unwrap().mass * f[5];
-    let p0 = s.projectile.as_ref().unwrap().mass * 400.0;
+    let pz =
+        e.velocities().iter().map(|v| m * v[2]).sum::<f64>() + s.projectile().unwrap().mass * f[5];
+    let p0 = s.projectile().unwrap().mass * 400.0;
     assert!((pz / p0 - 1.0).abs() < 1e-9, "{pz:e} vs {p0:e}");
 }
 
@@ -216,7 +216,7 @@ fn a_sphere_striking_a_block_pulled_in_its_layers_keeps_the_balance() {
     // energy are the work done, K + V = W without breaking.
     let pull = r#"tension={"axis": "x", "strain_rate": 1e5}"#;
     let s = sphere(600.0, &["run.breaking=false", "precision=f64", pull]);
-    assert!(s.any_tension() && s.projectile.is_some());
+    assert!(s.any_tension() && s.projectile().is_some());
     let (drift, _, v) = common::fcc_balance(&s, 50, 12);
     assert!(drift < 1e-3, "{drift:e}");
     // The sphere pushed the block along +z beyond what the grips' field gives it.

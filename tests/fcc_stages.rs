@@ -128,6 +128,62 @@ fn stages_on_fcc_refuse_what_they_cannot_run() {
         "{}",
         err(bad)
     );
-    let p = r#"[{"steps": 10, "projectile": {"radius": 5, "mass": 1e-9, "speed": 100}}]"#;
-    assert!(err(p).contains("stages.0.projectile"));
+    // A stage's sphere strikes layer 0 or the last, a free face its grips do not hold.
+    let side = r#"[{"steps": 10, "projectile": {"radius": 5, "mass": 1e-9, "speed": 100, "edge": "left"}}]"#;
+    assert!(
+        err(side).contains("stages.0.projectile.edge"),
+        "{}",
+        err(side)
+    );
+    let gripped = r#"[{"steps": 10, "tension": {"axis": "z", "strain_rate": 1e5},
+        "projectile": {"radius": 5, "mass": 1e-9, "speed": 100}}]"#;
+    assert!(err(gripped).contains("stages.0.projectile.edge"));
+    let far = r#"[{"steps": 10}, {"steps": 10, "projectile": {"radius": 3, "mass": 1e-9, "speed": 100, "x": 90}}]"#;
+    assert!(err(far).contains("stages.1.projectile.x"), "{}", err(far));
+}
+
+#[test]
+fn spheres_in_stages_keep_the_balance_and_a_strike_lowers_the_strength() {
+    // Two strikes one after the other without breaking or damping: each sphere comes in
+    // with its kinetic energy and leaves with its kinetic and contact energy, so
+    // K + V = W across both (the second backed off from the moving block).
+    let strike = |speed: u32, x: u32| {
+        format!(
+            r#"{{"steps": 400, "projectile": {{"radius": 3, "density": 3800, "speed": {speed}, "x": {x}, "y": 7}}}}"#
+        )
+    };
+    let stages = format!("[{}, {}]", strike(500, 5), strike(700, 9));
+    let (c, s) = staged(&stages, &["precision=f64", "run.breaking=false"]);
+    assert!(s.stages.iter().all(|st| st.projectile.is_some()));
+    let mut e = FccEngine::<f64>::new(&s);
+    let run = simulate_fcc(&s, &mut e, &c, &[], &mut |_| Ok(()), &mut |_| Ok(())).unwrap();
+    let obs = &run.observations;
+    let work = obs.iter().map(|o| o.external_work).fold(0.0, f64::max);
+    let worst = obs
+        .iter()
+        .map(|o| (o.kinetic + o.potential - o.external_work).abs())
+        .fold(0.0, f64::max);
+    println!("max |K + V - W| = {:.2e} of W", worst / work);
+    assert!(worst < 1e-3 * work, "{worst:e} vs {work:e}");
+    // Both spheres touched the block: the second stage's sphere is observed there.
+    let touched = |k: u32| {
+        obs.iter()
+            .filter(|o| o.step > 400 * k && o.step <= 400 * (k + 1))
+            .any(|o| o.sphere.is_some_and(|f| f[6..].iter().any(|&x| x != 0.0)))
+    };
+    assert!(touched(0) && touched(1));
+    // A fast strike, a damped rest and a pull: less strength left than after none.
+    let after = |speed: u32| {
+        let strike = format!(
+            r#"{{"steps": 500, "projectile": {{"radius": 4, "density": 3800, "speed": {speed}}}}}"#
+        );
+        let stages = format!(r#"[{strike}, {{"steps": 300, "damping": 2e8}}, {PULL}]"#);
+        let (c, s) = staged(&stages, &[]);
+        let mut e = FccEngine::<f32>::new(&s);
+        let run = simulate_fcc(&s, &mut e, &c, &[], &mut |_| Ok(()), &mut |_| Ok(())).unwrap();
+        residual_strength(&s, &run.observations).unwrap()
+    };
+    let (slow, fast) = (after(10), after(3000));
+    println!("residual strength after a 10 m/s strike {slow:.3e} Pa, a 3000 m/s one {fast:.3e} Pa");
+    assert!(fast < 0.97 * slow, "{fast:e} vs {slow:e}");
 }

@@ -84,7 +84,7 @@ pub struct StageConfig {
 
 impl StageConfig {
     /// Range checks of stage `k`.
-    pub fn validate(&self, k: usize, dt: f64) -> Result<()> {
+    pub fn validate(&self, k: usize, dt: f64, kind: super::LatticeKind) -> Result<()> {
         if self.steps == 0 {
             return Err(Error::config(
                 format!("stages.{k}.steps"),
@@ -114,8 +114,7 @@ impl StageConfig {
                 .map_err(|e| prefix(e, &format!("stages.{k}.")))?;
         }
         if let Some(p) = &self.projectile {
-            // A stage's projectile runs on the triangle only (fcc refuses it by name).
-            p.validate(super::LatticeKind::Triangle)
+            p.validate(kind)
                 .map_err(|e| prefix(e, &format!("stages.{k}.")))?;
         }
         Ok(())

@@ -60,7 +60,7 @@ pub fn engine_for<'s>(
     threads: usize,
 ) -> Result<Box<dyn FccStepping + Send + 's>> {
     if gpu.is_some() && !crate::engine::fcc::FccFused::<f32>::kernels_apply(sample) {
-        let key = if sample.projectile.is_some() {
+        let key = if sample.any_projectile() {
             "projectile"
         } else {
             "microstructure"

@@ -129,6 +129,41 @@ impl Flight {
         }
     }
 
+    /// Sphere `s` arriving at a block that may have moved (a stage after the first):
+    /// backed off along its path from where it would start until its surface is out of
+    /// reach of every particle at `xs` (m; where the rows wrap with period `period_x`, of
+    /// their images on either side too), with the same 5 % to spare as at rest. Its speed
+    /// and direction are the configured ones.
+    pub fn arrive(s: &Sphere, xs: impl Iterator<Item = [f64; 3]>, period_x: Option<f64>) -> Self {
+        let mut f = Flight::start(s);
+        let v = s.velocity;
+        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        if speed == 0.0 {
+            return f;
+        }
+        let dir = v.map(|c| c / speed);
+        let clear = s.radius + 1.05 * s.reach;
+        let shifts = match period_x {
+            Some(l) => vec![0.0, -l, l],
+            None => vec![0.0],
+        };
+        // At `start - b dir` the sphere clears x when |w + b dir| >= clear, w = x - start:
+        // b at least the larger root of b^2 + 2 (w.dir) b + |w|^2 - clear^2.
+        let mut back = 0f64;
+        for x in xs {
+            for &dx in &shifts {
+                let w = [x[0] + dx - s.start[0], x[1] - s.start[1], x[2] - s.start[2]];
+                let wd = w[0] * dir[0] + w[1] * dir[1] + w[2] * dir[2];
+                let disc = wd * wd - (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) + clear * clear;
+                if disc > 0.0 {
+                    back = back.max(-wd + disc.sqrt());
+                }
+            }
+        }
+        f.x = std::array::from_fn(|k| s.start[k] - back * dir[k]);
+        f
+    }
+
     /// The first half kick and the drift of a step of `dt`.
     pub fn drift(&mut self, s: &Sphere, dt: f64) {
         for k in 0..3 {

@@ -3,11 +3,12 @@
 //! ([`crate::model::stages`]). Stage `k` makes the steps `first + 1 ..= first + steps`.
 //! Every stage's pulse is timed from its stage's start, cut at its end and loads the same
 //! disc; together they are one table of the force at every step (the engines' one pulse).
-//! A stage's tension test starts from where the block is.
+//! A stage's tension test starts from where the block is; its sphere arrives at it.
 
 use crate::config::{ImpactConfig, RunConfig};
 use crate::error::{Error, Result};
 use crate::lattice::fcc::FccLattice;
+use crate::model::fcc_projectile::Sphere;
 use crate::model::fcc_tension::FccTension;
 use crate::model::impact::{check_pulse, resolve_profile, Profile};
 use crate::sample_fcc::DiscPulse;
@@ -25,6 +26,8 @@ pub struct FccStage {
     pub tension: Option<FccTension>,
     /// Its viscous damping rate, 1/s.
     pub damping: f64,
+    /// Its projectile, a sphere, if any (the sample adds it: [`spheres`]).
+    pub projectile: Option<Sphere>,
 }
 
 impl FccStage {
@@ -40,6 +43,25 @@ pub fn stage_of(stages: &[FccStage], n: u32) -> usize {
         .iter()
         .position(|s| n <= s.last())
         .unwrap_or(stages.len() - 1)
+}
+
+/// Each stage's sphere on block `l` whose bond law has `A = a` (the top-level `projectile`
+/// is the first stage's when the config lists no `stages`); an error names its key.
+pub fn spheres(config: &RunConfig, l: &FccLattice, a: f64) -> Result<Vec<Option<Sphere>>> {
+    if config.stages.is_empty() {
+        let p = config.projectile.as_ref();
+        return Ok(vec![p.map(|p| Sphere::new(p, l, a)).transpose()?]);
+    }
+    config
+        .stages
+        .iter()
+        .enumerate()
+        .map(|(k, sc)| {
+            let under = |e| crate::config::loads::prefix(e, &format!("stages.{k}."));
+            let p = sc.projectile.as_ref();
+            p.map(|p| Sphere::new(p, l, a)).transpose().map_err(under)
+        })
+        .collect()
 }
 
 /// The pulse `ic` describes with time step `dt`.
@@ -69,6 +91,7 @@ pub fn resolve<'c>(config: &'c RunConfig, l: &FccLattice) -> Result<Resolved<'c>
             steps: config.run.steps,
             tension: config.tension.as_ref().map(tension_of).transpose()?,
             damping: config.run.damping,
+            projectile: None,
         };
         return Ok((vec![stage], pulse_of(&config.impact, dt)?, &config.impact));
     }
@@ -78,12 +101,6 @@ pub fn resolve<'c>(config: &'c RunConfig, l: &FccLattice) -> Result<Resolved<'c>
     let mut disc: Option<&ImpactConfig> = None;
     for (k, sc) in config.stages.iter().enumerate() {
         let under = |e| crate::config::loads::prefix(e, &format!("stages.{k}."));
-        if sc.projectile.is_some() {
-            return Err(Error::config(
-                format!("stages.{k}.projectile"),
-                "is not yet available on the fcc lattice",
-            ));
-        }
         let tension = sc
             .tension
             .as_ref()
@@ -117,6 +134,7 @@ pub fn resolve<'c>(config: &'c RunConfig, l: &FccLattice) -> Result<Resolved<'c>
             steps: sc.steps,
             tension,
             damping: sc.damping,
+            projectile: None,
         });
         first += sc.steps;
     }

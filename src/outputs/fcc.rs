@@ -158,7 +158,7 @@ pub fn timeseries_columns(s: &FccSample) -> Vec<&'static str> {
     if s.any_tension() {
         c.extend(["strain", "stress_pa"]);
     }
-    if s.projectile.is_some() {
+    if s.any_projectile() {
         c.extend(SPHERE_COLUMNS);
     }
     c
@@ -199,7 +199,7 @@ pub fn timeseries_row(s: &FccSample, o: &Observation) -> Vec<Cell> {
             Cell::Energy(o.stress),
         ]);
     }
-    if s.projectile.is_some() {
+    if s.any_projectile() {
         let p = o.sphere.unwrap_or([0.0; 9]);
         let scale = [1e6, 1e6, 1e6, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
         row.extend(p.iter().zip(scale).map(|(x, k)| Cell::Energy(x * k)));

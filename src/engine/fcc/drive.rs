@@ -292,9 +292,10 @@ impl<T: Real> Drive<T> {
         })
     }
 
-    /// Whether step `next` starts a stage other than the current one.
-    pub(super) fn starts_stage(&self, next: u32) -> bool {
-        stage_of_drive(&self.stages, next) != self.current
+    /// The stage that step `next` starts, if it starts one other than the current.
+    pub(super) fn starts_stage(&self, next: u32) -> Option<usize> {
+        let k = stage_of_drive(&self.stages, next);
+        (k != self.current).then_some(k)
     }
 
     /// The grips of a tension stage at their velocity (after the closing half kick and

@@ -26,7 +26,7 @@ use crate::model::{BrokenCounts, ClassKind};
 use crate::real::Real;
 use crate::sample_fcc::FccSample;
 
-use super::sphere::Strike;
+use super::sphere::{restage, Strike};
 
 /// A running FCC simulation on the reference step.
 pub struct FccReference<'s, T: Real> {
@@ -213,8 +213,13 @@ impl<'s, T: Real> FccReference<'s, T> {
         let s = self.sample;
         let (h, dt) = (self.h, self.dt);
         if let Some(d) = &mut self.drive {
+            let next = self.step + 1;
+            if let Some(k) = d.starts_stage(next) {
+                // The stages' spheres first, as in 2D (a stage's sphere is off in the others).
+                self.external_work += restage(&mut self.strike, s, k, self.u.as_slice());
+            }
             let uf = (self.u.as_slice(), self.f.as_slice());
-            self.external_work += d.begin_step(self.step + 1, uf, self.v.as_mut_slice());
+            self.external_work += d.begin_step(next, uf, self.v.as_mut_slice());
         }
         self.v
             .par_chunks_mut(CHUNK)

@@ -24,21 +24,26 @@ pub(super) struct Strike {
 }
 
 impl Strike {
-    /// The strike of `s`, if it has a projectile.
+    /// The strike of `s`'s first stage, if it has a projectile (at its start, the block
+    /// at rest).
     pub(super) fn of(s: &FccSample) -> Option<Self> {
-        let sphere = s.projectile.clone()?;
+        let sphere = s.stages[0].projectile.clone()?;
+        Some(Self::with_flight(s, Flight::start(&sphere), sphere))
+    }
+
+    fn with_flight(s: &FccSample, flight: Flight, sphere: Sphere) -> Self {
         let l = &s.lattice;
         let free = (0..l.n_particles())
             .filter(|&p| l.is_present(p) && !s.is_held(p))
             .map(|p| (p, l.site(p)))
             .collect();
-        Some(Strike {
-            flight: Flight::start(&sphere),
+        Strike {
+            flight,
             sphere,
             through: None,
             free,
             period_x: l.periodic_x.then(|| l.period_x()),
-        })
+        }
     }
 
     /// Its kinetic energy at the start, J: work done on the block.
@@ -113,4 +118,34 @@ impl Strike {
     pub(super) fn energies(&self) -> (f64, f64) {
         (self.sphere.kinetic(self.flight.v), self.flight.energy)
     }
+}
+
+/// At the start of stage `k` of `s` (a stage after the first): the last stage's sphere is
+/// taken away with its kinetic and contact energy, and stage `k`'s comes in with its
+/// kinetic energy (both as work, so `K + V - W` stays), backed off until it is out of
+/// reach of the block at displacements `u` ([`Flight::arrive`]). Returns the change of
+/// the external work, J.
+pub(super) fn restage<T: Real, F: Field3<T> + ?Sized>(
+    strike: &mut Option<Strike>,
+    s: &FccSample,
+    k: usize,
+    u: &F,
+) -> f64 {
+    let mut work = 0.0;
+    if let Some(old) = strike.take() {
+        let (kinetic, contact) = old.energies();
+        work -= kinetic + contact;
+    }
+    if let Some(sphere) = &s.stages[k].projectile {
+        let l = &s.lattice;
+        let xs = (0..l.n_particles()).filter(|&p| l.is_present(p)).map(|p| {
+            let (site, up) = (l.site(p), u.get3(p));
+            std::array::from_fn(|c| site[c] + up[c].to_f64())
+        });
+        let period = l.periodic_x.then(|| l.period_x());
+        let flight = Flight::arrive(sphere, xs, period);
+        work += sphere.kinetic(sphere.velocity);
+        *strike = Some(Strike::with_flight(s, flight, sphere.clone()));
+    }
+    work
 }

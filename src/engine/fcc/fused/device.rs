@@ -159,7 +159,9 @@ impl FccFused<'_, f32> {
     /// Whether step `next` starts a new stage (then [`FccFused::begin_stage_on_host`]
     /// must run at the device's state).
     pub(crate) fn starts_stage(&self, next: u32) -> bool {
-        self.drive.as_ref().is_some_and(|d| d.starts_stage(next))
+        self.drive
+            .as_ref()
+            .is_some_and(|d| d.starts_stage(next).is_some())
     }
 
     /// Begins the stage that step `step + 1` starts, if it does, on the host (the CPU's

@@ -25,7 +25,7 @@ use self::driven::{Damping, Located, Padded, PaddedMut};
 use self::layout::{mirror_seam, row_offsets, Consts, Shape, ABSENT};
 use self::row::{step_row_dispatch, Row};
 use super::drive::{sum_squares, Drive};
-use super::sphere::Strike;
+use super::sphere::{restage, Strike};
 use super::{count, engine_pool};
 use crate::engine::cpu::{simd_width, SimdWidth};
 use crate::engine::{EngineInfo, Observation, INTACT};
@@ -109,7 +109,7 @@ impl<'s, T: Real> FccFused<'s, T> {
     /// Whether the GPU's FCC kernels run `sample`: where [`FccFused::applies`], without a
     /// projectile (tension, damping and stages they run).
     pub fn kernels_apply(sample: &FccSample) -> bool {
-        sample.projectile.is_none() && Self::applies(sample)
+        !sample.any_projectile() && Self::applies(sample)
     }
 
     /// [`FccFused::applies`] to a sample of bond classes `classes` at `spacing`.
@@ -229,9 +229,11 @@ impl<'s, T: Real> FccFused<'s, T> {
             pool: Arc::new(engine_pool(threads)?),
             drive,
             damping: None,
-            located: match strike {
-                Some(_) => (0..l.n_particles()).map(|p| shape.at(p, 0) as u32).collect(),
-                None => Vec::new(),
+            located: match sample.any_projectile() {
+                true => (0..l.n_particles())
+                    .map(|p| shape.at(p, 0) as u32)
+                    .collect(),
+                false => Vec::new(),
             },
             strike,
         })
@@ -267,8 +269,18 @@ impl<'s, T: Real> FccFused<'s, T> {
         };
         let sh = &self.c.shape;
         let (u, f) = (Padded { sh, x: &self.u }, Padded { sh, x: &self.f });
+        let next = self.step + 1;
+        if let Some(k) = d.starts_stage(next) {
+            // The stages' spheres first, as in 2D (a stage's sphere is off in the others).
+            let at = Located {
+                w: sh.w,
+                at: &self.located,
+                x: &self.u,
+            };
+            self.external_work += restage(&mut self.strike, self.sample, k, &at);
+        }
         let mut v = PaddedMut { sh, x: &mut self.v };
-        self.external_work += d.begin_step(self.step + 1, (&u, &f), &mut v);
+        self.external_work += d.begin_step(next, (&u, &f), &mut v);
         self.damping = Damping::of(d, sh, self.damping.take());
         d.stage_end()
     }
