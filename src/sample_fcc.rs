@@ -106,19 +106,28 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
         }));
     for (key, p, tension) in spheres {
         let (face, b) = match p.edge {
+            Edge::Top => ("boundaries.top", c.boundaries.top),
             Edge::Bottom => ("boundaries.bottom", c.boundaries.bottom),
-            _ => ("boundaries.top", c.boundaries.top),
+            Edge::Left => ("boundaries.left", c.boundaries.left),
+            Edge::Right => ("boundaries.right", c.boundaries.right),
         };
         if b != Boundary::Free {
+            let what = if b == Boundary::Fixed {
+                "fixed"
+            } else {
+                "periodic"
+            };
             return Err(Error::config(
                 face,
-                format!("is not free, but {key} strikes it: a projectile needs a free face"),
+                format!("is {what}, but {key} strikes that face: a projectile needs a free face"),
             ));
         }
-        if tension.is_some_and(|t| t.axis == crate::config::Axis::Z) {
+        let normal = face_axes(p.edge).0;
+        if let Some(t) = tension.filter(|t| along(t.axis) == normal) {
+            let name = ["x", "y", "z"][along(t.axis)];
             return Err(Error::config(
                 format!("{key}.edge"),
-                format!("strikes the {} face, which the tension test's grips hold (tension.axis = z); pull along x or y beside a projectile", p.edge.name()),
+                format!("strikes the {} face, which the tension test's grips hold (tension.axis = {name}); pull along another axis beside a projectile", p.edge.name()),
             ));
         }
     }

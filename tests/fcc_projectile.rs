@@ -111,8 +111,22 @@ fn a_sphere_is_refused_where_the_fcc_engine_cannot_run_it() {
             .map(|e| e.to_string())
     };
     assert_eq!(err(&[]), None);
-    let left = r#"projectile={"radius": 3, "mass": 1e-9, "speed": 300, "edge": "left"}"#;
-    assert!(err(&[left]).unwrap().contains("projectile.edge"));
+    // A side face takes a strike at [y, z]; not where it wraps or the grips hold it.
+    let left = r#"projectile={"radius": 3, "mass": 1e-9, "speed": 300, "edge": "left", "z": 2}"#;
+    assert_eq!(err(&[left]), None);
+    let wrapped = ["boundaries.left=periodic", "boundaries.right=periodic"];
+    assert!(err(&[left, wrapped[0], wrapped[1]])
+        .unwrap()
+        .contains("boundaries.left"));
+    let rows = r#"tension={"axis": "x", "strain_rate": 1e5}"#;
+    assert!(err(&[left, rows]).unwrap().contains("projectile.edge"));
+    let x_on_side =
+        r#"projectile={"radius": 3, "mass": 1e-9, "speed": 300, "edge": "right", "x": 2}"#;
+    assert!(err(&[x_on_side]).unwrap().contains("projectile.x"));
+    let deep = r#"projectile={"radius": 3, "mass": 1e-9, "speed": 300, "edge": "right", "z": 40}"#;
+    assert!(err(&[deep]).unwrap().contains("projectile.z"));
+    let z_on_top = r#"projectile={"radius": 3, "mass": 1e-9, "speed": 300, "z": 2}"#;
+    assert!(err(&[z_on_top]).unwrap().contains("projectile.z"));
     assert!(err(&["boundaries.top=fixed"])
         .unwrap()
         .contains("boundaries.top"));
@@ -222,4 +236,56 @@ fn a_sphere_striking_a_block_pulled_in_its_layers_keeps_the_balance() {
     // The sphere pushed the block along +z beyond what the grips' field gives it.
     let vz: f64 = v.iter().map(|v| v[2]).sum();
     assert!(vz > 0.0, "{vz:e}");
+}
+
+#[test]
+fn a_sphere_striking_a_side_face_conserves_momentum_and_energy() {
+    for (edge, n) in [("left", 1.0), ("right", -1.0)] {
+        let p = format!(
+            r#"projectile={{"radius": 4, "density": 3800, "speed": 500, "angle": 20, "edge": "{edge}", "y": 7, "z": 6}}"#
+        );
+        let s = fcc_sample(
+            14,
+            16,
+            12,
+            &[
+                "impact.f_max=0",
+                "microstructure.microcracks.fraction=0",
+                "run.breaking=false",
+                "precision=f64",
+                &p,
+            ],
+        );
+        let sp = s.projectile().unwrap();
+        // Into the block along x, tilted towards +y, from outside the face.
+        assert!(n * sp.velocity[0] > 0.0 && sp.velocity[1] > 0.0 && sp.velocity[2] == 0.0);
+        let p0 = sp.velocity.map(|v| sp.mass * v);
+        let mut e = FccEngine::<f64>::new(&s);
+        let w = e.observe().unwrap().external_work;
+        let (mut worst, mut touched) = (0f64, false);
+        for _ in 0..25 {
+            e.advance(20);
+            let o = e.observe().unwrap();
+            worst = worst.max((o.kinetic + o.potential - o.external_work).abs());
+            let f = o.sphere.unwrap();
+            touched |= f[6..].iter().any(|&x| x != 0.0);
+            let v = e.velocities();
+            for k in 0..3 {
+                let total =
+                    v.iter().map(|v| s.material.mass * v[k]).sum::<f64>() + sp.mass * f[3 + k];
+                assert!(
+                    (total - p0[k]).abs() < 1e-9 * p0[0].abs(),
+                    "{edge} {k}: {total:e} vs {:e}",
+                    p0[k]
+                );
+            }
+        }
+        println!("{edge}: max |K + V - W| / W = {:.3e}", worst / w);
+        assert!(touched, "{edge}: the sphere touched the block");
+        assert!(worst < 1e-3 * w, "{edge}: {worst:e} of {w:e}");
+        // The particles it pushed moved into the block.
+        let u = e.displacements();
+        let deepest = u.iter().map(|u| n * u[0]).fold(0.0, f64::max);
+        assert!(deepest > 0.0);
+    }
 }

@@ -208,11 +208,14 @@ fn a_sphere_runs_on_the_fused_step_to_the_bit() {
         r#"projectile={"radius": 3, "density": 3800, "speed": 2500, "angle": 25, "x": 1, "y": 5}"#;
     // Then beside a damped pull along y (a plate under load struck from above).
     let pull = r#"tension={"axis": "y", "strain_rate": 1e6}"#;
-    for case in ["alone", "periodic", "pulled"] {
+    // And on a side face.
+    let side = r#"projectile={"radius": 3, "density": 3800, "speed": 2500, "angle": 25, "edge": "right", "y": 4, "z": 3}"#;
+    for case in ["alone", "periodic", "pulled", "side"] {
         let mut o = vec!["impact.f_max=0", p];
         match case {
             "periodic" => o.extend(["boundaries.left=periodic", "boundaries.right=periodic"]),
             "pulled" => o.extend([pull, "run.damping=2e8"]),
+            "side" => o = vec!["impact.f_max=0", side],
             _ => {}
         }
         let s = sample(12, 11, 8, &o);

@@ -157,9 +157,14 @@ pub struct ProjectileConfig {
     #[serde(default)]
     pub x: Option<f64>,
     /// On the left or right face: the position down the face (r0 from row 0) the strike
-    /// is aimed at; null = the middle.
+    /// is aimed at; null = the middle (on fcc also on layer 0 or the last: across the
+    /// rows).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub y: Option<f64>,
+    /// On fcc's left or right face: the depth (r0 from layer 0) the strike is aimed at;
+    /// null = the middle.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z: Option<f64>,
 }
 
 impl ProjectileConfig {
@@ -199,18 +204,30 @@ impl ProjectileConfig {
         // On fcc the top and bottom faces take an aim point [x, y] of the layer.
         let sides = matches!(self.edge, super::Edge::Left | super::Edge::Right);
         let fcc = kind == super::LatticeKind::Fcc;
+        if self.z.is_some() && !fcc {
+            return Err(Error::config(
+                "projectile.z",
+                "applies to the fcc lattice only (lattice.kind = \"fcc\"), on its left or right face",
+            ));
+        }
         for (key, v, wrong) in [
             ("projectile.x", self.x, sides),
             ("projectile.y", self.y, !sides && !fcc),
+            ("projectile.z", self.z, !sides),
         ] {
             let Some(v) = v else { continue };
             if wrong {
+                let give = match (sides, fcc) {
+                    (true, true) => "y and projectile.z",
+                    (true, false) => "y",
+                    (false, true) => "x and projectile.y",
+                    (false, false) => "x",
+                };
                 return Err(Error::config(
                     key,
                     format!(
-                        "does not apply to a strike on the {} face; give projectile.{}",
+                        "does not apply to a strike on the {} face; give projectile.{give}",
                         self.edge.name(),
-                        if sides { "y" } else { "x" }
                     ),
                 ));
             }

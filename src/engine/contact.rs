@@ -195,6 +195,7 @@ mod tests {
             edge: Edge::Left,
             x: None,
             y: Some(8.0),
+            z: None,
         };
         let p = Projectile::new(&cfg, l.nx, l.ny, r0, 1e-19).unwrap();
         let gap = |d: &Disc, u: &dyn Fn(usize) -> [f64; 2]| {

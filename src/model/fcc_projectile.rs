@@ -1,7 +1,8 @@
 //! The projectile of MODEL.md section 8 on the FCC lattice: a rigid sphere (radius, mass
 //! or density, speed, angle) that strikes layer 0 (`projectile.edge = "top"`) or the last
-//! layer (`"bottom"`) at the point `[x, y]` of the face (r0; default its middle), its
-//! velocity tilted `angle` degrees from the face's normal towards +x. It touches particles
+//! layer (`"bottom"`) at the point `[x, y]` of the face, its velocity tilted `angle`
+//! degrees from the face's normal towards +x; or the first or last site of every row
+//! (`"left"`, `"right"`) at `[y, z]`, tilted towards +y (r0; default the face's middle). It touches particles
 //! through the 2D disc's contact law ([`contact_law`]) between a particle and the nearest
 //! point of its surface, and moves with velocity Verlet in f64 in the engine's step; the
 //! forces on it are the exact negatives of those on the particles.
@@ -41,14 +42,6 @@ impl Sphere {
             (None, None) => unreachable!("validated"),
         };
         let [ex, ey, ez] = l.extent().map(|v| v / r0);
-        let (z, normal) = match cfg.edge {
-            Edge::Top => (0.0, 1.0),
-            Edge::Bottom => (ez, -1.0),
-            Edge::Left | Edge::Right => return Err(Error::config(
-                "projectile.edge",
-                "on the fcc lattice a projectile strikes layer 0 (top) or the last layer (bottom)",
-            )),
-        };
         let within = |key: &str, v: Option<f64>, max: f64| {
             let v = v.unwrap_or(max / 2.0);
             if (0.0..=max).contains(&v) {
@@ -60,13 +53,31 @@ impl Sphere {
                 ))
             }
         };
-        let aim = [
-            within("projectile.x", cfg.x, ex)?,
-            within("projectile.y", cfg.y, ey)?,
-            z,
-        ];
+        // The aim point on the struck face, the face's inward normal and the tilt's
+        // direction (+x on layer 0 or the last, +y on a side face).
         let th = cfg.angle.to_radians();
-        let dir = [th.sin(), 0.0, normal * th.cos()];
+        let (aim, dir) = match cfg.edge {
+            Edge::Top | Edge::Bottom => {
+                let (z, n) = if cfg.edge == Edge::Top {
+                    (0.0, 1.0)
+                } else {
+                    (ez, -1.0)
+                };
+                let x = within("projectile.x", cfg.x, ex)?;
+                let y = within("projectile.y", cfg.y, ey)?;
+                ([x, y, z], [th.sin(), 0.0, n * th.cos()])
+            }
+            Edge::Left | Edge::Right => {
+                let (x, n) = if cfg.edge == Edge::Left {
+                    (0.0, 1.0)
+                } else {
+                    (ex, -1.0)
+                };
+                let y = within("projectile.y", cfg.y, ey)?;
+                let z = within("projectile.z", cfg.z, ez)?;
+                ([x, y, z], [n * th.cos(), th.sin(), 0.0])
+            }
+        };
         let reach = 0.5 * r0;
         let back = (radius + reach * 1.05) / th.cos();
         Ok(Sphere {
