@@ -23,6 +23,9 @@
 @group(0) @binding(B_EXT_V) var<storage, read_write> ext_v: array<f32>;
 // Per step of the submission, replica and grip: the grip's force along the axis.
 @group(0) @binding(B_GRIP_FORCE) var<storage, read_write> grip_force: array<f32>;
+// Per replica and particle: a sphere's contact force this step (w = 1 where it touches),
+// which the host computed at the drifted displacements, as the CPU does.
+@group(0) @binding(B_CONTACT) var<storage, read> contact: array<vec4<f32>>;
 
 // Offset number n (0-11: partners, 12-23: limits) of a kind of row.
 fn offset(kind: u32, n: u32) -> i32 {
@@ -111,6 +114,15 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             fx = fl(fx + load);
         } else {
             fz = fl(fz + load);
+        }
+    }
+    // A sphere's contact, after the load (the CPU's order).
+    if (params.flags.w != 0u) {
+        let cf = contact[site.replica * params.sizes[1].y + p];
+        if (cf.w != 0.0) {
+            fx = fl(fx + cf.x);
+            fy = fl(fy + cf.y);
+            fz = fl(fz + cf.z);
         }
     }
     // A particle of a fixed face feels no force: at rest from the start, it never moves.

@@ -137,7 +137,7 @@ fn a_sphere_is_refused_where_the_fcc_engine_cannot_run_it() {
     assert_eq!(err(&[pull, "run.damping=1e8"]), None);
     let across = r#"tension={"axis": "z", "strain_rate": 1e5}"#;
     assert!(err(&[across]).unwrap().contains("projectile.edge"));
-    // The GPU's kernels do not run it: the engine says so, naming the key.
+    // The GPU's kernels run it too (tests/gpu_fcc.rs).
     let c = brittle::RunConfig::from_json_with_overrides(
         None,
         &[
@@ -149,8 +149,8 @@ fn a_sphere_is_refused_where_the_fcc_engine_cannot_run_it() {
     .unwrap();
     let s = FccSample::build(&c).unwrap();
     assert!(brittle::engine::fcc::FccFused::<f32>::applies(&s));
-    assert!(!brittle::engine::fcc::FccFused::<f32>::kernels_apply(&s));
-    assert!(!brittle::experiments::fcc_study::runs_on_gpu(&c));
+    assert!(brittle::engine::fcc::FccFused::<f32>::kernels_apply(&s));
+    assert!(brittle::experiments::fcc_study::runs_on_gpu(&c));
 }
 
 #[test]

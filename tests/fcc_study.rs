@@ -99,10 +99,10 @@ fn an_fcc_study_refuses_what_the_fcc_engine_lacks_before_it_runs() {
         )
     };
     let err = |text: String| Study::from_json(&text).unwrap_err().to_string();
-    // A key the FCC engine does not run, named.
-    let side = r#"null, {"radius": 5, "speed": 100, "density": 3800, "edge": "left"}"#;
-    let e = err(with("projectile", side));
-    assert!(e.contains("projectile.edge"), "{e}");
+    // A sphere aimed off the block's face, named.
+    let off = r#"null, {"radius": 5, "speed": 100, "density": 3800, "edge": "left", "z": 40}"#;
+    let e = err(with("projectile", off));
+    assert!(e.contains("projectile.z"), "{e}");
     // More microcracks than bonds, with the block's bond count.
     let e = err(with("microstructure.microcracks.count", "1000000"));
     let n = FccLattice::bond_count(12, 12, 9);

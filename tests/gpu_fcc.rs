@@ -21,7 +21,7 @@ fn bits(x: Vec<[f64; 3]>) -> Vec<u64> {
 }
 
 fn obs_bits(o: &brittle::engine::Observation) -> Vec<u64> {
-    vec![
+    let mut b = vec![
         o.step as u64,
         o.kinetic.to_bits(),
         o.potential.to_bits(),
@@ -29,7 +29,9 @@ fn obs_bits(o: &brittle::engine::Observation) -> Vec<u64> {
         o.broken.total as u64,
         o.broken.gb as u64,
         o.stress.to_bits(),
-    ]
+    ];
+    b.extend(o.sphere.iter().flatten().map(|x| x.to_bits()));
+    b
 }
 
 fn on_cpu(s: &FccSample, chunks: &[u32]) -> Trace {
@@ -432,4 +434,52 @@ fn tension_damping_and_stages_on_the_gpu_are_the_cpu_run() {
         same(&format!("stages, replica {k}"), &on_cpu(s, &chunks), b);
     }
     assert_ne!(batch[0], batch[1], "two runs");
+}
+
+#[test]
+fn spheres_on_the_gpu_are_the_cpu_run() {
+    let Some(g) = gpu("spheres_on_the_gpu_are_the_cpu_run") else {
+        return;
+    };
+    // A fast sphere at an angle breaking bonds, across a periodic seam, on a side face.
+    let p =
+        r#"projectile={"radius": 3, "density": 3800, "speed": 2500, "angle": 25, "x": 1, "y": 5}"#;
+    let side = r#"projectile={"radius": 3, "density": 3800, "speed": 2500, "angle": 25, "edge": "left", "y": 4, "z": 3}"#;
+    let wrap = ["boundaries.left=periodic", "boundaries.right=periodic"];
+    let cases: [(&str, Vec<&str>); 3] = [
+        ("alone", vec!["impact.f_max=0", p]),
+        ("periodic", vec!["impact.f_max=0", p, wrap[0], wrap[1]]),
+        ("side", vec!["impact.f_max=0", side]),
+    ];
+    for (name, o) in cases {
+        let s = sample(12, 11, 8, &o);
+        let chunks = [1, 40, 90];
+        let a = on_cpu(&s, &chunks);
+        same(name, &a, &on_gpu(&g, &s, &chunks));
+        assert!(a[a.len() - 1][4] > 0, "{name}: bonds break");
+    }
+    // Strikes in stages, a second beside a pull, two seeds in one batch: each sphere
+    // arrives and leaves on the host, its contacts cleared in the stage without one.
+    let sphere = |x: u32| {
+        format!(
+            r#""projectile": {{"radius": 3, "density": 3800, "speed": 2000, "x": {x}, "y": 5}}"#
+        )
+    };
+    let stages = format!(
+        r#"[{{"steps": 60, {}}}, {{"steps": 30, "damping": 5e8}},
+        {{"steps": 150, "tension": {{"axis": "x", "strain_rate": 1e6}}, {}}}]"#,
+        sphere(4),
+        sphere(7)
+    );
+    let samples = [staged(&stages, 3), staged(&stages, 4)];
+    let chunks = [45, 50, 1, 144];
+    let refs: Vec<&FccSample> = samples.iter().collect();
+    let batch = on_gpu_batch(&g, &refs, &chunks);
+    for (k, (s, b)) in samples.iter().zip(&batch).enumerate() {
+        same(
+            &format!("spheres in stages, replica {k}"),
+            &on_cpu(s, &chunks),
+            b,
+        );
+    }
 }

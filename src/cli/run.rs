@@ -115,8 +115,8 @@ fn run_fcc(args: &RunArgs, config: &RunConfig) -> Result<()> {
     }
     let _lock = lock_dir(&args.out, "--out")?;
     let gpu = requested_gpu(args, config.precision)?;
-    // With auto, what the GPU's kernels cannot run (bond classes of different stiffness,
-    // a sphere) runs on the CPU.
+    // With auto, what the GPU's kernels cannot run (bond classes of different stiffness)
+    // runs on the CPU.
     let kernels = crate::engine::fcc::FccFused::<f32>::kernels_apply(&sample);
     let gpu = gpu.filter(|_| args.engine != EngineChoice::Auto || kernels);
     let bar = progress_bar(config.run.steps);

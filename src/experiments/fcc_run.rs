@@ -60,14 +60,9 @@ pub fn engine_for<'s>(
     threads: usize,
 ) -> Result<Box<dyn FccStepping + Send + 's>> {
     if gpu.is_some() && !crate::engine::fcc::FccFused::<f32>::kernels_apply(sample) {
-        let key = if sample.any_projectile() {
-            "projectile"
-        } else {
-            "microstructure"
-        };
         return Err(Error::config(
-            key,
-            "is not run by the GPU's FCC kernels yet (they take one bond stiffness and no projectile): use --engine cpu, or auto",
+            "microstructure",
+            "is not run by the GPU's FCC kernels yet (they take one bond stiffness: phases that differ in a or r0 do not): use --engine cpu, or auto",
         ));
     }
     Ok(match (gpu, config.precision) {

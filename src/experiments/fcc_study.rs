@@ -22,12 +22,9 @@ pub fn is_fcc(config: &RunConfig) -> bool {
     config.lattice.kind == LatticeKind::Fcc
 }
 
-/// Whether the GPU's FCC kernels can run `config` (every bond class of one stiffness, no
-/// projectile), decided without building the sample.
+/// Whether the GPU's FCC kernels can run `config` (every bond class of one stiffness),
+/// decided without building the sample.
 pub fn runs_on_gpu(config: &RunConfig) -> bool {
-    if config.projectile.is_some() {
-        return false;
-    }
     FccSample::classes_of(config)
         .map(|(c, spacing)| FccFused::<f32>::applies_to(&c, spacing, config.run.breaking))
         .unwrap_or(false)

@@ -3,6 +3,7 @@
 //! at the start and loads the device's back into it to observe, so observations, break
 //! states and fields come from the same code on both engines.
 
+use super::driven::Located;
 use super::layout::Consts;
 use super::{count, FccFused};
 use crate::engine::fcc::drive::{grip_travel, Field3};
@@ -259,5 +260,36 @@ impl FccFused<'_, f32> {
         };
         let dt = self.sample.dt;
         self.drive.as_mut().map_or(0.0, |d| d.pull(&f, dt))
+    }
+}
+
+impl FccFused<'_, f32> {
+    /// Whether a sphere is in flight (its stage's).
+    pub(crate) fn has_sphere(&self) -> bool {
+        self.strike.is_some()
+    }
+
+    /// The sphere's first half kick and drift of step `next`, and its contact forces at
+    /// the device's drifted displacements `u` (this replica's padded array), in particle
+    /// order: the CPU run's code, on its threads.
+    pub(crate) fn sphere_touch(&mut self, u: &[f32], next: u32) -> Vec<(usize, [f32; 3])> {
+        let pool = std::sync::Arc::clone(&self.pool);
+        let (dt, w) = (self.sample.dt, self.c.shape.w);
+        let (strike, at) = (&mut self.strike, &self.located);
+        pool.install(|| {
+            let Some(st) = strike else {
+                return Vec::new();
+            };
+            st.drift(dt);
+            st.touch(&Located { w, at, x: u }, next)
+        })
+    }
+
+    /// The sphere's second half kick.
+    pub(crate) fn sphere_kick(&mut self) {
+        let dt = self.sample.dt;
+        if let Some(st) = &mut self.strike {
+            st.kick(dt);
+        }
     }
 }

@@ -106,10 +106,10 @@ impl<'s, T: Real> FccFused<'s, T> {
         Self::applies_to(&sample.classes, sample.lattice.spacing, sample.breaking)
     }
 
-    /// Whether the GPU's FCC kernels run `sample`: where [`FccFused::applies`], without a
-    /// projectile (tension, damping and stages they run).
+    /// Whether the GPU's FCC kernels run `sample`: where [`FccFused::applies`] (tension,
+    /// damping, stages and spheres they run).
     pub fn kernels_apply(sample: &FccSample) -> bool {
-        !sample.any_projectile() && Self::applies(sample)
+        Self::applies(sample)
     }
 
     /// [`FccFused::applies`] to a sample of bond classes `classes` at `spacing`.

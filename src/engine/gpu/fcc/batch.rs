@@ -104,7 +104,7 @@ pub struct GpuFccBatch<'s> {
     kick_groups: [wgpu::BindGroup; 2],
     step_group: wgpu::BindGroup,
     pub(super) bufs: Buffers,
-    current: usize,
+    pub(super) current: usize,
     groups: [u32; 3],
     n_loaded: usize,
     pub(super) step: u32,
@@ -112,6 +112,8 @@ pub struct GpuFccBatch<'s> {
     /// The current stage's drive (replica 0's; the grips' starts are each replica's),
     /// none without tension, damping or stages.
     pub(super) drive: Option<DeviceDrive>,
+    /// Each replica's particles with a contact force in the contact buffer.
+    pub(super) touched: Vec<Vec<usize>>,
 }
 
 impl<'s> GpuFccBatch<'s> {
@@ -130,7 +132,7 @@ impl<'s> GpuFccBatch<'s> {
         }
         if !samples.iter().all(|s| FccFused::<f32>::kernels_apply(s)) {
             return Err(Error::Gpu(
-                "the GPU's FCC kernels run one bond stiffness and no projectile: use the CPU engine".into(),
+                "the GPU's FCC kernels run one bond stiffness: use the CPU engine".into(),
             ));
         }
         let ctx = gpu.ctx.clone();
@@ -158,13 +160,14 @@ impl<'s> GpuFccBatch<'s> {
         let groups = [gx, gy, all.div_ceil(gx * gy)];
         let n_loaded = s0.loaded.len();
         let stride = gx * WORKGROUP;
+        let spheres = samples.iter().any(|s| s.any_projectile());
         let params = FccParams::of(
             mirrors[0].consts(),
             n_loaded as u32,
             [stride, stride * gy],
             [u_len as u32, limit_len as u32],
             r as u32,
-            (s0.held, s0.load_axis(), s0.lattice.periodic_x),
+            (s0.held, s0.load_axis(), s0.lattice.periodic_x, spheres),
         );
         let l = &s0.lattice;
         let faces = [l.nx * l.ny, l.ny * l.nz, l.nx * l.nz];
@@ -173,7 +176,7 @@ impl<'s> GpuFccBatch<'s> {
         } else {
             0
         };
-        let bufs = Buffers::new(&ctx, &states, &s0.loaded, (n, grips), &params);
+        let bufs = Buffers::new(&ctx, &states, &s0.loaded, (n, grips, spheres), &params);
         let pipes = Pipelines::new(&ctx)?;
         let (step_groups, kick_groups, step_group) = bind_groups(&ctx, &pipes, &bufs);
         ctx.check()?;
@@ -192,6 +195,7 @@ impl<'s> GpuFccBatch<'s> {
             groups,
             n_loaded,
             drive: None,
+            touched: vec![Vec::new(); r],
         })
     }
 
@@ -237,12 +241,24 @@ impl<'s> GpuFccBatch<'s> {
     /// `n > 0` steps of one stage.
     fn advance_in_stage(&mut self, n: u32) -> Result<()> {
         let (nl, r) = (self.n_loaded, self.mirrors.len());
+        // With a sphere in flight the host computes its contacts before every step, at
+        // the displacements the last kernel drifted to: one step a submission.
+        let spheres = self.mirrors.iter().any(|m| m.has_sphere());
+        let per = if spheres { 1 } else { STEPS_PER_SUBMISSION };
         let mut carry: Vec<f32> = Vec::new();
         let mut done = 0;
         while done < n {
-            let m = (n - done).min(STEPS_PER_SUBMISSION);
+            let m = (n - done).min(per);
             let first = done == 0;
-            self.submit(m, first, done + m == n)?;
+            if spheres {
+                if first {
+                    self.submit(0, true, false)?;
+                }
+                self.touch_spheres(self.step + 1)?;
+            } else if first {
+                self.clear_contacts();
+            }
+            self.submit(m, first && !spheres, done + m == n)?;
             // The loaded particles' half-kicked velocities, every replica's in each row:
             // row 0 from the opening kick (or carried from the last submission), row
             // i + 1 from step i's drift.
@@ -260,7 +276,11 @@ impl<'s> GpuFccBatch<'s> {
                     &rows[i * row_len..(i + 1) * row_len]
                 };
                 let (now, next) = (self.step, self.step + 1);
-                // As on the CPU: the grips' work over the step, then the pulse's.
+                // As on the CPU: the sphere's closing kick, the grips' work over the step,
+                // then the pulse's.
+                for mirror in &mut self.mirrors {
+                    mirror.sphere_kick();
+                }
                 self.pull_grips(i, &grips);
                 for (k, mirror) in self.mirrors.iter().enumerate() {
                     let s = mirror.sample();
@@ -306,7 +326,9 @@ impl<'s> GpuFccBatch<'s> {
         let q = &self.ctx.queue;
         q.write_buffer(&self.bufs.step_params, 0, &bytes);
         let n = self.mirrors[0].sample().lattice.n_particles() as u64;
-        q.write_buffer(&self.bufs.loaded, n * 4, bytemuck::cast_slice(&loads));
+        if !loads.is_empty() {
+            q.write_buffer(&self.bufs.loaded, n * 4, bytemuck::cast_slice(&loads));
+        }
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());

@@ -25,6 +25,9 @@ pub(super) struct Buffers {
     /// replica's grip starts) and the grips' forces at each step of a submission.
     pub(super) drive_sites: wgpu::Buffer,
     pub(super) grip_force: wgpu::Buffer,
+    /// A sphere's contact force on each particle of each replica this step (`w` 1 where
+    /// it touches), written by the host ([`super::spheres`]).
+    pub(super) contact: wgpu::Buffer,
     /// The steps' settings, one per step of a submission and one for the opening kick,
     /// `step_stride` apart.
     pub(super) step_params: wgpu::Buffer,
@@ -34,12 +37,12 @@ pub(super) struct Buffers {
 impl Buffers {
     /// The buffers of replicas in states `states` (`n` particles each, of which
     /// `loaded_particles` are loaded) with kernel constants `params`, and room for a
-    /// drive of `grips` grips at most (0: none).
+    /// drive of `grips` grips at most (0: none) and for spheres' contacts if `spheres`.
     pub(super) fn new(
         ctx: &GpuContext,
         states: &[DeviceState<f32>],
         loaded_particles: &[u32],
-        (n, grips): (usize, usize),
+        (n, grips, spheres): (usize, usize, bool),
         params: &FccParams,
     ) -> Self {
         let r = states.len();
@@ -89,6 +92,8 @@ impl Buffers {
         let drive_sites = init("fcc drive", &vec![0u8; words * 4], storage);
         let record = (STEPS_PER_SUBMISSION as usize * r * grips).max(1);
         let grip_force = init("fcc grip force", &vec![0u8; record * 4], storage);
+        let contacts = if spheres { r * n } else { 1 };
+        let contact = init("fcc contact", &vec![0u8; contacts * 16], storage);
         let step_params = dev.create_buffer(&wgpu::BufferDescriptor {
             label: Some("fcc steps"),
             size: step_stride * (STEPS_PER_SUBMISSION as u64 + 1),
@@ -106,6 +111,7 @@ impl Buffers {
             ext_v,
             drive_sites,
             grip_force,
+            contact,
             step_params,
             step_stride,
         }
@@ -134,6 +140,7 @@ pub(super) fn bind_groups(
             "B_LOADED" => &b.loaded,
             "B_DRIVE_SITES" => &b.drive_sites,
             "B_GRIP_FORCE" => &b.grip_force,
+            "B_CONTACT" => &b.contact,
             _ => &b.ext_v,
         }
     };

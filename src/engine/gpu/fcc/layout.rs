@@ -15,7 +15,7 @@ use crate::model::held::Held;
 pub const WORKGROUP: u32 = 64;
 
 /// Binding numbers of group 0 (group 1 binding 0 is the step's [`FccStepParams`]).
-pub const BINDINGS: [(&str, u32); 12] = [
+pub const BINDINGS: [(&str, u32); 13] = [
     ("B_PARAMS", 0),
     ("B_U", 1),
     ("B_U_NEXT", 2),
@@ -28,6 +28,7 @@ pub const BINDINGS: [(&str, u32); 12] = [
     ("B_EXT_V", 9),
     ("B_DRIVE_SITES", 10),
     ("B_GRIP_FORCE", 11),
+    ("B_CONTACT", 12),
 ];
 
 /// The binding number of `name` in [`BINDINGS`].
@@ -54,8 +55,8 @@ pub struct FccParams {
     /// Per kind of row: the 12 slots' partner offsets, then their limit offsets.
     pub offsets: [[i32; 4]; ROW_KINDS * 2 * FCC_NEIGHBOURS / 4],
     /// The fixed faces as [`Held::bits`] (`HELD_TOP`, ... in WGSL), the load's axis (0 x,
-    /// 2 z: [`crate::sample_fcc::FccSample::load_axis`]), whether the rows wrap, then
-    /// padding.
+    /// 2 z: [`crate::sample_fcc::FccSample::load_axis`]), whether the rows wrap, whether a
+    /// sphere may touch (the contact buffer holds every particle).
     pub flags: [u32; 4],
 }
 
@@ -74,14 +75,14 @@ impl FccParams {
     /// (`lens`: `u_len` displacements and `limit_len` limits each), `n_loaded` loaded
     /// particles each, dispatched (`grid`) `stride` sites per grid row and `layer` per
     /// layer of rows, with the fixed faces `held`, the load along `load_axis` and rows that
-    /// wrap if `periodic`.
+    /// wrap if `periodic`, and contacts of spheres if `spheres`.
     pub(crate) fn of(
         c: &Consts<f32>,
         n_loaded: u32,
         grid: [u32; 2],
         lens: [u32; 2],
         n_replicas: u32,
-        (held, load_axis, periodic): (Held, usize, bool),
+        (held, load_axis, periodic, spheres): (Held, usize, bool, bool),
     ) -> Self {
         let [stride, layer] = grid;
         let sh = c.shape;
@@ -112,7 +113,12 @@ impl FccParams {
             law: [c.k12, c.eps0, c.inv_r0sq, c.h, c.dt, 0.0, 0.0, 0.0],
             vectors: c.vectors.map(|v| [v[0], v[1], v[2], 0.0]),
             offsets,
-            flags: [held.bits(), load_axis as u32, periodic as u32, 0],
+            flags: [
+                held.bits(),
+                load_axis as u32,
+                periodic as u32,
+                spheres as u32,
+            ],
         }
     }
 }
@@ -247,6 +253,7 @@ impl FccKernel {
                 ("B_EXT_V", ReadWrite),
                 ("B_DRIVE_SITES", Read),
                 ("B_GRIP_FORCE", ReadWrite),
+                ("B_CONTACT", Read),
             ],
         }
     }

@@ -18,6 +18,7 @@ mod buffers;
 mod drive;
 pub mod layout;
 mod pipelines;
+mod spheres;
 
 pub use batch::{max_replicas, FccBatchKey, GpuFccBatch};
 
