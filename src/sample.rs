@@ -267,7 +267,7 @@ impl Plan {
 /// The lattice `config` describes: its sites cut by the geometry, wrapped when periodic.
 pub fn shaped_lattice(config: &RunConfig, r0: f64) -> Result<Lattice> {
     let (nx, ny) = (config.lattice.nx, config.lattice.ny);
-    let present = shape::present_sites(nx, ny, &config.geometry)?;
+    let present = shape::present_sites(nx, ny, &config.geometry, config.boundaries.periodic_x())?;
     Lattice::with_shape(nx, ny, r0, present, config.boundaries.periodic_x())
 }
 

@@ -329,6 +329,7 @@ impl FccSample {
         }
         // The sites alone (no bonds) place the disc and bound the grain radius.
         let mut sites = FccLattice::sites(l.nx, l.ny, l.nz, material.r0)?;
+        sites.periodic_x = config.boundaries.periodic_x();
         sites.present = shape::fcc_present_sites(&sites, &config.geometry)?;
         if let Some(radius) = micro.grains.radius {
             fcc_grains::check_radius(&sites, radius)?;

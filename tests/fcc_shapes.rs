@@ -73,6 +73,35 @@ fn holes_and_pores_remove_the_sites_inside_and_their_bonds() {
 }
 
 #[test]
+fn holes_across_the_seam_of_a_periodic_block_cut_both_sides() {
+    // A pore and a cylinder centred on the seam (x = 0): with wrapping rows they cut the
+    // sites within reach at their nearest image, so the far side loses its share too.
+    let holes = r#"geometry.holes=[{"x": 0, "y": 5, "z": 3.2, "radius": 2.6}, {"x": 11.5, "y": 2, "radius": 1.8}]"#;
+    let wrap = ["boundaries.left=periodic", "boundaries.right=periodic"];
+    let s = fcc_sample(12, 11, 9, &[holes, wrap[0], wrap[1]]);
+    let l = &s.lattice;
+    let (r0, period) = (l.spacing, l.nx as f64);
+    let near = |dx: f64| dx - period * (dx / period).round();
+    let mut far_side = 0;
+    for p in 0..l.n_particles() {
+        let x = l.site(p).map(|v| v / r0);
+        let pore =
+            near(x[0]).powi(2) + (x[1] - 5.0).powi(2) + (x[2] - 3.2).powi(2) < 2.6f64.powi(2);
+        let cyl = near(x[0] - 11.5).powi(2) + (x[1] - 2.0).powi(2) < 1.8f64.powi(2);
+        assert_eq!(l.is_present(p), !(pore || cyl), "site {p} at {x:?}");
+        far_side +=
+            usize::from(pore && x[0] > period / 2.0) + usize::from(cyl && x[0] < period / 2.0);
+    }
+    assert!(
+        far_side > 20,
+        "both sides of the seam lose sites: {far_side}"
+    );
+    // Without wrapping the same holes cut one side only.
+    let open = fcc_sample(12, 11, 9, &[holes]);
+    assert!(open.lattice.n_present() > l.n_present());
+}
+
+#[test]
 fn a_mask_is_the_cross_section_of_every_layer() {
     // An L shape: the left half, and the bottom third of the right half, dark.
     let dir = std::env::temp_dir().join(format!("brittle-fcc-mask-{}", std::process::id()));

@@ -18,10 +18,26 @@ pub fn site_r0(nx: usize, p: usize) -> [f64; 2] {
     ]
 }
 
-/// The presence flag of every site of an `nx` x `ny` lattice under `g`'s mask and holes;
-/// `None` when nothing is cut. An error names the key when the mask cannot be read or the
-/// shape leaves fewer than 2 particles.
-pub fn present_sites(nx: usize, ny: usize, g: &GeometryConfig) -> Result<Option<Vec<bool>>> {
+/// Where a hole at `x` cuts along a lattice whose rows wrap with period `period` (r0): at
+/// `x` and at its images one period either side, so a hole across the seam cuts both
+/// sides (a periodic sample is a strip of an infinite plate).
+fn hole_images(x: f64, period: Option<f64>) -> Vec<f64> {
+    match period {
+        Some(l) => vec![x - l, x, x + l],
+        None => vec![x],
+    }
+}
+
+/// The presence flag of every site of an `nx` x `ny` lattice under `g`'s mask and holes
+/// (holes across the seam where the rows wrap, `periodic`); `None` when nothing is cut.
+/// An error names the key when the mask cannot be read or the shape leaves fewer than 2
+/// particles.
+pub fn present_sites(
+    nx: usize,
+    ny: usize,
+    g: &GeometryConfig,
+    periodic: bool,
+) -> Result<Option<Vec<bool>>> {
     if !g.cuts_sites() {
         return Ok(None);
     }
@@ -37,9 +53,13 @@ pub fn present_sites(nx: usize, ny: usize, g: &GeometryConfig) -> Result<Option<
     };
     for h in &g.holes {
         let r2 = h.radius * h.radius;
+        let xs = hole_images(h.x, periodic.then_some(nx as f64));
         for (p, keep) in present.iter_mut().enumerate() {
             let [x, y] = site_r0(nx, p);
-            if (x - h.x).powi(2) + (y - h.y).powi(2) < r2 {
+            if xs
+                .iter()
+                .any(|hx| (x - hx).powi(2) + (y - h.y).powi(2) < r2)
+            {
                 *keep = false;
             }
         }
@@ -52,7 +72,7 @@ pub fn present_sites(nx: usize, ny: usize, g: &GeometryConfig) -> Result<Option<
 /// site takes the pixel at its position in its layer, the block's x-y bounding box scaled
 /// to the picture, first pixel row at y = 0), a hole without `z` a cylinder through every
 /// layer, a hole with `z` a sphere (coordinates in r0 from site 0, z the depth below layer
-/// 0). Errors as [`present_sites`].
+/// 0), across the seam too where the rows wrap. Errors as [`present_sites`].
 pub fn fcc_present_sites(l: &FccLattice, g: &GeometryConfig) -> Result<Option<Vec<bool>>> {
     if !g.cuts_sites() {
         return Ok(None);
@@ -73,7 +93,12 @@ pub fn fcc_present_sites(l: &FccLattice, g: &GeometryConfig) -> Result<Option<Ve
         None => vec![true; l.n_particles()],
     };
     let (row, layer) = (3f64.sqrt() / 2.0, l.layer_spacing() / r0);
-    for h in &g.holes {
+    let period = l.periodic_x.then(|| l.period_x() / r0);
+    let images = g
+        .holes
+        .iter()
+        .flat_map(|h| hole_images(h.x, period).into_iter().map(move |x| (h, x)));
+    for (h, hx) in images {
         // The sites that can be inside: a box around the hole, widened by the rows' and
         // layers' shifts (at most 1.5 r0 along x, two thirds of a row along y).
         let span = |lo: f64, hi: f64, n: usize| {
@@ -86,7 +111,7 @@ pub fn fcc_present_sites(l: &FccLattice, g: &GeometryConfig) -> Result<Option<Ve
             None => 0..l.nz,
         };
         let js = span((h.y - h.radius) / row - 1.0, (h.y + h.radius) / row, l.ny);
-        let is = span(h.x - h.radius - 2.0, h.x + h.radius, l.nx);
+        let is = span(hx - h.radius - 2.0, hx + h.radius, l.nx);
         let r2 = h.radius * h.radius;
         for k in ks {
             for j in js.clone() {
@@ -94,7 +119,7 @@ pub fn fcc_present_sites(l: &FccLattice, g: &GeometryConfig) -> Result<Option<Ve
                     let p = l.index(i, j, k);
                     let x = at(p);
                     let dz = h.z.map_or(0.0, |z| x[2] - z);
-                    if (x[0] - h.x).powi(2) + (x[1] - h.y).powi(2) + dz * dz < r2 {
+                    if (x[0] - hx).powi(2) + (x[1] - h.y).powi(2) + dz * dz < r2 {
                         present[p] = false;
                     }
                 }
@@ -218,6 +243,27 @@ mod tests {
     use crate::config::Hole;
 
     #[test]
+    fn a_hole_on_the_seam_of_wrapping_rows_cuts_both_sides() {
+        let g = GeometryConfig {
+            holes: vec![crate::config::Hole {
+                x: 0.0,
+                y: 0.0,
+                radius: 1.2,
+                z: None,
+            }],
+            ..Default::default()
+        };
+        let gone = |periodic| {
+            let m = present_sites(10, 4, &g, periodic).unwrap().unwrap();
+            (0..40).filter(|&p| !m[p]).collect::<Vec<usize>>()
+        };
+        // Sites 0, 1 and 10 (x = 0.5) are within 1.2 r0 of (0, 0); wrapped, also 9 (x = 9,
+        // 1 r0 from the image at x = 10) and 19 (x = 9.5, row 1).
+        assert_eq!(gone(false), vec![0, 1, 10]);
+        assert_eq!(gone(true), vec![0, 1, 9, 10, 19]);
+    }
+
+    #[test]
     fn holes_remove_sites_inside() {
         let gone = |radius: f64| {
             let g = GeometryConfig {
@@ -229,7 +275,7 @@ mod tests {
                 }],
                 ..Default::default()
             };
-            let m = present_sites(10, 4, &g).unwrap().unwrap();
+            let m = present_sites(10, 4, &g, false).unwrap().unwrap();
             (0..40).filter(|&p| !m[p]).collect::<Vec<usize>>()
         };
         // Sites 4 and 6 of row 0 and 4, 5 of row 1 (x = 4.5, 5.5) are 1 r0 from the centre.
