@@ -128,12 +128,13 @@ fn stages_on_fcc_refuse_what_they_cannot_run() {
         "{}",
         err(bad)
     );
-    // A stage's sphere strikes layer 0 or the last, a free face its grips do not hold.
-    let side = r#"[{"steps": 10, "projectile": {"radius": 5, "mass": 1e-9, "speed": 100, "edge": "left"}}]"#;
+    // A stage's sphere is aimed on its face, at a free face its grips do not hold.
+    let depth_on_top =
+        r#"[{"steps": 10, "projectile": {"radius": 5, "mass": 1e-9, "speed": 100, "z": 2}}]"#;
     assert!(
-        err(side).contains("stages.0.projectile.edge"),
+        err(depth_on_top).contains("stages.0.projectile.z"),
         "{}",
-        err(side)
+        err(depth_on_top)
     );
     let gripped = r#"[{"steps": 10, "tension": {"axis": "z", "strain_rate": 1e5},
         "projectile": {"radius": 5, "mass": 1e-9, "speed": 100}}]"#;
