@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::outputs::crackmap::ColorBy;
 use crate::outputs::export::{Format, ParticleFrames};
 use crate::outputs::fields::{self, Field};
-use crate::outputs::frames::{crack_at, crack_gif, panel, save_png};
+use crate::outputs::frames::{crack_at, crack_gif, panel, panel_scale, save_png};
 use crate::outputs::vtk::VtkSeries;
 use crate::sample::Sample;
 
@@ -135,11 +135,19 @@ impl Extras {
         if !self.frames.is_empty() {
             let d = dir.join("frames");
             std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
+            // Each frame at its own scale, written and let go; the panel's at a scale that
+            // keeps the panel within one picture's area (the same scale for samples of
+            // today's size, which it keeps as they are).
+            let (own, small) = (6.0, panel_scale(&sample.lattice, self.frames.len(), 6.0));
+            let reuse = small >= crate::outputs::canvas::pixel_budget(&sample.lattice, own);
             let mut imgs = Vec::new();
             for &s in &self.frames {
-                let img = crack_at(sample, &record.break_steps, s, 6.0, self.color_by)?;
+                let img = crack_at(sample, &record.break_steps, s, own, self.color_by)?;
                 save_png(&img, &d.join(format!("crack_{s:06}.png")))?;
-                imgs.push(img);
+                imgs.push(match reuse {
+                    true => img,
+                    false => crack_at(sample, &record.break_steps, s, small, self.color_by)?,
+                });
             }
             save_png(&panel(&imgs), &dir.join("crack_panel.png"))?;
             crate::outputs::write_atomic(

@@ -7,6 +7,7 @@ use std::path::Path;
 use image::{Delay, Frame as GifFrame, RgbImage, RgbaImage};
 
 use crate::error::{Error, Result};
+use crate::lattice::Lattice;
 use crate::outputs::crackmap::{condition_title, render_rgb, render_svg, ColorBy, CrackMapOptions};
 use crate::sample::Sample;
 
@@ -52,6 +53,20 @@ pub fn crack_at(
         img: crack_rgb(sample, break_steps, &opts)?,
         svg: render_svg(sample, break_steps, &opts)?,
     })
+}
+
+/// The scale, px per r0, of each of `frames` crack maps of lattice `l` in a panel: the
+/// frames' own `pixels_per_spacing` (within [`crate::outputs::canvas::pixel_budget`])
+/// where the panel's area stays within one picture's budget ([`MAX_SAMPLE_PIXELS`]
+/// squared), else less, so the panel of a large sample's many frames holds tens of MB,
+/// not gigabytes.
+///
+/// [`MAX_SAMPLE_PIXELS`]: crate::resources::MAX_SAMPLE_PIXELS
+pub fn panel_scale(l: &Lattice, frames: usize, pixels_per_spacing: f64) -> f64 {
+    let [ex, ey] = l.extent().map(|v| v / l.spacing);
+    let area = (ex.max(1.0) * ey.max(1.0)) * frames.max(1) as f64;
+    let fits = crate::resources::MAX_SAMPLE_PIXELS / area.sqrt();
+    crate::outputs::canvas::pixel_budget(l, pixels_per_spacing).min(fits)
 }
 
 /// Pictures laid side by side (same heights), in both formats.
@@ -126,4 +141,28 @@ pub fn crack_gif(
         }
     }
     crate::outputs::write_atomic(path, &bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panel_of_many_large_frames_stays_within_one_pictures_area() {
+        // A 100 x 101 sample's frames keep their scale: 10 of them are about 5 Mpx.
+        let small = Lattice::new(100, 101, 1e-5).unwrap();
+        assert_eq!(panel_scale(&small, 10, 6.0), 6.0);
+        // A 2000 x 2001 sample's 8 frames: their own scale is the budget's 2.05 px per
+        // r0 (27 Mpx each); in the panel less, so 8 of them make one 4096^2 picture.
+        let large = Lattice::new(2000, 2001, 1e-5).unwrap();
+        let own = crate::outputs::canvas::pixel_budget(&large, 6.0);
+        let s = panel_scale(&large, 8, 6.0);
+        let [ex, ey] = large.extent().map(|v| v / large.spacing);
+        let area = 8.0 * ex * ey * s * s;
+        assert!(
+            s < own && area <= 4096.0 * 4096.0 * 1.0001,
+            "{s} {own} {area:e}"
+        );
+        assert!(area > 0.99 * 4096.0 * 4096.0);
+    }
 }

@@ -179,6 +179,11 @@ impl FccFused<'_, f32> {
         self.drive.as_ref().map_or(u32::MAX, |d| d.stage_end())
     }
 
+    /// Its velocities in its layout (as the device holds them).
+    pub(crate) fn padded_velocities(&self) -> &[f32] {
+        &self.v
+    }
+
     /// Its external work so far, J.
     pub(crate) fn external_work(&self) -> f64 {
         self.external_work

@@ -67,10 +67,10 @@ impl GpuFccBatch<'_> {
         for (k, m) in self.mirrors.iter_mut().enumerate() {
             end = m.begin_stage_on_host();
             self.external_work[k] = m.external_work();
-            let v = m.device_state().v;
+            let v = m.padded_velocities();
             self.ctx
                 .queue
-                .write_buffer(&self.bufs.v, k as u64 * u_bytes, bytemuck::cast_slice(&v));
+                .write_buffer(&self.bufs.v, k as u64 * u_bytes, bytemuck::cast_slice(v));
             let d = m.device_drive()?.expect("a drive");
             starts_u0.extend(d.u0.iter().map(|x| x.to_bits()));
         }
