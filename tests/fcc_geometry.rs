@@ -118,3 +118,31 @@ fn more_microcracks_than_bonds_are_refused_on_fcc() {
     let count = err("microstructure.microcracks.count=100000");
     assert!(count.contains("microcracks"), "{count}");
 }
+
+#[test]
+fn a_crack_across_the_seam_of_a_periodic_block_cuts_at_its_image() {
+    // A crack across the rows just before x = 0: nothing there on an open block; where
+    // the rows wrap it cuts the bonds across the seam, as its image one period on does.
+    let across =
+        |x: f64| format!(r#"geometry.cracks=[{{"x0": {x}, "y0": -1, "x1": {x}, "y1": 30}}]"#);
+    let cut = |x: f64, periodic: bool| {
+        let mut o = vec![
+            "microstructure.microcracks.fraction=0".to_string(),
+            across(x),
+        ];
+        if periodic {
+            o.extend([
+                "boundaries.left=periodic".into(),
+                "boundaries.right=periodic".into(),
+            ]);
+        }
+        let o: Vec<&str> = o.iter().map(String::as_str).collect();
+        let s = fcc_sample(12, 10, 4, &o);
+        let set: Vec<usize> = (0..s.prebroken.len()).filter(|&b| s.prebroken[b]).collect();
+        set
+    };
+    assert!(cut(-0.2, false).is_empty());
+    let seam = cut(-0.2, true);
+    assert!(seam.len() > 40, "{}", seam.len());
+    assert_eq!(seam, cut(11.8, true));
+}

@@ -175,23 +175,38 @@ fn dark(img: &image::RgbaImage, x: [f64; 2], ext: [f64; 2]) -> bool {
     a >= 128 && lum < 127.5
 }
 
+/// `cracks` as segments `[x0, y0, x1, y1]` (r0), with their images one period either side
+/// where the rows wrap with period `period`: a crack across the seam cuts both sides, as
+/// a hole does.
+fn crack_images(cracks: &[Crack], period: Option<f64>) -> Vec<[f64; 4]> {
+    cracks
+        .iter()
+        .flat_map(|k| {
+            hole_images(0.0, period)
+                .into_iter()
+                .map(move |dx| [k.x0 + dx, k.y0, k.x1 + dx, k.y1])
+        })
+        .collect()
+}
+
 /// The bonds of `l` that properly cross any of `cracks` (endpoints excluded, so a segment
 /// along a row line, or one that ends on a bond, cuts nothing there), in index order. A
 /// bond across the seam of a periodic lattice is tested where it lies, from its first
-/// particle along its orientation.
+/// particle along its orientation, against the cracks and their images across the seam.
 pub fn crack_bonds(l: &Lattice, cracks: &[Crack]) -> Vec<usize> {
     if cracks.is_empty() {
         return Vec::new();
     }
+    let segments = crack_images(cracks, l.periodic_x.then_some(l.nx as f64));
     (0..l.n_bonds())
         .filter(|&b| {
             let bond = l.bonds[b];
             let a = site_r0(l.nx, bond.p as usize);
             let u = bond.orientation.unit();
             let c = [a[0] + u[0], a[1] + u[1]];
-            cracks
+            segments
                 .iter()
-                .any(|k| properly_cross(a, c, [k.x0, k.y0], [k.x1, k.y1]))
+                .any(|k| properly_cross(a, c, [k[0], k[1]], [k[2], k[3]]))
         })
         .collect()
 }
@@ -199,12 +214,13 @@ pub fn crack_bonds(l: &Lattice, cracks: &[Crack]) -> Vec<usize> {
 /// The bonds of FCC block `l` that `cracks` cut through its thickness: those whose
 /// projection on the layers' plane properly crosses a segment (in r0, site 0 at the
 /// origin), as [`crack_bonds`] in 2D (a bond across a periodic seam where it lies beside
-/// its first end); in index order.
+/// its first end, the cracks' images across the seam too); in index order.
 pub fn fcc_crack_bonds(l: &FccLattice, cracks: &[Crack]) -> Vec<usize> {
     if cracks.is_empty() {
         return Vec::new();
     }
     let r0 = l.spacing;
+    let segments = crack_images(cracks, l.periodic_x.then(|| l.period_x() / r0));
     (0..l.n_bonds())
         .filter(|&b| {
             // From the first end along the bond (across a periodic seam, beside it).
@@ -214,9 +230,9 @@ pub fn fcc_crack_bonds(l: &FccLattice, cracks: &[Crack]) -> Vec<usize> {
                 [x[0] / r0, x[1] / r0],
                 [(x[0] + r[0]) / r0, (x[1] + r[1]) / r0],
             );
-            cracks
+            segments
                 .iter()
-                .any(|k| properly_cross(a, c, [k.x0, k.y0], [k.x1, k.y1]))
+                .any(|k| properly_cross(a, c, [k[0], k[1]], [k[2], k[3]]))
         })
         .collect()
 }
@@ -281,6 +297,25 @@ mod tests {
         // Sites 4 and 6 of row 0 and 4, 5 of row 1 (x = 4.5, 5.5) are 1 r0 from the centre.
         assert_eq!(gone(0.9), vec![5]);
         assert_eq!(gone(1.2), vec![4, 5, 6, 14, 15]);
+    }
+
+    #[test]
+    fn a_crack_across_the_seam_of_wrapping_rows_cuts_both_sides() {
+        // A vertical crack at x = -0.25 (just before the seam) cuts nothing of an open
+        // lattice; with wrapping rows its image at x = 9.75 cuts the bonds spanning it,
+        // as a crack at 9.75 does.
+        let crack = |x: f64| Crack {
+            x0: x,
+            y0: -1.0,
+            x1: x,
+            y1: 10.0,
+        };
+        let open = Lattice::new(10, 6, 1.0).unwrap();
+        assert!(crack_bonds(&open, &[crack(-0.25)]).is_empty());
+        let wrapped = Lattice::with_shape(10, 6, 1.0, None, true).unwrap();
+        let seam = crack_bonds(&wrapped, &[crack(-0.25)]);
+        assert!(!seam.is_empty());
+        assert_eq!(seam, crack_bonds(&wrapped, &[crack(9.75)]));
     }
 
     #[test]
