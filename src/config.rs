@@ -129,6 +129,21 @@ impl Default for RunConfig {
 }
 
 impl RunConfig {
+    /// Every projectile of the run with its key (`projectile` or `stages.K.projectile`)
+    /// and the tension test beside it in its stage.
+    pub fn projectiles(&self) -> Vec<(String, &ProjectileConfig, Option<&TensionConfig>)> {
+        let top = self
+            .projectile
+            .iter()
+            .map(|p| ("projectile".to_string(), p, self.tension.as_ref()));
+        let staged = self.stages.iter().enumerate().filter_map(|(k, s)| {
+            s.projectile
+                .as_ref()
+                .map(|p| (format!("stages.{k}.projectile"), p, s.tension.as_ref()))
+        });
+        top.chain(staged).collect()
+    }
+
     /// Parses a config from JSON text and applies `key=value` overrides.
     pub fn from_json_with_overrides(text: Option<&str>, overrides: &[String]) -> Result<Self> {
         let mut value = match text {

@@ -274,7 +274,7 @@ pub fn shaped_lattice(config: &RunConfig, r0: f64) -> Result<Lattice> {
 /// A load must push on particles that can move: not on a fixed edge.
 fn check_load_edge(config: &RunConfig, impact: &Impact) -> Result<()> {
     let b = &config.boundaries;
-    let held = boundary_of(b, impact.edge);
+    let held = b.of(impact.edge);
     let loads = impact.f_max > 0.0 || matches!(impact.profile, Profile::Table(_));
     if held != Boundary::Free && loads {
         return Err(Error::config(
@@ -284,17 +284,9 @@ fn check_load_edge(config: &RunConfig, impact: &Impact) -> Result<()> {
     }
     // A projectile strikes a free face (held or wrapped sites take no contact), and not
     // one that its stage's grips hold.
-    let projectiles = config
-        .projectile
-        .iter()
-        .map(|p| ("projectile.edge".to_string(), p, config.tension.as_ref()))
-        .chain(config.stages.iter().enumerate().filter_map(|(k, s)| {
-            s.projectile
-                .as_ref()
-                .map(|p| (format!("stages.{k}.projectile.edge"), p, s.tension.as_ref()))
-        }));
-    for (key, p, tension) in projectiles {
-        let face = boundary_of(b, p.edge);
+    for (key, p, tension) in config.projectiles() {
+        let key = format!("{key}.edge");
+        let face = b.of(p.edge);
         if face != Boundary::Free {
             return Err(Error::config(
                 key,
@@ -324,7 +316,7 @@ fn check_load_edge(config: &RunConfig, impact: &Impact) -> Result<()> {
 fn check_stage_patches(config: &RunConfig, stages: &Stages) -> Result<()> {
     for (k, st) in stages.list.iter().enumerate() {
         let Some(patch) = &st.patch else { continue };
-        let held = boundary_of(&config.boundaries, patch.edge);
+        let held = config.boundaries.of(patch.edge);
         if held != Boundary::Free {
             return Err(Error::config(
                 format!("stages.{k}.impact.edge"),
@@ -333,15 +325,6 @@ fn check_stage_patches(config: &RunConfig, stages: &Stages) -> Result<()> {
         }
     }
     Ok(())
-}
-
-fn boundary_of(b: &crate::config::BoundariesConfig, edge: Edge) -> Boundary {
-    match edge {
-        Edge::Top => b.top,
-        Edge::Bottom => b.bottom,
-        Edge::Left => b.left,
-        Edge::Right => b.right,
-    }
 }
 
 fn dt_error(dt_critical: f64, dt: f64) -> Error {

@@ -2,7 +2,7 @@
 //! lattice, material, bond classes and pre-broken bonds, the pulse on a disc of layer 0's
 //! particles, and the time integration.
 
-use crate::config::{Axis, Boundary, Edge, LatticeKind, ProfileConfig, RunConfig};
+use crate::config::{Boundary, Edge, LatticeKind, ProfileConfig, RunConfig};
 use crate::error::{num, Error, Result};
 use crate::lattice::fcc::FccLattice;
 use crate::lattice::fcc_faces::{face_axes, face_disc};
@@ -69,18 +69,13 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
     let b = &c.boundaries;
     let periodic = [b.left, b.right].contains(&Boundary::Periodic);
     let loads = pulse_loads(c);
-    let along = |a: Axis| match a {
-        Axis::X => 0,
-        Axis::Y => 1,
-        Axis::Z => 2,
-    };
     if let Some(t) = &c.tension {
-        if loads && along(t.axis) == face_axes(c.impact.edge).0 {
+        if loads && t.axis.index() == face_axes(c.impact.edge).0 {
             return Err(Error::config(
                 "impact.edge",
                 format!(
                     "loads a grip face of the tension test along {}: pull along another axis beside a pulse, load another face, or leave impact out",
-                    ["x", "y", "z"][along(t.axis)]
+                    ["x", "y", "z"][t.axis.index()]
                 ),
             ));
         }
@@ -94,43 +89,7 @@ fn refuse_what_fcc_lacks(c: &RunConfig) -> Result<()> {
             ),
         ));
     }
-    // A sphere strikes a free face, not one that its stage's grips hold.
-    let spheres = c
-        .projectile
-        .iter()
-        .map(|p| ("projectile".to_string(), p, c.tension.as_ref()))
-        .chain(c.stages.iter().enumerate().filter_map(|(k, st)| {
-            st.projectile
-                .as_ref()
-                .map(|p| (format!("stages.{k}.projectile"), p, st.tension.as_ref()))
-        }));
-    for (key, p, tension) in spheres {
-        let (face, b) = match p.edge {
-            Edge::Top => ("boundaries.top", c.boundaries.top),
-            Edge::Bottom => ("boundaries.bottom", c.boundaries.bottom),
-            Edge::Left => ("boundaries.left", c.boundaries.left),
-            Edge::Right => ("boundaries.right", c.boundaries.right),
-        };
-        if b != Boundary::Free {
-            let what = if b == Boundary::Fixed {
-                "fixed"
-            } else {
-                "periodic"
-            };
-            return Err(Error::config(
-                face,
-                format!("is {what}, but {key} strikes that face: a projectile needs a free face"),
-            ));
-        }
-        let normal = face_axes(p.edge).0;
-        if let Some(t) = tension.filter(|t| along(t.axis) == normal) {
-            let name = ["x", "y", "z"][along(t.axis)];
-            return Err(Error::config(
-                format!("{key}.edge"),
-                format!("strikes the {} face, which the tension test's grips hold (tension.axis = {name}); pull along another axis beside a projectile", p.edge.name()),
-            ));
-        }
-    }
+    crate::model::fcc_projectile::check_faces(c)?;
     Ok(())
 }
 

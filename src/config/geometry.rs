@@ -152,6 +152,17 @@ pub struct BoundariesConfig {
 }
 
 impl BoundariesConfig {
+    /// The boundary of `edge` (on fcc: top layer 0, bottom the last, left and right the
+    /// rows' ends).
+    pub fn of(&self, edge: super::Edge) -> Boundary {
+        match edge {
+            super::Edge::Top => self.top,
+            super::Edge::Bottom => self.bottom,
+            super::Edge::Left => self.left,
+            super::Edge::Right => self.right,
+        }
+    }
+
     /// Whether the lattice wraps in x.
     pub fn periodic_x(&self) -> bool {
         self.left == Boundary::Periodic

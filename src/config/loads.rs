@@ -21,6 +21,17 @@ pub enum Axis {
     Z,
 }
 
+impl Axis {
+    /// 0, 1 or 2 for x, y or z.
+    pub fn index(self) -> usize {
+        match self {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+        }
+    }
+}
+
 /// `tension.*`: grips on the outermost row (or column) on each side of `axis` move apart
 /// at `strain_rate`, from the affine velocity field.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -7,10 +7,38 @@
 //! point of its surface, and moves with velocity Verlet in f64 in the engine's step; the
 //! forces on it are the exact negatives of those on the particles.
 
-use crate::config::{Edge, ProjectileConfig};
+use crate::config::{Boundary, Edge, ProjectileConfig, RunConfig};
 use crate::error::{Error, Result};
 use crate::lattice::fcc::FccLattice;
 use crate::model::projectile::contact_law;
+
+/// Refuses, naming the key, a sphere of `c` (any stage's) that strikes a face that is not
+/// free or one that its stage's grips hold.
+pub fn check_faces(c: &RunConfig) -> Result<()> {
+    for (key, p, tension) in c.projectiles() {
+        let b = c.boundaries.of(p.edge);
+        if b != Boundary::Free {
+            let what = if b == Boundary::Fixed {
+                "fixed"
+            } else {
+                "periodic"
+            };
+            return Err(Error::config(
+                format!("boundaries.{}", p.edge.name()),
+                format!("is {what}, but {key} strikes that face: a projectile needs a free face"),
+            ));
+        }
+        let normal = crate::lattice::fcc_faces::face_axes(p.edge).0;
+        if tension.is_some_and(|t| t.axis.index() == normal) {
+            let name = ["x", "y", "z"][normal];
+            return Err(Error::config(
+                format!("{key}.edge"),
+                format!("strikes the {} face, which the tension test's grips hold (tension.axis = {name}); pull along another axis beside a projectile", p.edge.name()),
+            ));
+        }
+    }
+    Ok(())
+}
 
 /// A resolved sphere, SI units.
 #[derive(Clone, Debug, PartialEq)]

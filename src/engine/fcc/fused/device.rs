@@ -223,7 +223,7 @@ impl FccFused<'_, f32> {
                     format!("moves its grips at {} velocities, more than the {GRIP_CLASSES} the GPU's FCC kernels take: use the CPU engine", class_vg.len()),
                 ));
             }
-            u0 = g.u0.map_or(vec![0.0; g.grips.len()], |u| u.to_vec());
+            u0 = self.grip_starts();
         }
         let (c, affine) = match d.damping() {
             Some((c, a, _)) => (c, a.map(|(_, a)| a)),
@@ -251,6 +251,15 @@ impl FccFused<'_, f32> {
             dt: self.sample.dt,
             index,
         }))
+    }
+
+    /// The current stage's grips' displacements along the axis where it started (empty
+    /// without grips; zeros from rest): [`DeviceDrive::u0`] without the rest of it.
+    pub(crate) fn grip_starts(&self) -> Vec<f32> {
+        let Some(g) = self.drive.as_ref().and_then(|d| d.grips()) else {
+            return Vec::new();
+        };
+        g.u0.map_or(vec![0.0; g.grips.len()], |u| u.to_vec())
     }
 
     /// The grips' pull and power from their forces along the axis at the step just

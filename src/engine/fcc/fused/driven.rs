@@ -1,10 +1,13 @@
 //! What the fused step takes from the drive and the sphere of the reference step
 //! ([`super::super::drive`], [`super::super::sphere`]): views of its padded arrays as
 //! per-particle vectors, so the grips, the stage starts and the contact forces are the
-//! reference step's own code; and the damped stage's affine field in the padded layout.
+//! reference step's own code; the damped stage's affine field in the padded layout; and
+//! the fused engine's calls of them.
 
 use super::layout::Shape;
+use super::{Contact, FccFused};
 use crate::engine::fcc::drive::{Drive, Field3, Field3Mut};
+use crate::engine::fcc::sphere::restage;
 use crate::real::Real;
 
 /// A padded component array read as per-particle vectors.
@@ -96,5 +99,72 @@ impl<T: Real> Damping<T> {
             affine: a,
             stage,
         })
+    }
+}
+
+/// The fused step's stage starts, grips and sphere: the reference step's code on views of
+/// the padded arrays.
+impl<T: Real> FccFused<'_, T> {
+    /// Where step `step + 1` starts a stage, begins it ([`Drive::begin_step`], at the
+    /// closed step, as the reference step does); the last step of the stage it is in.
+    pub(super) fn begin_stage_if_due(&mut self) -> u32 {
+        let Some(d) = &mut self.drive else {
+            return u32::MAX;
+        };
+        let sh = &self.c.shape;
+        let (u, f) = (Padded { sh, x: &self.u }, Padded { sh, x: &self.f });
+        let next = self.step + 1;
+        if let Some(k) = d.starts_stage(next) {
+            // The stages' spheres first, as in 2D (a stage's sphere is off in the others).
+            let at = Located {
+                w: sh.w,
+                at: &self.located,
+                x: &self.u,
+            };
+            self.external_work += restage(&mut self.strike, self.sample, k, &at);
+        }
+        let mut v = PaddedMut { sh, x: &mut self.v };
+        self.external_work += d.begin_step(next, (&u, &f), &mut v);
+        self.damping = Damping::of(d, sh, self.damping.take());
+        d.stage_end()
+    }
+
+    /// After the drift to step `next`: the grips where they are prescribed
+    /// ([`Drive::hold`]), in the next displacements (`next_u`) or the current ones.
+    pub(super) fn hold(&mut self, next: u32, next_u: bool) {
+        let Some(d) = &self.drive else { return };
+        let sh = &self.c.shape;
+        let u = if next_u {
+            &mut self.u_next
+        } else {
+            &mut self.u
+        };
+        let mut u = PaddedMut { sh, x: u };
+        d.hold(
+            next,
+            self.sample.dt,
+            &mut u,
+            &mut PaddedMut { sh, x: &mut self.v },
+        );
+    }
+
+    /// The sphere's first half kick and drift of step `next`, and its contact forces at
+    /// the drifted positions, by padded row.
+    pub(super) fn touch(&mut self, next: u32) -> Vec<Contact<T>> {
+        let Some(st) = &mut self.strike else {
+            return Vec::new();
+        };
+        st.drift(self.sample.dt);
+        let sh = &self.c.shape;
+        let l = &self.sample.lattice;
+        let u = Located {
+            w: sh.w,
+            at: &self.located,
+            x: &self.u,
+        };
+        st.touch(&u, next)
+            .into_iter()
+            .map(|(p, f)| (sh.row((p / l.nx) % l.ny, p / (l.nx * l.ny)), p % l.nx, f))
+            .collect()
     }
 }

@@ -21,11 +21,11 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use self::driven::{Damping, Located, Padded, PaddedMut};
+use self::driven::{Damping, Padded, PaddedMut};
 use self::layout::{mirror_seam, row_offsets, Consts, Shape, ABSENT};
 use self::row::{step_row_dispatch, Row};
 use super::drive::{sum_squares, Drive};
-use super::sphere::{restage, Strike};
+use super::sphere::Strike;
 use super::{count, engine_pool};
 use crate::engine::cpu::{simd_width, SimdWidth};
 use crate::engine::{EngineInfo, Observation, INTACT};
@@ -261,30 +261,6 @@ impl<'s, T: Real> FccFused<'s, T> {
         });
     }
 
-    /// Where step `step + 1` starts a stage, begins it ([`Drive::begin_step`], at the
-    /// closed step, as the reference step does); the last step of the stage it is in.
-    fn begin_stage_if_due(&mut self) -> u32 {
-        let Some(d) = &mut self.drive else {
-            return u32::MAX;
-        };
-        let sh = &self.c.shape;
-        let (u, f) = (Padded { sh, x: &self.u }, Padded { sh, x: &self.f });
-        let next = self.step + 1;
-        if let Some(k) = d.starts_stage(next) {
-            // The stages' spheres first, as in 2D (a stage's sphere is off in the others).
-            let at = Located {
-                w: sh.w,
-                at: &self.located,
-                x: &self.u,
-            };
-            self.external_work += restage(&mut self.strike, self.sample, k, &at);
-        }
-        let mut v = PaddedMut { sh, x: &mut self.v };
-        self.external_work += d.begin_step(next, (&u, &f), &mut v);
-        self.damping = Damping::of(d, sh, self.damping.take());
-        d.stage_end()
-    }
-
     /// `n > 0` steps of one stage: the opening half kick and drift, then one pass a step
     /// that also makes the next step's (all but the last).
     fn advance_in_stage(&mut self, n: u32) {
@@ -328,45 +304,6 @@ impl<'s, T: Real> FccFused<'s, T> {
                 self.mirror(Mirrored::U);
             }
         }
-    }
-
-    /// After the drift to step `next`: the grips where they are prescribed
-    /// ([`Drive::hold`]), in the next displacements (`next_u`) or the current ones.
-    fn hold(&mut self, next: u32, next_u: bool) {
-        let Some(d) = &self.drive else { return };
-        let sh = &self.c.shape;
-        let u = if next_u {
-            &mut self.u_next
-        } else {
-            &mut self.u
-        };
-        let mut u = PaddedMut { sh, x: u };
-        d.hold(
-            next,
-            self.sample.dt,
-            &mut u,
-            &mut PaddedMut { sh, x: &mut self.v },
-        );
-    }
-
-    /// The sphere's first half kick and drift of step `next`, and its contact forces at
-    /// the drifted positions, by padded row.
-    fn touch(&mut self, next: u32) -> Vec<Contact<T>> {
-        let Some(st) = &mut self.strike else {
-            return Vec::new();
-        };
-        st.drift(self.sample.dt);
-        let sh = &self.c.shape;
-        let l = &self.sample.lattice;
-        let u = Located {
-            w: sh.w,
-            at: &self.located,
-            x: &self.u,
-        };
-        st.touch(&u, next)
-            .into_iter()
-            .map(|(p, f)| (sh.row((p / l.nx) % l.ny, p / (l.nx * l.ny)), p % l.nx, f))
-            .collect()
     }
 
     /// Where the rows wrap, mirrors the seam of `which` into its ghost columns

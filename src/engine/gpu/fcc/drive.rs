@@ -71,8 +71,7 @@ impl GpuFccBatch<'_> {
             self.ctx
                 .queue
                 .write_buffer(&self.bufs.v, k as u64 * u_bytes, bytemuck::cast_slice(v));
-            let d = m.device_drive()?.expect("a drive");
-            starts_u0.extend(d.u0.iter().map(|x| x.to_bits()));
+            starts_u0.extend(m.grip_starts().iter().map(|x| x.to_bits()));
         }
         let mut d = self.mirrors[0].device_drive()?.expect("a drive");
         d.sites.extend(starts_u0);
