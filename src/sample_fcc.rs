@@ -344,7 +344,8 @@ impl FccSample {
             crate::config::Precision::F64 => 8,
         };
         // Per padded site: displacements twice, velocities, forces (12 reals), six
-        // limits and their bond indices. Per site: the slot table (96) and, with grains,
+        // limits and their bond indices, and an observation's six bond energies (6
+        // reals). Per site: the slot table (96), its padded place (4) and, with grains,
         // their growth (about 60). Per bond: topology 8, class, pre-broken flag and slot 3,
         // break state 4 and a copy for the outputs 4.
         let grains = if config.microstructure.grains.enabled() {
@@ -359,7 +360,7 @@ impl FccSample {
         } else {
             0
         };
-        padded * (18 * real + 24) + n * (96 + grains + sphere) + bonds * 19 + (12 << 20)
+        padded * (24 * real + 24) + n * (100 + grains + sphere) + bonds * 19 + (12 << 20)
     }
 
     /// Loads the particles of the load face closer than `radius` (r0) to `centre` (m, in

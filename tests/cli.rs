@@ -314,8 +314,8 @@ fn bench_fcc_times_the_3d_engine_beside_the_2d_one() {
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let rows = v["rows"].as_array().unwrap();
     let engines: Vec<_> = rows.iter().map(|r| r["engine"].as_str().unwrap()).collect();
-    let (r, f) = ("cpu-fcc-reference", "cpu-fcc");
-    assert_eq!(engines, ["cpu", r, f, f, r, f, f]);
+    let (r, f, o) = ("cpu-fcc-reference", "cpu-fcc", "cpu-fcc-observed");
+    assert_eq!(engines, ["cpu", r, f, o, f, o, r, f, o, f, o]);
     assert!(rows
         .iter()
         .all(|r| r["steps"] == 3 && r["particle_steps_per_second"].as_f64().unwrap() > 0.0));

@@ -34,29 +34,12 @@ fn a_sphere_conserves_momentum_and_energy_with_the_block() {
     let p0: [f64; 3] = sp.velocity.map(|v| sp.mass * v);
     let mut e = FccEngine::<f64>::new(&s);
     assert_eq!(e.step_kind(), "fused");
-    let (mut worst, mut touched) = (0f64, false);
     let w = e.observe().unwrap().external_work;
     assert!(
         (w / sp.kinetic(sp.velocity) - 1.0).abs() < 1e-12,
         "its kinetic energy is work"
     );
-    for _ in 0..30 {
-        e.advance(20);
-        let o = e.observe().unwrap();
-        worst = worst.max((o.kinetic + o.potential - o.external_work).abs());
-        let f = o.sphere.unwrap();
-        touched |= f[6..].iter().any(|&x| x != 0.0);
-        // Momentum: the particles' and the sphere's add up to the sphere's at the start.
-        let v = e.velocities();
-        for k in 0..3 {
-            let total = v.iter().map(|v| m * v[k]).sum::<f64>() + sp.mass * f[3 + k];
-            assert!(
-                (total - p0[k]).abs() < 1e-9 * p0[2].abs(),
-                "component {k}: {total:e} vs {:e}",
-                p0[k]
-            );
-        }
-    }
+    let (worst, touched) = strike(&mut e, m, sp.mass, p0, 30, "from above");
     println!("max |K + V - W| / W = {:.3e}", worst / w);
     assert!(touched, "the sphere touched the block");
     assert!(worst < 1e-3 * w, "{worst:e} of {w:e}");
@@ -262,24 +245,7 @@ fn a_sphere_striking_a_side_face_conserves_momentum_and_energy() {
         let p0 = sp.velocity.map(|v| sp.mass * v);
         let mut e = FccEngine::<f64>::new(&s);
         let w = e.observe().unwrap().external_work;
-        let (mut worst, mut touched) = (0f64, false);
-        for _ in 0..25 {
-            e.advance(20);
-            let o = e.observe().unwrap();
-            worst = worst.max((o.kinetic + o.potential - o.external_work).abs());
-            let f = o.sphere.unwrap();
-            touched |= f[6..].iter().any(|&x| x != 0.0);
-            let v = e.velocities();
-            for k in 0..3 {
-                let total =
-                    v.iter().map(|v| s.material.mass * v[k]).sum::<f64>() + sp.mass * f[3 + k];
-                assert!(
-                    (total - p0[k]).abs() < 1e-9 * p0[0].abs(),
-                    "{edge} {k}: {total:e} vs {:e}",
-                    p0[k]
-                );
-            }
-        }
+        let (worst, touched) = strike(&mut e, s.material.mass, sp.mass, p0, 25, edge);
         println!("{edge}: max |K + V - W| / W = {:.3e}", worst / w);
         assert!(touched, "{edge}: the sphere touched the block");
         assert!(worst < 1e-3 * w, "{edge}: {worst:e} of {w:e}");
@@ -288,4 +254,37 @@ fn a_sphere_striking_a_side_face_conserves_momentum_and_energy() {
         let deepest = u.iter().map(|u| n * u[0]).fold(0.0, f64::max);
         assert!(deepest > 0.0);
     }
+}
+
+/// Advances a sphere's run `chunks` times 20 steps (particles of mass `m`, the sphere of
+/// `mass`); after each, the particles' and the sphere's momentum must add up to the
+/// sphere's at the start, `p0`, on every axis (to 1e-9 of its largest component).
+/// Returns the largest `|K + V - W|` and whether the sphere touched the block.
+fn strike(
+    e: &mut FccEngine<'_, f64>,
+    m: f64,
+    mass: f64,
+    p0: [f64; 3],
+    chunks: usize,
+    name: &str,
+) -> (f64, bool) {
+    let scale = p0.iter().fold(0f64, |a, p| a.max(p.abs()));
+    let (mut worst, mut touched) = (0f64, false);
+    for _ in 0..chunks {
+        e.advance(20);
+        let o = e.observe().unwrap();
+        worst = worst.max((o.kinetic + o.potential - o.external_work).abs());
+        let f = o.sphere.unwrap();
+        touched |= f[6..].iter().any(|&x| x != 0.0);
+        let v = e.velocities();
+        for k in 0..3 {
+            let total = v.iter().map(|v| m * v[k]).sum::<f64>() + mass * f[3 + k];
+            assert!(
+                (total - p0[k]).abs() < 1e-9 * scale,
+                "{name}, component {k}: {total:e} vs {:e}",
+                p0[k]
+            );
+        }
+    }
+    (worst, touched)
 }

@@ -4,6 +4,8 @@
 //! kinetic energy counted as work), a weak pulse leaves the strength as it was, a strong
 //! one lowers it.
 
+mod common;
+
 use brittle::engine::fcc::FccEngine;
 use brittle::experiments::fcc_run::simulate_fcc;
 use brittle::outputs::fcc::{residual_strength, strength};
@@ -12,16 +14,10 @@ use brittle::RunConfig;
 
 /// A 14 x 14 x 16 block with `stages` (JSON) and `extra` settings.
 fn staged(stages: &str, extra: &[&str]) -> (RunConfig, FccSample) {
-    let mut o = vec![
-        "lattice.kind=fcc".to_string(),
-        "lattice.nx=14".into(),
-        "lattice.ny=14".into(),
-        "lattice.nz=16".into(),
-        "run.observe_every=25".into(),
-        format!("stages={stages}"),
-    ];
-    o.extend(extra.iter().map(|s| s.to_string()));
-    let c = RunConfig::from_json_with_overrides(None, &o).unwrap();
+    let stages = format!("stages={stages}");
+    let mut o = vec!["run.observe_every=25", stages.as_str()];
+    o.extend_from_slice(extra);
+    let c = common::fcc_config(14, 14, 16, &o);
     let s = FccSample::build(&c).unwrap();
     (c, s)
 }

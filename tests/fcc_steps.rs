@@ -12,6 +12,7 @@ use brittle::engine::fcc::FccEngine;
 use brittle::real::Real;
 use brittle::sample_fcc::FccSample;
 use common::fcc_sample as sample;
+use common::{fcc_staged, strikes_in_stages};
 
 /// Everything a run shows, as bits: displacements, velocities, break steps, and the
 /// observation's energies and counts, after each of `chunks` advances.
@@ -153,49 +154,17 @@ fn stages_run_on_the_fused_step_to_the_bit() {
     // An impact, a damped rest, a pull of what is left: the stage starts (centre-of-mass
     // velocity removed, affine field added, grips from where they are) fall inside
     // advances and on their ends.
-    let stages = r#"stages=[{"steps": 80, "impact": {"f_max": 0.5, "radius": 3}},
+    let stages = r#"[{"steps": 80, "impact": {"f_max": 0.5, "radius": 3}},
         {"steps": 40, "damping": 5e8},
         {"steps": 300, "tension": {"axis": "z", "strain_rate": 1e6}, "damping": 1e8}]"#;
-    let o: Vec<String> = [
-        "lattice.kind=fcc",
-        "lattice.nx=10",
-        "lattice.ny=10",
-        "lattice.nz=9",
-        "microstructure.microcracks.fraction=0.03",
-        stages,
-    ]
-    .map(String::from)
-    .to_vec();
-    let c = brittle::RunConfig::from_json_with_overrides(None, &o).unwrap();
-    let s = FccSample::build(&c).unwrap();
+    let s = fcc_staged(stages, &["microstructure.microcracks.fraction=0.03"]);
     assert!(s.staged);
     let got = fused_equals_reference::<f32>(&s, &[50, 70, 1, 299]);
     assert!(any_broke(&got));
     fused_equals_reference::<f64>(&s, &[80, 40, 120]);
     // Spheres in stages: one strikes, a damped rest, a second arrives at the moving block
     // beside a pull along x.
-    let sphere = |x: u32| {
-        format!(
-            r#""projectile": {{"radius": 3, "density": 3800, "speed": 2000, "x": {x}, "y": 5}}"#
-        )
-    };
-    let stages = format!(
-        r#"stages=[{{"steps": 60, {}}}, {{"steps": 30, "damping": 5e8}},
-        {{"steps": 150, "tension": {{"axis": "x", "strain_rate": 1e6}}, {}}}]"#,
-        sphere(4),
-        sphere(7)
-    );
-    let o: Vec<String> = [
-        "lattice.kind=fcc",
-        "lattice.nx=10",
-        "lattice.ny=10",
-        "lattice.nz=9",
-        &stages,
-    ]
-    .map(String::from)
-    .to_vec();
-    let c = brittle::RunConfig::from_json_with_overrides(None, &o).unwrap();
-    let s = FccSample::build(&c).unwrap();
+    let s = fcc_staged(&strikes_in_stages(), &[]);
     let got = fused_equals_reference::<f32>(&s, &[45, 50, 1, 144]);
     assert!(any_broke(&got), "the spheres break bonds");
     fused_equals_reference::<f64>(&s, &[90, 150]);

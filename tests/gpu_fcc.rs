@@ -11,7 +11,7 @@ use brittle::engine::gpu::fcc::{FccBatchKey, GpuFccBatch, GpuFccEngine};
 use brittle::engine::gpu::Gpu;
 use brittle::sample_fcc::FccSample;
 use brittle::RunConfig;
-use common::{fcc_sample as sample, gpu};
+use common::{fcc_sample as sample, fcc_staged, gpu, strikes_in_stages};
 
 /// Bits of a run's fields, break steps and observation after each advance of `chunks`.
 type Trace = Vec<Vec<u64>>;
@@ -387,18 +387,10 @@ fn a_wave_tail_through_the_subnormal_range_is_the_same_run() {
     );
 }
 
-/// A 10 x 10 x 9 block with `stages` and microcracks.
+/// A [`fcc_staged`] block with microcracks of seed `seed`.
 fn staged(stages: &str, seed: u64) -> FccSample {
-    let o: Vec<String> = vec![
-        "lattice.kind=fcc".into(),
-        "lattice.nx=10".into(),
-        "lattice.ny=10".into(),
-        "lattice.nz=9".into(),
-        "microstructure.microcracks.fraction=0.03".into(),
-        format!("seed={seed}"),
-        format!("stages={stages}"),
-    ];
-    FccSample::build(&RunConfig::from_json_with_overrides(None, &o).unwrap()).unwrap()
+    let seed = format!("seed={seed}");
+    fcc_staged(stages, &["microstructure.microcracks.fraction=0.03", &seed])
 }
 
 #[test]
@@ -460,17 +452,7 @@ fn spheres_on_the_gpu_are_the_cpu_run() {
     }
     // Strikes in stages, a second beside a pull, two seeds in one batch: each sphere
     // arrives and leaves on the host, its contacts cleared in the stage without one.
-    let sphere = |x: u32| {
-        format!(
-            r#""projectile": {{"radius": 3, "density": 3800, "speed": 2000, "x": {x}, "y": 5}}"#
-        )
-    };
-    let stages = format!(
-        r#"[{{"steps": 60, {}}}, {{"steps": 30, "damping": 5e8}},
-        {{"steps": 150, "tension": {{"axis": "x", "strain_rate": 1e6}}, {}}}]"#,
-        sphere(4),
-        sphere(7)
-    );
+    let stages = strikes_in_stages();
     let samples = [staged(&stages, 3), staged(&stages, 4)];
     let chunks = [45, 50, 1, 144];
     let refs: Vec<&FccSample> = samples.iter().collect();

@@ -5,6 +5,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use brittle::experiments::ensemble::cpu_engine;
+use brittle::experiments::fcc_run::{run_fcc, FccOutputs};
 use brittle::experiments::single::run_and_write;
 use brittle::outputs::extras::Extras;
 use brittle::{RunConfig, Sample};
@@ -80,4 +81,38 @@ fn the_estimate_bounds_the_peak_within_a_factor_of_three() {
             "{nx} x {ny} {precision} grains {grains}: estimate {estimate} B, peak {peak} B"
         );
     }
+    // The fcc block's (its own accounting, FccSample::memory_estimate), with its
+    // observations' bond energies.
+    for (n, precision) in [(32, "f32"), (24, "f64")] {
+        let sets = [
+            "lattice.kind=fcc".to_string(),
+            format!("lattice.nx={n}"),
+            format!("lattice.ny={n}"),
+            format!("lattice.nz={n}"),
+            "run.steps=20".into(),
+            format!("precision={precision}"),
+            "microstructure.microcracks.fraction=0.05".into(),
+        ];
+        let config = RunConfig::from_json_with_overrides(None, &sets).unwrap();
+        let estimate = Sample::memory_estimate(&config) as usize;
+        let peak = peak_of_fcc(&config);
+        println!(
+            "fcc {n}^3 {precision}: estimate {estimate} B, peak {peak} B, ratio {:.2}",
+            estimate as f64 / peak as f64
+        );
+        assert!(
+            estimate >= peak && estimate <= 3 * peak,
+            "fcc {n}^3 {precision}: estimate {estimate} B, peak {peak} B"
+        );
+    }
+}
+
+/// [`peak_of`] for an fcc config.
+fn peak_of_fcc(config: &RunConfig) -> usize {
+    let dir = std::env::temp_dir().join(format!("brittle-memory-fcc-{}", std::process::id()));
+    let base = LIVE.load(Ordering::Relaxed);
+    PEAK.store(base, Ordering::Relaxed);
+    run_fcc(config, &FccOutputs::default(), None, &dir, &mut |_| {}).unwrap();
+    let _ = std::fs::remove_dir_all(dir);
+    PEAK.load(Ordering::Relaxed) - base
 }

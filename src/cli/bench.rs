@@ -134,8 +134,9 @@ fn fcc_rows(args: &BenchArgs, n: usize) -> Result<()> {
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     let steps = args.fcc_steps;
     println!(
-        "fcc block {n} x {n} x {n} ({} particles) and the 2D reference case, {steps} steps each; {all} hardware threads",
-        n * n * n
+        "fcc block {n} x {n} x {n} ({} particles) and the 2D reference case, {steps} steps each; {all} hardware threads; -observed: an observation every {} steps, as a run's default",
+        n * n * n,
+        crate::config::RunSettings::default().observe_every
     );
     println!(
         "{:<18} {:<4} {:>8} {:>9} {:>18} {:>13} {:>12}",
@@ -144,18 +145,22 @@ fn fcc_rows(args: &BenchArgs, n: usize) -> Result<()> {
     let base = bench_cpu(Precision::F32, 1, 1, steps)?;
     let mut rows = vec![(base.clone(), None)];
     let set = &args.fcc_set;
-    let fcc =
-        |n, p, t, steps, fused| crate::experiments::bench::bench_fcc(n, p, t, steps, fused, set);
+    let fcc = |n, p, t, steps, fused, every| {
+        crate::experiments::bench::bench_fcc(n, p, (t, steps), fused, every, set)
+    };
+    // As a run observes by default (run.observe_every).
+    let every = Some(crate::config::RunSettings::default().observe_every);
     let mut f32_reference = None;
     if args.engine != BenchEngine::Gpu {
         for p in [Precision::F32, Precision::F64] {
             // The reference step, then the fused one beside it (one and all threads).
-            let reference = fcc(n, p, 1, steps, false)?;
+            let reference = fcc(n, p, 1, steps, false, None)?;
             let speed = reference.particle_steps_per_second;
             f32_reference.get_or_insert(speed);
             rows.push((reference, Some(speed)));
             for t in [1, all] {
-                rows.push((fcc(n, p, t, steps, true)?, Some(speed)));
+                rows.push((fcc(n, p, t, steps, true, None)?, Some(speed)));
+                rows.push((fcc(n, p, t, steps, true, every)?, Some(speed)));
             }
         }
     }

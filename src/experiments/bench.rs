@@ -134,40 +134,44 @@ pub fn bench_cpu(
 
 /// Times `steps` steps of the FCC engine on an `n` x `n` x `n`-layer block of the 3D
 /// `al2o3` with the reference pulse on its disc (MODEL.md section 9), on `threads` threads,
-/// on the fused step (engine `cpu-fcc`) or the reference one (`cpu-fcc-reference`);
-/// `set` are `key=value` overrides of its config (a tension test, damping, stages, a
-/// sphere, ...).
+/// on the fused step (engine `cpu-fcc`) or the reference one (`cpu-fcc-reference`),
+/// observed at the end, or with `observe_every` every so many steps as a run observes
+/// (engine `cpu-fcc-observed`); `set` are `key=value` overrides of its config (a tension
+/// test, damping, stages, a sphere, ...).
 pub fn bench_fcc(
     n: usize,
     precision: Precision,
-    threads: usize,
-    steps: u32,
+    (threads, steps): (usize, u32),
     fused: bool,
+    observe_every: Option<u32>,
     set: &[String],
 ) -> Result<BenchRow> {
     use crate::engine::fcc::FccEngine;
-    use crate::sample_fcc::FccSample;
     let s = fcc_bench_sample(n, steps, set)?;
-    let time = |s: &FccSample, threads: usize, steps: u32| -> Result<f64> {
-        fn go<T: crate::real::Real>(mut e: FccEngine<'_, T>, steps: u32) -> Result<f64> {
-            let start = Instant::now();
-            e.advance(steps);
+    let every = observe_every.unwrap_or(steps).max(1);
+    fn go<T: crate::real::Real>(mut e: FccEngine<'_, T>, steps: u32, every: u32) -> Result<f64> {
+        let start = Instant::now();
+        let mut done = 0;
+        while done < steps {
+            let k = every.min(steps - done);
+            e.advance(k);
             e.observe()?;
-            Ok(start.elapsed().as_secs_f64())
+            done += k;
         }
-        match (precision, fused) {
-            (Precision::F32, true) => go(FccEngine::<f32>::with_threads(s, threads)?, steps),
-            (Precision::F32, false) => go(FccEngine::<f32>::reference(s, threads)?, steps),
-            (Precision::F64, true) => go(FccEngine::<f64>::with_threads(s, threads)?, steps),
-            (Precision::F64, false) => go(FccEngine::<f64>::reference(s, threads)?, steps),
-        }
-    };
-    let seconds = time(&s, threads, steps)?;
+        Ok(start.elapsed().as_secs_f64())
+    }
+    let seconds = match (precision, fused) {
+        (Precision::F32, true) => go(FccEngine::<f32>::with_threads(&s, threads)?, steps, every),
+        (Precision::F32, false) => go(FccEngine::<f32>::reference(&s, threads)?, steps, every),
+        (Precision::F64, true) => go(FccEngine::<f64>::with_threads(&s, threads)?, steps, every),
+        (Precision::F64, false) => go(FccEngine::<f64>::reference(&s, threads)?, steps, every),
+    }?;
     Ok(BenchRow {
-        engine: if fused {
-            "cpu-fcc"
-        } else {
-            "cpu-fcc-reference"
+        engine: match (fused, observe_every.is_some()) {
+            (true, false) => "cpu-fcc",
+            (true, true) => "cpu-fcc-observed",
+            (false, false) => "cpu-fcc-reference",
+            (false, true) => "cpu-fcc-reference-observed",
         }
         .into(),
         precision: precision.name().into(),

@@ -141,8 +141,8 @@ pub fn record_fcc_batch(
         let t0 = Instant::now();
         e.advance(t - e.step())?;
         wall += t0.elapsed().as_secs_f64();
-        for (k, o) in observations.iter_mut().enumerate() {
-            o.push(e.observe(k)?);
+        for (o, x) in observations.iter_mut().zip(e.observe_all()?) {
+            o.push(x);
         }
         check(t)?;
     }

@@ -184,6 +184,20 @@ pub fn gpu(test: &str) -> Option<brittle::engine::gpu::Gpu> {
     )
 }
 
+/// The config of an fcc block `nx x ny x nz` of the 3D `al2o3` with `key=value`
+/// overrides `extra`.
+#[allow(dead_code)]
+pub fn fcc_config(nx: usize, ny: usize, nz: usize, extra: &[&str]) -> RunConfig {
+    let mut o: Vec<String> = vec![
+        "lattice.kind=fcc".into(),
+        format!("lattice.nx={nx}"),
+        format!("lattice.ny={ny}"),
+        format!("lattice.nz={nz}"),
+    ];
+    o.extend(extra.iter().map(|s| s.to_string()));
+    RunConfig::from_json_with_overrides(None, &o).unwrap()
+}
+
 /// An fcc block `nx x ny x nz` of the 3D `al2o3`: the pulse (0.5 N) on a disc of radius
 /// 4 r0, 3% microcracks, and `key=value` overrides `extra`.
 #[allow(dead_code)]
@@ -193,18 +207,40 @@ pub fn fcc_sample(
     nz: usize,
     extra: &[&str],
 ) -> brittle::sample_fcc::FccSample {
-    let mut o: Vec<String> = vec![
-        "lattice.kind=fcc".into(),
-        format!("lattice.nx={nx}"),
-        format!("lattice.ny={ny}"),
-        format!("lattice.nz={nz}"),
-        "impact.radius=4".into(),
-        "impact.f_max=0.5".into(),
-        "microstructure.microcracks.fraction=0.03".into(),
+    let mut o = vec![
+        "impact.radius=4",
+        "impact.f_max=0.5",
+        "microstructure.microcracks.fraction=0.03",
     ];
-    o.extend(extra.iter().map(|s| s.to_string()));
-    let c = RunConfig::from_json_with_overrides(None, &o).unwrap();
-    brittle::sample_fcc::FccSample::build(&c).unwrap()
+    o.extend_from_slice(extra);
+    brittle::sample_fcc::FccSample::build(&fcc_config(nx, ny, nz, &o)).unwrap()
+}
+
+/// A 10 x 10 x 9 fcc block of the 3D `al2o3` run in `stages` (a JSON list), with
+/// `key=value` overrides `extra`.
+#[allow(dead_code)]
+pub fn fcc_staged(stages: &str, extra: &[&str]) -> brittle::sample_fcc::FccSample {
+    let stages = format!("stages={stages}");
+    let mut o = vec![stages.as_str()];
+    o.extend_from_slice(extra);
+    brittle::sample_fcc::FccSample::build(&fcc_config(10, 10, 9, &o)).unwrap()
+}
+
+/// Stages of a [`fcc_staged`] block: a sphere strikes, a damped rest, a second sphere
+/// arrives at the moving block beside a pull along x.
+#[allow(dead_code)]
+pub fn strikes_in_stages() -> String {
+    let sphere = |x: u32| {
+        format!(
+            r#""projectile": {{"radius": 3, "density": 3800, "speed": 2000, "x": {x}, "y": 5}}"#
+        )
+    };
+    format!(
+        r#"[{{"steps": 60, {}}}, {{"steps": 30, "damping": 5e8}},
+        {{"steps": 150, "tension": {{"axis": "x", "strain_rate": 1e6}}, {}}}]"#,
+        sphere(4),
+        sphere(7)
+    )
 }
 
 /// The f64 FCC run of `s` advanced `chunks` times `chunk` steps: the largest

@@ -10,15 +10,9 @@ use crate::engine::fcc::drive::{Drive, Field3, Field3Mut};
 use crate::engine::fcc::sphere::restage;
 use crate::real::Real;
 
-/// A padded component array read as per-particle vectors.
-pub(super) struct Padded<'a, T> {
-    pub(super) sh: &'a Shape,
-    pub(super) x: &'a [T],
-}
-
-/// A padded component array read as per-particle vectors through a table of each
-/// particle's index (`at[p]`, its x component; y and z `w` and `2 w` on): for the sphere,
-/// which reads every particle each step.
+/// A padded component array read as per-particle vectors through the table of each
+/// particle's index (`at[p]`, its x component; y and z `w` and `2 w` on), not from its
+/// lattice index (three divisions a lookup).
 pub(super) struct Located<'a, T> {
     pub(super) w: usize,
     pub(super) at: &'a [u32],
@@ -38,37 +32,25 @@ impl<T: Copy> Field3<T> for Located<'_, T> {
     }
 }
 
-/// A padded component array written as per-particle vectors.
-pub(super) struct PaddedMut<'a, T> {
-    pub(super) sh: &'a Shape,
+/// [`Located`], written.
+pub(super) struct LocatedMut<'a, T> {
+    pub(super) w: usize,
+    pub(super) at: &'a [u32],
     pub(super) x: &'a mut [T],
 }
 
-impl<T: Copy> Field3<T> for Padded<'_, T> {
+impl<T: Copy> Field3<T> for LocatedMut<'_, T> {
     fn n(&self) -> usize {
-        self.sh.nx * self.sh.ny * self.sh.nz
+        self.at.len()
     }
     fn get(&self, p: usize, c: usize) -> T {
-        self.x[self.sh.at(p, c)]
-    }
-    fn get3(&self, p: usize) -> [T; 3] {
-        let (at, w) = (self.sh.at(p, 0), self.sh.w);
-        [self.x[at], self.x[at + w], self.x[at + 2 * w]]
+        self.x[self.at[p] as usize + c * self.w]
     }
 }
 
-impl<T: Copy> Field3<T> for PaddedMut<'_, T> {
-    fn n(&self) -> usize {
-        self.sh.nx * self.sh.ny * self.sh.nz
-    }
-    fn get(&self, p: usize, c: usize) -> T {
-        self.x[self.sh.at(p, c)]
-    }
-}
-
-impl<T: Copy> Field3Mut<T> for PaddedMut<'_, T> {
+impl<T: Copy> Field3Mut<T> for LocatedMut<'_, T> {
     fn set(&mut self, p: usize, c: usize, x: T) {
-        self.x[self.sh.at(p, c)] = x;
+        self.x[self.at[p] as usize + c * self.w] = x;
     }
 }
 
@@ -111,21 +93,20 @@ impl<T: Real> FccFused<'_, T> {
         let Some(d) = &mut self.drive else {
             return u32::MAX;
         };
-        let sh = &self.c.shape;
-        let (u, f) = (Padded { sh, x: &self.u }, Padded { sh, x: &self.f });
+        let (w, at) = (self.c.shape.w, &self.located);
+        let (u, f) = (Located { w, at, x: &self.u }, Located { w, at, x: &self.f });
         let next = self.step + 1;
         if let Some(k) = d.starts_stage(next) {
             // The stages' spheres first, as in 2D (a stage's sphere is off in the others).
-            let at = Located {
-                w: sh.w,
-                at: &self.located,
-                x: &self.u,
-            };
-            self.external_work += restage(&mut self.strike, self.sample, k, &at);
+            self.external_work += restage(&mut self.strike, self.sample, k, &u);
         }
-        let mut v = PaddedMut { sh, x: &mut self.v };
+        let mut v = LocatedMut {
+            w,
+            at,
+            x: &mut self.v,
+        };
         self.external_work += d.begin_step(next, (&u, &f), &mut v);
-        self.damping = Damping::of(d, sh, self.damping.take());
+        self.damping = Damping::of(d, &self.c.shape, self.damping.take());
         d.stage_end()
     }
 
@@ -133,18 +114,22 @@ impl<T: Real> FccFused<'_, T> {
     /// ([`Drive::hold`]), in the next displacements (`next_u`) or the current ones.
     pub(super) fn hold(&mut self, next: u32, next_u: bool) {
         let Some(d) = &self.drive else { return };
-        let sh = &self.c.shape;
+        let (w, at) = (self.c.shape.w, &self.located);
         let u = if next_u {
             &mut self.u_next
         } else {
             &mut self.u
         };
-        let mut u = PaddedMut { sh, x: u };
+        let mut u = LocatedMut { w, at, x: u };
         d.hold(
             next,
             self.sample.dt,
             &mut u,
-            &mut PaddedMut { sh, x: &mut self.v },
+            &mut LocatedMut {
+                w,
+                at,
+                x: &mut self.v,
+            },
         );
     }
 

@@ -54,6 +54,12 @@ impl Shape {
         real.then(|| (j - PAD_JK, k - PAD_JK))
     }
 
+    /// The kind of row `(j, k)` (`j mod 2` and `k mod 3` fix where each slot's partner is),
+    /// below [`ROW_KINDS`].
+    pub(crate) fn kind(j: usize, k: usize) -> usize {
+        (k % 3) * 2 + j % 2
+    }
+
     /// Index of component `c` of real particle `p` in a per-component array.
     pub(crate) fn at(&self, p: usize, c: usize) -> usize {
         let (i, j, k) = (

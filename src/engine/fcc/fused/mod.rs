@@ -21,7 +21,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use self::driven::{Damping, Padded, PaddedMut};
+use self::driven::{Damping, Located, LocatedMut};
 use self::layout::{mirror_seam, row_offsets, Consts, Shape, ABSENT};
 use self::row::{step_row_dispatch, Row};
 use super::drive::{sum_squares, Drive};
@@ -33,7 +33,6 @@ use crate::error::{Error, Result};
 use crate::lattice::fcc::in_plane_orientation;
 use crate::lattice::fcc::{slot_vector, FORWARD_SLOTS};
 use crate::lattice::NO_BOND;
-use crate::model::bond_law::{bond_energy, strain_measure3};
 use crate::model::breaks::initial_states;
 use crate::model::BrokenCounts;
 use crate::real::Real;
@@ -41,6 +40,7 @@ use crate::sample_fcc::FccSample;
 
 mod device;
 mod driven;
+mod energy;
 pub(crate) use device::{DeviceDrive, DeviceState, GRIP_CLASSES};
 pub(crate) mod layout;
 mod row;
@@ -89,8 +89,8 @@ pub struct FccFused<'s, T: Real> {
     drive: Option<Drive<T>>,
     /// The current stage's damping in the padded layout.
     damping: Option<Damping<T>>,
-    /// The projectile, if any, and each particle's index in the padded layout (none
-    /// without one).
+    /// The projectile, if any; each particle's index in the padded layout (of its x
+    /// component; y and z follow at `w` and `2 w`).
     strike: Option<Strike>,
     located: Vec<u32>,
 }
@@ -188,15 +188,16 @@ impl<'s, T: Real> FccFused<'s, T> {
         let len = shape.len3();
         let drive = Drive::of(sample);
         let mut v = vec![T::ZERO; len];
+        let located: Vec<u32> = (0..l.n_particles())
+            .map(|p| shape.at(p, 0) as u32)
+            .collect();
+        let (w, at) = (shape.w, &located);
         if let Some(d) = &drive {
-            d.start(&mut PaddedMut {
-                sh: &shape,
-                x: &mut v,
-            });
+            d.start(&mut LocatedMut { w, at, x: &mut v });
         }
         // The affine start of a tension test and the sphere's kinetic energy are work done
         // on the block (as on the reference step).
-        let k0 = 0.5 * sample.material.mass * sum_squares(&Padded { sh: &shape, x: &v });
+        let k0 = 0.5 * sample.material.mass * sum_squares(&Located { w, at, x: &v });
         let strike = Strike::of(sample);
         Ok(FccFused {
             sample,
@@ -229,12 +230,7 @@ impl<'s, T: Real> FccFused<'s, T> {
             pool: Arc::new(engine_pool(threads)?),
             drive,
             damping: None,
-            located: match sample.any_projectile() {
-                true => (0..l.n_particles())
-                    .map(|p| shape.at(p, 0) as u32)
-                    .collect(),
-                false => Vec::new(),
-            },
+            located,
             strike,
         })
     }
@@ -284,8 +280,9 @@ impl<'s, T: Real> FccFused<'s, T> {
                 st.kick(dt);
             }
             if let Some(d) = &mut self.drive {
-                let f = Padded {
-                    sh: &self.c.shape,
+                let f = Located {
+                    w: self.c.shape.w,
+                    at: &self.located,
                     x: &self.f,
                 };
                 self.external_work += d.pull(&f, dt);
@@ -295,8 +292,12 @@ impl<'s, T: Real> FccFused<'s, T> {
             self.step = next;
             if last {
                 if let Some(d) = &self.drive {
-                    let sh = &self.c.shape;
-                    d.hold_velocity(&mut PaddedMut { sh, x: &mut self.v });
+                    let (w, at) = (self.c.shape.w, &self.located);
+                    d.hold_velocity(&mut LocatedMut {
+                        w,
+                        at,
+                        x: &mut self.v,
+                    });
                 }
             } else {
                 self.hold(next + 1, true);
@@ -361,7 +362,7 @@ impl<'s, T: Real> FccFused<'s, T> {
                 );
                 let mut row = Row {
                     r,
-                    kind: (k % 3) * 2 + j % 2,
+                    kind: Shape::kind(j, k),
                     u,
                     limit,
                     f,
@@ -400,8 +401,12 @@ impl<'s, T: Real> FccFused<'s, T> {
 
     /// Counts and energies at the current step; an error if the state went non-finite.
     pub fn observe(&self) -> Result<Observation> {
-        let sh = &self.c.shape;
-        let kinetic = 0.5 * self.sample.material.mass * sum_squares(&Padded { sh, x: &self.v });
+        let v = Located {
+            w: self.c.shape.w,
+            at: &self.located,
+            x: &self.v,
+        };
+        let kinetic = 0.5 * self.sample.material.mass * sum_squares(&v);
         let potential = self.potential();
         if !(kinetic.is_finite() && potential.is_finite()) {
             return Err(Error::Other(format!(
@@ -426,31 +431,6 @@ impl<'s, T: Real> FccFused<'s, T> {
         })
     }
 
-    /// Potential energy of every acting bond, J, summed in the lattice's bond order.
-    fn potential(&self) -> f64 {
-        let (s, c) = (self.sample, &self.c);
-        let l = &s.lattice;
-        (0..l.n_bonds())
-            .map(|b| {
-                let slot = FORWARD_SLOTS[self.bond_slot[b] as usize];
-                // From the end that holds it (its slot's vector is from there).
-                let [mut p, mut q] = l.bonds[b].map(|x| x as usize);
-                if self.held_by_second.get(b) == Some(&true) {
-                    (p, q) = (q, p);
-                }
-                let d: [T; 3] =
-                    std::array::from_fn(|k| self.u[c.shape.at(q, k)] - self.u[c.shape.at(p, k)]);
-                let eps = strain_measure3(c.vectors[slot], d, c.eps0, c.inv_r0sq);
-                let broken = self.limit[c.shape.limit_at(p, self.bond_slot[b] as usize)] == T::ZERO;
-                if broken && eps > T::ZERO {
-                    0.0
-                } else {
-                    bond_energy(eps, self.class_a[s.bond_class[b] as usize]).to_f64()
-                }
-            })
-            .sum()
-    }
-
     /// Break state of every bond, in the lattice's bond order.
     pub fn break_steps(&self) -> &[u32] {
         &self.state
@@ -467,9 +447,10 @@ impl<'s, T: Real> FccFused<'s, T> {
     }
 
     fn per_particle(&self, x: &[T]) -> Vec<[f64; 3]> {
-        let sh = &self.c.shape;
-        (0..self.sample.lattice.n_particles())
-            .map(|p| std::array::from_fn(|c| x[sh.at(p, c)].to_f64()))
+        let w = self.c.shape.w;
+        self.located
+            .iter()
+            .map(|&a| std::array::from_fn(|c| x[a as usize + c * w].to_f64()))
             .collect()
     }
 

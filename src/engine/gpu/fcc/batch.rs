@@ -5,6 +5,8 @@
 
 use std::sync::Arc;
 
+use rayon::prelude::*;
+
 use super::buffers::{bind_groups, Buffers};
 use super::layout::{FccParams, WORKGROUP};
 use super::layout::{FccStepParams, LoadEntry};
@@ -380,19 +382,24 @@ impl<'s> GpuFccBatch<'s> {
         let f32s = |b: &[u8]| bytemuck::pod_collect_to_vec::<u8, f32>(b);
         let r = self.mirrors.len();
         let (u_len, limit_len) = (u.len() / r, limit.len() / r);
-        for (k, mirror) in self.mirrors.iter_mut().enumerate() {
-            let (a, b) = (k * u_len, (k + 1) * u_len);
-            let (la, lb) = (k * limit_len, (k + 1) * limit_len);
-            mirror.load_device_state(DeviceState {
-                u: f32s(&u[a..b]),
-                v: f32s(&v[a..b]),
-                f: f32s(&f[a..b]),
-                limit: f32s(&limit[la..lb]),
-                state_at: bytemuck::pod_collect_to_vec(&state[la..lb]),
-                step: self.step,
-                external_work: self.external_work[k],
+        let (step, work) = (self.step, &self.external_work);
+        // Each replica's mirror on a core of its own.
+        self.mirrors
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(k, mirror)| {
+                let (a, b) = (k * u_len, (k + 1) * u_len);
+                let (la, lb) = (k * limit_len, (k + 1) * limit_len);
+                mirror.load_device_state(DeviceState {
+                    u: f32s(&u[a..b]),
+                    v: f32s(&v[a..b]),
+                    f: f32s(&f[a..b]),
+                    limit: f32s(&limit[la..lb]),
+                    state_at: bytemuck::pod_collect_to_vec(&state[la..lb]),
+                    step,
+                    external_work: work[k],
+                });
             });
-        }
         self.synced = true;
         Ok(())
     }
@@ -411,6 +418,14 @@ impl<'s> GpuFccBatch<'s> {
     /// Counts and energies of replica `k` at the current step (from its host mirror).
     pub fn observe(&mut self, k: usize) -> Result<Observation> {
         self.mirror(k)?.observe()
+    }
+
+    /// [`GpuFccBatch::observe`] of every replica, in order, the mirrors in parallel.
+    pub fn observe_all(&mut self) -> Result<Vec<Observation>> {
+        self.sync()?;
+        let all: Vec<Result<Observation>> = self.mirrors.par_iter().map(|m| m.observe()).collect();
+        // The first replica's error, as one by one.
+        all.into_iter().collect()
     }
 
     /// Break state of every bond of replica `k`, in the lattice's bond order.
