@@ -427,9 +427,10 @@ mod tests {
 
     #[test]
     fn errors_name_the_key() {
-        let e = RunConfig::from_json_with_overrides(None, &["lattice.nz=3".into()]).unwrap_err();
+        // An unknown key (`lattice.nz` is known: the fcc lattice's layers).
+        let e = RunConfig::from_json_with_overrides(None, &["lattice.nw=3".into()]).unwrap_err();
         assert!(
-            e.to_string().contains("lattice") && e.to_string().contains("nz"),
+            e.to_string().contains("lattice") && e.to_string().contains("nw"),
             "{e}"
         );
         let e =

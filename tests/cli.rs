@@ -131,6 +131,7 @@ fn the_same_config_and_seed_give_identical_files() {
 #[test]
 fn bad_input_names_the_key_exits_2_and_leaves_no_result() {
     let cases: &[(&str, &str)] = &[
+        ("lattice.nw=3", "lattice.nw"),
         ("lattice.nz=3", "lattice.nz"),
         ("impact.f_max=-0.1", "impact.f_max"),
         ("impact.f_max=\"NaN\"", "impact.f_max"),
@@ -521,5 +522,53 @@ fn an_fcc_study_runs_one_run_with_its_pictures_and_draws_maps() {
     assert_eq!(summary["lattice_kind"], "fcc");
     assert!(summary["n_prebroken"].as_u64().unwrap() > 0);
     assert!(one.join("crack.png").exists() && one.join("crack_sections.png").exists());
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[test]
+fn an_fcc_run_takes_bonds_and_frames_and_refuses_the_2d_picture_options_by_name() {
+    let d = tmp("fcc-run");
+    let out = d.join("run");
+    let base = [
+        "run",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "lattice.kind=\"fcc\"",
+        "--set",
+        "lattice.nx=8",
+        "--set",
+        "lattice.ny=8",
+        "--set",
+        "lattice.nz=6",
+        "--set",
+        "impact.radius=3",
+        "--set",
+        "impact.f_max=0.5",
+        "--set",
+        "run.steps=200",
+    ];
+    for opt in [&["--color-by", "step"][..], &["--magnify", "10"]] {
+        let o = brittle(&[&base[..], opt].concat());
+        assert_eq!(o.status.code(), Some(2), "{opt:?}");
+        assert!(stderr(&o).contains(opt[0]), "{}", stderr(&o));
+        assert!(!out.exists(), "nothing is written");
+    }
+    let o = brittle(&[&base[..], &["--bonds", "broken", "--frames", "100"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let broken = summary["n_broken"].as_u64().unwrap();
+    assert!(broken > 0);
+    let rows = std::fs::read_to_string(out.join("bonds.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    assert_eq!(
+        rows as u64, broken,
+        "--bonds broken lists the broken bonds only"
+    );
+    assert!(out.join("frames/crack_000100.png").exists());
     let _ = std::fs::remove_dir_all(d);
 }

@@ -308,6 +308,8 @@ fn an_fcc_config_runs_and_writes_its_outputs() {
         sections: vec![0.0, 20.0],
         fields: vec![Field::Speed, Field::Energy, Field::Szz],
         gif: true,
+
+        bonds: Default::default(),
     };
     let s = brittle::experiments::fcc_run::run_fcc(&c, &outputs, None, &dir, &mut |_| {}).unwrap();
     let l = FccLattice::new(12, 12, 8, 1e-5).unwrap();
@@ -342,6 +344,69 @@ fn an_fcc_config_runs_and_writes_its_outputs() {
         1 + 9,
         "header and steps 0, 50, ..., 400"
     );
+    // The time series has the 2D columns: the counts add up by kind and by orientation
+    // (`layer` the bonds between layers), and the balance is K + V - W.
+    let ts = read("timeseries.csv");
+    let header: Vec<&str> = ts.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let last: Vec<f64> = ts
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let at = |name: &str| last[col(name)];
+    assert_eq!(at("n_broken"), s.n_broken as f64);
+    assert_eq!(at("n_broken_matrix") + at("n_broken_gb"), at("n_broken"));
+    let by_dir: f64 = ["0", "p60", "m60", "layer"]
+        .iter()
+        .map(|o| at(&format!("n_broken_{o}")))
+        .sum();
+    assert_eq!(by_dir, at("n_broken"));
+    assert!(at("n_broken_layer") > 0.0, "bonds between layers break too");
+    let balance = at("kinetic_j") + at("potential_j") - at("external_work_j");
+    assert!((at("energy_balance_j") - balance).abs() <= 1e-12 * at("external_work_j"));
+    // summary.json: the same counts by orientation and by class.
+    let sum = |v: &serde_json::Value| -> u64 {
+        v.as_object()
+            .unwrap()
+            .values()
+            .map(|x| x.as_u64().unwrap())
+            .sum()
+    };
+    assert_eq!(sum(&json["n_broken_by_orientation"]), s.n_broken as u64);
+    assert_eq!(
+        json["n_broken_by_orientation"]["layer"].as_f64().unwrap(),
+        at("n_broken_layer")
+    );
+    assert_eq!(sum(&json["n_broken_by_class"]), s.n_broken as u64);
+    // bonds.csv: every bond (a small block), those that broke with their step.
+    let bonds_csv = read("bonds.csv");
+    assert_eq!(bonds_csv.lines().count(), 1 + l.n_bonds());
+    let with_step = bonds_csv
+        .lines()
+        .skip(1)
+        .filter(|r| !r.ends_with(','))
+        .count();
+    assert_eq!(with_step, s.n_broken as usize);
+    // fragments.csv counts every particle once; the plot and the frames' crack pictures.
+    let particles: usize = read("fragments.csv")
+        .lines()
+        .skip(1)
+        .map(|r| {
+            let (a, b) = r.split_once(',').unwrap();
+            a.parse::<usize>().unwrap() * b.parse::<usize>().unwrap()
+        })
+        .sum();
+    assert_eq!(particles, n);
+    for f in [
+        "fragments.png",
+        "frames/crack_000100.png",
+        "frames/crack_000400.png",
+    ] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
     // Two XYZ frames of n particles, the 18 columns the properties name, z in the block.
     let xyz = read("trajectory.xyz");
     let lines: Vec<&str> = xyz.lines().collect();

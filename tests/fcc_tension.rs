@@ -217,6 +217,14 @@ fn a_block_pulled_to_failure_has_a_strength_and_microcracks_lower_it() {
             obs.push(e.observe().unwrap());
         }
         let (peak, at) = strength(&s, &obs).unwrap();
+        // The run's tables include its stress-strain plot.
+        let dir = std::env::temp_dir().join(format!("brittle-fcc-pull-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let states = e.break_steps().to_vec();
+        let rows = brittle::outputs::files::BondRows::Broken;
+        brittle::outputs::fcc_tables::write_tables(&dir, &s, &obs, &states, rows).unwrap();
+        assert!(dir.join("stress_strain.png").exists() && dir.join("stress_strain.svg").exists());
+        let _ = std::fs::remove_dir_all(&dir);
         let last = obs.last().unwrap();
         (peak, at, last.stress, last.broken.total)
     };

@@ -312,6 +312,8 @@ fn a_run_on_the_gpu_writes_the_cpu_runs_outputs() {
         sections: vec![],
         fields: vec![],
         gif: false,
+
+        bonds: Default::default(),
     };
     let (a, b) = (dir.join("cpu"), dir.join("gpu"));
     let sc = run_fcc(&c, &out, None, &a, &mut |_| {}).unwrap();
@@ -322,7 +324,18 @@ fn a_run_on_the_gpu_writes_the_cpu_runs_outputs() {
     );
     assert!(sc.n_broken > 0);
     assert_eq!(sg.n_broken, sc.n_broken);
-    assert_eq!(sg.final_energies_j, sc.final_energies_j);
+    assert_eq!(
+        [
+            sg.final_kinetic_j,
+            sg.final_potential_j,
+            sg.final_external_work_j
+        ],
+        [
+            sc.final_kinetic_j,
+            sc.final_potential_j,
+            sc.final_external_work_j
+        ]
+    );
     for f in ["timeseries.csv", "trajectory.xyz", "crack.png"] {
         let read = |d: &std::path::Path| std::fs::read(d.join(f)).unwrap();
         assert!(read(&a) == read(&b), "{f} differs");

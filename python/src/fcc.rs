@@ -110,7 +110,13 @@ pub fn run(
             )?
         };
         if let Some(dir) = &out {
-            write_fcc_run(dir, &sample, &run, &[])?;
+            write_fcc_run(
+                dir,
+                &sample,
+                &run,
+                &[],
+                brittle::outputs::files::BondRows::Auto,
+            )?;
         }
         Ok(FccRunResult {
             summary_json: serde_json::to_string(&run.summary).expect("summary serialises"),

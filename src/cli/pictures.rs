@@ -62,6 +62,17 @@ impl PictureArgs {
         Ok(e)
     }
 
+    /// The first option given that an fcc run's pictures do not take: `--color-by` (they
+    /// are coloured by depth) and `--magnify` (they are drawn at the sites).
+    pub fn not_on_fcc(&self) -> Option<&'static str> {
+        [
+            (self.color_by.is_some(), "--color-by"),
+            (self.magnify.is_some(), "--magnify"),
+        ]
+        .into_iter()
+        .find_map(|(given, name)| given.then_some(name))
+    }
+
     /// The first picture option given, if any (for commands where they do nothing).
     pub fn first_given(&self) -> Option<&'static str> {
         [

@@ -88,6 +88,12 @@ fn run_fcc(args: &RunArgs, config: &RunConfig) -> Result<()> {
     if args.engine == EngineChoice::Gpu {
         crate::engine::gpu::check_precision(config.precision)?;
     }
+    if let Some(opt) = args.pictures.not_on_fcc() {
+        return Err(Error::config(
+            opt,
+            "applies to the triangular lattice's pictures; an fcc run draws its own (crack.png coloured by depth, crack_sections.png; fields in sections at the sites)",
+        ));
+    }
     let e = args.pictures.extras(config.run.steps)?;
     let outputs = crate::experiments::fcc_run::FccOutputs {
         frames: e.frames.clone(),
@@ -96,6 +102,7 @@ fn run_fcc(args: &RunArgs, config: &RunConfig) -> Result<()> {
         sections: args.sections.clone(),
         fields: e.fields.clone(),
         gif: e.gif,
+        bonds: e.bonds,
     };
     crate::outputs::fcc_export::FccExports::new(&outputs.exports)?;
     let sample = crate::sample_fcc::FccSample::build(config)?;

@@ -15,10 +15,11 @@ use crate::outputs::export::Format;
 use crate::outputs::fcc::{self as out, FccConstants, FccSummary};
 use crate::outputs::fcc_export::{FccExports, FccFrame};
 use crate::outputs::fcc_pictures::crack_pictures;
-use crate::outputs::files::{clear_run_outputs, write_atomic};
+use crate::outputs::files::{clear_run_outputs, write_atomic, BondRows};
 use crate::sample_fcc::FccSample;
 
-/// What an FCC run writes besides its summary and time series: exports at `frames`.
+/// What an FCC run writes besides its summary, time series and tables: at each of
+/// `frames`, the crack projection (`frames/crack_STEP.png`), field pictures and exports.
 #[derive(Clone, Debug, Default)]
 pub struct FccOutputs {
     /// Steps of the exported frames (ascending).
@@ -33,6 +34,8 @@ pub struct FccOutputs {
     pub fields: Vec<crate::outputs::fields::Field>,
     /// Whether to write `crack.gif`.
     pub gif: bool,
+    /// Which bonds `bonds.csv` lists.
+    pub bonds: BondRows,
 }
 
 /// Runs `config` (an fcc config) on the GPU engine when `gpu` is given (f32), else on the
@@ -98,11 +101,7 @@ fn go(
     progress: &mut dyn FnMut(u32),
 ) -> Result<FccSummary> {
     let mut exports = FccExports::new(&outputs.exports)?;
-    let frames: &[u32] = if outputs.exports.is_empty() && outputs.fields.is_empty() {
-        &[]
-    } else {
-        &outputs.frames
-    };
+    let frames = &outputs.frames[..];
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     clear_run_outputs(dir)?;
     let run = simulate_fcc(
@@ -111,6 +110,10 @@ fn go(
         config,
         frames,
         &mut |f| {
+            let frames_dir = dir.join("frames");
+            std::fs::create_dir_all(&frames_dir).map_err(|e| Error::io(&frames_dir, e))?;
+            let [top, _] = crack_pictures(s, &f.break_steps, &[])?;
+            top.write(&frames_dir.join(format!("crack_{:06}.png", f.step)))?;
             for &field in &outputs.fields {
                 let pic =
                     crate::outputs::fcc_fields::field_picture(s, &f, field, &outputs.sections)?;
@@ -131,7 +134,7 @@ fn go(
             crate::outputs::fcc_pictures::crack_gif(s, &run.break_steps, config.run.steps, 50, 80)?;
         write_atomic(&dir.join("crack.gif"), &gif)?;
     }
-    write_fcc_run(dir, s, &run, &outputs.sections)?;
+    write_fcc_run(dir, s, &run, &outputs.sections, outputs.bonds)?;
     Ok(run.summary)
 }
 
@@ -225,6 +228,12 @@ fn summary_of(
         n_broken: last.broken.total,
         n_broken_matrix: last.broken.matrix,
         n_broken_gb: last.broken.gb,
+        n_broken_by_orientation: out::orientation_counts(&last.broken),
+        n_broken_by_class: crate::outputs::summary::broken_by_class(
+            &s.classes,
+            |b| s.bond_class[b] as usize,
+            states,
+        ),
         n_grains: s.grains.as_ref().map_or(0, |g| g.n_grains),
         grain_radius: s.grains.as_ref().map(|g| g.mean_radius()),
         n_gb_bonds: s.n_boundary_bonds(),
@@ -234,7 +243,9 @@ fn summary_of(
         n_fragments: frags.n_fragments,
         largest_fragment: frags.largest,
         first_break_step: first_break_step(states),
-        final_energies_j: [last.kinetic, last.potential, last.external_work],
+        final_kinetic_j: last.kinetic,
+        final_potential_j: last.potential,
+        final_external_work_j: last.external_work,
         wall_seconds: wall,
         particle_steps_per_second: s.lattice.n_particles() as f64 * config.run.steps as f64
             / wall.max(1e-9),
@@ -243,8 +254,15 @@ fn summary_of(
 }
 
 /// Writes a finished run's files into `dir`: the crack pictures (sections at `sections`,
-/// um; empty: the quarters' middles), `timeseries.csv`, and `summary.json` last.
-pub fn write_fcc_run(dir: &Path, s: &FccSample, run: &FccRun, sections: &[f64]) -> Result<()> {
+/// um; empty: the quarters' middles), `timeseries.csv`, the tables (`bonds.csv` listing
+/// `rows`, fragments, stress-strain), and `summary.json` last.
+pub fn write_fcc_run(
+    dir: &Path,
+    s: &FccSample,
+    run: &FccRun,
+    sections: &[f64],
+    rows: BondRows,
+) -> Result<()> {
     let [top, sections] = crack_pictures(s, &run.break_steps, sections)?;
     top.write(&dir.join("crack.png"))?;
     sections.write(&dir.join("crack_sections.png"))?;
@@ -252,6 +270,7 @@ pub fn write_fcc_run(dir: &Path, s: &FccSample, run: &FccRun, sections: &[f64]) 
         &dir.join("timeseries.csv"),
         out::timeseries_csv(s, &run.observations).as_bytes(),
     )?;
+    crate::outputs::fcc_tables::write_tables(dir, s, &run.observations, &run.break_steps, rows)?;
     out::write_summary(dir, &run.summary)
 }
 

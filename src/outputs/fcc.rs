@@ -2,6 +2,7 @@
 //! constants, counts, energies, speed) and `timeseries.csv`; the particle exports are in
 //! [`crate::outputs::fcc_export`].
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -9,9 +10,10 @@ use serde::Serialize;
 
 use crate::engine::{EngineInfo, Observation, PREBROKEN};
 use crate::error::Result;
+use crate::lattice::fcc::ORIENTATION_LABELS;
 use crate::model::fcc::{self, FccElastic};
 use crate::model::fcc_stages::stage_of;
-use crate::model::Material;
+use crate::model::{BrokenCounts, Material};
 use crate::observers::Cell;
 use crate::outputs::files::write_atomic;
 use crate::outputs::summary::StageSummary;
@@ -68,6 +70,10 @@ pub struct FccSummary {
     pub n_broken_matrix: u32,
     /// See `n_broken`.
     pub n_broken_gb: u32,
+    /// N_d by bond direction: `0`, `p60`, `m60` within a layer, `layer` between layers.
+    pub n_broken_by_orientation: BTreeMap<String, u32>,
+    /// N_d by class name.
+    pub n_broken_by_class: BTreeMap<String, u32>,
     /// Grains (0 without), their mean radius (r0) and the grain-boundary bonds.
     pub n_grains: usize,
     /// See `n_grains`.
@@ -89,7 +95,11 @@ pub struct FccSummary {
     /// Step of the first break, if any.
     pub first_break_step: Option<u32>,
     /// Kinetic, potential energy and external work at the last step, J.
-    pub final_energies_j: [f64; 3],
+    pub final_kinetic_j: f64,
+    /// See `final_kinetic_j`.
+    pub final_potential_j: f64,
+    /// See `final_kinetic_j`.
+    pub final_external_work_j: f64,
     /// Wall time of the stepping, s, and particle-steps per second.
     pub wall_seconds: f64,
     /// See `wall_seconds`.
@@ -137,14 +147,23 @@ impl FccConstants {
     }
 }
 
-/// The columns of `timeseries.csv` every run has.
-pub const TIMESERIES_COLUMNS: [&str; 6] = [
+/// The columns of `timeseries.csv` every run has: those of the 2D runs (the counts by
+/// class kind and by orientation, with `n_broken_layer` for the bonds between layers; the
+/// energies and their balance K + V - W), without the crack-tip advance.
+pub const TIMESERIES_COLUMNS: [&str; 13] = [
     "step",
     "time_ns",
     "n_broken",
+    "n_broken_matrix",
+    "n_broken_gb",
+    "n_broken_0",
+    "n_broken_p60",
+    "n_broken_m60",
+    "n_broken_layer",
     "kinetic_j",
     "potential_j",
     "external_work_j",
+    "energy_balance_j",
 ];
 
 /// The columns of `timeseries.csv` of a run of `s`: [`TIMESERIES_COLUMNS`], then with
@@ -181,14 +200,21 @@ pub const SPHERE_COLUMNS: [&str; 9] = [
 /// One observation's row of `timeseries.csv` ([`timeseries_columns`]), full precision.
 pub fn timeseries_row(s: &FccSample, o: &Observation) -> Vec<Cell> {
     let t = o.step as f64 * s.dt;
+    let b = &o.broken;
     let mut row = vec![
         Cell::Count(o.step),
         Cell::Time(t * 1e9),
-        Cell::Count(o.broken.total),
+        Cell::Count(b.total),
+        Cell::Count(b.matrix),
+        Cell::Count(b.gb),
+    ];
+    row.extend(by_orientation(b).map(Cell::Count));
+    row.extend([
         Cell::Energy(o.kinetic),
         Cell::Energy(o.potential),
         Cell::Energy(o.external_work),
-    ];
+        Cell::Energy(o.kinetic + o.potential - o.external_work),
+    ]);
     let k = stage_of(&s.stages, o.step);
     if s.staged {
         row.push(Cell::Count(k as u32));
@@ -205,6 +231,22 @@ pub fn timeseries_row(s: &FccSample, o: &Observation) -> Vec<Cell> {
         row.extend(p.iter().zip(scale).map(|(x, k)| Cell::Energy(x * k)));
     }
     row
+}
+
+/// [`by_orientation`] by label, for `summary.json`.
+pub fn orientation_counts(b: &BrokenCounts) -> BTreeMap<String, u32> {
+    ORIENTATION_LABELS
+        .iter()
+        .zip(by_orientation(b))
+        .map(|(l, n)| (l.to_string(), n))
+        .collect()
+}
+
+/// Broken bonds by [`ORIENTATION_LABELS`]: the three in-plane directions as counted, the
+/// bonds between layers the rest of the total.
+pub fn by_orientation(b: &BrokenCounts) -> [u32; 4] {
+    let [a, p, m] = b.by_orientation;
+    [a, p, m, b.total - a - p - m]
 }
 
 /// The strain of stage `k`'s tension test at step `n` (0 without one).

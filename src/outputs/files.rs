@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 use crate::observers::fragments::{fragments, Fragments};
 use crate::observers::timeseries_header;
 use crate::outputs::crackmap::{self, CrackMapOptions};
+use crate::outputs::plots::{line_plot, Axes, Line};
 use crate::outputs::Summary;
 use crate::sample::Sample;
 
@@ -194,7 +195,6 @@ pub fn stress_strain_plot(
     sample: &Sample,
     record: &RunRecord,
 ) -> Result<Option<crate::outputs::canvas::Picture>> {
-    use crate::outputs::plots::{line_plot, Axes, Line};
     let lines: Vec<Line> = sample
         .stages
         .list
@@ -205,17 +205,28 @@ pub fn stress_strain_plot(
                 .observations
                 .iter()
                 .filter(|o| o.step >= st.first && o.step <= st.last())
-                .map(|o| {
-                    let strain = t.strain((o.step - st.first) as f64 * sample.dt);
-                    (100.0 * strain, o.stress * 1e-6, 0.0)
-                })
+                .map(|o| (t.strain((o.step - st.first) as f64 * sample.dt), o.stress))
                 .collect();
-            Some(Line {
-                label: format!("{} (strain rate {:e} 1/s)", st.name, t.rate),
-                points,
-            })
+            Some(stress_strain_line(&st.name, t.rate, points))
         })
         .collect();
+    stress_strain_picture(&lines)
+}
+
+/// One tension stage's line of [`stress_strain_picture`]: `points` as (strain, stress in
+/// Pa), drawn in % and MPa.
+pub fn stress_strain_line(stage: &str, rate: f64, points: Vec<(f64, f64)>) -> Line {
+    Line {
+        label: format!("{stage} (strain rate {rate:e} 1/s)"),
+        points: points
+            .into_iter()
+            .map(|(e, s)| (100.0 * e, s * 1e-6, 0.0))
+            .collect(),
+    }
+}
+
+/// The stress-strain plot of a run's tension stages (none without one).
+pub fn stress_strain_picture(lines: &[Line]) -> Result<Option<crate::outputs::canvas::Picture>> {
     if lines.is_empty() {
         return Ok(None);
     }
@@ -225,14 +236,14 @@ pub fn stress_strain_plot(
             x: "strain (%)",
             y: "stress, the grips' pull over the cross-section (MPa)",
         },
-        &lines,
+        lines,
         false,
     )
     .map(Some)
 }
 
 /// The CSV dialect of every table: RFC 4180 quoting, `\n` line ends.
-fn csv_writer<W: std::io::Write>(w: W) -> csv::Writer<W> {
+pub(crate) fn csv_writer<W: std::io::Write>(w: W) -> csv::Writer<W> {
     csv::WriterBuilder::new()
         .terminator(csv::Terminator::Any(b'\n'))
         .from_writer(w)
@@ -327,8 +338,13 @@ impl std::str::FromStr for BondRows {
 impl BondRows {
     /// Whether every bond is listed for `sample`.
     pub fn every_bond(self, sample: &Sample) -> bool {
+        self.every_of(sample.lattice.n_bonds())
+    }
+
+    /// Whether every bond is listed for a sample of `n_bonds` bonds.
+    pub fn every_of(self, n_bonds: usize) -> bool {
         match self {
-            BondRows::Auto => sample.lattice.n_bonds() <= BONDS_CSV_ALL_UP_TO,
+            BondRows::Auto => n_bonds <= BONDS_CSV_ALL_UP_TO,
             BondRows::All => true,
             BondRows::Broken => false,
         }

@@ -11,6 +11,7 @@ pub mod fcc;
 pub mod fcc_export;
 pub mod fcc_fields;
 pub mod fcc_pictures;
+pub mod fcc_tables;
 pub mod fields;
 pub mod files;
 pub mod frames;

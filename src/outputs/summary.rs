@@ -8,10 +8,28 @@ use crate::engine::{first_break_step, RunRecord};
 use crate::lattice::Orientation;
 use crate::model::breaks::broke_by;
 use crate::model::material::LatticeProperties;
-use crate::model::Material;
+use crate::model::{BondClass, Material};
 use crate::observers::broken_counts;
 use crate::observers::fragments::{fragments, Fragments};
 use crate::sample::Sample;
+
+/// Bonds broken during a run by class name (every class listed, 0 where none broke):
+/// bond `b` is of class `classes[class_of(b)]` and ended in state `break_steps[b]`.
+pub fn broken_by_class(
+    classes: &[BondClass],
+    class_of: impl Fn(usize) -> usize,
+    break_steps: &[u32],
+) -> BTreeMap<String, u32> {
+    let mut by_class: BTreeMap<String, u32> = classes.iter().map(|c| (c.name.clone(), 0)).collect();
+    for (b, &s) in break_steps.iter().enumerate() {
+        if broke_by(s, u32::MAX - 1) {
+            *by_class
+                .get_mut(&classes[class_of(b)].name)
+                .expect("class listed") += 1;
+        }
+    }
+    by_class
+}
 
 /// Final numbers of one run.
 #[derive(Clone, Debug, Serialize)]
@@ -200,17 +218,11 @@ impl Summary {
         };
         first_break_rows.sort_unstable();
         first_break_rows.dedup();
-        let mut by_class = BTreeMap::new();
-        for c in &micro.classes {
-            by_class.insert(c.name.clone(), 0);
-        }
-        for (b, &s) in record.break_steps.iter().enumerate() {
-            if broke_by(s, u32::MAX - 1) {
-                *by_class
-                    .get_mut(&micro.classes[micro.bond_class[b] as usize].name)
-                    .expect("class listed") += 1;
-            }
-        }
+        let by_class = broken_by_class(
+            &micro.classes,
+            |b| micro.bond_class[b] as usize,
+            &record.break_steps,
+        );
         let last = record.observations.last().expect("a run has observations");
         let stages = stage_summaries(sample, record);
         let obs_steps: Vec<u32> = record.observations.iter().map(|o| o.step).collect();

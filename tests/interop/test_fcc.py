@@ -191,3 +191,24 @@ def test_a_periodic_block_reads_as_periodic_along_x(tmp_path):
     vec = pos[topo[:, 1]] - pos[topo[:, 0]]
     vec[:, 0] -= NX * r0 * np.round(vec[:, 0] / (NX * r0))
     np.testing.assert_allclose(np.linalg.norm(vec, axis=1), r0, rtol=1e-4)
+
+
+def test_pandas_reads_the_tables_as_in_2d(fcc_dir, summary):
+    """bonds.csv, timeseries.csv and fragments.csv of a 3D run, read by pandas: the 2D
+    columns, the broken bonds with their steps, the counts by direction."""
+    import pandas as pd
+
+    bonds = pd.read_csv(fcc_dir / "bonds.csv", keep_default_na=False, dtype={"orientation": str})
+    assert list(bonds.columns) == ["bond", "p", "q", "orientation", "class", "prebroken", "break_step"]
+    assert len(bonds) == summary["n_bonds"] and (bonds.p < bonds.q).all()
+    assert set(bonds.orientation) == {"0", "p60", "m60", "layer"}
+    broken = bonds[bonds.break_step != ""]
+    assert len(broken) == summary["n_broken"] > 0
+    by_dir = broken.orientation.value_counts().to_dict()
+    assert by_dir == {k: v for k, v in summary["n_broken_by_orientation"].items() if v}
+    ts = pd.read_csv(fcc_dir / "timeseries.csv")
+    last = ts.iloc[-1]
+    assert last.n_broken == summary["n_broken"]
+    assert sum(last[f"n_broken_{o}"] for o in ["0", "p60", "m60", "layer"]) == last.n_broken
+    frags = pd.read_csv(fcc_dir / "fragments.csv")
+    assert (frags["size"] * frags["count"]).sum() == N
