@@ -28,6 +28,8 @@ export GPU_CHECK_KT_STEPS="${GPU_CHECK_KT_STEPS:-100}"
 export GPU_CHECK_KT_REPLICAS="${GPU_CHECK_KT_REPLICAS:-4}"
 export GPU_CHECK_QUICK="${GPU_CHECK_QUICK:-1}"
 export GPU_CHECK_LOADER="${GPU_CHECK_LOADER:-packed}"
+export GPU_CHECK_FCC="${GPU_CHECK_FCC:-20}"
+export GPU_CHECK_FCC_REPLICAS="${GPU_CHECK_FCC_REPLICAS:-4}"
 export GPU_CHECK_TIMEOUT_PARITY="${GPU_CHECK_TIMEOUT_PARITY:-150}"
 export GPU_CHECK_TIMEOUT_BENCH="${GPU_CHECK_TIMEOUT_BENCH:-60}"
 export GPU_CHECK_TIMEOUT_ENSEMBLE_GPU="${GPU_CHECK_TIMEOUT_ENSEMBLE_GPU:-60}"
@@ -41,7 +43,7 @@ check_rc=0
 bench/gpu-check.sh "$out" || check_rc=$?
 
 problems=()
-for step in parity bench ensemble-gpu ensemble-cpu kernels paper-gpu paper-cpu; do
+for step in parity bench ensemble-gpu ensemble-cpu fcc-gpu fcc-cpu fcc-bench kernels paper-gpu paper-cpu; do
   st="$(awk -F'\t' -v s="$step" '$1 == s { print $2 }' "$out/steps.tsv")"
   case "$st" in
     passed | "no flag yet" | "not offered") ;;

@@ -12,7 +12,7 @@
 #   fcc-bench.json   the 3D engine's bench (`brittle bench --fcc`)
 #   report.md        a markdown section ready for bench/RESULTS.md ("Real GPUs")
 #
-# Steps: parity (the GPU parity tests on this adapter), bench (CPU rows and GPU rows for
+# Steps: parity (the GPU parity tests on this adapter, 2D and FCC), bench (CPU rows and GPU rows for
 # 1 to 1024 replicas), ensemble-gpu / ensemble-cpu (the 188-seed reference ensemble),
 # fcc-gpu / fcc-cpu (one 3D run on each engine; their timeseries.csv and crack.png are
 # compared), fcc-bench (`brittle bench --fcc`, CPU and GPU rows), kernels (per-kernel
@@ -156,15 +156,19 @@ fi
 
 # The binaries must be executable; a transfer may drop the mode bits.
 bin_dir="$pack"
-if [ "$pack_ok" = 1 ] && { [ ! -x "$pack/brittle" ] || [ ! -x "$pack/gpu_parity" ]; }; then
+if [ "$pack_ok" = 1 ] && { [ ! -x "$pack/brittle" ] || [ ! -x "$pack/gpu_parity" ] ||
+  { [ -e "$pack/gpu_fcc" ] && [ ! -x "$pack/gpu_fcc" ]; }; }; then
   bin_dir="$scratch/bin"
   mkdir -p "$bin_dir"
   cp "$pack/brittle" "$pack/gpu_parity" "$bin_dir/" 2>/dev/null
+  [ -e "$pack/gpu_fcc" ] && cp "$pack/gpu_fcc" "$bin_dir/" 2>/dev/null
   chmod 755 "$bin_dir/brittle" "$bin_dir/gpu_parity" 2>/dev/null
+  [ -e "$bin_dir/gpu_fcc" ] && chmod 755 "$bin_dir/gpu_fcc" 2>/dev/null
   note "binaries were not executable; copied to $bin_dir"
 fi
 brittle="$bin_dir/brittle"
 parity="$bin_dir/gpu_parity"
+parity_fcc="$bin_dir/gpu_fcc"
 
 # Vulkan loader: the system's if it has one, else the packed one.
 ldconfig_bin="$(command -v ldconfig 2>/dev/null || echo /sbin/ldconfig)"
@@ -301,7 +305,7 @@ step_no=0
 declare -A status secs timeout_of
 order=(parity bench ensemble-gpu ensemble-cpu fcc-gpu fcc-cpu fcc-bench kernels paper-gpu paper-cpu)
 declare -A default_timeout=(
-  [parity]=60 [bench]=90 [ensemble-gpu]=40 [ensemble-cpu]=45 [fcc-gpu]=30 [fcc-cpu]=30
+  [parity]=75 [bench]=90 [ensemble-gpu]=40 [ensemble-cpu]=45 [fcc-gpu]=30 [fcc-cpu]=30
   [fcc-bench]=60 [kernels]=30 [paper-gpu]=90 [paper-cpu]=90
 )
 child=""
@@ -397,9 +401,14 @@ record() {
   write_report
 }
 
-# a. GPU parity tests on this adapter.
+# a. GPU parity tests on this adapter: 2D, then FCC (a pack of before 2026-12-24 has
+# only the 2D ones).
 step_parity() {
-  run_step parity env BRITTLE_REQUIRE_GPU=1 "$parity"
+  if [ -x "$parity_fcc" ]; then
+    run_step parity env BRITTLE_REQUIRE_GPU=1 bash -c '"$1" && "$2"' parity "$parity" "$parity_fcc"
+  else
+    run_step parity env BRITTLE_REQUIRE_GPU=1 "$parity"
+  fi
 }
 
 # b. The bench: CPU rows, then GPU rows for each replica count.
@@ -514,7 +523,8 @@ step_detail() {
   case "$name" in
     parity)
       if grep -qE '^test result:' "$logf"; then
-        grep -E '^test result:' "$logf" | tail -n 1 | sed 's/^test result: //; s/; finished in.*//'
+        grep -E '^test result:' "$logf" | sed 's/^test result: //; s/; finished in.*//' |
+          awk '{ r[NR] = $0 } END { if (NR == 2) print "2D: " r[1] "; fcc: " r[2]; else print r[NR] }'
       else
         echo "$(grep -cE '^test .* ok$' "$logf") ok, $(grep -cE '^test .* FAILED$' "$logf") failed before it stopped"
       fi

@@ -1,14 +1,17 @@
-//! The GPU engine on the FCC lattice against the CPU engine's fused f32 step: the same
-//! run to the bit (displacements, velocities, break steps, energies and counts), with
-//! breaking, microcracks, grain boundaries and the pulse, across submissions and uneven
-//! advances, and on a device whose dispatch needs several rows of workgroups. Every test
-//! detects the adapter first (tests/common: skipped without one, failing under CI).
+//! The GPU engine on the FCC lattice against the CPU engine's fused f32 step: on lavapipe
+//! the same run to the bit (displacements, velocities, break steps, energies and counts),
+//! with breaking, microcracks, grain boundaries and the pulse, across submissions and
+//! uneven advances, and on a device whose dispatch needs several rows of workgroups. On
+//! another adapter, whose compiler may contract `a * b + c` into FMAs (docs/gpu.md), the
+//! 2D parity tests' criteria instead ([`agree`]). Every test detects the adapter first
+//! (tests/common: skipped without one, failing under CI).
 
 mod common;
 
 use brittle::engine::fcc::{FccEngine, FccStepping};
 use brittle::engine::gpu::fcc::{FccBatchKey, GpuFccBatch, GpuFccEngine};
 use brittle::engine::gpu::Gpu;
+use brittle::engine::{INTACT, PREBROKEN};
 use brittle::sample_fcc::FccSample;
 use brittle::RunConfig;
 use common::{fcc_sample as sample, fcc_staged, gpu, strikes_in_stages};
@@ -75,6 +78,89 @@ fn same(what: &str, a: &Trace, b: &Trace) {
     assert_eq!(a.len(), b.len());
 }
 
+/// Whether `g` runs the kernels' arithmetic as the CPU does, to the bit (lavapipe does
+/// not contract multiply-adds).
+fn bitwise(g: &Gpu) -> bool {
+    g.adapter_name().contains("llvmpipe")
+}
+
+/// The GPU trace `b` against the CPU's `a`: [`same`] where the adapter is [`bitwise`], else
+/// [`close`].
+fn agree(g: &Gpu, what: &str, a: &Trace, b: &Trace) {
+    if bitwise(g) {
+        same(what, a, b)
+    } else {
+        close(what, a, b)
+    }
+}
+
+/// The broken bonds of a trace's break states (broken during the run).
+fn broken_set(states: &[u64]) -> Vec<usize> {
+    let (intact, pre) = (INTACT as u64, PREBROKEN as u64);
+    (0..states.len())
+        .filter(|&b| states[b] != intact && states[b] != pre)
+        .collect()
+}
+
+/// The 2D parity tests' criteria for an adapter that may fuse multiply-adds, at each
+/// advance of the traces (4 items each: displacements, velocities, break states,
+/// observation): before the first break, fields within 1e-4 of their largest; after it,
+/// the first break step within one step, the broken sets' IoU at least 0.95 and N_d
+/// within 5%; energies and work within 1e-4 of their sum's scale before the first break,
+/// 1e-2 after.
+fn close(what: &str, a: &Trace, b: &Trace) {
+    assert_eq!(a.len(), b.len());
+    let f = |x: &[u64]| -> Vec<f64> { x.iter().map(|&v| f64::from_bits(v)).collect() };
+    for (c, (x, y)) in a.chunks(4).zip(b.chunks(4)).enumerate() {
+        let (ba, bb) = (broken_set(&x[2]), broken_set(&y[2]));
+        if ba.is_empty() {
+            for i in 0..2 {
+                let (u, w) = (f(&x[i]), f(&y[i]));
+                let scale = u.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                let d = u
+                    .iter()
+                    .zip(&w)
+                    .fold(0.0_f64, |m, (p, q)| m.max((p - q).abs()));
+                assert!(
+                    d <= 1e-4 * scale,
+                    "{what}, advance {c}, field {i}: {d:e} of {scale:e}"
+                );
+            }
+        } else {
+            assert!(
+                !bb.is_empty(),
+                "{what}, advance {c}: bonds break on the CPU only"
+            );
+            let first = |s: &[u64], set: &[usize]| set.iter().map(|&i| s[i]).min().unwrap();
+            let (fa, fb) = (first(&x[2], &ba), first(&y[2], &bb));
+            assert!(
+                fa.abs_diff(fb) <= 1,
+                "{what}, advance {c}: first break {fa} vs {fb}"
+            );
+            let inter = ba.iter().filter(|i| bb.binary_search(i).is_ok()).count();
+            let iou = inter as f64 / (ba.len() + bb.len() - inter) as f64;
+            assert!(iou >= 0.95, "{what}, advance {c}: broken-set IoU {iou}");
+        }
+        let (oa, ob) = (&x[3], &y[3]);
+        assert_eq!(oa[0], ob[0], "{what}: the step");
+        let e = |o: &[u64], k: usize| f64::from_bits(o[k]);
+        let scale = (1..4).map(|k| e(oa, k).abs()).sum::<f64>();
+        let tol = if ba.is_empty() { 1e-4 } else { 1e-2 };
+        for (k, name) in [(1, "kinetic"), (2, "potential"), (3, "work")] {
+            let d = (e(oa, k) - e(ob, k)).abs();
+            assert!(
+                d <= tol * scale,
+                "{what}, advance {c}: {name} {d:e} of {scale:e}"
+            );
+        }
+        let (na, nb) = (oa[4] as f64, ob[4] as f64);
+        assert!(
+            (na - nb).abs() <= 0.05 * na,
+            "{what}, advance {c}: N_d {na} vs {nb}"
+        );
+    }
+}
+
 #[test]
 fn the_gpu_runs_the_cpu_fused_step_to_the_bit() {
     let Some(g) = gpu("the_gpu_runs_the_cpu_fused_step_to_the_bit") else {
@@ -93,7 +179,7 @@ fn the_gpu_runs_the_cpu_fused_step_to_the_bit() {
     );
     let chunks = [1, 70, 129, 200];
     let (a, b) = (on_cpu(&s, &chunks), on_gpu(&g, &s, &chunks));
-    same("grains and microcracks", &a, &b);
+    agree(&g, "grains and microcracks", &a, &b);
     let states = &a[a.len() - 2];
     let broke = states
         .iter()
@@ -102,10 +188,10 @@ fn the_gpu_runs_the_cpu_fused_step_to_the_bit() {
     assert!(broke > 50, "bonds break: {broke}");
     // A thin block: every particle on a face.
     let s = sample(7, 2, 2, &["impact.radius=3"]);
-    same("thin", &on_cpu(&s, &[90]), &on_gpu(&g, &s, &[90]));
+    agree(&g, "thin", &on_cpu(&s, &[90]), &on_gpu(&g, &s, &[90]));
     // The pulse on the bottom face, pushing along -z.
     let s = sample(9, 8, 7, &["impact.edge=bottom", "impact.f_max=0.7"]);
-    same("bottom", &on_cpu(&s, &[120]), &on_gpu(&g, &s, &[120]));
+    agree(&g, "bottom", &on_cpu(&s, &[120]), &on_gpu(&g, &s, &[120]));
 }
 
 #[test]
@@ -117,7 +203,7 @@ fn a_dispatch_in_several_rows_of_workgroups_is_the_same_run() {
     // x 3 (rows along y, layers of rows along z).
     let g = Gpu::with_dispatch_cap(None, Some(3)).unwrap();
     let s = sample(12, 15, 7, &[]);
-    same("rows", &on_cpu(&s, &[150]), &on_gpu(&g, &s, &[150]));
+    agree(&g, "rows", &on_cpu(&s, &[150]), &on_gpu(&g, &s, &[150]));
 }
 
 /// The traces of `samples` advanced together in one batch by `chunks`.
@@ -187,7 +273,7 @@ fn replicas_in_one_batch_each_run_the_cpu_run_to_the_bit() {
     let mut broken = Vec::new();
     for (k, (s, b)) in samples.iter().zip(&batch).enumerate() {
         let a = on_cpu(s, &chunks);
-        same(&format!("replica {k}"), &a, b);
+        agree(&g, &format!("replica {k}"), &a, b);
         broken.push(a[a.len() - 1][4]);
     }
     // The replicas are different runs: each breaks its own number of bonds.
@@ -215,7 +301,7 @@ fn fixed_faces_on_the_gpu_are_the_cpu_run() {
         ],
     );
     let (a, b) = (on_cpu(&s, &[80, 170]), on_gpu(&g, &s, &[80, 170]));
-    same("fixed faces", &a, &b);
+    agree(&g, "fixed faces", &a, &b);
     // The held sites' displacements stay 0 (trace item 4: the displacements at 170).
     let held: Vec<usize> = (0..s.lattice.n_particles())
         .filter(|&p| s.is_held(p))
@@ -236,7 +322,7 @@ fn a_block_cut_by_a_pore_and_a_hole_on_the_gpu_is_the_cpu_run() {
     let s = sample(13, 10, 9, &[holes, "impact.f_max=0.7"]);
     assert!(s.lattice.n_present() < s.lattice.n_particles());
     let (a, b) = (on_cpu(&s, &[80, 170]), on_gpu(&g, &s, &[80, 170]));
-    same("cut block", &a, &b);
+    agree(&g, "cut block", &a, &b);
     // The absent sites never move (trace item 4: the displacements at 170).
     let l = &s.lattice;
     assert!((0..l.n_particles())
@@ -262,7 +348,7 @@ fn a_pulse_on_a_side_face_on_the_gpu_is_the_cpu_run() {
             &[&e, "impact.f_max=0.7", "impact.center=[5, 4]"],
         );
         let (a, b) = (on_cpu(&s, &[80, 170]), on_gpu(&g, &s, &[80, 170]));
-        same(edge, &a, &b);
+        agree(&g, edge, &a, &b);
         // The work is done along x: a run whose pulse pushed along z would differ.
         assert!(f64::from_bits(a[7][3]) > 0.0, "{edge}: work done");
     }
@@ -323,6 +409,13 @@ fn a_run_on_the_gpu_writes_the_cpu_runs_outputs() {
         ("gpu", "cpu")
     );
     assert!(sc.n_broken > 0);
+    if !bitwise(&g) {
+        // A run of its own (FMAs): the counts agree, the files are its own.
+        let (a, b) = (sc.n_broken as f64, sg.n_broken as f64);
+        assert!((a - b).abs() <= 0.05 * a, "N_d {a} vs {b}");
+        let _ = std::fs::remove_dir_all(dir);
+        return;
+    }
     assert_eq!(sg.n_broken, sc.n_broken);
     assert_eq!(
         [
@@ -361,11 +454,14 @@ fn an_fcc_study_on_the_gpu_keeps_the_cpu_records() {
     let dir = std::env::temp_dir().join(format!("brittle-gpu-fcc-study-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let cpu = run_study_records(&study, &dir.join("cpu"), &StudyOptions::cpu(2, None)).unwrap();
+    let exact = bitwise(&g);
     let opts = StudyOptions {
         gpu: Some(std::sync::Arc::new(g)),
         ..StudyOptions::cpu(2, None)
     };
-    // All four runs in one batch, then in batches of three and one.
+    // All four runs in one batch, then in batches of three and one: each batching keeps
+    // the records of the first (the same device), which on lavapipe are the CPU's.
+    let mut first: Option<Vec<_>> = None;
     for (name, batch) in [("gpu", 512), ("gpu3", 3)] {
         let opts = StudyOptions {
             gpu_batch: batch,
@@ -373,11 +469,22 @@ fn an_fcc_study_on_the_gpu_keeps_the_cpu_records() {
         };
         let on_gpu = run_study_records(&study, &dir.join(name), &opts).unwrap();
         assert_eq!(on_gpu.rows.len(), 4);
+        let want = first.get_or_insert_with(|| on_gpu.rows.clone());
+        assert_eq!(*want, on_gpu.rows, "in batches of {batch}");
         for (a, b) in cpu.rows.iter().zip(&on_gpu.rows) {
             assert_eq!((a.engine.as_str(), b.engine.as_str()), ("cpu", "gpu"));
             let mut b = b.clone();
             b.engine = a.engine.clone();
-            assert_eq!(*a, b, "run {} in batches of {batch}", a.run);
+            if exact {
+                assert_eq!(*a, b, "run {} in batches of {batch}", a.run);
+            } else {
+                let (x, y) = (a.n_broken as f64, b.n_broken as f64);
+                assert!(
+                    (x - y).abs() <= 0.05 * x + 2.0,
+                    "run {}: N_d {x} vs {y}",
+                    a.run
+                );
+            }
         }
     }
     assert!(cpu.rows.iter().any(|r| r.n_broken > 0));
@@ -393,7 +500,8 @@ fn a_wave_tail_through_the_subnormal_range_is_the_same_run() {
     // subnormal range after about 100 steps: the CPU engine's threads flush them (FTZ);
     // lavapipe keeps them unless the kernels flush each result as the CPU does.
     let s = sample(40, 40, 30, &["microstructure.microcracks.fraction=0.02"]);
-    same(
+    agree(
+        &g,
         "subnormal tail",
         &on_cpu(&s, &[250]),
         &on_gpu(&g, &s, &[250]),
@@ -419,7 +527,7 @@ fn tension_damping_and_stages_on_the_gpu_are_the_cpu_run() {
         let s = sample(11, 10, 9, &[&t, "run.damping=3e8", &f, "impact.radius=3"]);
         let chunks = [1, 70, 129];
         let a = on_cpu(&s, &chunks);
-        same(&format!("tension {axis}"), &a, &on_gpu(&g, &s, &chunks));
+        agree(&g, &format!("tension {axis}"), &a, &on_gpu(&g, &s, &chunks));
         let last = &a[a.len() - 1];
         assert!(
             last[4] > 0 && f64::from_bits(last[6]) != 0.0,
@@ -436,7 +544,7 @@ fn tension_damping_and_stages_on_the_gpu_are_the_cpu_run() {
     let refs: Vec<&FccSample> = samples.iter().collect();
     let batch = on_gpu_batch(&g, &refs, &chunks);
     for (k, (s, b)) in samples.iter().zip(&batch).enumerate() {
-        same(&format!("stages, replica {k}"), &on_cpu(s, &chunks), b);
+        agree(&g, &format!("stages, replica {k}"), &on_cpu(s, &chunks), b);
     }
     assert_ne!(batch[0], batch[1], "two runs");
 }
@@ -460,7 +568,7 @@ fn spheres_on_the_gpu_are_the_cpu_run() {
         let s = sample(12, 11, 8, &o);
         let chunks = [1, 40, 90];
         let a = on_cpu(&s, &chunks);
-        same(name, &a, &on_gpu(&g, &s, &chunks));
+        agree(&g, name, &a, &on_gpu(&g, &s, &chunks));
         assert!(a[a.len() - 1][4] > 0, "{name}: bonds break");
     }
     // Strikes in stages, a second beside a pull, two seeds in one batch: each sphere
@@ -471,10 +579,29 @@ fn spheres_on_the_gpu_are_the_cpu_run() {
     let refs: Vec<&FccSample> = samples.iter().collect();
     let batch = on_gpu_batch(&g, &refs, &chunks);
     for (k, (s, b)) in samples.iter().zip(&batch).enumerate() {
-        same(
+        agree(
+            &g,
             &format!("spheres in stages, replica {k}"),
             &on_cpu(s, &chunks),
             b,
         );
     }
+}
+
+#[test]
+fn the_loose_criteria_pass_the_gpu_run_and_catch_another_run() {
+    // The criteria of adapters that fuse multiply-adds, checked where they can be: the
+    // GPU's run passes them (on lavapipe it is the CPU's), a run with a 5% stronger pulse
+    // does not.
+    let s = sample(11, 10, 9, &["impact.f_max=0.6"]);
+    let chunks = [60, 140];
+    let a = on_cpu(&s, &chunks);
+    assert!(!broken_set(&a[a.len() - 2]).is_empty(), "bonds break");
+    let other = on_cpu(&sample(11, 10, 9, &["impact.f_max=0.63"]), &chunks);
+    let caught = std::panic::catch_unwind(|| close("another run", &a, &other));
+    assert!(caught.is_err(), "a different run must fail the criteria");
+    let Some(g) = gpu("the_loose_criteria_pass_the_gpu_run_and_catch_another_run") else {
+        return;
+    };
+    close("the gpu run", &a, &on_gpu(&g, &s, &chunks));
 }

@@ -255,3 +255,93 @@ fn panel<DB: DrawingBackend>(
         .map_err(err)?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn block() -> FccSample {
+        let mut c = crate::RunConfig::default();
+        c.lattice.kind = crate::config::LatticeKind::Fcc;
+        (c.lattice.nx, c.lattice.ny, c.lattice.nz) = (8, 8, 6);
+        c.microstructure.microcracks.fraction = Some(0.0);
+        FccSample::build(&c).unwrap()
+    }
+
+    /// Each polyline's stroke colour in an SVG, as `#RRGGBB`.
+    fn strokes(svg: &str) -> Vec<String> {
+        svg.split("<polyline")
+            .skip(1)
+            .filter_map(|p| {
+                let i = p.find("stroke=\"#")? + 8;
+                Some(p[i..i + 7].to_uppercase())
+            })
+            .collect()
+    }
+
+    fn hex(c: RGBColor) -> String {
+        format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
+    }
+
+    #[test]
+    fn a_section_at_a_layer_shows_every_broken_bond_with_an_end_in_it() {
+        let s = block();
+        let l = &s.lattice;
+        // Every third bond broken at step 5: in layers, between them, at every depth.
+        let states: Vec<u32> = (0..l.n_bonds())
+            .map(|b| if b % 3 == 0 { 5 } else { INTACT })
+            .collect();
+        let h = l.layer_spacing() * UM;
+        let [_, sections] = crack_pictures(&s, &states, &[h, 3.0 * h]).unwrap();
+        for k in [1, 3] {
+            let touching = (0..l.n_bonds())
+                .filter(|&b| states[b] != INTACT)
+                .filter(|&b| l.bonds[b].iter().any(|&p| l.ijk(p as usize)[2] == k))
+                .count();
+            assert!(touching > 10);
+            let title = format!(
+                "section at depth {:.0} um: {touching} broken bonds",
+                k as f64 * h
+            );
+            assert!(sections.svg.contains(&title), "layer {k}: {title}");
+        }
+    }
+
+    #[test]
+    fn the_face_view_colours_a_bond_by_its_depth() {
+        let s = block();
+        let l = &s.lattice;
+        let in_layer = |k: usize| -> Vec<u32> {
+            (0..l.n_bonds())
+                .map(|b| {
+                    let [p, q] = l.bonds[b].map(|p| l.ijk(p as usize)[2]);
+                    if p == k && q == k {
+                        7
+                    } else {
+                        INTACT
+                    }
+                })
+                .collect()
+        };
+        let ext = l.extent().map(|v| v * UM);
+        let at = |d: f64| hex(ViridisRGB::get_color((d / ext[2]).clamp(0.0, 1.0)));
+        let (top, bottom) = (at(0.0), at(ext[2]));
+        assert_ne!(top, bottom);
+        // Layer 0's bonds in the colour of depth 0, the last layer's in that of the
+        // deepest; pre-broken bonds grey whatever their depth.
+        let face = |states: &[u32]| strokes(&crack_pictures(&s, states, &[]).unwrap()[0].svg);
+        let shallow = face(&in_layer(0));
+        assert!(shallow.iter().filter(|c| **c == top).count() > 10);
+        assert!(!shallow.contains(&bottom));
+        let deep = face(&in_layer(l.nz - 1));
+        assert!(deep.iter().filter(|c| **c == bottom).count() > 10);
+        assert!(!deep.contains(&top));
+        let pre: Vec<u32> = in_layer(0)
+            .iter()
+            .map(|&x| if x == INTACT { INTACT } else { PREBROKEN })
+            .collect();
+        let grey = face(&pre);
+        assert!(grey.iter().filter(|c| **c == hex(GREY)).count() > 10);
+        assert!(!grey.contains(&top));
+    }
+}
