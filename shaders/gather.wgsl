@@ -76,7 +76,7 @@ fn slot_force(
         out = field | BROKEN;
         if (s < 3u) {
             let at = atomicAdd(&break_args[BREAK_COUNT], 1u);
-            break_list[at] = r * params.n_bonds + slots[p * 6u + s];
+            break_list[at] = r * params.n_bonds + slots[p * 3u + s];
             atomicMax(&break_args[0], min(at / WG + 1u, MAX_BREAK_GROUPS));
         }
     }

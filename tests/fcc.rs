@@ -600,6 +600,27 @@ fn the_disc_is_centred_at_impact_center() {
     assert!((mean[0] - 3.0).hypot(mean[1] - 2.0) < 0.3, "{mean:?}");
     let default = FccSample::build(&fcc_config(&["impact.radius=2.5"]).unwrap()).unwrap();
     assert_ne!(default.loaded, s.loaded);
+    // The default disc: in layer 0, centred on the middle of layer 0's sites.
+    assert!(default.loaded.iter().all(|&p| (p as usize) < layer));
+    let (lo, hi) = (0..layer).fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| {
+        let x = s.lattice.site(p);
+        (
+            [lo[0].min(x[0]), lo[1].min(x[1])],
+            [hi[0].max(x[0]), hi[1].max(x[1])],
+        )
+    });
+    let n = default.loaded.len() as f64;
+    let mean = [0, 1].map(|d| {
+        default
+            .loaded
+            .iter()
+            .map(|&p| s.lattice.site(p as usize)[d])
+            .sum::<f64>()
+            / n
+    });
+    let middle = [0, 1].map(|d| 0.5 * (lo[d] + hi[d]));
+    let off = (mean[0] - middle[0]).hypot(mean[1] - middle[1]) / r0;
+    assert!(off < 0.5, "the default disc is {off} r0 from the middle");
 }
 
 #[test]

@@ -302,7 +302,7 @@ pub enum Binding {
     Classes,
     /// [`GpuReplica`] per replica.
     Replicas,
-    /// Bond of each of a particle's 6 slots (shared).
+    /// Bond of each of a particle's 3 forward slots (shared; the bonds it holds).
     Slots,
     /// Each bond as [`bond_entry`] (shared).
     Bonds,

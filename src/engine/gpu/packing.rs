@@ -51,7 +51,7 @@ pub fn max_replicas(limits: &wgpu::Limits, sample: &Sample) -> Result<usize> {
 /// The per-particle dispatch runs in layers along z when its `n / WORKGROUP` workgroups
 /// exceed one dimension; the energy kernel's is `ENERGY_CHUNK` times narrower and stays
 /// in x. The shared topology
-/// (bonds 4 bytes, slots 24 bytes a particle) and each per-replica buffer must fit one
+/// (bonds 4 bytes, forward slots 12 bytes a particle) and each per-replica buffer must fit one
 /// binding.
 pub fn max_replicas_of(limits: &wgpu::Limits, n: u64, b: u64, tables: &[u64]) -> Result<usize> {
     let groups = n.max(b).div_ceil(ENERGY_CHUNK as u64);
@@ -73,7 +73,7 @@ pub fn max_replicas_of(limits: &wgpu::Limits, n: u64, b: u64, tables: &[u64]) ->
             BOND_P_MASK as u64 + 1
         )));
     }
-    let shared = (b * 4).max(n * 24);
+    let shared = (b * 4).max(n * 12);
     if shared > binding {
         return Err(Error::Gpu(format!(
             "the topology of {n} particles and {b} bonds ({shared} bytes in one buffer) exceeds max_storage_buffer_binding_size {binding}"
@@ -114,7 +114,8 @@ pub struct Packed {
     pub bond_class: Vec<u32>,
     /// Break state per bond per replica.
     pub break_step: Vec<u32>,
-    /// Bond of each slot of each particle (shared).
+    /// Bond of each of the 3 forward slots (0, 1, 2: the bonds it holds) of each particle
+    /// (shared): what the gather appends to the break list.
     pub slots: Vec<u32>,
     /// Each bond as [`bond_entry`] (shared).
     pub bonds: Vec<u32>,
@@ -215,6 +216,8 @@ impl Packed {
             .filter(|st| st.tension.is_some())
             .map(|st| st.first)
             .collect();
+        // Every slot's bond, for the slot states; the device keeps the forward ones.
+        let all_slots = l.slots();
         let mut p = Packed {
             params,
             replicas: Vec::with_capacity(samples.len()),
@@ -223,7 +226,10 @@ impl Packed {
             slot_state: Vec::with_capacity(samples.len() * n),
             bond_class: Vec::with_capacity(samples.len() * nb),
             break_step: Vec::with_capacity(samples.len() * nb),
-            slots: l.slots(),
+            slots: all_slots
+                .chunks(SLOTS)
+                .flat_map(|c| c[..3].iter().copied())
+                .collect(),
             bonds: l
                 .bonds
                 .iter()
@@ -238,12 +244,13 @@ impl Packed {
             segments,
         };
         for (i, s) in samples.iter().enumerate() {
-            p.add_replica(i, s)?;
+            p.add_replica(i, s, &all_slots)?;
         }
         Ok(p)
     }
 
-    fn add_replica(&mut self, i: usize, s: &Sample) -> Result<()> {
+    /// Appends replica `i`, sample `s`, whose lattice's slot table is `slots`.
+    fn add_replica(&mut self, i: usize, s: &Sample, slots: &[u32]) -> Result<()> {
         let classes = &s.microstructure.classes;
         if classes.len() > CLASS_MASK as usize + 1 {
             return Err(Error::Gpu(format!(
@@ -284,7 +291,7 @@ impl Packed {
             .extend(m.bond_class.iter().map(|&c| c as u32));
         self.break_step.extend(initial_states(&m.prebroken));
         for p in 0..s.lattice.n_particles() {
-            self.slot_state.push(slot_state(s, &self.slots, p));
+            self.slot_state.push(slot_state(s, slots, p));
         }
         let (vx, vy) = initial_velocities::<f32>(s);
         self.v0.extend(vx.iter().zip(&vy).map(|(&x, &y)| [x, y]));
@@ -340,16 +347,23 @@ mod tests {
             "{e}"
         );
         // 2000 x 2001 fits the dispatch and its topology one 128 MiB binding: 12e6 bonds
-        // of 4 bytes, and the slots' 24 bytes a particle (96 MB).
+        // of 4 bytes, and the forward slots' 12 bytes a particle (48 MB).
         let (n, b) = (2000 * 2001, bonds(2000, 2001));
         assert!(max_replicas_of(&limits, n, b, &[4000]).unwrap() >= 1);
-        // With a 64 MiB binding the slots do not fit: refused, naming the topology.
-        let small = wgpu::Limits {
-            max_storage_buffer_binding_size: 64 << 20,
+        // It fits a 64 MiB binding, once (its bonds' break states take 48 MB a replica);
+        // with 32 MiB the topology does not fit: refused, naming it.
+        let binding = |mib: u64| wgpu::Limits {
+            max_storage_buffer_binding_size: mib << 20,
             ..limits.clone()
         };
-        let e = max_replicas_of(&small, n, b, &[4000]).unwrap_err();
+        assert_eq!(max_replicas_of(&binding(64), n, b, &[4000]).unwrap(), 1);
+        let e = max_replicas_of(&binding(32), n, b, &[4000]).unwrap_err();
         assert!(e.to_string().contains("topology"), "{e}");
+        // 2400 x 2401 (5.8e6 particles) fits 128 MiB: its forward slots take 69 MB (a table
+        // of all six, 138 MB, did not).
+        let (n, b) = (2400 * 2401, bonds(2400, 2401));
+        assert!(n * 24 > 128 << 20);
+        assert!(max_replicas_of(&limits, n, b, &[4000]).unwrap() >= 1);
     }
 
     #[test]

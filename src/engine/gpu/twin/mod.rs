@@ -299,7 +299,7 @@ fn slot_force(
         if s < 3 {
             let at = b.break_args[BREAK_COUNT as usize];
             b.break_args[BREAK_COUNT as usize] += 1;
-            b.break_list[at as usize] = r * q.n_bonds + b.packed.slots[(p * 6 + s) as usize];
+            b.break_list[at as usize] = r * q.n_bonds + b.packed.slots[(p * 3 + s) as usize];
             b.break_args[0] = b.break_args[0].max((at / WORKGROUP + 1).min(MAX_BREAK_GROUPS));
         }
     }
