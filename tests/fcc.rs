@@ -407,6 +407,19 @@ fn an_fcc_config_runs_and_writes_its_outputs() {
     ] {
         assert!(dir.join(f).exists(), "{f}");
     }
+    assert!(
+        !dir.join("stress_strain.png").exists(),
+        "no tension test, no plot"
+    );
+    // Cracks as in 2D: the summary's count, the time series' last column the largest
+    // crack's extent, 0 before the first break and positive at the end.
+    assert!(json["n_cracks"].as_u64().unwrap() >= 1);
+    assert_eq!(*header.last().unwrap(), "crack_tip_advance_um");
+    assert_eq!(
+        ts.lines().nth(1).unwrap().rsplit(',').next().unwrap(),
+        "0.0000"
+    );
+    assert!(at("crack_tip_advance_um") > 0.0);
     // Two XYZ frames of n particles, the 18 columns the properties name, z in the block.
     let xyz = read("trajectory.xyz");
     let lines: Vec<&str> = xyz.lines().collect();

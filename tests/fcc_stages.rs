@@ -89,11 +89,11 @@ fn the_energy_balance_holds_across_stages() {
         .all(|o| o.stress == 0.0);
     assert!(before && obs.last().unwrap().stress > 0.0);
     // The time series names its stage.
-    let csv = brittle::outputs::fcc::timeseries_csv(&s, obs);
+    let csv = brittle::outputs::fcc::timeseries_csv(&s, obs, &run.break_steps);
     assert!(csv.starts_with(concat!(
         "step,time_ns,n_broken,n_broken_matrix,n_broken_gb,n_broken_0,n_broken_p60,",
         "n_broken_m60,n_broken_layer,kinetic_j,potential_j,external_work_j,energy_balance_j,",
-        "stage,strain,stress_pa\n"
+        "stage,strain,stress_pa,crack_tip_advance_um\n"
     )));
     assert!(
         csv.lines().last().unwrap().contains(",1,"),

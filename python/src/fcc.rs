@@ -44,6 +44,7 @@ pub fn row_dict<'py>(
     py: Python<'py>,
     s: &FccSample,
     cells: &[Cell],
+    advance_um: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     for (name, c) in timeseries_columns(s).iter().zip(cells) {
@@ -52,6 +53,7 @@ pub fn row_dict<'py>(
             Cell::Time(x) | Cell::Energy(x) => d.set_item(name, x)?,
         }
     }
+    d.set_item(brittle::outputs::files::CRACK_ADVANCE_COLUMN, advance_um)?;
     Ok(d)
 }
 
@@ -143,7 +145,17 @@ impl FccRunResult {
             .iter()
             .map(|o| timeseries_row(&self.sample, o))
             .collect();
-        arrays::columns(py, &timeseries_columns(&self.sample), &rows)
+        let d = arrays::columns(py, &timeseries_columns(&self.sample), &rows)?;
+        let advance = brittle::outputs::fcc::crack_advance_um(
+            &self.sample,
+            &self.run.observations,
+            &self.run.break_steps,
+        );
+        d.set_item(
+            brittle::outputs::files::CRACK_ADVANCE_COLUMN,
+            PyArray1::from_vec(py, advance),
+        )?;
+        Ok(d)
     }
 
     /// The bond table: ends, direction (`0`, `p60`, `m60` within a layer, `layer`

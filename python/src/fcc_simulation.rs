@@ -86,10 +86,17 @@ impl FccLive {
 
     /// One row of `timeseries.csv` now.
     pub fn observe<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let cells = self
-            .with_dependent_mut(|o, e| e.observe().map(|ob| timeseries_row(&o.sample, &ob)))
+        let (cells, advance) = self
+            .with_dependent_mut(|o, e| {
+                let ob = e.observe()?;
+                let row = timeseries_row(&o.sample, &ob);
+                // The crack column from the bonds broken so far, as the run's file has it.
+                let states = e.break_steps()?;
+                let a = brittle::outputs::fcc::crack_advance_um(&o.sample, &[ob], &states)[0];
+                Ok::<_, brittle::Error>((row, a))
+            })
             .map_err(crate::to_py)?;
-        row_dict(py, &self.borrow_owner().sample, &cells)
+        row_dict(py, &self.borrow_owner().sample, &cells, advance)
     }
 
     /// Displacements (or, with `velocities`, velocities) now, N x 3.

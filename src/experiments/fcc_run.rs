@@ -205,6 +205,8 @@ fn summary_of(
     let last = obs.last().expect("at least step 0 is observed");
     let l = &s.lattice;
     let frags = crate::observers::fragments::fcc_fragments(l, states);
+    let steps: Vec<u32> = obs.iter().map(|o| o.step).collect();
+    let cracks = crate::observers::cracks::fcc_cracks(l, states, &steps, s.dt);
     let strength = out::strength(s, obs);
     FccSummary {
         version: env!("CARGO_PKG_VERSION"),
@@ -242,6 +244,8 @@ fn summary_of(
         n_broken_total: last.broken.total as usize + out::count_prebroken(states),
         n_fragments: frags.n_fragments,
         largest_fragment: frags.largest,
+        n_cracks: cracks.n_cracks,
+        max_crack_speed_m_s: cracks.max_speed,
         first_break_step: first_break_step(states),
         final_kinetic_j: last.kinetic,
         final_potential_j: last.potential,
@@ -268,7 +272,7 @@ pub fn write_fcc_run(
     sections.write(&dir.join("crack_sections.png"))?;
     write_atomic(
         &dir.join("timeseries.csv"),
-        out::timeseries_csv(s, &run.observations).as_bytes(),
+        out::timeseries_csv(s, &run.observations, &run.break_steps).as_bytes(),
     )?;
     crate::outputs::fcc_tables::write_tables(dir, s, &run.observations, &run.break_steps, rows)?;
     out::write_summary(dir, &run.summary)

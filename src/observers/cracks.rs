@@ -13,6 +13,7 @@
 //! least 5 r0 and three observations (a break or a burst of breaks inside one observation
 //! interval is no speed); the run's crack speed is the fastest stretch of any track.
 
+use crate::lattice::fcc::FccLattice;
 use crate::lattice::Lattice;
 use crate::microstructure::grain_map::UnionFind;
 use crate::model::breaks::{INTACT, PREBROKEN};
@@ -39,7 +40,7 @@ pub struct Cracks {
 
 /// One crack while the breaks are followed.
 struct Open {
-    origin: [f64; 2],
+    origin: [f64; 3],
     bonds: Vec<usize>,
     far: f64,
     track: Vec<(u32, f64)>,
@@ -48,18 +49,59 @@ struct Open {
 /// The cracks of a run with final break states `break_steps`, observed at `steps`
 /// (ascending); `dt` is the time step, s.
 pub fn cracks(lattice: &Lattice, break_steps: &[u32], steps: &[u32], dt: f64) -> Cracks {
+    let bonds = Bonds {
+        n_particles: lattice.n_particles(),
+        spacing: lattice.spacing,
+        ends: &|b| {
+            let bond = lattice.bonds[b];
+            [bond.p as usize, bond.q as usize]
+        },
+        mid: &|b| {
+            let bond = lattice.bonds[b];
+            let p = lattice.site(bond.p as usize);
+            let r = lattice.reference_vector(bond.orientation);
+            [p[0] + 0.5 * r[0], p[1] + 0.5 * r[1], 0.0]
+        },
+    };
+    cracks_of(&bonds, break_steps, steps, dt)
+}
+
+/// [`cracks`] of a run on the FCC block `l` (distances in 3D).
+pub fn fcc_cracks(l: &FccLattice, break_steps: &[u32], steps: &[u32], dt: f64) -> Cracks {
+    let bonds = Bonds {
+        n_particles: l.n_particles(),
+        spacing: l.spacing,
+        ends: &|b| l.bonds[b].map(|p| p as usize),
+        mid: &|b| {
+            // From the first end along the bond (across a periodic seam, beside it).
+            let a = l.site(l.bonds[b][0] as usize);
+            let r = l.reference_vector(b);
+            [0, 1, 2].map(|d| a[d] + 0.5 * r[d])
+        },
+    };
+    cracks_of(&bonds, break_steps, steps, dt)
+}
+
+/// What the crack tracking needs of a lattice: its particles, spacing (m), and each bond's
+/// ends and midpoint (m; z = 0 in 2D).
+struct Bonds<'a> {
+    n_particles: usize,
+    spacing: f64,
+    ends: &'a dyn Fn(usize) -> [usize; 2],
+    mid: &'a dyn Fn(usize) -> [f64; 3],
+}
+
+fn cracks_of(lattice: &Bonds, break_steps: &[u32], steps: &[u32], dt: f64) -> Cracks {
     let mut broken: Vec<usize> = (0..break_steps.len())
         .filter(|&b| break_steps[b] != INTACT && break_steps[b] != PREBROKEN)
         .collect();
     broken.sort_by_key(|&b| (break_steps[b], b));
-    let mid = |b: usize| {
-        let bond = lattice.bonds[b];
-        let p = lattice.site(bond.p as usize);
-        let r = lattice.reference_vector(bond.orientation);
-        [p[0] + 0.5 * r[0], p[1] + 0.5 * r[1]]
+    let mid = lattice.mid;
+    // In 2D the z terms are +0.0, which leaves the sum as it was, to the bit.
+    let dist = |a: [f64; 3], b: [f64; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
     };
-    let dist = |a: [f64; 2], b: [f64; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
-    let mut uf = UnionFind::new(lattice.n_particles());
+    let mut uf = UnionFind::new(lattice.n_particles);
     // The crack of each union-find root that has broken bonds.
     let mut open: std::collections::HashMap<usize, Open> = Default::default();
     let mut ended: Vec<Vec<(u32, f64)>> = Vec::new();
@@ -78,8 +120,7 @@ pub fn cracks(lattice: &Lattice, break_steps: &[u32], steps: &[u32], dt: f64) ->
         }
         let mut touched: Vec<usize> = Vec::new();
         for &b in group {
-            let bond = lattice.bonds[b];
-            for x in [bond.p as usize, bond.q as usize] {
+            for x in (lattice.ends)(b) {
                 let r = uf.find(x);
                 if open.contains_key(&r) && !touched.contains(&r) {
                     touched.push(r);
@@ -87,8 +128,8 @@ pub fn cracks(lattice: &Lattice, break_steps: &[u32], steps: &[u32], dt: f64) ->
             }
         }
         for &b in group {
-            let bond = lattice.bonds[b];
-            uf.union(bond.p as usize, bond.q as usize);
+            let [p, q] = (lattice.ends)(b);
+            uf.union(p, q);
         }
         let mut by_root: Vec<(usize, Vec<Open>, Vec<usize>)> = Vec::new();
         let slot = |by_root: &mut Vec<(usize, Vec<Open>, Vec<usize>)>, root: usize| match by_root
@@ -107,7 +148,7 @@ pub fn cracks(lattice: &Lattice, break_steps: &[u32], steps: &[u32], dt: f64) ->
             by_root[k].1.push(c);
         }
         for &b in group {
-            let k = slot(&mut by_root, uf.find(lattice.bonds[b].p as usize));
+            let k = slot(&mut by_root, uf.find((lattice.ends)(b)[0]));
             by_root[k].2.push(b);
         }
         for (root, mut parts, new) in by_root {
@@ -244,5 +285,40 @@ mod tests {
         one[100] = 50;
         one[200] = PREBROKEN;
         assert_eq!(cracks(&l, &one, &steps, 1e-10).max_speed, None);
+    }
+
+    #[test]
+    fn a_crack_running_down_the_layers_has_the_speed_it_was_given_in_3d() {
+        // Break every bond between layers k and k + 1 at step 10 + 6 k: a crack
+        // growing down the stacking direction by one layer spacing (sqrt(2/3) r0) per
+        // 6 steps.
+        let l = FccLattice::new(8, 8, 30, 1e-5).unwrap();
+        let layer = |p: u32| l.ijk(p as usize)[2];
+        let states: Vec<u32> = l
+            .bonds
+            .iter()
+            .map(|&[p, q]| match layer(p).min(layer(q)) {
+                k if layer(p) != layer(q) => 10 + 6 * k as u32,
+                _ => INTACT,
+            })
+            .collect();
+        let steps: Vec<u32> = (0..=200).step_by(10).collect();
+        let c = fcc_cracks(&l, &states, &steps, 1e-10);
+        assert_eq!(c.n_cracks, 1);
+        let want = l.layer_spacing() / 6e-10;
+        let v = c.max_speed.unwrap();
+        assert!((v / want - 1.0).abs() < 0.1, "{v} vs {want}");
+        // The extent is measured in 3D: the 28 spacings from the first bonds' midplane to
+        // the last's, and at most the layer's diagonal beside them (the origin is the
+        // first bond's midpoint, at a corner).
+        let h = l.layer_spacing();
+        let e = l.extent();
+        let most = (28.0 * h).hypot(e[0].hypot(e[1])) + l.spacing;
+        let far = *c.advance.last().unwrap();
+        assert!(
+            far >= 28.0 * h && far <= most,
+            "{far} of {h} spacings, {most}"
+        );
+        assert!(c.advance.windows(2).all(|w| w[1] >= w[0]));
     }
 }

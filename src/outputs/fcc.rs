@@ -15,7 +15,7 @@ use crate::model::fcc::{self, FccElastic};
 use crate::model::fcc_stages::stage_of;
 use crate::model::{BrokenCounts, Material};
 use crate::observers::Cell;
-use crate::outputs::files::write_atomic;
+use crate::outputs::files::{write_atomic, CRACK_ADVANCE_COLUMN};
 use crate::outputs::summary::StageSummary;
 use crate::sample_fcc::FccSample;
 
@@ -92,6 +92,12 @@ pub struct FccSummary {
     pub n_fragments: usize,
     /// Particles in the largest fragment.
     pub largest_fragment: usize,
+    /// Cracks at the end (connected sets of bonds broken during the run) and the fastest
+    /// fitted advance of a crack's extent, m/s (null when none ran 5 r0 over three
+    /// observations), as in 2D with distances in 3D.
+    pub n_cracks: usize,
+    /// See `n_cracks`.
+    pub max_crack_speed_m_s: Option<f64>,
     /// Step of the first break, if any.
     pub first_break_step: Option<u32>,
     /// Kinetic, potential energy and external work at the last step, J.
@@ -326,11 +332,14 @@ pub fn stage_summaries(
 }
 
 /// `timeseries.csv` of the observations (times and energies in their shortest exact
-/// form).
-pub fn timeseries_csv(s: &FccSample, obs: &[Observation]) -> String {
+/// form), with the run's final break states `break_steps` for its last column, the
+/// largest crack's extent ([`crack_advance_um`]).
+pub fn timeseries_csv(s: &FccSample, obs: &[Observation], break_steps: &[u32]) -> String {
     let mut t = timeseries_columns(s).join(",");
+    t.push(',');
+    t.push_str(CRACK_ADVANCE_COLUMN);
     t.push('\n');
-    for o in obs {
+    for (o, a) in obs.iter().zip(crack_advance_um(s, obs, break_steps)) {
         let cells: Vec<String> = timeseries_row(s, o)
             .iter()
             .map(|c| match *c {
@@ -339,9 +348,20 @@ pub fn timeseries_csv(s: &FccSample, obs: &[Observation]) -> String {
                 Cell::Energy(x) => format!("{x:e}"),
             })
             .collect();
-        let _ = writeln!(t, "{}", cells.join(","));
+        let _ = writeln!(t, "{},{a:.4}", cells.join(","));
     }
     t
+}
+
+/// The largest crack's extent at each observation, um, as in 2D
+/// ([`crate::observers::cracks::fcc_cracks`]: distances in 3D).
+pub fn crack_advance_um(s: &FccSample, obs: &[Observation], break_steps: &[u32]) -> Vec<f64> {
+    let steps: Vec<u32> = obs.iter().map(|o| o.step).collect();
+    crate::observers::cracks::fcc_cracks(&s.lattice, break_steps, &steps, s.dt)
+        .advance
+        .iter()
+        .map(|a| a * 1e6)
+        .collect()
 }
 
 /// Writes `summary.json` last, so a directory with one holds a finished run.
