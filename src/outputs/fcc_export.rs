@@ -15,11 +15,12 @@ use std::path::Path;
 use crate::engine::INTACT;
 use crate::error::{Error, Result};
 use crate::outputs::export::{broken_counts_of, short, species_of, Format, PG, UM, XYZ_PROPERTIES};
+use crate::outputs::fcc_crack_surface as crack_surface;
 use crate::outputs::files::{write_atomic, write_text_atomic};
 use crate::outputs::lammps::{data_file_name, labels_of, DATA_DIR, DUMP_COLUMNS, UNITS};
 use crate::outputs::vtk::{
-    data_array, frame_file, pvd_of, step_time_ns, write_cell_data, write_offsets_and_types,
-    COLLECTION, DIR,
+    data_array, frame_file, pvd_of, pvd_of_files, step_time_ns, write_cell_data,
+    write_offsets_and_types, COLLECTION, DIR,
 };
 use crate::sample_fcc::FccSample;
 
@@ -37,7 +38,8 @@ pub struct FccFrame {
 }
 
 impl FccFrame {
-    fn position(&self, s: &FccSample, p: usize) -> [f64; 3] {
+    /// Site `p`'s position in this frame, m.
+    pub(crate) fn position(&self, s: &FccSample, p: usize) -> [f64; 3] {
         let x = s.lattice.site(p);
         [0, 1, 2].map(|d| x[d] + self.u[p][d])
     }
@@ -84,6 +86,9 @@ impl FccExports {
             let d = dir.join(DIR);
             std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
             write_text_atomic(&d.join(frame_file(f.step)), |out| write_vtu(out, s, &f))?;
+            write_text_atomic(&d.join(crack_surface::file(f.step)), |out| {
+                crack_surface::write(out, s, &f)
+            })?;
             self.vtk_steps.push(f.step);
         }
         if self.formats.iter().any(|x| x.is_particles()) {
@@ -98,6 +103,10 @@ impl FccExports {
             write_atomic(
                 &dir.join(DIR).join(COLLECTION),
                 pvd_of(s.dt, &self.vtk_steps).as_bytes(),
+            )?;
+            write_atomic(
+                &dir.join(DIR).join(crack_surface::COLLECTION),
+                pvd_of_files(s.dt, &self.vtk_steps, crack_surface::file).as_bytes(),
             )?;
         }
         if self.kept.is_empty() {

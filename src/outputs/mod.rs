@@ -8,6 +8,7 @@ pub mod crackmap;
 pub mod export;
 pub mod extras;
 pub mod fcc;
+pub mod fcc_crack_surface;
 pub mod fcc_export;
 pub mod fcc_fields;
 pub mod fcc_pictures;

@@ -69,6 +69,32 @@ def test_meshio_and_vtk_read_points_bonds_and_vertices(fcc_dir, summary):
     assert g.GetNumberOfPoints() == N and g.GetNumberOfCells() == N + summary["n_bonds"]
 
 
+def test_the_crack_surface_reads_as_quads_on_the_broken_bonds(fcc_dir, summary):
+    """vtk/cracks_STEP.vtu: one square per broken bond, in meshio and VTK's reader, at the
+    bond's midpoint in the frame beside it; the collection lists every frame."""
+    import meshio
+    import vtk
+
+    surface = meshio.read(fcc_dir / "vtk" / "cracks_000400.vtu")
+    quads = surface.cells_dict["quad"]
+    n = summary["n_broken"] + summary["n_prebroken"]
+    assert len(quads) == n > 0 and surface.points.shape == (4 * n, 3)
+    frame = meshio.read(fcc_dir / "vtk" / "frame_000400.vtu")
+    lines = frame.cells_dict["line"]
+    bonds = surface.cell_data_dict["bond"]["quad"].ravel()
+    mids = 0.5 * (frame.points[lines[bonds, 0]] + frame.points[lines[bonds, 1]])
+    centres = surface.points[quads].mean(axis=1)
+    assert np.abs(centres - mids).max() < 1e-3  # um: both written to 1e-6
+    steps = surface.cell_data_dict["break_step"]["quad"].ravel()
+    assert (steps > 0).sum() == summary["n_broken"]
+    r = vtk.vtkXMLUnstructuredGridReader()
+    r.SetFileName(str(fcc_dir / "vtk" / "cracks_000400.vtu"))
+    r.Update()
+    assert r.GetOutput().GetNumberOfCells() == n
+    pvd = (fcc_dir / "vtk" / "cracks.pvd").read_text()
+    assert all(f"cracks_{s:06d}.vtu" in pvd for s in FRAMES)
+
+
 def test_ovito_reads_xyz_dump_and_the_collection(fcc_dir):
     pytest.importorskip("ovito", reason="OVITO's pip module is not installed")
     import ovito.io

@@ -30,7 +30,7 @@ use std::path::Path;
 mod xml;
 
 pub(crate) use self::xml::{
-    data_array, pvd_of, step_time_ns, write_cell_data, write_offsets_and_types,
+    data_array, pvd_of, pvd_of_files, step_time_ns, write_cell_data, write_offsets_and_types,
 };
 use crate::engine::Frame;
 use crate::error::{Error, Result};
@@ -53,7 +53,9 @@ pub fn frame_file(step: u32) -> String {
 /// Whether `name`, in [`DIR`], is a file brittle writes (or wrote, the legacy `.vtk`).
 pub fn is_ours(name: &str) -> bool {
     name == COLLECTION
+        || name == crate::outputs::fcc_crack_surface::COLLECTION
         || (name.starts_with("frame_") && (name.ends_with(".vtu") || name.ends_with(".vtk")))
+        || (name.starts_with("cracks_") && name.ends_with(".vtu"))
 }
 
 /// Time of `step` in nanoseconds, to 13 significant digits (so that 250 steps of 0.1 ns

@@ -90,6 +90,11 @@ pub(crate) fn write_offsets_and_types<W: fmt::Write>(out: &mut W, nb: usize, n: 
 
 /// [`pvd`] of the frames at `steps` of a run with time step `dt` (s).
 pub(crate) fn pvd_of(dt: f64, steps: &[u32]) -> String {
+    pvd_of_files(dt, steps, frame_file)
+}
+
+/// [`pvd_of`] of the files `file(step)` (in the same folder).
+pub(crate) fn pvd_of_files(dt: f64, steps: &[u32], file: fn(u32) -> String) -> String {
     let mut out = String::from(
         // The comment comes after the root's start: OVITO does not recognise a collection
         // whose root follows a comment.
@@ -100,7 +105,7 @@ pub(crate) fn pvd_of(dt: f64, steps: &[u32]) -> String {
             out,
             "<DataSet timestep=\"{}\" group=\"\" part=\"0\" file=\"{}\"/>",
             step_time_ns(dt, s),
-            frame_file(s)
+            file(s)
         );
     }
     out.push_str("</Collection>\n</VTKFile>\n");
