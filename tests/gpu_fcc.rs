@@ -605,3 +605,42 @@ fn the_loose_criteria_pass_the_gpu_run_and_catch_another_run() {
     };
     close("the gpu run", &a, &on_gpu(&g, &s, &chunks));
 }
+
+#[test]
+fn a_microcrack_ensemble_on_the_gpu_has_the_cpus_mean() {
+    let Some(g) = gpu("a_microcrack_ensemble_on_the_gpu_has_the_cpus_mean") else {
+        return;
+    };
+    // Twelve seeds of 4% microcracks in one batch: the mean N_d within two standard
+    // errors of the CPU ensemble's (as the 2D test asks of any adapter; on lavapipe each
+    // run is the CPU's, so the means are equal).
+    let samples: Vec<FccSample> = (0..12)
+        .map(|k| {
+            let seed = format!("seed={}", 100 + k);
+            let o = [
+                &seed,
+                "microstructure.microcracks.fraction=0.04",
+                "impact.f_max=0.45",
+            ];
+            sample(10, 9, 8, &o)
+        })
+        .collect();
+    let chunks = [120, 120];
+    let n_d = |t: &Trace| t[t.len() - 1][4] as f64;
+    let cpu: Vec<f64> = samples.iter().map(|s| n_d(&on_cpu(s, &chunks))).collect();
+    let refs: Vec<&FccSample> = samples.iter().collect();
+    let gpu_runs: Vec<f64> = on_gpu_batch(&g, &refs, &chunks).iter().map(n_d).collect();
+    let stats = |x: &[f64]| {
+        let n = x.len() as f64;
+        let m = x.iter().sum::<f64>() / n;
+        let var = x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0);
+        (m, (var / n).sqrt())
+    };
+    let ((mc, sc), (mg, sg)) = (stats(&cpu), stats(&gpu_runs));
+    println!("N_d: cpu {mc:.1} +- {sc:.1}, gpu {mg:.1} +- {sg:.1}");
+    assert!(sc > 0.0, "the seeds differ: {cpu:?}");
+    assert!((mc - mg).abs() <= 2.0 * sc.hypot(sg), "{mc} vs {mg}");
+    if bitwise(&g) {
+        assert_eq!(cpu, gpu_runs);
+    }
+}
