@@ -6,7 +6,7 @@
 
 use crate::engine::{INTACT, PREBROKEN};
 use crate::outputs::fcc_export::FccFrame;
-use crate::outputs::vtk::{data_array, step_time_ns};
+use crate::outputs::vtk::{data_array, step_time_ns, write_vtu_start};
 use crate::sample_fcc::FccSample;
 
 /// Side of a broken bond's square, in r0: the bonds broken across a (111) plane are r0
@@ -69,21 +69,11 @@ pub fn write(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame) {
         .collect();
     let n = broken.len();
     let t = step_time_ns(s.dt, f.step);
-    let _ = writeln!(
-        out,
-        "<?xml version=\"1.0\"?>\n<!-- brittle fcc crack surface at step {} ({t} ns): a square of {PATCH_R0} r0 normal to each broken bond at its midpoint; lengths in um -->",
+    let comment = format!(
+        "brittle fcc crack surface at step {} ({t} ns): a square of {PATCH_R0} r0 normal to each broken bond at its midpoint; lengths in um",
         f.step
     );
-    let _ = out.write_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n<FieldData>\n");
-    for name in ["TimeValue", "time_ns"] {
-        let _ = writeln!(out, "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfTuples=\"1\" format=\"ascii\">\n{t}\n</DataArray>");
-    }
-    let _ = writeln!(
-        out,
-        "<DataArray type=\"Int32\" Name=\"step\" NumberOfTuples=\"1\" format=\"ascii\">\n{}\n</DataArray>\n</FieldData>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{n}\">",
-        f.step,
-        4 * n
-    );
+    write_vtu_start(out, &comment, (t, f.step), 4 * n, n);
     let _ = out.write_str("<CellData>\n");
     data_array(out, "Int32", "bond", 1, n, |o, c| {
         let _ = write!(o, "{}", broken[c]);

@@ -20,7 +20,7 @@ use crate::outputs::files::{write_atomic, write_text_atomic};
 use crate::outputs::lammps::{data_file_name, labels_of, DATA_DIR, DUMP_COLUMNS, UNITS};
 use crate::outputs::vtk::{
     data_array, frame_file, pvd_of, pvd_of_files, step_time_ns, write_cell_data,
-    write_offsets_and_types, COLLECTION, DIR,
+    write_offsets_and_types, write_vtu_start, COLLECTION, DIR,
 };
 use crate::sample_fcc::FccSample;
 
@@ -352,21 +352,11 @@ fn write_vtu(out: &mut impl std::fmt::Write, s: &FccSample, f: &FccFrame) {
     }
     let n_points = listed.len();
     let t = step_time_ns(s.dt, f.step);
-    let _ = writeln!(
-        out,
-        "<?xml version=\"1.0\"?>\n<!-- brittle fcc step {} at {t} ns: lengths in um, velocities in m/s, time in ns -->",
+    let comment = format!(
+        "brittle fcc step {} at {t} ns: lengths in um, velocities in m/s, time in ns",
         f.step
     );
-    let _ = out.write_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n<FieldData>\n");
-    for name in ["TimeValue", "time_ns"] {
-        let _ = writeln!(out, "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfTuples=\"1\" format=\"ascii\">\n{t}\n</DataArray>");
-    }
-    let _ = writeln!(
-        out,
-        "<DataArray type=\"Int32\" Name=\"step\" NumberOfTuples=\"1\" format=\"ascii\">\n{}\n</DataArray>\n</FieldData>\n<Piece NumberOfPoints=\"{n_points}\" NumberOfCells=\"{}\">",
-        f.step,
-        nb + n
-    );
+    write_vtu_start(out, &comment, (t, f.step), n_points, nb + n);
     let per = f.broken_per_particle(s);
     let _ = out.write_str("<PointData>\n");
     data_array(out, "Int32", "id", 1, n_points, |o, k| {

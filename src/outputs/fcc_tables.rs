@@ -4,12 +4,12 @@
 
 use std::path::Path;
 
-use crate::engine::{Observation, INTACT, PREBROKEN};
+use crate::engine::Observation;
 use crate::error::Result;
 use crate::observers::fragments::fcc_fragments;
 use crate::outputs::files::{
-    csv_writer, fragments_csv, fragments_plot, stress_strain_line, stress_strain_picture,
-    write_atomic, write_atomic_with, BondRows,
+    fragments_csv, fragments_plot, stress_strain_line, stress_strain_picture, write_atomic,
+    write_atomic_with, write_bond_rows, BondRow, BondRows,
 };
 use crate::sample_fcc::FccSample;
 
@@ -24,35 +24,12 @@ pub fn write_bonds_csv(
     every: bool,
 ) -> std::io::Result<()> {
     let l = &s.lattice;
-    let mut w = csv_writer(out);
-    w.write_record([
-        "bond",
-        "p",
-        "q",
-        "orientation",
-        "class",
-        "prebroken",
-        "break_step",
-    ])?;
-    for (b, &[p, q]) in l.bonds.iter().enumerate() {
-        if !every && break_steps[b] == INTACT {
-            continue;
-        }
-        let step = match break_steps[b] {
-            INTACT | PREBROKEN => String::new(),
-            n => n.to_string(),
-        };
-        w.write_record([
-            b.to_string().as_str(),
-            &p.to_string(),
-            &q.to_string(),
-            l.orientation_label(b),
-            &s.classes[s.bond_class[b] as usize].name,
-            if s.prebroken[b] { "1" } else { "0" },
-            &step,
-        ])?;
-    }
-    w.flush()
+    write_bond_rows(out, break_steps, every, |b| BondRow {
+        ends: l.bonds[b],
+        orientation: l.orientation_label(b),
+        class: &s.classes[s.bond_class[b] as usize].name,
+        prebroken: s.prebroken[b],
+    })
 }
 
 /// The stress-strain lines of the tension stages of a run of `s` (none without one).

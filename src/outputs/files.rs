@@ -243,7 +243,7 @@ pub fn stress_strain_picture(lines: &[Line]) -> Result<Option<crate::outputs::ca
 }
 
 /// The CSV dialect of every table: RFC 4180 quoting, `\n` line ends.
-pub(crate) fn csv_writer<W: std::io::Write>(w: W) -> csv::Writer<W> {
+fn csv_writer<W: std::io::Write>(w: W) -> csv::Writer<W> {
     csv::WriterBuilder::new()
         .terminator(csv::Terminator::Any(b'\n'))
         .from_writer(w)
@@ -368,6 +368,38 @@ pub fn write_bonds_csv(
 ) -> std::io::Result<()> {
     let l = &sample.lattice;
     let micro = &sample.microstructure;
+    write_bond_rows(out, break_steps, every, |b| {
+        let bond = l.bonds[b];
+        BondRow {
+            ends: [bond.p, bond.q],
+            orientation: bond.orientation.label(),
+            class: &micro.classes[micro.bond_class[b] as usize].name,
+            prebroken: micro.prebroken[b],
+        }
+    })
+}
+
+/// What `bonds.csv` says of one bond besides its index and break state.
+pub struct BondRow<'a> {
+    /// Its ends `p`, `q` (0-based).
+    pub ends: [u32; 2],
+    /// Its direction's label.
+    pub orientation: &'a str,
+    /// Its class's name.
+    pub class: &'a str,
+    /// Whether it was broken before the run.
+    pub prebroken: bool,
+}
+
+/// The `bonds.csv` table of bonds whose break states are `break_steps` (both lattices):
+/// the header, then bond `b`'s index, [`BondRow`] (`row(b)`) and break step (empty if
+/// intact or pre-broken), for every bond or (`every` false) the broken ones only.
+pub fn write_bond_rows<'a>(
+    out: &mut dyn std::io::Write,
+    break_steps: &[u32],
+    every: bool,
+    row: impl Fn(usize) -> BondRow<'a>,
+) -> std::io::Result<()> {
     let mut w = csv_writer(out);
     w.write_record([
         "bond",
@@ -378,21 +410,22 @@ pub fn write_bonds_csv(
         "prebroken",
         "break_step",
     ])?;
-    for (b, bond) in l.bonds.iter().enumerate() {
-        if !every && break_steps[b] == INTACT {
+    for (b, &state) in break_steps.iter().enumerate() {
+        if !every && state == INTACT {
             continue;
         }
-        let step = match break_steps[b] {
+        let step = match state {
             INTACT | PREBROKEN => String::new(),
             n => n.to_string(),
         };
+        let r = row(b);
         w.write_record([
             b.to_string().as_str(),
-            &bond.p.to_string(),
-            &bond.q.to_string(),
-            bond.orientation.label(),
-            &micro.classes[micro.bond_class[b] as usize].name,
-            if micro.prebroken[b] { "1" } else { "0" },
+            &r.ends[0].to_string(),
+            &r.ends[1].to_string(),
+            r.orientation,
+            r.class,
+            if r.prebroken { "1" } else { "0" },
             &step,
         ])?;
     }

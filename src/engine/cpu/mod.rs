@@ -22,6 +22,7 @@ use self::blocks::{halo, split_blocks};
 use self::grips::{Damping, GripStep};
 use self::rows::{runs_by_row, step_block, step_block_simd};
 use self::rows::{BlockOut, BondArrays, Halo, Load, Shared};
+pub(crate) use self::simd::simd_dispatch;
 pub use self::simd::{simd_width, SimdWidth};
 use crate::engine::contact::{initial_work, through_error, Disc};
 use crate::engine::tension::initial_velocities;

@@ -221,6 +221,8 @@ pub(super) fn after_kick<T: Real>(sh: &Shared<T>, j: usize, vx: &mut [T], vy: &m
 
 /// [`step_block`] compiled for the widest vector instructions the CPU has: a block's
 /// thread runs it from a closure, which does not inherit the caller's target features.
+/// (Written out rather than by `simd_dispatch!`: the macro's nested copies ran this step
+/// 20% slower in f32 on a Zen 4 EPYC, `brittle bench`'s rows schedule, 2026-12-24.)
 pub(super) fn step_block_simd<T: Real>(
     sh: &Shared<T>,
     blk: &mut Block<T>,

@@ -50,3 +50,47 @@ fn detect(cap: Option<&str>) -> SimdWidth {
         SimdWidth::Baseline
     }
 }
+
+/// Defines `fn $name(width, args..)`: `$inner(args..)` compiled for the vector
+/// instructions `width` names (AVX-512, or AVX2 with FMA, on x86_64; else the baseline).
+/// `$inner` must be `#[inline(always)]`, so that each copy is compiled with its target's
+/// features; a closure or a call through a pointer would not inherit them. The copies run
+/// the same IEEE operations, so the results do not depend on `width`.
+macro_rules! simd_dispatch {
+    (
+        $(#[$meta:meta])*
+        $vis:vis fn $name:ident<$T:ident: Real>($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?
+            = $inner:ident;
+    ) => {
+        $(#[$meta])*
+        $vis fn $name<$T: Real>(
+            width: $crate::engine::cpu::SimdWidth,
+            $($arg: $ty),*
+        ) $(-> $ret)? {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+                unsafe fn avx512<$T: Real>($($arg: $ty),*) $(-> $ret)? {
+                    $inner($($arg),*)
+                }
+                #[target_feature(enable = "avx2,fma")]
+                unsafe fn avx2<$T: Real>($($arg: $ty),*) $(-> $ret)? {
+                    $inner($($arg),*)
+                }
+                match width {
+                    // SAFETY: `width` comes from simd_width, which checked that the CPU
+                    // has these features.
+                    $crate::engine::cpu::SimdWidth::Avx512 => {
+                        return unsafe { avx512($($arg),*) }
+                    }
+                    // SAFETY: as above.
+                    $crate::engine::cpu::SimdWidth::Avx2 => return unsafe { avx2($($arg),*) },
+                    $crate::engine::cpu::SimdWidth::Baseline => {}
+                }
+            }
+            let _ = width;
+            $inner($($arg),*)
+        }
+    };
+}
+pub(crate) use simd_dispatch;

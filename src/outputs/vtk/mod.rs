@@ -31,6 +31,7 @@ mod xml;
 
 pub(crate) use self::xml::{
     data_array, pvd_of, pvd_of_files, step_time_ns, write_cell_data, write_offsets_and_types,
+    write_vtu_start,
 };
 use crate::engine::Frame;
 use crate::error::{Error, Result};
@@ -134,26 +135,11 @@ pub fn write_vtu_frame<W: fmt::Write>(out: &mut W, sample: &Sample, f: &Frame) {
     let (n, nb) = (l.n_present(), l.n_bonds());
     let pts = Points::of(sample);
     let t = time_ns(sample, f.step);
-    let _ = writeln!(
-        out,
-        "<?xml version=\"1.0\"?>\n<!-- brittle step {} at {t} ns: lengths in um, velocities in m/s, time in ns -->",
+    let comment = format!(
+        "brittle step {} at {t} ns: lengths in um, velocities in m/s, time in ns",
         f.step
     );
-    let _ = out.write_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n<FieldData>\n");
-    for name in ["TimeValue", "time_ns"] {
-        let _ = writeln!(out, "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfTuples=\"1\" format=\"ascii\">\n{t}\n</DataArray>");
-    }
-    let _ = writeln!(
-        out,
-        "<DataArray type=\"Int32\" Name=\"step\" NumberOfTuples=\"1\" format=\"ascii\">\n{}\n</DataArray>",
-        f.step
-    );
-    let _ = writeln!(
-        out,
-        "</FieldData>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
-        pts.particle.len(),
-        nb + n
-    );
+    write_vtu_start(out, &comment, (t, f.step), pts.particle.len(), nb + n);
     point_data(out, sample, f, &pts);
     cell_data(out, sample, f);
     points_and_cells(out, sample, f, &pts);

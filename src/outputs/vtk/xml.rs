@@ -16,6 +16,27 @@ pub(crate) fn step_time_ns(dt: f64, step: u32) -> f64 {
     format!("{t:.12e}").parse().expect("a formatted f64 parses")
 }
 
+/// The start of a `.vtu` file up to its `Piece`: the XML declaration, `comment` (what the
+/// file holds and its units), the field data ParaView reads the time from (`TimeValue`,
+/// `time_ns` = `t`, and `step`), then a piece of `points` points and `cells` cells.
+pub(crate) fn write_vtu_start<W: fmt::Write>(
+    out: &mut W,
+    comment: &str,
+    (t, step): (f64, u32),
+    points: usize,
+    cells: usize,
+) {
+    let _ = writeln!(out, "<?xml version=\"1.0\"?>\n<!-- {comment} -->");
+    let _ = out.write_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n<FieldData>\n");
+    for name in ["TimeValue", "time_ns"] {
+        let _ = writeln!(out, "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfTuples=\"1\" format=\"ascii\">\n{t}\n</DataArray>");
+    }
+    let _ = writeln!(
+        out,
+        "<DataArray type=\"Int32\" Name=\"step\" NumberOfTuples=\"1\" format=\"ascii\">\n{step}\n</DataArray>\n</FieldData>\n<Piece NumberOfPoints=\"{points}\" NumberOfCells=\"{cells}\">"
+    );
+}
+
 /// Appends one `DataArray` of `n` tuples of `components` values each; `value` writes
 /// tuple `i` (values separated by spaces).
 pub(crate) fn data_array<W: fmt::Write>(

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use super::layout::{Consts, Shape, PAD};
 use super::FccFused;
-use crate::engine::cpu::SimdWidth;
+use crate::engine::cpu::simd_dispatch;
 use crate::lattice::fcc::FORWARD_SLOTS;
 use crate::model::bond_law::{bond_energy, strain_measure3};
 use crate::real::Real;
@@ -112,52 +112,16 @@ fn acting<T: Real>(eps: T, limit: T, phi: T) -> T {
     }
 }
 
-/// [`row_energies`] on the widest vector instructions `width` names.
-fn row_energies_dispatch<T: Real>(
-    width: SimdWidth,
-    c: &Consts<T>,
-    row: (usize, usize),
-    u: &[T],
-    limit: &[T],
-    a: T,
-    e: &mut [T],
-) {
-    #[cfg(target_arch = "x86_64")]
-    match width {
-        // SAFETY: simd_width checked that the CPU has these features.
-        SimdWidth::Avx512 => return unsafe { row_energies_avx512(c, row, u, limit, a, e) },
-        // SAFETY: as above.
-        SimdWidth::Avx2 => return unsafe { row_energies_avx2(c, row, u, limit, a, e) },
-        SimdWidth::Baseline => {}
-    }
-    let _ = width;
-    row_energies(c, row, u, limit, a, e)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
-unsafe fn row_energies_avx512<T: Real>(
-    c: &Consts<T>,
-    row: (usize, usize),
-    u: &[T],
-    limit: &[T],
-    a: T,
-    e: &mut [T],
-) {
-    row_energies(c, row, u, limit, a, e)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn row_energies_avx2<T: Real>(
-    c: &Consts<T>,
-    row: (usize, usize),
-    u: &[T],
-    limit: &[T],
-    a: T,
-    e: &mut [T],
-) {
-    row_energies(c, row, u, limit, a, e)
+simd_dispatch! {
+    /// [`row_energies`] on the widest vector instructions `width` names.
+    fn row_energies_dispatch<T: Real>(
+        c: &Consts<T>,
+        row: (usize, usize),
+        u: &[T],
+        limit: &[T],
+        a: T,
+        e: &mut [T],
+    ) = row_energies;
 }
 
 /// The energy of each forward slot's bond of padded row `r` (of kind `kind`), with `A`

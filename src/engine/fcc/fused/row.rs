@@ -2,7 +2,7 @@
 //! order, its load, its kicks and drift.
 
 use super::layout::{Consts, PAD};
-use crate::engine::cpu::SimdWidth;
+use crate::engine::cpu::simd_dispatch;
 use crate::engine::fcc::drive::damped;
 use crate::lattice::fcc::{FCC_NEIGHBOURS, FORWARD_SLOTS};
 use crate::model::bond_law::{force_coefficient, strain_measure3};
@@ -34,30 +34,9 @@ pub(super) struct Row<'a, T> {
 /// The force on each loaded particle, its axis (0 x, 2 z) and the row's loaded `(row, i)`.
 pub(super) type RowLoad<'a, T> = (T, usize, &'a [(usize, usize)]);
 
-/// [`step_row`] on the widest vector instructions `width` names.
-pub(super) fn step_row_dispatch<T: Real>(width: SimdWidth, c: &Consts<T>, row: &mut Row<'_, T>) {
-    #[cfg(target_arch = "x86_64")]
-    match width {
-        // SAFETY: simd_width checked that the CPU has these features.
-        SimdWidth::Avx512 => return unsafe { step_row_avx512(c, row) },
-        // SAFETY: as above.
-        SimdWidth::Avx2 => return unsafe { step_row_avx2(c, row) },
-        SimdWidth::Baseline => {}
-    }
-    let _ = width;
-    step_row(c, row)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
-unsafe fn step_row_avx512<T: Real>(c: &Consts<T>, row: &mut Row<'_, T>) {
-    step_row(c, row)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn step_row_avx2<T: Real>(c: &Consts<T>, row: &mut Row<'_, T>) {
-    step_row(c, row)
+simd_dispatch! {
+    /// [`step_row`] on the widest vector instructions `width` names.
+    pub(super) fn step_row_dispatch<T: Real>(c: &Consts<T>, row: &mut Row<'_, T>) = step_row;
 }
 
 /// A row's forces over the slots in order, its load, and its kicks and drift.
