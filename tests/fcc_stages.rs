@@ -89,7 +89,7 @@ fn the_energy_balance_holds_across_stages() {
         .all(|o| o.stress == 0.0);
     assert!(before && obs.last().unwrap().stress > 0.0);
     // The time series names its stage.
-    let csv = brittle::outputs::fcc::timeseries_csv(&s, obs, &run.break_steps);
+    let csv = brittle::outputs::fcc::timeseries_csv(&s, obs, &run.crack_advance_um);
     assert!(csv.starts_with(concat!(
         "step,time_ns,n_broken,n_broken_matrix,n_broken_gb,n_broken_0,n_broken_p60,",
         "n_broken_m60,n_broken_layer,kinetic_j,potential_j,external_work_j,energy_balance_j,",

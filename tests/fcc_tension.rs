@@ -221,7 +221,7 @@ fn a_block_pulled_to_failure_has_a_strength_and_microcracks_lower_it() {
         let dir = std::env::temp_dir().join(format!("brittle-fcc-pull-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let states = e.break_steps().to_vec();
-        let rows = brittle::outputs::files::BondRows::Broken;
+        let rows = brittle::outputs::bonds_table::BondRows::Broken;
         brittle::outputs::fcc_tables::write_tables(&dir, &s, &obs, &states, rows).unwrap();
         assert!(dir.join("stress_strain.png").exists() && dir.join("stress_strain.svg").exists());
         let _ = std::fs::remove_dir_all(&dir);

@@ -10,7 +10,7 @@ use brittle::experiments::fcc_run::{cpu_threads, engine_for, simulate_fcc, write
 use brittle::observers::Cell;
 use brittle::outputs::fcc::{timeseries_columns, timeseries_row};
 use brittle::outputs::fcc_export::FccFrame;
-use brittle::outputs::fcc_pictures::crack_pictures;
+use brittle::outputs::fcc_pictures::face_picture;
 use brittle::outputs::files::clear_run_outputs;
 use brittle::outputs::lock::lock_dir;
 use brittle::sample_fcc::FccSample;
@@ -117,7 +117,7 @@ pub fn run(
                 &sample,
                 &run,
                 &[],
-                brittle::outputs::files::BondRows::Auto,
+                brittle::outputs::bonds_table::BondRows::Auto,
             )?;
         }
         Ok(FccRunResult {
@@ -146,11 +146,7 @@ impl FccRunResult {
             .map(|o| timeseries_row(&self.sample, o))
             .collect();
         let d = arrays::columns(py, &timeseries_columns(&self.sample), &rows)?;
-        let advance = brittle::outputs::fcc::crack_advance_um(
-            &self.sample,
-            &self.run.observations,
-            &self.run.break_steps,
-        );
+        let advance = self.run.crack_advance_um.clone();
         d.set_item(
             brittle::outputs::files::CRACK_ADVANCE_COLUMN,
             PyArray1::from_vec(py, advance),
@@ -212,8 +208,8 @@ impl FccRunResult {
         py: Python<'py>,
         path: Option<PathBuf>,
     ) -> PyResult<Option<Bound<'py, PyBytes>>> {
-        let [top, _] = py
-            .detach(|| crack_pictures(&self.sample, &self.run.break_steps, &[]))
+        let top = py
+            .detach(|| face_picture(&self.sample, &self.run.break_steps))
             .map_err(to_py)?;
         match path {
             Some(p) => top.write(&p).map(|()| None).map_err(to_py),

@@ -3,11 +3,11 @@
 use clap::Args;
 
 use crate::error::{Error, Result};
+use crate::outputs::bonds_table::BondRows;
 use crate::outputs::crackmap::ColorBy;
 use crate::outputs::export::Format;
 use crate::outputs::extras::Extras;
 use crate::outputs::fields::Field;
-use crate::outputs::files::BondRows;
 
 /// Parses one option value with the output type's own parser, so that clap refuses a bad
 /// value (exit 2, naming the option) before anything runs.

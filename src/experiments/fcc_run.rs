@@ -11,11 +11,12 @@ use crate::engine::gpu::fcc::GpuFccEngine;
 use crate::engine::gpu::Gpu;
 use crate::engine::{first_break_step, observation_steps};
 use crate::error::{Error, Result};
+use crate::outputs::bonds_table::BondRows;
 use crate::outputs::export::Format;
 use crate::outputs::fcc::{self as out, FccConstants, FccSummary};
 use crate::outputs::fcc_export::{FccExports, FccFrame};
-use crate::outputs::fcc_pictures::crack_pictures;
-use crate::outputs::files::{clear_run_outputs, write_atomic, BondRows};
+use crate::outputs::fcc_pictures::{crack_pictures, face_picture};
+use crate::outputs::files::{clear_run_outputs, write_atomic};
 use crate::sample_fcc::FccSample;
 
 /// What an FCC run writes besides its summary, time series and tables: at each of
@@ -112,8 +113,8 @@ fn go(
         &mut |f| {
             let frames_dir = dir.join("frames");
             std::fs::create_dir_all(&frames_dir).map_err(|e| Error::io(&frames_dir, e))?;
-            let [top, _] = crack_pictures(s, &f.break_steps, &[])?;
-            top.write(&frames_dir.join(format!("crack_{:06}.png", f.step)))?;
+            face_picture(s, &f.break_steps)?
+                .write(&frames_dir.join(format!("crack_{:06}.png", f.step)))?;
             for &field in &outputs.fields {
                 let pic =
                     crate::outputs::fcc_fields::field_picture(s, &f, field, &outputs.sections)?;
@@ -147,6 +148,9 @@ pub struct FccRun {
     pub break_steps: Vec<u32>,
     /// What `summary.json` holds.
     pub summary: FccSummary,
+    /// The largest crack's extent at each observation, um (`timeseries.csv`'s last
+    /// column).
+    pub crack_advance_um: Vec<f64>,
 }
 
 /// Runs `e` (at step 0 on `s`, built from `config`) to `run.steps`, observing every
@@ -185,28 +189,33 @@ pub fn simulate_fcc(
         check(t)?;
     }
     let states = e.break_steps()?;
-    let summary = summary_of(s, e.info(), config, &obs, &states, wall);
+    let steps: Vec<u32> = obs.iter().map(|o| o.step).collect();
+    let cracks = crate::observers::cracks::fcc_cracks(&s.lattice, &states, &steps, s.dt);
+    let summary = summary_of(s, e.info(), config, (&obs, &cracks), &states, wall);
     Ok(FccRun {
         observations: obs,
         break_steps: states,
         summary,
+        crack_advance_um: cracks.advance.iter().map(|a| a * 1e6).collect(),
     })
 }
 
-/// The summary of a run of `s` on an engine described by `engine`.
+/// The summary of a run of `s` on an engine described by `engine`, with its observations
+/// and cracks.
 fn summary_of(
     s: &FccSample,
     engine: crate::engine::EngineInfo,
     config: &RunConfig,
-    obs: &[crate::engine::Observation],
+    (obs, cracks): (
+        &[crate::engine::Observation],
+        &crate::observers::cracks::Cracks,
+    ),
     states: &[u32],
     wall: f64,
 ) -> FccSummary {
     let last = obs.last().expect("at least step 0 is observed");
     let l = &s.lattice;
     let frags = crate::observers::fragments::fcc_fragments(l, states);
-    let steps: Vec<u32> = obs.iter().map(|o| o.step).collect();
-    let cracks = crate::observers::cracks::fcc_cracks(l, states, &steps, s.dt);
     let strength = out::strength(s, obs);
     FccSummary {
         version: env!("CARGO_PKG_VERSION"),
@@ -272,7 +281,7 @@ pub fn write_fcc_run(
     sections.write(&dir.join("crack_sections.png"))?;
     write_atomic(
         &dir.join("timeseries.csv"),
-        out::timeseries_csv(s, &run.observations, &run.break_steps).as_bytes(),
+        out::timeseries_csv(s, &run.observations, &run.crack_advance_um).as_bytes(),
     )?;
     crate::outputs::fcc_tables::write_tables(dir, s, &run.observations, &run.break_steps, rows)?;
     out::write_summary(dir, &run.summary)

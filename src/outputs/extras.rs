@@ -29,7 +29,7 @@ pub struct Extras {
     /// [`ColorBy::Step`] a `crack_steps.png` is written too).
     pub color_by: ColorBy,
     /// Which bonds `bonds.csv` lists.
-    pub bonds: crate::outputs::files::BondRows,
+    pub bonds: crate::outputs::bonds_table::BondRows,
 }
 
 /// `frames/fragments.csv`: per frame step, the fragments then (columns `step,time_ns,

@@ -332,14 +332,13 @@ pub fn stage_summaries(
 }
 
 /// `timeseries.csv` of the observations (times and energies in their shortest exact
-/// form), with the run's final break states `break_steps` for its last column, the
-/// largest crack's extent ([`crack_advance_um`]).
-pub fn timeseries_csv(s: &FccSample, obs: &[Observation], break_steps: &[u32]) -> String {
+/// form), the largest crack's extent at each (`advance_um`, [`crack_advance_um`]) last.
+pub fn timeseries_csv(s: &FccSample, obs: &[Observation], advance_um: &[f64]) -> String {
     let mut t = timeseries_columns(s).join(",");
     t.push(',');
     t.push_str(CRACK_ADVANCE_COLUMN);
     t.push('\n');
-    for (o, a) in obs.iter().zip(crack_advance_um(s, obs, break_steps)) {
+    for (o, a) in obs.iter().zip(advance_um) {
         let cells: Vec<String> = timeseries_row(s, o)
             .iter()
             .map(|c| match *c {

@@ -77,6 +77,15 @@ pub fn check_sections(s: &FccSample, depths: &[f64]) -> Result<()> {
 /// `crack.png` and `crack_sections.png` of the break states `states`, sectioned at
 /// `depths` (um; empty: [`section_depths`]).
 pub fn crack_pictures(s: &FccSample, states: &[u32], depths: &[f64]) -> Result<[Picture; 2]> {
+    Ok([
+        face_picture(s, states)?,
+        sections_picture(s, states, depths)?,
+    ])
+}
+
+/// `crack.png`: every broken bond of `states` projected on the impact face, coloured by
+/// depth (also a frame's `frames/crack_STEP.png`).
+pub fn face_picture(s: &FccSample, states: &[u32]) -> Result<Picture> {
     register_font();
     let segs = segments(s, states);
     let ext = s.lattice.extent().map(|v| v * UM);
@@ -88,6 +97,16 @@ pub fn crack_pictures(s: &FccSample, states: &[u32], depths: &[f64]) -> Result<[
         draw_rgb(w, h, |root| projection(root, &segs, ext, &title))?,
     )?;
     let svg = draw_svg(w, h, |root| projection(root, &segs, ext, &title))?;
+    Ok(Picture { png, svg })
+}
+
+/// `crack_sections.png`: the broken bonds of `states` within half a layer spacing of each
+/// of `depths` (um; empty: [`section_depths`]).
+pub fn sections_picture(s: &FccSample, states: &[u32], depths: &[f64]) -> Result<Picture> {
+    register_font();
+    let segs = segments(s, states);
+    let ext = s.lattice.extent().map(|v| v * UM);
+    let (_, h) = projection_size(ext);
     let depths = if depths.is_empty() {
         section_depths(s)
     } else {
@@ -95,19 +114,13 @@ pub fn crack_pictures(s: &FccSample, states: &[u32], depths: &[f64]) -> Result<[
     };
     let half = 0.5 * s.lattice.layer_spacing() * UM + 1e-9;
     let (sw, sh) = (1200u32, (2.0 * (h as f64 - 60.0) * 0.62) as u32 + 80);
-    let png2 = encode_png(
+    let png = encode_png(
         sw,
         sh,
         draw_rgb(sw, sh, |root| sections(root, &segs, ext, &depths, half))?,
     )?;
-    let svg2 = draw_svg(sw, sh, |root| sections(root, &segs, ext, &depths, half))?;
-    Ok([
-        Picture { png, svg },
-        Picture {
-            png: png2,
-            svg: svg2,
-        },
-    ])
+    let svg = draw_svg(sw, sh, |root| sections(root, &segs, ext, &depths, half))?;
+    Ok(Picture { png, svg })
 }
 
 /// Size of the projection picture of a block of extent `ext` (um).

@@ -7,9 +7,10 @@ use std::path::Path;
 use crate::engine::Observation;
 use crate::error::Result;
 use crate::observers::fragments::fcc_fragments;
+use crate::outputs::bonds_table::{write_bond_rows, BondRow, BondRows};
 use crate::outputs::files::{
     fragments_csv, fragments_plot, stress_strain_line, stress_strain_picture, write_atomic,
-    write_atomic_with, write_bond_rows, BondRow, BondRows,
+    write_atomic_with,
 };
 use crate::sample_fcc::FccSample;
 

@@ -3,10 +3,11 @@
 use std::fs;
 use std::path::Path;
 
-use crate::engine::{RunRecord, INTACT, PREBROKEN};
+use crate::engine::RunRecord;
 use crate::error::{Error, Result};
 use crate::observers::fragments::{fragments, Fragments};
 use crate::observers::timeseries_header;
+use crate::outputs::bonds_table::{write_bonds_csv, BondRows};
 use crate::outputs::crackmap::{self, CrackMapOptions};
 use crate::outputs::plots::{line_plot, Axes, Line};
 use crate::outputs::Summary;
@@ -243,7 +244,7 @@ pub fn stress_strain_picture(lines: &[Line]) -> Result<Option<crate::outputs::ca
 }
 
 /// The CSV dialect of every table: RFC 4180 quoting, `\n` line ends.
-fn csv_writer<W: std::io::Write>(w: W) -> csv::Writer<W> {
+pub(crate) fn csv_writer<W: std::io::Write>(w: W) -> csv::Writer<W> {
     csv::WriterBuilder::new()
         .terminator(csv::Terminator::Any(b'\n'))
         .from_writer(w)
@@ -306,132 +307,6 @@ pub fn crack_advance_um(sample: &Sample, record: &RunRecord) -> Vec<f64> {
         .collect()
 }
 
-pub use crate::resources::BONDS_CSV_ALL_UP_TO;
-
-/// Which bonds `bonds.csv` lists.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum BondRows {
-    /// Every bond up to [`BONDS_CSV_ALL_UP_TO`] bonds, the broken ones above.
-    #[default]
-    Auto,
-    /// Every bond.
-    All,
-    /// Bonds broken before or during the run.
-    Broken,
-}
-
-impl std::str::FromStr for BondRows {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "auto" => Ok(BondRows::Auto),
-            "all" => Ok(BondRows::All),
-            "broken" => Ok(BondRows::Broken),
-            _ => Err(Error::config(
-                "--bonds",
-                format!("must be auto, all or broken, got {s:?}"),
-            )),
-        }
-    }
-}
-
-impl BondRows {
-    /// Whether every bond is listed for `sample`.
-    pub fn every_bond(self, sample: &Sample) -> bool {
-        self.every_of(sample.lattice.n_bonds())
-    }
-
-    /// Whether every bond is listed for a sample of `n_bonds` bonds.
-    pub fn every_of(self, n_bonds: usize) -> bool {
-        match self {
-            BondRows::Auto => n_bonds <= BONDS_CSV_ALL_UP_TO,
-            BondRows::All => true,
-            BondRows::Broken => false,
-        }
-    }
-}
-
-/// Per-bond table: ends, orientation, class, pre-broken flag and break step (empty if
-/// the bond never broke); every bond, or (`every` false) only the broken ones.
-pub fn bonds_csv(sample: &Sample, break_steps: &[u32], every: bool) -> String {
-    let mut out = Vec::new();
-    write_bonds_csv(&mut out, sample, break_steps, every).expect("writing to memory cannot fail");
-    String::from_utf8(out).expect("CSV of UTF-8 cells is UTF-8")
-}
-
-/// [`bonds_csv`], streamed to `out`.
-pub fn write_bonds_csv(
-    out: &mut dyn std::io::Write,
-    sample: &Sample,
-    break_steps: &[u32],
-    every: bool,
-) -> std::io::Result<()> {
-    let l = &sample.lattice;
-    let micro = &sample.microstructure;
-    write_bond_rows(out, break_steps, every, |b| {
-        let bond = l.bonds[b];
-        BondRow {
-            ends: [bond.p, bond.q],
-            orientation: bond.orientation.label(),
-            class: &micro.classes[micro.bond_class[b] as usize].name,
-            prebroken: micro.prebroken[b],
-        }
-    })
-}
-
-/// What `bonds.csv` says of one bond besides its index and break state.
-pub struct BondRow<'a> {
-    /// Its ends `p`, `q` (0-based).
-    pub ends: [u32; 2],
-    /// Its direction's label.
-    pub orientation: &'a str,
-    /// Its class's name.
-    pub class: &'a str,
-    /// Whether it was broken before the run.
-    pub prebroken: bool,
-}
-
-/// The `bonds.csv` table of bonds whose break states are `break_steps` (both lattices):
-/// the header, then bond `b`'s index, [`BondRow`] (`row(b)`) and break step (empty if
-/// intact or pre-broken), for every bond or (`every` false) the broken ones only.
-pub fn write_bond_rows<'a>(
-    out: &mut dyn std::io::Write,
-    break_steps: &[u32],
-    every: bool,
-    row: impl Fn(usize) -> BondRow<'a>,
-) -> std::io::Result<()> {
-    let mut w = csv_writer(out);
-    w.write_record([
-        "bond",
-        "p",
-        "q",
-        "orientation",
-        "class",
-        "prebroken",
-        "break_step",
-    ])?;
-    for (b, &state) in break_steps.iter().enumerate() {
-        if !every && state == INTACT {
-            continue;
-        }
-        let step = match state {
-            INTACT | PREBROKEN => String::new(),
-            n => n.to_string(),
-        };
-        let r = row(b);
-        w.write_record([
-            b.to_string().as_str(),
-            &r.ends[0].to_string(),
-            &r.ends[1].to_string(),
-            r.orientation,
-            r.class,
-            if r.prebroken { "1" } else { "0" },
-            &step,
-        ])?;
-    }
-    w.flush()
-}
-
 /// Writes all outputs of a finished run into `dir`; `summary.json` last.
 pub fn write_run(dir: &Path, sample: &Sample, record: &RunRecord) -> Result<Summary> {
     write_run_with(dir, sample, record, BondRows::Auto)
@@ -473,6 +348,7 @@ pub fn write_run_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::outputs::bonds_table::bonds_csv;
 
     #[test]
     fn a_streamed_table_is_the_table_and_leaves_no_partial_file() {

@@ -3,6 +3,7 @@
 //! Every file is written under a temporary name and renamed into place, and
 //! `summary.json` is written last: a directory with a `summary.json` holds a finished run.
 
+pub mod bonds_table;
 pub mod canvas;
 pub mod crackmap;
 pub mod export;
