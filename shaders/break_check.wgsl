@@ -14,8 +14,13 @@
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var e = gid.x; e < arrayLength(&break_list); e = e + MAX_BREAK_GROUPS * WG) {
         let k = break_list[e];
-        if (k != NO_BOND && break_step[k] == INTACT) {
-            break_step[k] = ctrl[0] + 1u;
+        if (k == NO_BOND) {
+            continue;
+        }
+        // A windowed batch runs this once per window of bonds, each on its own.
+        let b = k % params.n_bonds;
+        if (b >= win.b_begin && b < win.b_end && break_step[k - win.b_base] == INTACT) {
+            break_step[k - win.b_base] = ctrl[0] + 1u;
         }
     }
 }

@@ -17,14 +17,19 @@
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var e = gid.x; e < arrayLength(&break_list); e = e + MAX_BREAK_GROUPS * WG) {
         let k = break_list[e];
-        if (k != NO_BOND && break_step[k] == ctrl[0] + 1u) {
-            let r = k / params.n_bonds;
-            let b = k - r * params.n_bonds;
-            let base = r * COUNTS_PER_REPLICA;
-            let kind = classes[replicas[r].class_base + bond_class[k]].kind;
-            atomicAdd(&counts[base + COUNT_TOTAL], 1u);
-            atomicAdd(&counts[base + COUNT_KIND + min(kind, 1u)], 1u);
-            atomicAdd(&counts[base + COUNT_ORIENTATION + (bonds[b] >> BOND_SHIFT)], 1u);
+        if (k == NO_BOND) {
+            continue;
         }
+        let r = k / params.n_bonds;
+        let b = k - r * params.n_bonds;
+        // A windowed batch runs this once per window of bonds, each on its own.
+        if (b < win.b_begin || b >= win.b_end || break_step[k - win.b_base] != ctrl[0] + 1u) {
+            continue;
+        }
+        let base = r * COUNTS_PER_REPLICA;
+        let kind = classes[replicas[r].class_base + bond_class[k - win.b_base]].kind;
+        atomicAdd(&counts[base + COUNT_TOTAL], 1u);
+        atomicAdd(&counts[base + COUNT_KIND + min(kind, 1u)], 1u);
+        atomicAdd(&counts[base + COUNT_ORIENTATION + (bonds[b - win.b_base] >> BOND_SHIFT)], 1u);
     }
 }

@@ -3,6 +3,10 @@
 // ENERGY_CHUNK consecutive indices i (particle i and bond i). The CPU adds the
 // partials in f64.
 //
+// A windowed batch (src/engine/gpu/windows.rs) adds the particle terms and the bond terms
+// of a chunk in separate dispatches, each writing its own components: the sums are the
+// same, since each component adds only its own terms.
+//
 // One invocation per chunk adds its 64 terms by the pairwise tree a 64-wide workgroup
 // reduction would use (strides 32, 16, ..., 1), in the same order, but in private memory
 // and with no barriers (which are slow on CPU drivers such as lavapipe).
@@ -17,21 +21,22 @@
 @group(0) @binding(B_PARTIALS) var<storage, read_write> partials: array<vec4<f32>>;
 
 fn term(i: u32, r: u32) -> vec4<f32> {
+    // Element x of the bound per-particle arrays is at base + x - win.p_base.
     let base = r * params.n_particles;
     var acc = vec4<f32>(0.0, 0.0, 0.0, 0.0);
-    if (i < params.n_particles) {
-        let vv = v[base + i];
-        let uu = u[base + i];
+    if ((win.what & WINDOW_PARTICLES) != 0u && i >= win.p_begin && i < win.p_end) {
+        let vv = v[base + i - win.p_base];
+        let uu = u[base + i - win.p_base];
         acc.x = vv.x * vv.x + vv.y * vv.y;
         acc.y = uu.x * uu.x + uu.y * uu.y;
     }
-    if (i < params.n_bonds) {
-        let k = r * params.n_bonds + i;
+    if ((win.what & WINDOW_BONDS) != 0u && i >= win.b_begin && i < win.b_end) {
+        let k = r * params.n_bonds + i - win.b_base;
         // A bond from p in orientation o ends at p's neighbour in slot o.
-        let p = bonds[i] & BOND_P_MASK;
-        let o = bonds[i] >> BOND_SHIFT;
+        let p = bonds[i - win.b_base] & BOND_P_MASK;
+        let o = bonds[i - win.b_base] >> BOND_SHIFT;
         let q = slot_neighbour(p, o, (p / params.nx) % 2u);
-        let d = u[base + q] - u[base + p];
+        let d = u[base + q - win.p_base] - u[base + p - win.p_base];
         let c = classes[replicas[r].class_base + bond_class[k]];
         let eps = strain_measure(params.refs[o].xy, d, c.eps0, c.inv_r0sq);
         if (acts(break_step[k] != INTACT, eps)) {
@@ -43,9 +48,9 @@ fn term(i: u32, r: u32) -> vec4<f32> {
 
 @compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let g = gid.x;
+    let g = win.g_begin + gid.x;
     let r = gid.y;
-    if (g >= params.energy_groups) {
+    if (g >= win.g_end) {
         return;
     }
     var sums: array<vec4<f32>, ENERGY_CHUNK>;
@@ -57,5 +62,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             sums[li] = sums[li] + sums[li + stride];
         }
     }
-    partials[r * params.energy_groups + g] = sums[0];
+    let at = r * params.energy_groups + g - win.g_base;
+    if (win.what == (WINDOW_PARTICLES | WINDOW_BONDS)) {
+        partials[at] = sums[0];
+    } else if (win.what == WINDOW_PARTICLES) {
+        partials[at].x = sums[0].x;
+        partials[at].y = sums[0].y;
+    } else {
+        partials[at].z = sums[0].z;
+    }
 }

@@ -63,7 +63,7 @@ fn slot_force(
         return SlotOut(vec2<f32>(0.0, 0.0), field);
     }
     let base = r * params.n_particles;
-    let d = u[base + slot_neighbour(p, s, odd)] - up;
+    let d = u[base + slot_neighbour(p, s, odd) - win.p_base] - up;
     var law = law0;
     if (!SINGLE_CLASS) {
         law = laws[cb + (field & CLASS_MASK)];
@@ -76,8 +76,14 @@ fn slot_force(
         out = field | BROKEN;
         if (s < 3u) {
             let at = atomicAdd(&break_args[BREAK_COUNT], 1u);
-            break_list[at] = r * params.n_bonds + slots[p * 3u + s];
-            atomicMax(&break_args[0], min(at / WG + 1u, MAX_BREAK_GROUPS));
+            if (at < arrayLength(&break_list)) {
+                break_list[at] = r * params.n_bonds + slots[(p - win.p_base) * 3u + s];
+                atomicMax(&break_args[0], min(at / WG + 1u, MAX_BREAK_GROUPS));
+            } else {
+                // Only a windowed batch's list is shorter than its bonds: the host fails
+                // the run rather than lose the break.
+                atomicMax(&break_args[BREAK_OVERFLOW], 1u);
+            }
         }
     }
     if (!acts((out & BROKEN) != 0u, eps)) {
@@ -92,12 +98,12 @@ fn field_of(w: u32, s: u32) -> u32 {
 
 @compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let p = gid.x + gid.z * params.particle_stride;
+    let p = win.p_begin + gid.x + gid.z * win.stride;
     let r = gid.y;
-    if (p >= params.n_particles) {
+    if (p >= win.p_end) {
         return;
     }
-    let i = r * params.n_particles + p;
+    let i = r * params.n_particles + p - win.p_base;
     let rep = replicas[r];
     let cb = rep.class_base;
     let law0 = laws[cb];

@@ -15,12 +15,12 @@
 
 @compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let p = gid.x + gid.z * params.particle_stride;
+    let p = win.p_begin + gid.x + gid.z * win.stride;
     let r = gid.y;
-    if (p >= params.n_particles) {
+    if (p >= win.p_end) {
         return;
     }
-    let i = r * params.n_particles + p;
+    let i = r * params.n_particles + p - win.p_base;
     let n = ctrl[0];
     var vi = v[i] + params.half_dt_over_m * v_half[i];
     if (is_held(p)) {

@@ -56,9 +56,11 @@ fn the_gather_binds_the_most_storage_buffers_and_the_count_is_derived() {
     let need = storage_buffers_needed().unwrap();
     let gather = KernelId::Gather.reflect().unwrap();
     assert_eq!(need, gather.storage_buffers);
-    // The uniform is not a storage buffer: all but one of the gather's bindings are.
+    // The uniforms are not storage buffers: all but those two of the gather's bindings
+    // are.
     assert!(gather.bindings.contains(&Binding::Params));
-    assert_eq!(gather.storage_buffers as usize, gather.bindings.len() - 1);
+    assert!(gather.bindings.contains(&Binding::Window));
+    assert_eq!(gather.storage_buffers as usize, gather.bindings.len() - 2);
     // More than the 10 the engine used to claim: an adapter with 10 or 11 must be refused.
     assert!(need > 10, "{need}");
 }
@@ -71,6 +73,12 @@ fn kernels_use_only_what_they_need() {
         uses(KernelId::AdvanceStep),
         vec![Binding::Ctrl, Binding::BreakArgs]
     );
+    // Only the kernels that run per window read the window: the step counter, the
+    // break list's dispatch and the grips' sum are one of a batch.
+    for k in KernelId::ALL {
+        let windowed = !matches!(k, KernelId::AdvanceStep | KernelId::GripSum);
+        assert_eq!(uses(k).contains(&Binding::Window), windowed, "{}", k.name());
+    }
     // Only the kernels that drift record the impact velocities.
     for k in KernelId::ALL {
         let drifts = matches!(

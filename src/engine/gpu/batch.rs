@@ -12,6 +12,7 @@ use super::host::HostSide;
 use super::kernels::{BoundKernel, DispatchSize, KernelId, Kernels};
 use super::layout::{Params, COUNTS_PER_REPLICA};
 use super::packing::{max_replicas, Packed};
+use super::windows::{Bounds, Plan, Sizes, Window};
 use crate::error::{Error, Result};
 use crate::sample::Sample;
 
@@ -21,16 +22,17 @@ pub(super) const STEPS_PER_SUBMISSION: u32 = 500;
 /// read-backs, at most (but always room for one observation).
 const OBSERVATION_BYTES: u64 = 16 << 20;
 
-/// The kernels of a step, bound to a batch's buffers; `[c]` reads `u[c]`.
+/// The kernels of a step, bound to a batch's buffers, one per window of their kind
+/// ([`Plan`]); `[c]` reads `u[c]`.
 struct Bound {
-    kick_drift: [BoundKernel; 2],
-    gather: [BoundKernel; 2],
+    kick_drift: [Vec<BoundKernel>; 2],
+    gather: [Vec<BoundKernel>; 2],
     /// With a tension test.
     grip_sum: Option<BoundKernel>,
-    break_check: BoundKernel,
-    count_broken: BoundKernel,
+    break_check: Vec<BoundKernel>,
+    count_broken: Vec<BoundKernel>,
     advance_step: BoundKernel,
-    energy: [BoundKernel; 2],
+    energy: [Vec<BoundKernel>; 2],
 }
 
 /// Buffers and bound kernels of one batch.
@@ -52,6 +54,8 @@ pub struct Batch {
     pub(super) resets_done: usize,
     /// The drive table's later entries, where it is longer than its ring.
     drive: Option<DriveRing>,
+    /// Entries of the break list.
+    pub(super) break_list_len: u64,
     /// The uniform as uploaded (its load fields change with the pulse's patch).
     params: Params,
     bound: Bound,
@@ -60,7 +64,7 @@ pub struct Batch {
 impl Batch {
     /// Uploads `samples` (at most [`max_replicas`], all of one batch key) at step 0.
     pub fn new(ctx: Arc<GpuContext>, kernels: &Kernels, samples: &[&Sample]) -> Result<Self> {
-        let mut packed = Packed::new(samples)?;
+        let packed = Packed::new(samples)?;
         let s0 = samples[0];
         let max = max_replicas(&ctx.limits, s0)?;
         if samples.len() > max {
@@ -74,13 +78,18 @@ impl Batch {
             n_particles: p.n_particles,
             n_bonds: p.n_bonds,
             n_replicas: p.n_replicas,
-            max_groups: ctx.limits.max_compute_workgroups_per_dimension,
         };
-        packed.params.particle_stride = size.particle_stride();
-        let p = packed.params;
-        let buf = Buffers::new(&ctx, &packed)?;
+        let plan = plan(&ctx, &packed)?;
+        let buf = Buffers::new(&ctx, &packed, &plan)?;
         let grips = p.grip_stride > 0;
-        let bound = bind(&ctx, kernels, &buf, size, packed.single_class, grips)?;
+        let bound = bind(
+            &ctx,
+            kernels,
+            (&buf, &plan),
+            p.n_replicas,
+            packed.single_class,
+            grips,
+        )?;
         let counts_size = p.n_replicas as u64 * COUNTS_PER_REPLICA as u64 * 4;
         let partials_size = p.n_replicas as u64 * p.energy_groups as u64 * 16;
         let every = s0.observe_every.max(1);
@@ -115,6 +124,7 @@ impl Batch {
             resets_done: 0,
             drive: DriveRing::new(samples),
             params: p,
+            break_list_len: plan.break_list,
             bound,
             ctx,
         };
@@ -125,11 +135,19 @@ impl Batch {
                 label: Some("first drift"),
                 timestamp_writes: None,
             });
-            batch.dispatch(&mut pass, &batch.bound.kick_drift[0]);
+            for k in &batch.bound.kick_drift[0] {
+                batch.dispatch(&mut pass, k);
+            }
         }
         batch.ctx.queue.submit([enc.finish()]);
         batch.ctx.check()?;
         Ok(batch)
+    }
+
+    /// Windows of particles and of bonds the batch steps in (1 and 1 where it fits one
+    /// binding; see [`super::windows`]).
+    pub fn windows(&self) -> [usize; 2] {
+        [self.bound.gather[0].len(), self.bound.break_check.len()]
     }
 
     /// Replicas in the batch.
@@ -156,9 +174,10 @@ impl Batch {
     /// step counter.
     pub(super) fn step_kernels(&self, n: u32) -> Vec<&BoundKernel> {
         let b = &self.bound;
-        let mut k = vec![&b.gather[(n % 2) as usize]];
+        let mut k: Vec<&BoundKernel> = b.gather[(n % 2) as usize].iter().collect();
         k.extend(&b.grip_sum);
-        k.extend([&b.break_check, &b.count_broken, &b.advance_step]);
+        k.extend(b.break_check.iter().chain(&b.count_broken));
+        k.push(&b.advance_step);
         k
     }
 
@@ -212,7 +231,9 @@ impl Batch {
                 label: Some("stage start"),
                 timestamp_writes: None,
             });
-            self.dispatch(&mut pass, &self.bound.kick_drift[cur]);
+            for k in &self.bound.kick_drift[cur] {
+                self.dispatch(&mut pass, k);
+            }
         }
         self.ctx.queue.submit([enc.finish()]);
         self.ctx.check()?;
@@ -287,8 +308,8 @@ impl Batch {
             .map_or(u32::MAX, |d| d.steps_free(self.step))
     }
 
-    /// The energy kernel bound to the current state.
-    pub(super) fn energy_kernel(&self) -> &BoundKernel {
+    /// The energy kernel bound to the current state, once per window.
+    pub(super) fn energy_kernels(&self) -> &[BoundKernel] {
         &self.bound.energy[(self.step % 2) as usize]
     }
 
@@ -355,7 +376,9 @@ impl Batch {
                 label: Some("observe"),
                 timestamp_writes: None,
             });
-            self.dispatch(&mut pass, self.energy_kernel());
+            for k in self.energy_kernels() {
+                self.dispatch(&mut pass, k);
+            }
         }
         let (cs, ps) = (self.counts_size(), self.partials_size());
         enc.copy_buffer_to_buffer(&self.buf.counts, 0, &self.obs_counts, slot * cs, cs);
@@ -371,18 +394,49 @@ impl Batch {
     }
 }
 
-/// Binds every kernel of the step to `buf`, for both displacement buffers.
+/// The windows of `packed`'s batch on this device.
+fn plan(ctx: &GpuContext, packed: &Packed) -> Result<Plan> {
+    let p = &packed.params;
+    let l = &ctx.limits;
+    let sizes = Sizes {
+        n: p.n_particles,
+        nb: p.n_bonds,
+        nx: p.nx,
+        replicas: p.n_replicas,
+        contact: p.contact != 0,
+    };
+    let bounds = Bounds {
+        binding: l.max_storage_buffer_binding_size.min(l.max_buffer_size),
+        align: l.min_storage_buffer_offset_alignment as u64,
+        max_groups: l.max_compute_workgroups_per_dimension,
+    };
+    Plan::new(sizes, &packed.bonds, bounds)
+}
+
+/// Binds every kernel of the step to `buf` in each window of its kind of `plan`, for
+/// both displacement buffers.
 fn bind(
     ctx: &GpuContext,
     kernels: &Kernels,
-    buf: &Buffers,
-    size: DispatchSize,
+    (buf, plan): (&Buffers, &Plan),
+    replicas: u32,
     single_class: bool,
     grips: bool,
 ) -> Result<Bound> {
-    let at = |id: KernelId, cur: usize| {
-        BoundKernel::new(ctx, kernels.get(id), |b| buf.get(b, cur), size)
+    let all: Vec<&Window> = plan.all().collect();
+    let one = |id: KernelId, cur: usize, w: &Window| {
+        let k = all.iter().position(|x| std::ptr::eq(*x, w));
+        let uniform = k.expect("a window of the plan") as u64 * buf.window_stride;
+        let kernel = kernels.get(id);
+        BoundKernel::new(ctx, kernel, |b| buf.get(b, cur), (w, uniform), replicas)
     };
+    let each = |id: KernelId, cur: usize, ws: &mut dyn Iterator<Item = &Window>| {
+        ws.map(|w| one(id, cur, w)).collect::<Result<Vec<_>>>()
+    };
+    let particles = |id: KernelId, cur: usize| each(id, cur, &mut plan.particles.iter());
+    let bonds = |id: KernelId| each(id, 0, &mut plan.bonds.iter());
+    let energy = |cur: usize| each(KernelId::Energy, cur, &mut plan.energy());
+    let first = &plan.particles[0];
     let gather = if single_class {
         KernelId::GatherSingleClass
     } else {
@@ -391,12 +445,17 @@ fn bind(
     // The state at step n is in u[n % 2]; step n's gather reads the drifted u_{n+1} in
     // u[(n + 1) % 2] and drifts into u[n % 2]: `gather[n % 2]` is bound with cur = (n + 1) % 2.
     Ok(Bound {
-        kick_drift: [at(KernelId::KickDrift, 0)?, at(KernelId::KickDrift, 1)?],
-        gather: [at(gather, 1)?, at(gather, 0)?],
-        grip_sum: grips.then(|| at(KernelId::GripSum, 0)).transpose()?,
-        break_check: at(KernelId::BreakCheck, 0)?,
-        count_broken: at(KernelId::CountBroken, 0)?,
-        advance_step: at(KernelId::AdvanceStep, 0)?,
-        energy: [at(KernelId::Energy, 0)?, at(KernelId::Energy, 1)?],
+        kick_drift: [
+            particles(KernelId::KickDrift, 0)?,
+            particles(KernelId::KickDrift, 1)?,
+        ],
+        gather: [particles(gather, 1)?, particles(gather, 0)?],
+        grip_sum: grips
+            .then(|| one(KernelId::GripSum, 0, first))
+            .transpose()?,
+        break_check: bonds(KernelId::BreakCheck)?,
+        count_broken: bonds(KernelId::CountBroken)?,
+        advance_step: one(KernelId::AdvanceStep, 0, first)?,
+        energy: [energy(0)?, energy(1)?],
     })
 }

@@ -3,9 +3,12 @@
 use wgpu::util::DeviceExt;
 
 use super::context::GpuContext;
-use super::layout::{Binding, COUNTS_PER_REPLICA};
+use std::mem::size_of;
+
+use super::layout::{Binding, GpuWindow, BREAK_ARGS_LEN, COUNTS_PER_REPLICA};
 use super::packing::Packed;
 use super::patches::ext_rows;
+use super::windows::Plan;
 use crate::error::Result;
 use crate::lattice::NO_BOND;
 
@@ -61,11 +64,15 @@ pub struct Buffers {
     pub grip_record: wgpu::Buffer,
     /// A projectile's contact forces this step (one element without a projectile).
     pub contact: wgpu::Buffer,
+    /// The uniform of every window ([`Plan::all`]'s order), `window_stride` bytes apart.
+    pub windows: wgpu::Buffer,
+    /// Bytes from one window's uniform to the next.
+    pub window_stride: u64,
 }
 
 impl Buffers {
-    /// Creates and fills the buffers of `packed`.
-    pub fn new(ctx: &GpuContext, packed: &Packed) -> Result<Self> {
+    /// Creates and fills the buffers of `packed`, in the windows of `plan`.
+    pub fn new(ctx: &GpuContext, packed: &Packed, plan: &Plan) -> Result<Self> {
         let dev = &ctx.device;
         let p = &packed.params;
         let r = p.n_replicas as u64;
@@ -97,9 +104,18 @@ impl Buffers {
                 init(label, data, storage)
             }
         };
-        // x = 0 workgroups (no breaks yet), y = z = 1, then the list's length.
-        let break_args = [0u32, 1, 1, 0];
-        let break_list = vec![NO_BOND; packed.break_step.len()];
+        // x = 0 workgroups (no breaks yet), y = z = 1, then the list's length and its
+        // overflow flag.
+        let break_args: [u32; BREAK_ARGS_LEN] = [0, 1, 1, 0, 0];
+        let break_list = vec![NO_BOND; plan.break_list as usize];
+        let window_stride = (size_of::<GpuWindow>() as u64)
+            .next_multiple_of(ctx.limits.min_uniform_buffer_offset_alignment as u64);
+        let mut windows = vec![0u8; plan.all().count() * window_stride as usize];
+        for (k, w) in plan.all().enumerate() {
+            let at = k * window_stride as usize;
+            let one = bytemuck::bytes_of(&w.uniform);
+            windows[at..at + one.len()].copy_from_slice(one);
+        }
         let rn = r * p.n_particles as u64;
         ctx.scoped("buffer creation", || Buffers {
             // Rewritten where the pulse's patch changes.
@@ -139,6 +155,8 @@ impl Buffers {
             grip_force: zeros("grip_force", r * p.grip_stride as u64 * 4),
             grip_record: zeros("grip_record", r * p.grip_steps as u64 * 8),
             contact: zeros("contact", rn * 16 * p.contact as u64),
+            windows: init("windows", &windows, wgpu::BufferUsages::UNIFORM),
+            window_stride,
         })
     }
 
@@ -171,6 +189,7 @@ impl Buffers {
             Binding::GripForce => &self.grip_force,
             Binding::GripRecord => &self.grip_record,
             Binding::Contact => &self.contact,
+            Binding::Window => &self.windows,
         }
     }
 }

@@ -99,21 +99,26 @@ pub struct GpuContext {
     error: Arc<Mutex<Option<String>>>,
 }
 
+/// Device limits lowered below the adapter's, for tests ([`GpuContext::with_caps`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Caps {
+    /// At most this many workgroups per dispatch dimension.
+    pub groups: Option<u32>,
+    /// At most this many bytes per storage binding (at least 4 KiB).
+    pub binding: Option<u64>,
+}
+
 impl GpuContext {
     /// Opens the best adapter that offers `storage_buffers` storage buffers per shader
     /// stage, or the first whose name contains `name` (case-insensitive). No adapter is an
     /// [`Error::Gpu`], never a panic.
     pub fn new(name: Option<&str>, storage_buffers: u32) -> Result<Self> {
-        Self::with_dispatch_cap(name, storage_buffers, None)
+        Self::with_caps(name, storage_buffers, Caps::default())
     }
 
-    /// [`GpuContext::new`] with the device's `max_compute_workgroups_per_dimension`
-    /// lowered to `cap` (for tests of samples wider than one dispatch dimension).
-    pub fn with_dispatch_cap(
-        name: Option<&str>,
-        storage_buffers: u32,
-        cap: Option<u32>,
-    ) -> Result<Self> {
+    /// [`GpuContext::new`] with the device's limits lowered to `caps` (for tests of
+    /// samples wider than one dispatch dimension, or larger than one binding).
+    pub fn with_caps(name: Option<&str>, storage_buffers: u32, caps: Caps) -> Result<Self> {
         let inst = instance();
         let mut adapters = pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all()));
         if adapters.is_empty() {
@@ -155,9 +160,13 @@ impl GpuContext {
             )));
         }
         let mut limits = adapter.limits();
-        if let Some(cap) = cap {
+        if let Some(cap) = caps.groups {
             limits.max_compute_workgroups_per_dimension =
                 limits.max_compute_workgroups_per_dimension.min(cap.max(1));
+        }
+        if let Some(cap) = caps.binding {
+            limits.max_storage_buffer_binding_size =
+                limits.max_storage_buffer_binding_size.min(cap.max(4 << 10));
         }
         let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
         let required_features = if timestamps {

@@ -5,7 +5,10 @@
 //! [`BoundKernel::new`].
 
 use super::context::GpuContext;
-use super::layout::{self, Binding, ENERGY_CHUNK, WORKGROUP};
+use std::mem::size_of;
+
+use super::layout::{self, Binding, GpuWindow, ENERGY_CHUNK, WORKGROUP};
+use super::windows::Window;
 use crate::error::{Error, Result};
 
 const COMMON: &str = include_str!("../../../shaders/common.wgsl");
@@ -40,12 +43,13 @@ pub enum KernelId {
     GripSum,
 }
 
-/// What a kernel's dispatch covers (per replica along y, except [`Extent::Single`]).
+/// What a kernel's dispatch covers, in each window of its kind ([`Window`]; per replica
+/// along y, except [`Extent::Single`] and [`Extent::Replicas`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Extent {
-    /// One invocation per particle.
+    /// One invocation per particle of the window.
     Particles,
-    /// One invocation per [`ENERGY_CHUNK`] particles or bonds (the larger).
+    /// One invocation per [`ENERGY_CHUNK`] particles or bonds of the window.
     EnergyChunks,
     /// Indirect, over this step's break list (`break_args`).
     BreakList,
@@ -279,7 +283,7 @@ impl Kernels {
     }
 }
 
-/// Sizes of a batch that fix the dispatches.
+/// Sizes of a batch (the dispatches of each window are in [`Window`]).
 #[derive(Clone, Copy, Debug)]
 pub struct DispatchSize {
     /// Particles per replica.
@@ -288,41 +292,25 @@ pub struct DispatchSize {
     pub n_bonds: u32,
     /// Replicas.
     pub n_replicas: u32,
-    /// The device's `max_compute_workgroups_per_dimension`.
-    pub max_groups: u32,
 }
 
 impl DispatchSize {
-    /// The per-particle dispatch's workgroups along x and z: at most `max_groups` along
-    /// x, and as many layers along z as the particles need.
-    pub fn particle_groups(&self) -> [u32; 2] {
-        let all = self.n_particles.div_ceil(WORKGROUP).max(1);
-        let x = all.min(self.max_groups.max(1));
-        [x, all.div_ceil(x)]
-    }
-
-    /// `Params::particle_stride`: particles per layer of the per-particle dispatch.
-    pub fn particle_stride(&self) -> u32 {
-        self.particle_groups()[0] * WORKGROUP
-    }
-
-    /// Workgroups of a direct dispatch of `extent`.
-    pub fn groups(&self, extent: Extent) -> [u32; 3] {
-        let per = |n: u32| n.div_ceil(WORKGROUP);
-        match extent {
-            Extent::Particles => {
-                let [x, z] = self.particle_groups();
-                [x, self.n_replicas, z]
-            }
-            Extent::EnergyChunks => [per(self.energy_groups()), self.n_replicas, 1],
-            Extent::Replicas => [per(self.n_replicas), 1, 1],
-            Extent::BreakList | Extent::Single => [1, 1, 1],
-        }
-    }
-
     /// Partial sums per replica of the energy kernel.
     pub fn energy_groups(&self) -> u32 {
         self.n_particles.max(self.n_bonds).div_ceil(ENERGY_CHUNK)
+    }
+}
+
+/// Workgroups of a direct dispatch of `extent` over `window` of a batch of `replicas`.
+fn groups(extent: Extent, window: &Window, replicas: u32) -> [u32; 3] {
+    match extent {
+        Extent::Particles => {
+            let [x, z] = window.particle_dispatch();
+            [x, replicas, z]
+        }
+        Extent::EnergyChunks => [window.energy_dispatch(), replicas, 1],
+        Extent::Replicas => [replicas.div_ceil(WORKGROUP), 1, 1],
+        Extent::BreakList | Extent::Single => [1, 1, 1],
     }
 }
 
@@ -336,12 +324,15 @@ pub struct BoundKernel {
 }
 
 impl BoundKernel {
-    /// Binds `kernel` to the buffers `buffer` gives for each of its bindings.
+    /// Binds `kernel` to the buffers `buffer` gives for each of its bindings, in
+    /// `window` (whose uniform is at byte `uniform` of [`Binding::Window`]'s buffer) of a
+    /// batch of `replicas`.
     pub fn new<'a>(
         ctx: &GpuContext,
         kernel: &Kernel,
         buffer: impl Fn(Binding) -> &'a wgpu::Buffer,
-        size: DispatchSize,
+        (window, uniform): (&Window, u64),
+        replicas: u32,
     ) -> Result<Self> {
         let layout = kernel.pipeline.get_bind_group_layout(0);
         let entries: Vec<wgpu::BindGroupEntry> = kernel
@@ -349,7 +340,19 @@ impl BoundKernel {
             .iter()
             .map(|&b| wgpu::BindGroupEntry {
                 binding: b.number(),
-                resource: buffer(b).as_entire_binding(),
+                resource: match (b, window.range(b)) {
+                    (Binding::Window, _) => wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: buffer(b),
+                        offset: uniform,
+                        size: std::num::NonZeroU64::new(size_of::<GpuWindow>() as u64),
+                    }),
+                    (_, Some(r)) => wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: buffer(b),
+                        offset: r.start,
+                        size: std::num::NonZeroU64::new(r.end - r.start),
+                    }),
+                    (_, None) => buffer(b).as_entire_binding(),
+                },
             })
             .collect();
         let name = kernel.id.name();
@@ -364,7 +367,7 @@ impl BoundKernel {
             id: kernel.id,
             pipeline: kernel.pipeline.clone(),
             bind_group,
-            groups: size.groups(kernel.id.extent()),
+            groups: groups(kernel.id.extent(), window, replicas),
         })
     }
 

@@ -10,6 +10,8 @@ use crate::lattice::{SLOTS, SLOT_STEPS};
 use crate::model::held::Held;
 use crate::model::{BrokenCounts, INTACT, PREBROKEN};
 
+pub use super::bindings::Binding;
+
 /// Invocations per workgroup of the per-particle kernels (`WG`).
 pub const WORKGROUP: u32 = 64;
 /// Terms per partial sum of the energy kernel: fixed, since the partial sums (and so the
@@ -29,6 +31,17 @@ pub const PRESENT: u32 = 0x200;
 pub const ODD_ROW_BIT: u32 = 30;
 /// Index, in `break_args`, of the break list's length (0-2 are the indirect dispatch).
 pub const BREAK_COUNT: u32 = 3;
+/// Index, in `break_args`, of the flag a gather sets when a step's breaks overflow the
+/// break list (only a windowed batch's list is shorter than its bonds; see
+/// [`super::windows`]).
+pub const BREAK_OVERFLOW: u32 = 4;
+/// `u32` words of `break_args`.
+pub const BREAK_ARGS_LEN: usize = 5;
+/// [`GpuWindow::what`]: the window's particles (the per-particle kernels, the energy's
+/// particle terms).
+pub const WINDOW_PARTICLES: u32 = 1;
+/// [`GpuWindow::what`]: the window's bonds (the break records, the energy's bond terms).
+pub const WINDOW_BONDS: u32 = 2;
 /// Largest indirect dispatch over the break list (the WebGPU minimum of
 /// `max_compute_workgroups_per_dimension`); past it, invocations stride through the list.
 pub const MAX_BREAK_GROUPS: u32 = 65535;
@@ -77,6 +90,9 @@ pub fn constants() -> Vec<(&'static str, u32)> {
         ("PRESENT", PRESENT),
         ("ODD_ROW_BIT", ODD_ROW_BIT),
         ("BREAK_COUNT", BREAK_COUNT),
+        ("BREAK_OVERFLOW", BREAK_OVERFLOW),
+        ("WINDOW_PARTICLES", WINDOW_PARTICLES),
+        ("WINDOW_BONDS", WINDOW_BONDS),
         ("MAX_BREAK_GROUPS", MAX_BREAK_GROUPS),
         ("COUNTS_PER_REPLICA", COUNTS_PER_REPLICA),
         ("COUNT_TOTAL", BrokenCounts::TOTAL as u32),
@@ -166,10 +182,8 @@ gpu_struct! {
         grip_stride: u32 => "u32",
         /// Steps of the grip record (0..=steps; 0 without tension).
         grip_steps: u32 => "u32",
-        /// Particles per row of the per-particle dispatch (its x workgroups times `WG`):
-        /// particle `p = gid.x + gid.z particle_stride`, so a sample wider than one
-        /// dispatch dimension runs in several layers along z.
-        particle_stride: u32 => "u32",
+        /// Padding (the per-particle dispatch's stride is the window's).
+        _p2: u32 => "u32",
         /// 1 when a projectile may strike: the gather adds [`Binding::Contact`]'s forces.
         contact: u32 => "u32",
         /// Entries per replica of the drive ring (step `n` at `n % drive_ring`).
@@ -196,6 +210,41 @@ gpu_struct! {
         /// Reference vector of slot s (60 s degrees) in `.xy`; slots 3..5 are the exact
         /// negatives of 0..2.
         refs: [[f32; 4]; 6] => "array<vec4<f32>, 6>",
+    }
+}
+
+gpu_struct! {
+    /// What one dispatch covers and where its windowed buffers are bound from
+    /// ([`super::windows`]): indices per replica, in particles, bonds or energy chunks.
+    /// A kernel reads element `x` of a windowed array at `x - base`. A batch that fits one
+    /// binding has one window over everything, with bases 0.
+    pub struct GpuWindow as "Window" {
+        /// First particle bound (of the per-particle arrays).
+        p_base: u32 => "u32",
+        /// First particle the window steps.
+        p_begin: u32 => "u32",
+        /// End of the particles it steps.
+        p_end: u32 => "u32",
+        /// Particles per layer of the per-particle dispatch (its x workgroups times `WG`):
+        /// particle `p = p_begin + gid.x + gid.z stride`, so a window wider than one
+        /// dispatch dimension runs in several layers along z.
+        stride: u32 => "u32",
+        /// First bond bound (of the per-bond arrays and the bond table).
+        b_base: u32 => "u32",
+        /// First bond the window owns.
+        b_begin: u32 => "u32",
+        /// End of the bonds it owns.
+        b_end: u32 => "u32",
+        /// First energy chunk bound (of the partial sums).
+        g_base: u32 => "u32",
+        /// First energy chunk of its energy dispatch.
+        g_begin: u32 => "u32",
+        /// End of those chunks.
+        g_end: u32 => "u32",
+        /// [`WINDOW_PARTICLES`], [`WINDOW_BONDS`] or both.
+        what: u32 => "u32",
+        /// Padding to 48 bytes.
+        _p0: u32 => "u32",
     }
 }
 
@@ -276,124 +325,8 @@ pub fn struct_layouts() -> Vec<StructLayout> {
         one(GpuReplica::layout(), std::mem::size_of::<GpuReplica>()),
         one(GpuClass::layout(), std::mem::size_of::<GpuClass>()),
         one(GpuDrive::layout(), std::mem::size_of::<GpuDrive>()),
+        one(GpuWindow::layout(), std::mem::size_of::<GpuWindow>()),
     ]
-}
-
-/// The storage and uniform buffers of a batch, by binding number in group 0. A kernel's
-/// WGSL names its binding by the constant [`Binding::wgsl_name`] (`@binding(B_U)`), and
-/// its bind group is built from the bindings naga finds it using.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Binding {
-    /// Uniform [`Params`].
-    Params = 0,
-    /// Step counter.
-    Ctrl,
-    /// Displacements at the current step, `vec2<f32>` per particle per replica.
-    U,
-    /// Velocities at the current step.
-    V,
-    /// Velocities after the next step's first half kick, `v + (dt / 2m) f`.
-    VHalf,
-    /// Break state per bond per replica.
-    BreakStep,
-    /// Class index per bond per replica.
-    BondClass,
-    /// [`GpuClass`] of every class of every replica.
-    Classes,
-    /// [`GpuReplica`] per replica.
-    Replicas,
-    /// Bond of each of a particle's 3 forward slots (shared; the bonds it holds).
-    Slots,
-    /// Each bond as [`bond_entry`] (shared).
-    Bonds,
-    /// `v_y` of the impacted particles per recorded step.
-    ExtV,
-    /// Broken-bond counters.
-    Counts,
-    /// Energy partial sums.
-    Partials,
-    /// Slot states (class index, broken, present) per particle per replica.
-    SlotState,
-    /// `(k12, inv_r0sq, eps0, eps_c)` of every class of every replica.
-    Laws,
-    /// The other displacement buffer: the gather drifts into it.
-    UNext,
-    /// The break check's indirect dispatch and the break list's length.
-    BreakArgs,
-    /// Bonds (replica * bonds + bond) the gather found broken in this step.
-    BreakList,
-    /// Load per loaded particle at each step of the pulse, per replica, N.
-    Pulse,
-    /// [`GpuDrive`] per replica per step.
-    Drive,
-    /// Each site's offset from the affine field's centre, m (shared; see
-    /// [`crate::model::tension::affine_offsets`]): along x per column on even then odd
-    /// rows, then along y per row.
-    Affine,
-    /// Per replica and grip particle: its displacement along the axis where the stage
-    /// started.
-    GripStart,
-    /// Per replica and grip particle: the force along the axis at this step.
-    GripForce,
-    /// Per step and replica: the grips' pull and power, `vec2<f32>`.
-    GripRecord,
-    /// Per particle per replica: a projectile's contact force this step, `vec4<f32>`
-    /// (`x`, `y`, 1 where the particle is in contact, 0); the host writes it each step.
-    Contact,
-}
-
-impl Binding {
-    /// Every binding, in number order.
-    pub const ALL: [Binding; 26] = [
-        Binding::Params,
-        Binding::Ctrl,
-        Binding::U,
-        Binding::V,
-        Binding::VHalf,
-        Binding::BreakStep,
-        Binding::BondClass,
-        Binding::Classes,
-        Binding::Replicas,
-        Binding::Slots,
-        Binding::Bonds,
-        Binding::ExtV,
-        Binding::Counts,
-        Binding::Partials,
-        Binding::SlotState,
-        Binding::Laws,
-        Binding::UNext,
-        Binding::BreakArgs,
-        Binding::BreakList,
-        Binding::Pulse,
-        Binding::Drive,
-        Binding::Affine,
-        Binding::GripStart,
-        Binding::GripForce,
-        Binding::GripRecord,
-        Binding::Contact,
-    ];
-
-    /// Binding number.
-    pub fn number(self) -> u32 {
-        self as u32
-    }
-
-    /// The binding with number `n`, if any.
-    pub fn from_number(n: u32) -> Option<Binding> {
-        Self::ALL.get(n as usize).copied()
-    }
-
-    /// Name of the WGSL constant holding the number: `B_` and the name in upper snake case.
-    pub fn wgsl_name(self) -> String {
-        let mut s = String::from("B");
-        for c in format!("{self:?}").chars() {
-            if c.is_ascii_uppercase() {
-                s.push('_');
-            }
-            s.push(c.to_ascii_uppercase());
-        }
-        s
-    }
 }
 
 /// WGSL `neighbour(p, s, odd, nx)`: the particle in slot `s` of particle `p` on a row of
@@ -463,6 +396,7 @@ pub fn prelude() -> String {
         GpuReplica::WGSL,
         GpuClass::WGSL,
         GpuDrive::WGSL,
+        GpuWindow::WGSL,
     ] {
         s.push_str(decl);
     }
@@ -476,16 +410,6 @@ pub fn prelude() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn bindings_are_numbered_in_order_and_named() {
-        for (i, b) in Binding::ALL.iter().enumerate() {
-            assert_eq!(b.number() as usize, i);
-            assert_eq!(Binding::from_number(i as u32), Some(*b));
-        }
-        assert_eq!(Binding::VHalf.wgsl_name(), "B_V_HALF");
-        assert_eq!(Binding::UNext.wgsl_name(), "B_U_NEXT");
-    }
 
     #[test]
     fn prelude_declares_every_struct() {

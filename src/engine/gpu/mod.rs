@@ -15,6 +15,7 @@
 
 pub mod batch;
 pub mod batch_key;
+pub mod bindings;
 pub mod buffers;
 pub mod context;
 pub mod discs;
@@ -28,12 +29,13 @@ pub mod patches;
 pub mod profile;
 mod readback;
 pub mod twin;
+pub mod windows;
 
 use std::sync::Arc;
 use std::time::Instant;
 
 pub use batch::Batch;
-pub use context::{list_adapters, quiet_mesa, AdapterSummary, GpuContext};
+pub use context::{list_adapters, quiet_mesa, AdapterSummary, Caps, GpuContext};
 pub use kernels::Kernels;
 pub use packing::BatchKey;
 
@@ -59,10 +61,20 @@ impl Gpu {
     /// [`Gpu::new`] with at most `cap` workgroups per dispatch dimension (tests of samples
     /// that need several layers of the per-particle dispatch).
     pub fn with_dispatch_cap(adapter: Option<&str>, cap: Option<u32>) -> Result<Self> {
+        let caps = Caps {
+            groups: cap,
+            ..Caps::default()
+        };
+        Self::with_caps(adapter, caps)
+    }
+
+    /// [`Gpu::new`] with the device's limits lowered to `caps` (tests of samples larger
+    /// than a binding, which run in [`windows`]).
+    pub fn with_caps(adapter: Option<&str>, caps: Caps) -> Result<Self> {
         // The shaders are parsed once: the adapter's needs and the pipelines come from it.
         let reflected = kernels::reflect_all()?;
         let need = kernels::storage_buffers_of(&reflected);
-        let ctx = Arc::new(GpuContext::with_dispatch_cap(adapter, need, cap)?);
+        let ctx = Arc::new(GpuContext::with_caps(adapter, need, caps)?);
         let kernels = Kernels::new(&ctx, reflected)?;
         Ok(Gpu { ctx, kernels })
     }
@@ -100,6 +112,13 @@ impl GpuEngine {
             batch: Batch::new(gpu.ctx.clone(), &gpu.kernels, &[sample])?,
             info: gpu.info(),
         })
+    }
+}
+
+impl GpuEngine {
+    /// Windows of particles and of bonds it steps in ([`Batch::windows`]).
+    pub fn windows(&self) -> [usize; 2] {
+        self.batch.windows()
     }
 }
 

@@ -10,6 +10,7 @@ use super::layout::{
     ENERGY_CHUNK, FIELD_BITS, ODD_ROW_BIT, PRESENT, WORKGROUP,
 };
 use super::patches::{ext_rows, ext_width, segments, set_segment};
+use super::windows::{check_windows, Bounds, Sizes};
 use crate::engine::tension::initial_velocities;
 use crate::error::{Error, Result};
 use crate::lattice::{Orientation, NO_BOND, SLOTS};
@@ -23,7 +24,8 @@ pub fn ext_steps(s: &Sample) -> u32 {
     s.impact.duration_steps().min(s.steps)
 }
 
-/// Replicas of `sample`'s size that fit one batch under the device's limits.
+/// Replicas of `sample`'s size that fit one batch under the device's limits: 1 where one
+/// replica's arrays exceed a binding (the batch then runs in [`super::windows`]).
 pub fn max_replicas(limits: &wgpu::Limits, sample: &Sample) -> Result<usize> {
     let seg = segments(sample);
     let ext = ext_rows(ext_steps(sample), &seg) as u64 * ext_width(&seg) as u64 * 4;
@@ -35,30 +37,35 @@ pub fn max_replicas(limits: &wgpu::Limits, sample: &Sample) -> Result<usize> {
         d.drive_ring as u64 * std::mem::size_of::<GpuDrive>() as u64,
         d.grip_steps as u64 * 8,
         d.grip_stride as u64 * 4,
-        // A projectile's contact forces, a vec4<f32> per particle.
-        sample.stages.any_projectile() as u64 * sample.lattice.n_particles() as u64 * 16,
     ];
-    max_replicas_of(
-        limits,
-        sample.lattice.n_particles() as u64,
-        sample.lattice.n_bonds() as u64,
-        &tables,
-    )
+    let l = &sample.lattice;
+    let sizes = Sizes {
+        n: l.n_particles() as u32,
+        nb: l.n_bonds() as u32,
+        nx: l.nx as u32,
+        replicas: 1,
+        contact: sample.stages.any_projectile(),
+    };
+    max_replicas_of(limits, sizes, &tables)
 }
 
-/// [`max_replicas`] of a sample of `n` particles and `b` bonds whose other per-replica
-/// buffers (pulse record and table, drive table, grip buffers) take `tables` bytes each.
-/// The per-particle dispatch runs in layers along z when its `n / WORKGROUP` workgroups
-/// exceed one dimension; the energy kernel's is `ENERGY_CHUNK` times narrower and stays
-/// in x. The shared topology
-/// (bonds 4 bytes, forward slots 12 bytes a particle) and each per-replica buffer must fit one
-/// binding.
-pub fn max_replicas_of(limits: &wgpu::Limits, n: u64, b: u64, tables: &[u64]) -> Result<usize> {
-    let groups = n.max(b).div_ceil(ENERGY_CHUNK as u64);
+/// [`max_replicas`] of a sample of `s`'s sizes (its `replicas` ignored) whose other
+/// per-replica buffers (pulse record and table, drive table, grip buffers), bound whole,
+/// take `tables` bytes each. The per-particle dispatch runs in layers along z when its
+/// workgroups exceed one dimension; the energy kernel's is `ENERGY_CHUNK` times narrower
+/// and stays in x.
+pub fn max_replicas_of(limits: &wgpu::Limits, s: Sizes, tables: &[u64]) -> Result<usize> {
+    let (n, b) = (s.n as u64, s.nb as u64);
+    if n > BOND_P_MASK as u64 + 1 {
+        return Err(Error::Gpu(format!(
+            "{n} particles: the GPU's bond table holds at most {}",
+            BOND_P_MASK as u64 + 1
+        )));
+    }
     let max = limits.max_compute_workgroups_per_dimension.max(1) as u64;
     let particle_groups = n.div_ceil(WORKGROUP as u64).max(1);
     let layers = particle_groups.div_ceil(particle_groups.min(max));
-    let energy_groups = groups.div_ceil(WORKGROUP as u64);
+    let energy_groups = (s.energy_groups() as u64).div_ceil(WORKGROUP as u64);
     if layers > max || energy_groups > max {
         return Err(Error::Gpu(format!(
             "lattice too large for one dispatch: its {n} particles need {particle_groups} workgroups ({layers} layers) and {energy_groups} for the energy, each at most max_compute_workgroups_per_dimension {max}"
@@ -67,32 +74,31 @@ pub fn max_replicas_of(limits: &wgpu::Limits, n: u64, b: u64, tables: &[u64]) ->
     let binding = limits
         .max_storage_buffer_binding_size
         .min(limits.max_buffer_size);
-    if n > BOND_P_MASK as u64 + 1 {
+    if let Some(t) = tables.iter().find(|&&t| t > binding) {
         return Err(Error::Gpu(format!(
-            "{n} particles: the GPU's bond table holds at most {}",
-            BOND_P_MASK as u64 + 1
+            "a per-step table of {t} bytes (pulse record, drive or grips) exceeds max_storage_buffer_binding_size {binding}"
         )));
     }
-    let shared = (b * 4).max(n * 12);
-    if shared > binding {
-        return Err(Error::Gpu(format!(
-            "the topology of {n} particles and {b} bonds ({shared} bytes in one buffer) exceeds max_storage_buffer_binding_size {binding}"
-        )));
+    let one = Sizes { replicas: 1, ..s };
+    if !one.fits(binding) {
+        // Windowed: each buffer whole must still fit the device's largest buffer.
+        let largest = (n * if s.contact { 16 } else { 12 }).max(b * 4);
+        if largest > limits.max_buffer_size {
+            return Err(Error::Gpu(format!(
+                "one replica of {n} particles needs a buffer of {largest} bytes, over max_buffer_size {}",
+                limits.max_buffer_size
+            )));
+        }
+        let bounds = Bounds {
+            binding,
+            align: limits.min_storage_buffer_offset_alignment as u64,
+            max_groups: max as u32,
+        };
+        check_windows(one, bounds)?;
+        return Ok(1);
     }
-    let per_replica = [n * 8, b * 4, groups * 16];
-    let by_memory = per_replica
-        .iter()
-        .chain(tables)
-        .filter(|&&s| s > 0)
-        .map(|&s| binding / s)
-        .min()
-        .unwrap_or(u64::MAX);
-    let r = by_memory.min(limits.max_compute_workgroups_per_dimension as u64);
-    if r == 0 {
-        return Err(Error::Gpu(format!(
-            "one replica of {n} particles exceeds max_storage_buffer_binding_size {binding}"
-        )));
-    }
+    let by_tables = tables.iter().filter(|&&t| t > 0).map(|&t| binding / t);
+    let r = by_tables.fold(one.replicas_in(binding), u64::min).min(max);
     Ok(r as usize)
 }
 
@@ -324,46 +330,66 @@ mod tests {
         Sample::build(&c).unwrap()
     }
 
+    /// Sizes of an `nx` x `ny` lattice with every site.
+    fn sizes(nx: u32, ny: u32) -> Sizes {
+        Sizes {
+            n: nx * ny,
+            nb: 3 * nx * ny - 2 * nx - 2 * ny + 1,
+            nx,
+            replicas: 1,
+            contact: false,
+        }
+    }
+
     #[test]
-    fn the_widest_dispatch_is_per_particle_and_the_topology_must_fit_a_binding() {
+    fn the_widest_dispatch_is_per_particle_and_a_sample_past_a_binding_runs_windowed() {
         let limits = wgpu::Limits::default(); // 65,535 workgroups, 128 MiB bindings
-        let bonds = |nx: u64, ny: u64| 3 * nx * ny - 2 * nx - 2 * ny + 1;
-        // 1500 x 1501: 105,000 workgroups of bonds, but 35,000 of particles: fits.
-        let (n, b) = (1500 * 1501, bonds(1500, 1501));
-        assert!(b.div_ceil(64) > 65_535);
-        assert!(max_replicas_of(&limits, n, b, &[4000]).unwrap() >= 1);
+                                              // 1500 x 1501: 105,000 workgroups of bonds, but 35,000 of particles: fits.
+        let s = sizes(1500, 1501);
+        assert!(s.nb.div_ceil(64) > 65_535);
+        assert!(max_replicas_of(&limits, s, &[4000]).unwrap() >= 1);
         // 2100 x 2101: 68,900 workgroups of particles, in two layers: fits.
-        assert!(max_replicas_of(&limits, 2100 * 2101, bonds(2100, 2101), &[4000]).is_ok());
+        assert!(max_replicas_of(&limits, sizes(2100, 2101), &[4000]).is_ok());
         // With 4 workgroups a dimension, 1280 particles need 5 layers: refused, naming
         // the limit.
         let tiny = wgpu::Limits {
             max_compute_workgroups_per_dimension: 4,
             ..limits.clone()
         };
-        let e = max_replicas_of(&tiny, 1280, 16, &[4000]).unwrap_err();
+        let e = max_replicas_of(&tiny, sizes(128, 10), &[4000]).unwrap_err();
         assert!(
             e.to_string()
                 .contains("max_compute_workgroups_per_dimension"),
             "{e}"
         );
-        // 2000 x 2001 fits the dispatch and its topology one 128 MiB binding: 12e6 bonds
-        // of 4 bytes, and the forward slots' 12 bytes a particle (48 MB).
-        let (n, b) = (2000 * 2001, bonds(2000, 2001));
-        assert!(max_replicas_of(&limits, n, b, &[4000]).unwrap() >= 1);
-        // It fits a 64 MiB binding, once (its bonds' break states take 48 MB a replica);
-        // with 32 MiB the topology does not fit: refused, naming it.
+        // 2000 x 2001 fits one 128 MiB binding: 12e6 bonds of 4 bytes, and the forward
+        // slots' 12 bytes a particle (48 MB); its break states take 48 MB a replica.
+        let s = sizes(2000, 2001);
+        assert_eq!(max_replicas_of(&limits, s, &[4000]).unwrap(), 2);
         let binding = |mib: u64| wgpu::Limits {
             max_storage_buffer_binding_size: mib << 20,
             ..limits.clone()
         };
-        assert_eq!(max_replicas_of(&binding(64), n, b, &[4000]).unwrap(), 1);
-        let e = max_replicas_of(&binding(32), n, b, &[4000]).unwrap_err();
-        assert!(e.to_string().contains("topology"), "{e}");
+        assert_eq!(max_replicas_of(&binding(64), s, &[4000]).unwrap(), 1);
+        // With 32 MiB its topology does not fit one binding: one replica, in windows.
+        assert!(!s.fits(32 << 20));
+        assert_eq!(max_replicas_of(&binding(32), s, &[4000]).unwrap(), 1);
+        // Past max_buffer_size it is refused, naming the limit; so is a table past a
+        // binding.
+        let small = wgpu::Limits {
+            max_buffer_size: 32 << 20,
+            ..binding(32)
+        };
+        let e = max_replicas_of(&small, s, &[4000]).unwrap_err();
+        assert!(e.to_string().contains("max_buffer_size"), "{e}");
+        let e = max_replicas_of(&binding(32), s, &[64 << 20]).unwrap_err();
+        assert!(e.to_string().contains("table"), "{e}");
         // 2400 x 2401 (5.8e6 particles) fits 128 MiB: its forward slots take 69 MB (a table
         // of all six, 138 MB, did not).
-        let (n, b) = (2400 * 2401, bonds(2400, 2401));
-        assert!(n * 24 > 128 << 20);
-        assert!(max_replicas_of(&limits, n, b, &[4000]).unwrap() >= 1);
+        let s = sizes(2400, 2401);
+        assert!(s.n as u64 * 24 > 128 << 20);
+        assert!(max_replicas_of(&limits, s, &[4000]).unwrap() >= 1);
+        assert!(s.fits(128 << 20));
     }
 
     #[test]

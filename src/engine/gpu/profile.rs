@@ -34,7 +34,8 @@ impl Batch {
             return Ok(None);
         }
         let per_step = self.step_kernels(0).len() as u32;
-        let chunk_steps = (DISPATCHES_PER_SUBMISSION - 1) / per_step;
+        let energy = self.energy_kernels().len() as u32;
+        let chunk_steps = (DISPATCHES_PER_SUBMISSION - energy) / per_step;
         let mut totals: Vec<(KernelId, u64, f64)> = Vec::new();
         let period = self.ctx.queue.get_timestamp_period() as f64 * 1e-9;
         let mut left = steps;
@@ -43,7 +44,7 @@ impl Batch {
             let ids = self.profile_chunk(n, period, &mut totals)?;
             self.step += n;
             left -= n;
-            debug_assert_eq!(ids, n * per_step + 1);
+            debug_assert_eq!(ids, n * per_step + self.energy_kernels().len() as u32);
         }
         Ok(Some(
             totals
@@ -71,7 +72,8 @@ impl Batch {
         }
         // One energy dispatch first, on the current state: it only writes the partial
         // sums, which the next observation writes again.
-        order.insert(0, self.energy_kernel());
+        let energy = self.energy_kernels();
+        order.splice(0..0, energy);
         let count = order.len() as u32;
         let set = self.ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
             label: Some("kernel times"),

@@ -3,6 +3,7 @@
 
 use super::batch::{Batch, STEPS_PER_SUBMISSION};
 use super::host::Records;
+use super::layout::BREAK_OVERFLOW;
 use crate::engine::{Observation, State};
 use crate::error::{Error, Result};
 
@@ -110,8 +111,10 @@ impl Batch {
                 a,
                 b,
                 c,
+                self.overflow_range(),
             ],
         )?;
+        self.check_overflow(&data[5])?;
         // Copied out: the byte vectors carry no alignment guarantee.
         let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&data[0]);
         let partials: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&data[1]);
@@ -173,9 +176,30 @@ impl Batch {
         let enc = self.encoder("read break steps");
         let nb = self.size.n_bonds as usize;
         let size = (self.len() * nb * 4) as u64;
-        let data = self.read(enc, &[(&self.buf.break_step, 0, size)])?;
+        let data = self.read(
+            enc,
+            &[(&self.buf.break_step, 0, size), self.overflow_range()],
+        )?;
+        self.check_overflow(&data[1])?;
         let all: Vec<u32> = bytemuck::pod_collect_to_vec(&data[0]);
         Ok(all.chunks(nb).map(|c| c.to_vec()).collect())
+    }
+
+    /// Where the break list's overflow flag is.
+    fn overflow_range(&self) -> (&wgpu::Buffer, u64, u64) {
+        (&self.buf.break_args, BREAK_OVERFLOW as u64 * 4, 4)
+    }
+
+    /// An error if a step's new breaks overflowed the break list (`flag`, read back from
+    /// [`Batch::overflow_range`]): their steps would be lost.
+    fn check_overflow(&self, flag: &[u8]) -> Result<()> {
+        if bytemuck::pod_read_unaligned::<u32>(flag) == 0 {
+            return Ok(());
+        }
+        Err(Error::Gpu(format!(
+            "more bonds broke in one step than the break list holds ({} entries, one binding): run this sample on the CPU engine or a device with larger bindings",
+            self.break_list_len
+        )))
     }
 
     /// Displacements and velocities of every replica.

@@ -1,0 +1,130 @@
+//! A sample larger than one storage binding runs in windows (src/engine/gpu/windows.rs):
+//! forced here by a device whose bindings are lowered to 32 KiB, it must give the run of
+//! one window to the bit (break steps, states, every observation's energies and counts),
+//! and so the CPU engine's on lavapipe.
+
+mod common;
+
+use brittle::engine::cpu::CpuEngine;
+use brittle::engine::gpu::{Caps, Gpu, GpuEngine};
+use brittle::engine::{first_break_step, run_to_end, Engine, RunRecord};
+use brittle::Sample;
+
+/// Bytes per storage binding of the small device.
+const BINDING: u64 = 32 << 10;
+
+fn run(e: &mut dyn Engine, s: &Sample) -> RunRecord {
+    run_to_end(e, s, &mut |_| Ok(())).unwrap()
+}
+
+/// Samples that take every path of the step, each 64 x 65 (4160 particles: 50 KB of
+/// forward slots, 49 KB of bonds): breaks and pre-broken bonds, a periodic seam, a hole,
+/// a crack and fixed edges, stages with damping and grips, projectiles, patches.
+fn samples() -> Vec<(&'static str, Sample)> {
+    let size = ["lattice.nx=64", "lattice.ny=65"];
+    let with = |more: &[&str]| common::sample(&[&size[..], more].concat());
+    vec![
+        (
+            "impact on microcracks",
+            with(&[
+                "impact.f_max=0.75",
+                "microstructure.microcracks.fraction=0.05",
+                "run.steps=400",
+            ]),
+        ),
+        (
+            "periodic rows, a hole, a crack, fixed bottom",
+            with(&[
+                r#"geometry.holes=[{"x": 30, "y": 17, "radius": 4}]"#,
+                r#"geometry.cracks=[{"x0": 5, "y0": 26, "x1": 15, "y1": 27}]"#,
+                "boundaries.left=periodic",
+                "boundaries.right=periodic",
+                "boundaries.bottom=fixed",
+                "impact.width=12",
+                "impact.center=5.5",
+                "impact.f_max=0.6",
+                "run.steps=500",
+            ]),
+        ),
+        (
+            "stages: a pulse, a damped relaxation, tension",
+            with(&[
+                r#"stages=[{"steps": 300, "impact": {"f_max": 0.6, "width": 8}},
+                              {"steps": 100, "damping": 2e8},
+                              {"steps": 500, "tension": {"strain_rate": 3e5}, "damping": 1e8}]"#,
+            ]),
+        ),
+        (
+            "projectiles",
+            with(&[
+                r#"stages=[{"steps": 400, "projectile": {"radius": 5, "density": 7800, "speed": 600, "angle": 25, "x": 20}},
+                              {"steps": 300, "projectile": {"radius": 3, "mass": 5e-10, "speed": 400, "edge": "left", "y": 20}}]"#,
+            ]),
+        ),
+        (
+            "patches",
+            with(&[
+                r#"stages=[{"steps": 200, "impact": {"f_max": 0.6, "width": 8, "center": 12}},
+                              {"steps": 300, "impact": {"f_max": 0.5, "width": 6, "edge": "bottom", "rise_steps": 80, "fall_steps": 80}}]"#,
+            ]),
+        ),
+    ]
+}
+
+#[test]
+fn a_sample_past_one_binding_runs_in_windows_as_in_one() {
+    let Some(whole) = common::gpu("a_sample_past_one_binding_runs_in_windows_as_in_one") else {
+        return;
+    };
+    let caps = Caps {
+        binding: Some(BINDING),
+        groups: Some(16),
+    };
+    let small = Gpu::with_caps(None, caps).unwrap();
+    let llvmpipe = whole.adapter_name().contains("llvmpipe");
+    for (what, s) in samples() {
+        let mut one = GpuEngine::new(&whole, &s).unwrap();
+        let mut windowed = GpuEngine::new(&small, &s).unwrap();
+        assert_eq!(one.windows(), [1, 1], "{what}");
+        let [p, b] = windowed.windows();
+        assert!(p > 1 && b > 1, "{what}: {p} particle and {b} bond windows");
+        let (x, y) = (run(&mut one, &s), run(&mut windowed, &s));
+        assert!(
+            first_break_step(&y.break_steps).is_some(),
+            "{what}: it breaks"
+        );
+        assert_eq!(x.break_steps, y.break_steps, "{what}: break steps");
+        assert_eq!(x.observations, y.observations, "{what}: observations");
+        let (u, v) = (one.state().unwrap(), windowed.state().unwrap());
+        assert_eq!(common::bits(&u), common::bits(&v), "{what}: states");
+        if llvmpipe {
+            let mut cpu = CpuEngine::<f32>::new(&s);
+            let z = run(&mut cpu, &s);
+            assert_eq!(z.break_steps, y.break_steps, "{what}: CPU break steps");
+            assert_eq!(
+                common::bits(&cpu.state().unwrap()),
+                common::bits(&v),
+                "{what}: CPU states"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_row_too_long_for_a_window_is_refused_naming_the_limit() {
+    if common::gpu("a_row_too_long_for_a_window_is_refused_naming_the_limit").is_none() {
+        return;
+    }
+    let caps = Caps {
+        binding: Some(BINDING),
+        groups: None,
+    };
+    let small = Gpu::with_caps(None, caps).unwrap();
+    // A row of 1600 particles and its halo take more than 32 KiB.
+    let s = common::sample(&["lattice.nx=1600", "lattice.ny=20", "run.steps=10"]);
+    let e = GpuEngine::new(&small, &s).err().expect("refused");
+    assert!(
+        e.to_string().contains("max_storage_buffer_binding_size"),
+        "{e}"
+    );
+}
