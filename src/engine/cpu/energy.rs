@@ -6,7 +6,9 @@ use rayon::prelude::*;
 
 use super::rows::{per_bond, row_squares, Consts, RunConsts};
 use super::runs::{add_rows, ordered_sum};
-use super::{simd_width, CpuEngine, SimdWidth};
+use super::CpuEngine;
+#[cfg(target_arch = "x86_64")]
+use super::{simd_width, SimdWidth};
 use crate::lattice::BondRun;
 use crate::model::bond_law::{bond_energy, strain_measure};
 use crate::real::Real;

@@ -7,7 +7,9 @@ pub enum SimdWidth {
     Avx512,
     /// AVX2 (8 f32 lanes).
     Avx2,
-    /// What the compile target guarantees (SSE2 on x86_64, NEON on aarch64).
+    /// What the compile target guarantees (SSE2 on x86_64, NEON on aarch64: 4 f32
+    /// lanes; `bench/aarch64-check.sh` checks that an aarch64 build computes the x86_64
+    /// build's results to the byte).
     Baseline,
 }
 

@@ -181,11 +181,12 @@ fn engine_pool(threads: usize) -> Result<rayon::ThreadPool> {
         .map_err(|err| Error::Other(format!("could not start {n} threads: {err}")))
 }
 
-/// Sets the calling thread to flush subnormal numbers to zero (x86 FTZ and DAZ). Ahead of
-/// a wave front the displacements decay through the subnormal range (below 1.2e-38 in
-/// f32), where x86 arithmetic is tens of times slower; flushed they are 0, which no
-/// observable notices. Every thread of an engine's pool sets it at its start, so any thread
-/// count gives the same numbers. Elsewhere (no such bits) nothing changes.
+/// Sets the calling thread to flush subnormal numbers to zero (x86 FTZ and DAZ; on
+/// aarch64 FPCR.FZ, which flushes subnormal inputs and results alike). Ahead of a wave
+/// front the displacements decay through the subnormal range (below 1.2e-38 in f32),
+/// where x86 arithmetic is tens of times slower; flushed they are 0, which no observable
+/// notices. Every thread of an engine's pool sets it at its start, so any thread count
+/// gives the same numbers. Elsewhere (no such bits) nothing changes.
 fn flush_subnormals() {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: the MXCSR bits FTZ (15) and DAZ (6) change only how this thread rounds tiny
@@ -194,6 +195,14 @@ fn flush_subnormals() {
     unsafe {
         use std::arch::x86_64::{_mm_getcsr, _mm_setcsr};
         _mm_setcsr(_mm_getcsr() | 0x8040);
+    }
+    #[cfg(target_arch = "aarch64")]
+    // SAFETY: FPCR bit 24 (FZ) changes only how this thread's floating-point operations
+    // treat subnormal numbers.
+    unsafe {
+        let fpcr: u64;
+        std::arch::asm!("mrs {}, fpcr", out(reg) fpcr);
+        std::arch::asm!("msr fpcr, {}", in(reg) fpcr | (1 << 24));
     }
 }
 
