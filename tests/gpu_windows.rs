@@ -128,3 +128,36 @@ fn a_row_too_long_for_a_window_is_refused_naming_the_limit() {
         "{e}"
     );
 }
+
+#[test]
+fn a_step_that_breaks_more_bonds_than_the_windowed_break_list_holds_fails_by_name() {
+    let Some(whole) = common::gpu(
+        "a_step_that_breaks_more_bonds_than_the_windowed_break_list_holds_fails_by_name",
+    ) else {
+        return;
+    };
+    // Pulled apart at 0.7 strain in its first step, every one of its 12,223 bonds breaks
+    // at step 1: more than the 8192 entries of a 32 KiB break list.
+    let s = common::sample(&[
+        "lattice.nx=64",
+        "lattice.ny=65",
+        r#"tension={"axis": "x", "strain_rate": 1e9}"#,
+        "run.dt=7e-10",
+        "run.steps=3",
+        "run.observe_every=1",
+    ]);
+    let x = run(&mut GpuEngine::new(&whole, &s).unwrap(), &s);
+    assert!(
+        x.break_steps.iter().all(|&t| t == 1),
+        "one window: all at step 1"
+    );
+    let caps = Caps {
+        binding: Some(BINDING),
+        groups: None,
+    };
+    let small = Gpu::with_caps(None, caps).unwrap();
+    let mut windowed = GpuEngine::new(&small, &s).unwrap();
+    assert!(windowed.windows()[0] > 1);
+    let e = run_to_end(&mut windowed, &s, &mut |_| Ok(())).unwrap_err();
+    assert!(e.to_string().contains("break list"), "{e}");
+}
