@@ -79,7 +79,7 @@ impl Window {
     /// Workgroups along x and z of its per-particle dispatch.
     pub fn particle_dispatch(&self) -> [u32; 2] {
         let u = &self.uniform;
-        let x = u.stride / WORKGROUP;
+        let x = (u.stride / WORKGROUP).max(1);
         let all = (u.p_end - u.p_begin).div_ceil(WORKGROUP).max(1);
         [x, all.div_ceil(x)]
     }

@@ -5,7 +5,9 @@
 //! without an adapter; on one, the twin's buffers can be compared with the GPU's.
 //!
 //! Each function follows its WGSL line by line, in f32, with the bond law of
-//! [`crate::model::bond_law`] and the rule of [`crate::model::breaks::acts`].
+//! [`crate::model::bond_law`] and the rule of [`crate::model::breaks::acts`], in the one
+//! window over everything of a batch that fits one binding (bases 0; windowed batches are
+//! tested against that on the device, `tests/gpu_windows.rs`).
 
 mod energy;
 mod grips;
