@@ -53,7 +53,7 @@ pub fn max_replicas(limits: &wgpu::Limits, sample: &Sample) -> Result<usize> {
 /// per-replica buffers (pulse record and table, drive table, grip buffers), bound whole,
 /// take `tables` bytes each. The per-particle dispatch runs in layers along z when its
 /// workgroups exceed one dimension; the energy kernel's is `ENERGY_CHUNK` times narrower
-/// and stays in x.
+/// and stays in x. A windowed sample's windows are sized to fit both.
 pub fn max_replicas_of(limits: &wgpu::Limits, s: Sizes, tables: &[u64]) -> Result<usize> {
     let (n, b) = (s.n as u64, s.nb as u64);
     if n > BOND_P_MASK as u64 + 1 {
@@ -63,14 +63,6 @@ pub fn max_replicas_of(limits: &wgpu::Limits, s: Sizes, tables: &[u64]) -> Resul
         )));
     }
     let max = limits.max_compute_workgroups_per_dimension.max(1) as u64;
-    let particle_groups = n.div_ceil(WORKGROUP as u64).max(1);
-    let layers = particle_groups.div_ceil(particle_groups.min(max));
-    let energy_groups = (s.energy_groups() as u64).div_ceil(WORKGROUP as u64);
-    if layers > max || energy_groups > max {
-        return Err(Error::Gpu(format!(
-            "lattice too large for one dispatch: its {n} particles need {particle_groups} workgroups ({layers} layers) and {energy_groups} for the energy, each at most max_compute_workgroups_per_dimension {max}"
-        )));
-    }
     let binding = limits
         .max_storage_buffer_binding_size
         .min(limits.max_buffer_size);
@@ -96,6 +88,15 @@ pub fn max_replicas_of(limits: &wgpu::Limits, s: Sizes, tables: &[u64]) -> Resul
         };
         check_windows(one, bounds)?;
         return Ok(1);
+    }
+    // In one window: its dispatches must fit the device's.
+    let particle_groups = n.div_ceil(WORKGROUP as u64).max(1);
+    let layers = particle_groups.div_ceil(particle_groups.min(max));
+    let energy_groups = (s.energy_groups() as u64).div_ceil(WORKGROUP as u64);
+    if layers > max || energy_groups > max {
+        return Err(Error::Gpu(format!(
+            "lattice too large for one dispatch: its {n} particles need {particle_groups} workgroups ({layers} layers) and {energy_groups} for the energy, each at most max_compute_workgroups_per_dimension {max}"
+        )));
     }
     let by_tables = tables.iter().filter(|&&t| t > 0).map(|&t| binding / t);
     let r = by_tables.fold(one.replicas_in(binding), u64::min).min(max);
@@ -374,6 +375,13 @@ mod tests {
         // With 32 MiB its topology does not fit one binding: one replica, in windows.
         assert!(!s.fits(32 << 20));
         assert_eq!(max_replicas_of(&binding(32), s, &[4000]).unwrap(), 1);
+        // Its windows' dispatches are sized to the device's: with 64 workgroups a
+        // dimension (977 layers in one window) it still runs.
+        let narrow = wgpu::Limits {
+            max_compute_workgroups_per_dimension: 64,
+            ..binding(32)
+        };
+        assert_eq!(max_replicas_of(&narrow, s, &[4000]).unwrap(), 1);
         // Past max_buffer_size it is refused, naming the limit; so is a table past a
         // binding.
         let small = wgpu::Limits {

@@ -262,7 +262,11 @@ fn window_size(s: Sizes, lim: Bounds) -> Result<u32> {
             s.nx, lim.binding
         )));
     }
-    Ok(w.min(s.n as u64) as u32)
+    // Each window's dispatches within the device's: its particles in at most
+    // `max_groups` layers, its energy chunks in one row of workgroups.
+    let g = lim.max_groups.max(1) as u64;
+    let by_dispatch = (g * g).min(g * ENERGY_CHUNK as u64) * WORKGROUP as u64;
+    Ok(w.min(by_dispatch).min(s.n as u64) as u32)
 }
 
 /// `x` rounded down to a multiple of `a`.
@@ -312,7 +316,10 @@ fn bond_windows(s: Sizes, bonds: &[u32], lim: Bounds, w: u32) -> Result<Vec<Wind
     let row_of = |b: u32| (bonds[b as usize] & BOND_P_MASK) / s.nx;
     let per_bond = lim.binding / 4 - lim.align;
     // A row's bonds are about three times its particles.
-    let mut w = (3 * w as u64).min(down(per_bond, ENERGY_CHUNK as u64)) as u32;
+    let by_dispatch = lim.max_groups.max(1) as u64 * (ENERGY_CHUNK * WORKGROUP) as u64;
+    let mut w = (3 * w as u64)
+        .min(down(per_bond, ENERGY_CHUNK as u64))
+        .min(by_dispatch) as u32;
     let mut out = Vec::new();
     let mut b0 = 0;
     while b0 < s.nb {
@@ -359,7 +366,7 @@ mod tests {
     use super::*;
     use crate::lattice::Lattice;
 
-    fn plan_of(l: &Lattice, contact: bool, binding: u64) -> Plan {
+    fn plan_of(l: &Lattice, contact: bool, binding: u64, max_groups: u32) -> Plan {
         let bonds: Vec<u32> = (l.bonds.iter())
             .map(|b| super::super::layout::bond_entry(b.p, b.orientation as u32))
             .collect();
@@ -373,7 +380,7 @@ mod tests {
         let lim = Bounds {
             binding,
             align: 256,
-            max_groups: 8,
+            max_groups,
         };
         Plan::new(s, &bonds, lim).unwrap()
     }
@@ -381,7 +388,7 @@ mod tests {
     #[test]
     fn a_batch_that_fits_one_binding_has_one_window_over_everything() {
         let l = Lattice::new(30, 31, 1e-6).unwrap();
-        let p = plan_of(&l, true, 1 << 20);
+        let p = plan_of(&l, true, 1 << 20, 8);
         assert_eq!(p.particles.len(), 1);
         assert_eq!(p.particles, p.bonds);
         let u = p.particles[0].uniform;
@@ -399,7 +406,7 @@ mod tests {
             .into_iter()
             .map(|periodic| {
                 let l = Lattice::with_shape(100, 101, 1e-6, None, periodic).unwrap();
-                let p = plan_of(&l, true, BINDING);
+                let p = plan_of(&l, true, BINDING, 8);
                 assert!(p.particles.len() > 2 && p.bonds.len() > 2, "{periodic}");
                 assert_eq!(p.break_list, BINDING / 4);
                 (l, p)
@@ -443,7 +450,8 @@ mod tests {
                 }
                 assert!(u.stride / WORKGROUP <= 8);
                 let [x, z] = w.particle_dispatch();
-                assert!(x * z * WORKGROUP >= u.p_end - u.p_begin);
+                assert!(x * z * WORKGROUP >= u.p_end - u.p_begin && z <= 8);
+                assert!(w.energy_dispatch() <= 8);
             }
             assert_eq!(next, l.n_particles() as u32);
         }
@@ -460,12 +468,26 @@ mod tests {
                 let parts = bound_particles(w);
                 let [_, bs, _] = w.bound.clone().unwrap();
                 assert!(bs.start <= u.b_begin as u64 && u.b_end as u64 <= bs.end);
+                assert!(w.energy_dispatch() <= 8);
                 for b in &l.bonds[u.b_begin as usize..u.b_end as usize] {
                     assert!(parts.contains(&(b.p as u64)) && parts.contains(&(b.q as u64)));
                 }
             }
             assert_eq!(next, l.n_bonds() as u32);
         }
+    }
+
+    #[test]
+    fn windows_are_sized_to_the_device_s_dispatch() {
+        // One workgroup a dimension: windows of 64 particles, 4096 bonds at most.
+        let l = Lattice::new(40, 41, 1e-6).unwrap();
+        let p = plan_of(&l, false, 16 << 10, 1);
+        for w in &p.particles {
+            assert_eq!(w.particle_dispatch(), [1, 1]);
+            assert_eq!(w.energy_dispatch(), 1);
+        }
+        assert_eq!(p.particles.len(), l.n_particles().div_ceil(64));
+        assert!(p.bonds.iter().all(|w| w.energy_dispatch() == 1));
     }
 
     #[test]
