@@ -5,5 +5,5 @@
 
 @group(0) @binding(B_PARAMS) var<uniform> params: Params;
 // What this dispatch covers, and the first element bound of each windowed array
-// (src/engine/gpu/windows.rs): element x of one is at x - base.
+// (src/engine/gpu/windows): element x of one is at x - base.
 @group(0) @binding(B_WINDOW) var<uniform> win: Window;

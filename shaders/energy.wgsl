@@ -3,7 +3,7 @@
 // ENERGY_CHUNK consecutive indices i (particle i and bond i). The CPU adds the
 // partials in f64.
 //
-// A windowed batch (src/engine/gpu/windows.rs) adds the particle terms and the bond terms
+// A windowed batch (src/engine/gpu/windows) adds the particle terms and the bond terms
 // of a chunk in separate dispatches, each writing its own components: the sums are the
 // same, since each component adds only its own terms.
 //

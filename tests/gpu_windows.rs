@@ -1,4 +1,4 @@
-//! A sample larger than one storage binding runs in windows (src/engine/gpu/windows.rs):
+//! A sample larger than one storage binding runs in windows (src/engine/gpu/windows):
 //! forced here by a device whose bindings are lowered to 32 KiB, it must give the run of
 //! one window to the bit (break steps, states, every observation's energies and counts),
 //! and so the CPU engine's on lavapipe.
