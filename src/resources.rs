@@ -34,10 +34,23 @@ pub fn available_memory() -> Option<(u64, String)> {
     }
     if let Ok(s) = std::env::var(MEMORY_LIMIT_VAR) {
         if let Some(v) = parse_size(&s) {
-            take(v, format!("{MEMORY_LIMIT_VAR}={s}"));
+            // A budget for the whole process: what it holds already is spent.
+            let held = resident_bytes().unwrap_or(0);
+            take(
+                v.saturating_sub(held),
+                format!("{MEMORY_LIMIT_VAR}={s} less this process's resident memory"),
+            );
         }
     }
     best
+}
+
+/// Resident memory of this process, bytes (`VmRSS` in `/proc/self/status`).
+fn resident_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = text.lines().find(|l| l.starts_with("VmRSS:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
 }
 
 /// Parses `123`, `64K`, `1.5G` (powers of 1024) into bytes.

@@ -1,7 +1,8 @@
 //! A sample larger than one storage binding runs in windows (src/engine/gpu/windows):
 //! forced here by a device whose bindings are lowered to 32 KiB, it must give the run of
 //! one window to the bit (break steps, states, every observation's energies and counts),
-//! and so the CPU engine's on lavapipe.
+//! and so the CPU engine's on lavapipe. And the device memory a batch is checked against
+//! on a software adapter, whose buffers are this machine's memory.
 
 mod common;
 
@@ -160,4 +161,70 @@ fn a_step_that_breaks_more_bonds_than_the_windowed_break_list_holds_fails_by_nam
     assert!(windowed.windows()[0] > 1);
     let e = run_to_end(&mut windowed, &s, &mut |_| Ok(())).unwrap_err();
     assert!(e.to_string().contains("break list"), "{e}");
+}
+
+#[test]
+fn the_device_memory_estimate_covers_the_buffers_made() {
+    let Some(whole) = common::gpu("the_device_memory_estimate_covers_the_buffers_made") else {
+        return;
+    };
+    let caps = Caps {
+        binding: Some(BINDING),
+        groups: Some(16),
+    };
+    let small = Gpu::with_caps(None, caps).unwrap();
+    for (what, s) in samples() {
+        for g in [&whole, &small] {
+            let [estimate, made] = GpuEngine::new(g, &s).unwrap().device_memory();
+            // Beyond the buffers, the estimate holds a state's read-back (16 bytes a
+            // particle) and at most 16 MiB of observation records.
+            let n = s.lattice.n_particles() as u64;
+            assert!(estimate >= made, "{what}: {estimate} < {made}");
+            assert!(
+                estimate <= made + 16 * n + (16 << 20) + (1 << 16),
+                "{what}: {estimate} vs {made}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_batch_past_this_machine_s_memory_on_a_software_adapter_is_refused_by_name() {
+    let name = "a_batch_past_this_machine_s_memory_on_a_software_adapter_is_refused_by_name";
+    let Some(g) = common::gpu(name) else {
+        return;
+    };
+    if !g.adapter_name().contains("llvmpipe") {
+        println!(
+            "{name}: SKIPPED (the check is for software adapters; this one is {:?})",
+            g.adapter_name()
+        );
+        return;
+    }
+    // A 4e6-particle run: its CPU-side estimate (about 540 MiB) fits 800 MiB, but with
+    // the adapter's buffers (about 460 MiB more) it does not.
+    let out = std::env::temp_dir().join(format!("brittle-gpu-memory-{}", std::process::id()));
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_brittle"))
+        .args(["run", "--engine", "gpu", "--adapter", "llvmpipe"])
+        .args([
+            "--set",
+            "lattice.nx=2000",
+            "--set",
+            "lattice.ny=2001",
+            "--set",
+            "run.steps=10",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .env("BRITTLE_MEMORY_LIMIT", "800M")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "{err}");
+    assert!(
+        err.contains("software adapter") && err.contains("`lattice`"),
+        "{err}"
+    );
+    assert!(!out.join("timeseries.csv").exists());
+    let _ = std::fs::remove_dir_all(&out);
 }

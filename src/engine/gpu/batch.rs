@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 
-use super::buffers::Buffers;
+use super::buffers::{device_bytes, Buffers};
 use super::context::GpuContext;
 use super::drive::DriveRing;
 use super::host::HostSide;
@@ -56,6 +56,8 @@ pub struct Batch {
     drive: Option<DriveRing>,
     /// Entries of the break list.
     pub(super) break_list_len: u64,
+    /// [`device_bytes`] of the batch: what a software adapter was checked to have room for.
+    device_estimate: u64,
     /// The uniform as uploaded (its load fields change with the pulse's patch).
     params: Params,
     bound: Bound,
@@ -80,6 +82,21 @@ impl Batch {
             n_replicas: p.n_replicas,
         };
         let plan = plan(&ctx, &packed)?;
+        let device_estimate = device_bytes(&packed, &plan, OBSERVATION_BYTES);
+        if ctx.adapter.device_type == "Cpu" {
+            // A software adapter's buffers are this machine's memory: refuse a batch that
+            // would not fit, as a CPU run is refused (its host-side data is already held).
+            let n = p.n_particles;
+            crate::resources::check_memory(
+                device_estimate,
+                "lattice",
+                &format!(
+                    "a GPU batch of {} x {n} particles on the software adapter {:?}",
+                    p.n_replicas, ctx.adapter.name
+                ),
+                "use a smaller lattice, fewer replicas per batch, or --engine cpu (faster than a software adapter)",
+            )?;
+        }
         let buf = Buffers::new(&ctx, &packed, &plan)?;
         let grips = p.grip_stride > 0;
         let bound = bind(
@@ -125,6 +142,7 @@ impl Batch {
             drive: DriveRing::new(samples),
             params: p,
             break_list_len: plan.break_list,
+            device_estimate,
             bound,
             ctx,
         };
@@ -148,6 +166,14 @@ impl Batch {
     /// binding; see [`super::windows`]).
     pub fn windows(&self) -> [usize; 2] {
         [self.bound.gather[0].len(), self.bound.break_check.len()]
+    }
+
+    /// Device memory: the estimate checked before the buffers were made (with a state's
+    /// read-back and the observation records at their largest), and the bytes of the
+    /// buffers made (with the observation records).
+    pub fn device_memory(&self) -> [u64; 2] {
+        let records = self.obs_counts.size() + self.obs_partials.size();
+        [self.device_estimate, self.buf.bytes() + records]
     }
 
     /// Replicas in the batch.

@@ -70,6 +70,30 @@ pub struct Buffers {
     pub window_stride: u64,
 }
 
+/// Bytes of the buffers [`Buffers::new`] creates for `packed` in `plan`, with the
+/// read-back of a state (a copy of `u` and `v` through staging buffers) and
+/// `observations` bytes of observation records: what a software adapter takes from this
+/// machine's memory.
+pub fn device_bytes(packed: &Packed, plan: &Plan, observations: u64) -> u64 {
+    let p = &packed.params;
+    let r = p.n_replicas as u64;
+    let (n, nb) = (p.n_particles as u64, p.n_bonds as u64);
+    // u twice, v, v_half, slot states; a projectile's contact forces.
+    let per_particle = r * (5 * 8 + 16 * p.contact as u64);
+    // Break steps and bond classes per replica; the bond table is shared.
+    let per_bond = r * 8 + 4;
+    let tables = (packed.pulse.len() + packed.affine.len()) as u64 * 4
+        + std::mem::size_of_val(&packed.drive[..]) as u64
+        + r * p.energy_groups as u64 * 16;
+    let read_back = 2 * 8 * r * n;
+    n * (per_particle + 12)
+        + nb * per_bond
+        + 4 * plan.break_list
+        + tables
+        + read_back
+        + observations
+}
+
 impl Buffers {
     /// Creates and fills the buffers of `packed`, in the windows of `plan`.
     pub fn new(ctx: &GpuContext, packed: &Packed, plan: &Plan) -> Result<Self> {
@@ -158,6 +182,40 @@ impl Buffers {
             windows: init("windows", &windows, wgpu::BufferUsages::UNIFORM),
             window_stride,
         })
+    }
+
+    /// Bytes of every buffer.
+    pub fn bytes(&self) -> u64 {
+        let all = [
+            &self.params,
+            &self.ctrl,
+            &self.u[0],
+            &self.u[1],
+            &self.v,
+            &self.v_half,
+            &self.break_step,
+            &self.bond_class,
+            &self.classes,
+            &self.replicas,
+            &self.slots,
+            &self.bonds,
+            &self.ext_v,
+            &self.counts,
+            &self.partials,
+            &self.slot_state,
+            &self.laws,
+            &self.break_args,
+            &self.break_list,
+            &self.pulse,
+            &self.drive,
+            &self.affine,
+            &self.grip_start,
+            &self.grip_force,
+            &self.grip_record,
+            &self.contact,
+            &self.windows,
+        ];
+        all.iter().map(|b| b.size()).sum()
     }
 
     /// The buffer bound at `binding` when the state is in `u[cur]`.

@@ -120,6 +120,11 @@ impl GpuEngine {
     pub fn windows(&self) -> [usize; 2] {
         self.batch.windows()
     }
+
+    /// Estimated and allocated device memory ([`Batch::device_memory`]).
+    pub fn device_memory(&self) -> [u64; 2] {
+        self.batch.device_memory()
+    }
 }
 
 impl Engine for GpuEngine {
