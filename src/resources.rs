@@ -13,8 +13,9 @@ pub const BONDS_CSV_ALL_UP_TO: usize = 1_000_000;
 pub const MAX_SAMPLE_PIXELS: f64 = 4096.0;
 
 /// Environment variable that caps the memory brittle plans with, in bytes or with a
-/// `K`, `M`, `G` or `T` suffix (powers of 1024), e.g. `BRITTLE_MEMORY_LIMIT=8G`. Useful
-/// where the scheduler's limit is not visible as a cgroup.
+/// `K`, `M`, `G` or `T` suffix (powers of 1024), e.g. `BRITTLE_MEMORY_LIMIT=8G`: a cap
+/// for the whole process, so what it already holds counts against it. Useful where the
+/// scheduler's limit is not visible as a cgroup.
 pub const MEMORY_LIMIT_VAR: &str = "BRITTLE_MEMORY_LIMIT";
 
 /// Memory this process may still use, bytes, and where the figure comes from; `None`
