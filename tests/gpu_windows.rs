@@ -14,6 +14,16 @@ use brittle::Sample;
 /// Bytes per storage binding of the small device.
 const BINDING: u64 = 32 << 10;
 
+/// The adapter with its bindings lowered to [`BINDING`] and at most `groups` workgroups
+/// a dispatch dimension.
+fn small_gpu(groups: Option<u32>) -> Gpu {
+    let caps = Caps {
+        binding: Some(BINDING),
+        groups,
+    };
+    Gpu::with_caps(None, caps).unwrap()
+}
+
 fn run(e: &mut dyn Engine, s: &Sample) -> RunRecord {
     run_to_end(e, s, &mut |_| Ok(())).unwrap()
 }
@@ -77,11 +87,7 @@ fn a_sample_past_one_binding_runs_in_windows_as_in_one() {
     let Some(whole) = common::gpu("a_sample_past_one_binding_runs_in_windows_as_in_one") else {
         return;
     };
-    let caps = Caps {
-        binding: Some(BINDING),
-        groups: Some(16),
-    };
-    let small = Gpu::with_caps(None, caps).unwrap();
+    let small = small_gpu(Some(16));
     let llvmpipe = whole.adapter_name().contains("llvmpipe");
     for (what, s) in samples() {
         let mut one = GpuEngine::new(&whole, &s).unwrap();
@@ -116,11 +122,7 @@ fn a_row_too_long_for_a_window_is_refused_naming_the_limit() {
     if common::gpu("a_row_too_long_for_a_window_is_refused_naming_the_limit").is_none() {
         return;
     }
-    let caps = Caps {
-        binding: Some(BINDING),
-        groups: None,
-    };
-    let small = Gpu::with_caps(None, caps).unwrap();
+    let small = small_gpu(None);
     // A row of 1600 particles and its halo take more than 32 KiB.
     let s = common::sample(&["lattice.nx=1600", "lattice.ny=20", "run.steps=10"]);
     let e = GpuEngine::new(&small, &s).err().expect("refused");
@@ -152,11 +154,7 @@ fn a_step_that_breaks_more_bonds_than_the_windowed_break_list_holds_fails_by_nam
         x.break_steps.iter().all(|&t| t == 1),
         "one window: all at step 1"
     );
-    let caps = Caps {
-        binding: Some(BINDING),
-        groups: None,
-    };
-    let small = Gpu::with_caps(None, caps).unwrap();
+    let small = small_gpu(None);
     let mut windowed = GpuEngine::new(&small, &s).unwrap();
     assert!(windowed.windows()[0] > 1);
     let e = run_to_end(&mut windowed, &s, &mut |_| Ok(())).unwrap_err();
@@ -168,11 +166,7 @@ fn the_device_memory_estimate_covers_the_buffers_made() {
     let Some(whole) = common::gpu("the_device_memory_estimate_covers_the_buffers_made") else {
         return;
     };
-    let caps = Caps {
-        binding: Some(BINDING),
-        groups: Some(16),
-    };
-    let small = Gpu::with_caps(None, caps).unwrap();
+    let small = small_gpu(Some(16));
     for (what, s) in samples() {
         for g in [&whole, &small] {
             let [estimate, made] = GpuEngine::new(g, &s).unwrap().device_memory();

@@ -77,7 +77,7 @@ pub fn open_gpu(
     match crate::engine::gpu::Gpu::new(adapter) {
         // `auto` means "faster if there is a GPU": a software adapter (lavapipe) is slower
         // than the CPU engine, so auto takes it only when named with --adapter.
-        Ok(g) if !required && adapter.is_none() && g.ctx.adapter.device_type == "Cpu" => {
+        Ok(g) if !required && adapter.is_none() && g.ctx.adapter.is_software() => {
             eprintln!(
                 "note: only a software GPU adapter ({}) was found; running on the faster CPU engine (use --engine gpu to run on it)",
                 g.adapter_name()

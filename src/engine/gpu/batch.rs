@@ -83,7 +83,7 @@ impl Batch {
         };
         let plan = plan(&ctx, &packed)?;
         let device_estimate = device_bytes(&packed, &plan, OBSERVATION_BYTES);
-        if ctx.adapter.device_type == "Cpu" {
+        if ctx.adapter.is_software() {
             // A software adapter's buffers are this machine's memory: refuse a batch that
             // would not fit, as a CPU run is refused (its host-side data is already held).
             let n = p.n_particles;
@@ -449,20 +449,21 @@ fn bind(
     single_class: bool,
     grips: bool,
 ) -> Result<Bound> {
-    let all: Vec<&Window> = plan.all().collect();
-    let one = |id: KernelId, cur: usize, w: &Window| {
-        let k = all.iter().position(|x| std::ptr::eq(*x, w));
-        let uniform = k.expect("a window of the plan") as u64 * buf.window_stride;
+    // Window `k` of `plan.all()` has its uniform at k window strides.
+    let one = |id: KernelId, cur: usize, (k, w): (usize, &Window)| {
+        let uniform = k as u64 * buf.window_stride;
         let kernel = kernels.get(id);
         BoundKernel::new(ctx, kernel, |b| buf.get(b, cur), (w, uniform), replicas)
     };
-    let each = |id: KernelId, cur: usize, ws: &mut dyn Iterator<Item = &Window>| {
+    type Windows<'p> = dyn Iterator<Item = (usize, &'p Window)> + 'p;
+    let each = |id: KernelId, cur: usize, ws: &mut Windows| {
         ws.map(|w| one(id, cur, w)).collect::<Result<Vec<_>>>()
     };
-    let particles = |id: KernelId, cur: usize| each(id, cur, &mut plan.particles.iter());
-    let bonds = |id: KernelId| each(id, 0, &mut plan.bonds.iter());
+    let n_particle = plan.particles.len();
+    let particles = |id: KernelId, cur: usize| each(id, cur, &mut plan.all().take(n_particle));
+    let bonds = |id: KernelId| each(id, 0, &mut plan.bond_windows());
     let energy = |cur: usize| each(KernelId::Energy, cur, &mut plan.energy());
-    let first = &plan.particles[0];
+    let first = (0, &plan.particles[0]);
     let gather = if single_class {
         KernelId::GatherSingleClass
     } else {

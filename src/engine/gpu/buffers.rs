@@ -2,9 +2,9 @@
 
 use wgpu::util::DeviceExt;
 
-use super::context::GpuContext;
 use std::mem::size_of;
 
+use super::context::GpuContext;
 use super::layout::{Binding, GpuWindow, BREAK_ARGS_LEN, COUNTS_PER_REPLICA};
 use super::packing::Packed;
 use super::patches::ext_rows;
@@ -135,7 +135,7 @@ impl Buffers {
         let window_stride = (size_of::<GpuWindow>() as u64)
             .next_multiple_of(ctx.limits.min_uniform_buffer_offset_alignment as u64);
         let mut windows = vec![0u8; plan.all().count() * window_stride as usize];
-        for (k, w) in plan.all().enumerate() {
+        for (k, w) in plan.all() {
             let at = k * window_stride as usize;
             let one = bytemuck::bytes_of(&w.uniform);
             windows[at..at + one.len()].copy_from_slice(one);
@@ -184,38 +184,9 @@ impl Buffers {
         })
     }
 
-    /// Bytes of every buffer.
+    /// Bytes of every buffer (each is bound at one binding, `u[1]` as `UNext`).
     pub fn bytes(&self) -> u64 {
-        let all = [
-            &self.params,
-            &self.ctrl,
-            &self.u[0],
-            &self.u[1],
-            &self.v,
-            &self.v_half,
-            &self.break_step,
-            &self.bond_class,
-            &self.classes,
-            &self.replicas,
-            &self.slots,
-            &self.bonds,
-            &self.ext_v,
-            &self.counts,
-            &self.partials,
-            &self.slot_state,
-            &self.laws,
-            &self.break_args,
-            &self.break_list,
-            &self.pulse,
-            &self.drive,
-            &self.affine,
-            &self.grip_start,
-            &self.grip_force,
-            &self.grip_record,
-            &self.contact,
-            &self.windows,
-        ];
-        all.iter().map(|b| b.size()).sum()
+        Binding::ALL.iter().map(|&b| self.get(b, 0).size()).sum()
     }
 
     /// The buffer bound at `binding` when the state is in `u[cur]`.

@@ -32,6 +32,14 @@ pub struct AdapterSummary {
     pub max_storage_buffers_per_shader_stage: u32,
 }
 
+impl AdapterSummary {
+    /// Whether it is a software adapter (device type CPU, such as lavapipe): slower than
+    /// the CPU engine, and its buffers are this machine's memory.
+    pub fn is_software(&self) -> bool {
+        self.device_type == format!("{:?}", wgpu::DeviceType::Cpu)
+    }
+}
+
 fn summarise(a: &wgpu::Adapter) -> AdapterSummary {
     let i = a.get_info();
     let l = a.limits();

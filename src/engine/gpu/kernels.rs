@@ -4,9 +4,9 @@
 //! batch's buffers. Nothing here needs an adapter but [`Kernels::new`] and
 //! [`BoundKernel::new`].
 
-use super::context::GpuContext;
 use std::mem::size_of;
 
+use super::context::GpuContext;
 use super::layout::{self, Binding, GpuWindow, ENERGY_CHUNK, WORKGROUP};
 use super::windows::Window;
 use crate::error::{Error, Result};

@@ -74,7 +74,7 @@ pub fn max_replicas_of(limits: &wgpu::Limits, s: Sizes, tables: &[u64]) -> Resul
     let one = Sizes { replicas: 1, ..s };
     if !one.fits(binding) {
         // Windowed: each buffer whole must still fit the device's largest buffer.
-        let largest = (n * if s.contact { 16 } else { 12 }).max(b * 4);
+        let largest = (n * s.particle_bytes()).max(b * 4);
         if largest > limits.max_buffer_size {
             return Err(Error::Gpu(format!(
                 "one replica of {n} particles needs a buffer of {largest} bytes, over max_buffer_size {}",

@@ -76,12 +76,10 @@ impl Window {
         [x, all.div_ceil(x)]
     }
 
-    /// Workgroups along x and z of its per-particle dispatch.
+    /// Workgroups along x and z of its per-particle dispatch (`stride` particles a layer).
     pub fn particle_dispatch(&self) -> [u32; 2] {
         let u = &self.uniform;
-        let x = (u.stride / WORKGROUP).max(1);
-        let all = (u.p_end - u.p_begin).div_ceil(WORKGROUP).max(1);
-        [x, all.div_ceil(x)]
+        Self::particle_groups(&(u.p_begin..u.p_end), u.stride / WORKGROUP)
     }
 
     /// Workgroups along x of its energy dispatch.
@@ -126,7 +124,7 @@ impl Sizes {
     }
 
     /// Bytes a particle takes in its largest windowed array.
-    fn particle_bytes(&self) -> u64 {
+    pub fn particle_bytes(&self) -> u64 {
         if self.contact {
             16
         } else {
@@ -179,20 +177,22 @@ impl Plan {
         self.particles[0].bound.is_some()
     }
 
-    /// The windows of the energy kernel: the particle windows, and the bond windows
-    /// where windowed (one window over everything does both terms).
-    pub fn energy(&self) -> impl Iterator<Item = &Window> {
-        let bonds = if self.windowed() {
-            &self.bonds[..]
-        } else {
-            &[]
-        };
-        self.particles.iter().chain(bonds)
+    /// The windows of the energy kernel, with their uniforms' places in [`Plan::all`]:
+    /// the particle windows, and the bond windows where windowed (one window over
+    /// everything does both terms).
+    pub fn energy(&self) -> impl Iterator<Item = (usize, &Window)> {
+        let bonds = if self.windowed() { self.bonds.len() } else { 0 };
+        self.all().take(self.particles.len() + bonds)
     }
 
-    /// Every window, particles' then bonds': the order of their uniforms.
-    pub fn all(&self) -> impl Iterator<Item = &Window> {
-        self.particles.iter().chain(&self.bonds)
+    /// The bond windows, with their uniforms' places in [`Plan::all`].
+    pub fn bond_windows(&self) -> impl Iterator<Item = (usize, &Window)> {
+        self.all().skip(self.particles.len())
+    }
+
+    /// Every window, particles' then bonds', with its place: the order of their uniforms.
+    pub fn all(&self) -> impl Iterator<Item = (usize, &Window)> {
+        self.particles.iter().chain(&self.bonds).enumerate()
     }
 
     /// One window over every particle, bond and chunk of every replica.
