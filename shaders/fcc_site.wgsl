@@ -20,12 +20,15 @@ struct Site {
 }
 
 fn site_of(gid: vec3<u32>) -> Site {
-    let nx = params.sizes[0].x;
-    let ny = params.sizes[0].y;
     let n = params.sizes[1].y;
     let all = gid.x + gid.y * params.sizes[1].w + gid.z * params.sizes[2].x;
-    let replica = all / n;
-    let p = all % n;
+    return site_at(all % n, all / n);
+}
+
+// The site of particle `p` of `replica`.
+fn site_at(p: u32, replica: u32) -> Site {
+    let nx = params.sizes[0].x;
+    let ny = params.sizes[0].y;
     let i = p % nx;
     let j = (p / nx) % ny;
     let k = p / (nx * ny);
@@ -33,6 +36,31 @@ fn site_of(gid: vec3<u32>) -> Site {
     let col = PAD + i;
     let base = replica * params.sizes[2].y + row * 3u * params.sizes[0].w + col;
     return Site(p, replica, row, col, base, (k % 3u) * 2u + j % 2u);
+}
+
+// The index of the site's first forward slot's limit (slot f: + f w) in the buffer.
+fn limit_base(site: Site) -> u32 {
+    return site.replica * params.sizes[2].z + site.row * 6u * params.sizes[0].w + site.col;
+}
+
+// Offset number n (0-11: partners, 12-23: limits) of a kind of row.
+fn offset(kind: u32, n: u32) -> i32 {
+    let at = kind * 24u + n;
+    return params.offsets[at / 4u][at % 4u];
+}
+
+// Where the rows wrap (`params.flags.z`), the shift of a partner at offset `o` from the
+// site past either end of the row: the site one period (nx) back or on, -+nx (the CPU
+// reads the same values from its ghost columns); 0 elsewhere.
+fn seam_shift(site: Site, o: i32) -> i32 {
+    if (params.flags.z == 0u) {
+        return 0;
+    }
+    let nx = i32(params.sizes[0].x);
+    // The step along the row (di, -2 to 2) of the offset (rows * 3w + di).
+    let m = 3 * i32(params.sizes[0].w);
+    let a = i32(site.col) - i32(PAD) + ((o % m) + m + 2) % m - 2;
+    return select(select(0, -nx, a >= nx), nx, a < 0);
 }
 
 // Index into a per-replica row of the loaded particles (`ext_v`'s rows) of loaded

@@ -27,18 +27,6 @@
 // which the host computed at the drifted displacements, as the CPU does.
 @group(0) @binding(B_CONTACT) var<storage, read> contact: array<vec4<f32>>;
 
-// Offset number n (0-11: partners, 12-23: limits) of a kind of row.
-fn offset(kind: u32, n: u32) -> i32 {
-    let at = kind * 24u + n;
-    return params.offsets[at / 4u][at % 4u];
-}
-
-// The step along the row (di, -2 to 2) of a partner offset `o` (rows * 3w + di).
-fn step_along_row(o: i32, w: u32) -> i32 {
-    let m = 3 * i32(w);
-    return ((o % m) + m + 2) % m - 2;
-}
-
 @compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let site = site_of(gid);
@@ -48,7 +36,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let w = params.sizes[0].w;
     let base = site.base;
-    let lim_base = site.replica * params.sizes[2].z + site.row * 6u * w + site.col;
+    let lim_base = limit_base(site);
     let kind = site.kind;
     let eps0 = params.law[0].y;
     let inv_r0sq = params.law[0].z;
@@ -60,19 +48,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var fy = 0.0;
     var fz = 0.0;
     var broke = 0u;
-    // Where the rows wrap (`params.flags.z`), a partner past either end of the row is the
-    // site one period (nx) back or on: its index shifts by -+nx (the CPU reads the same
-    // values from its ghost columns).
-    let seam = params.flags.z != 0u;
-    let nx = i32(params.sizes[0].x);
-    let i_row = i32(site.col) - i32(PAD);
     for (var s = 0u; s < 12u; s++) {
         let o = offset(kind, s);
-        var shift = 0;
-        if (seam) {
-            let a = i_row + step_along_row(o, w);
-            shift = select(select(0, -nx, a >= nx), nx, a < 0);
-        }
+        // Across the seam of wrapping rows, the partner's image one period over.
+        let shift = seam_shift(site, o);
         let q = u32(i32(base) + o + shift);
         let d = vec3<f32>(fl(u[q] - ux), fl(u[q + w] - uy), fl(u[q + 2u * w] - uz));
         // A bond's limit is its holder's: this site's own for a forward slot, else the

@@ -33,6 +33,7 @@ fn obs_bits(o: &brittle::engine::Observation) -> Vec<u64> {
         o.broken.gb as u64,
         o.stress.to_bits(),
     ];
+    b.extend(o.broken.counters().map(u64::from));
     b.extend(o.sphere.iter().flatten().map(|x| x.to_bits()));
     b
 }
@@ -53,6 +54,8 @@ fn on_cpu(s: &FccSample, chunks: &[u32]) -> Trace {
 
 fn on_gpu(g: &Gpu, s: &FccSample, chunks: &[u32]) -> Trace {
     let mut e = GpuFccEngine::new(g, s).unwrap();
+    // Observed by the kernel, as on a card (a software adapter's default is the host).
+    e.sum_on_device(true);
     let mut t = Vec::new();
     for &n in chunks {
         e.advance(n).unwrap();
@@ -195,6 +198,66 @@ fn the_gpu_runs_the_cpu_fused_step_to_the_bit() {
 }
 
 #[test]
+fn an_observation_is_summed_on_the_device_and_reads_back_only_its_records() {
+    let Some(g) = gpu("an_observation_is_summed_on_the_device_and_reads_back_only_its_records")
+    else {
+        return;
+    };
+    // Grains (boundary bonds), microcracks, and rows that wrap; two replicas a batch.
+    let grains = [
+        "microstructure.grains.radius=2",
+        "microstructure.grains.gb_energy_ratio=0.5",
+    ];
+    let wrap = ["boundaries.left=periodic", "boundaries.right=periodic"];
+    for (what, extra) in [("grains", grains), ("periodic", wrap)] {
+        let (s, t) = (
+            sample(19, 14, 11, &extra),
+            sample(19, 14, 11, &[extra[0], extra[1], "seed=9"]),
+        );
+        let mut e = GpuFccBatch::new(&g, &[&s, &t]).unwrap();
+        assert_eq!(e.observes_on_device(), !g.ctx.adapter.is_software());
+        e.sum_on_device(true);
+        assert!(e.observes_on_device(), "{what}");
+        e.advance(200).unwrap();
+        let before = g.ctx.bytes_read();
+        let dev = e.observe_all().unwrap();
+        let read = g.ctx.bytes_read() - before;
+        // 32 bytes per replica and chunk of 64 particles, nothing else.
+        let n = s.lattice.n_particles();
+        assert_eq!(read, 2 * 32 * n.div_ceil(64) as u64, "{what}");
+        // The same observation again is not made again.
+        assert_eq!(e.observe(1).unwrap(), dev[1]);
+        assert_eq!(g.ctx.bytes_read() - before, read);
+        let host = e.observe_on_host().unwrap();
+        let arrays = g.ctx.bytes_read() - before - read;
+        assert!(
+            arrays > 100 * read,
+            "{what}: the arrays {arrays} B, the records {read} B"
+        );
+        for (k, (d, h)) in dev.iter().zip(&host).enumerate() {
+            let b = &d.broken;
+            assert!(b.total > 50, "{what} {k}: {} broken", b.total);
+            assert_eq!(b.matrix + b.gb, b.total);
+            assert!(
+                b.by_orientation.iter().sum::<u32>() < b.total,
+                "bonds between layers"
+            );
+            if what == "grains" {
+                assert!(b.gb > 0 && b.matrix > 0, "{what} {k}: {b:?}");
+            }
+            assert_eq!(d.broken, h.broken, "{what} {k}");
+            if bitwise(&g) {
+                assert_eq!(obs_bits(d), obs_bits(h), "{what} {k}");
+            } else {
+                for (x, y) in [(d.kinetic, h.kinetic), (d.potential, h.potential)] {
+                    assert!((x - y).abs() <= 1e-5 * x.abs(), "{what} {k}: {x} vs {y}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn a_dispatch_in_several_rows_of_workgroups_is_the_same_run() {
     if gpu("a_dispatch_in_several_rows_of_workgroups_is_the_same_run").is_none() {
         return;
@@ -209,6 +272,7 @@ fn a_dispatch_in_several_rows_of_workgroups_is_the_same_run() {
 /// The traces of `samples` advanced together in one batch by `chunks`.
 fn on_gpu_batch(g: &Gpu, samples: &[&FccSample], chunks: &[u32]) -> Vec<Trace> {
     let mut e = GpuFccBatch::new(g, samples).unwrap();
+    e.sum_on_device(true);
     assert_eq!(e.n_replicas(), samples.len());
     let mut t = vec![Trace::new(); samples.len()];
     for &n in chunks {

@@ -143,7 +143,7 @@ fn fcc_rows(args: &BenchArgs, n: usize) -> Result<()> {
         crate::config::RunSettings::default().observe_every
     );
     println!(
-        "{:<18} {:<4} {:>8} {:>9} {:>18} {:>13} {:>12}",
+        "{:<22} {:<4} {:>8} {:>9} {:>18} {:>13} {:>12}",
         "engine", "prec", "threads", "seconds", "particle-steps/s", "vs 2D f32 x1", "vs fcc ref"
     );
     let base = bench_cpu(Precision::F32, 1, 1, steps)?;
@@ -168,15 +168,26 @@ fn fcc_rows(args: &BenchArgs, n: usize) -> Result<()> {
             }
         }
     }
+    let mut costs = Vec::new();
     if args.engine != BenchEngine::Cpu {
         let gpu = Gpu::new(args.adapter.as_deref())?;
         println!("gpu: {}", gpu.adapter_name());
+        use crate::experiments::bench::{bench_fcc_gpu, GpuObserving};
         for r in [1, args.fcc_replicas] {
-            let row = crate::experiments::bench::bench_fcc_gpu(&gpu, n, steps, r, set)?;
+            let (row, _) = bench_fcc_gpu(&gpu, n, (steps, r), GpuObserving::AtEnd, set)?;
             rows.push((row, f32_reference));
             if args.fcc_replicas == 1 {
                 break;
             }
+        }
+        // Observed as a run is, summed on the device and (as before) on the host, each
+        // twice, alternated.
+        let every = crate::config::RunSettings::default().observe_every;
+        let (device, host) = (GpuObserving::Device(every), GpuObserving::Host(every));
+        for observing in [device, host, device, host] {
+            let (row, cost) = bench_fcc_gpu(&gpu, n, (steps, 1), observing, set)?;
+            costs.push((row.engine.clone(), cost));
+            rows.push((row, f32_reference));
         }
     }
     for (r, reference) in &rows {
@@ -188,7 +199,7 @@ fn fcc_rows(args: &BenchArgs, n: usize) -> Result<()> {
             k => format!("{} x{k}", r.engine),
         };
         println!(
-            "{:<18} {:<4} {:>8} {:>9.3} {:>18.3e} {:>13.3} {:>12}",
+            "{:<22} {:<4} {:>8} {:>9.3} {:>18.3e} {:>13.3} {:>12}",
             name,
             r.precision,
             r.threads,
@@ -198,9 +209,24 @@ fn fcc_rows(args: &BenchArgs, n: usize) -> Result<()> {
             vs_ref
         );
     }
+    for (engine, c) in &costs {
+        let k = c.observations.max(1) as f64;
+        println!(
+            "{engine}: {} observations, {:.2} ms and {:.0} bytes read back each",
+            c.observations,
+            1e3 * c.seconds / k,
+            c.bytes as f64 / k
+        );
+    }
     let rows: Vec<BenchRow> = rows.into_iter().map(|(r, _)| r).collect();
     if let Some(p) = &args.json {
-        let json = serde_json::to_string_pretty(&serde_json::json!({ "rows": rows }));
+        let observing: Vec<serde_json::Value> = costs
+            .iter()
+            .map(|(engine, c)| serde_json::json!({"engine": engine, "cost": c}))
+            .collect();
+        let json = serde_json::to_string_pretty(
+            &serde_json::json!({ "rows": rows, "observing": observing }),
+        );
         crate::outputs::write_atomic(p, json.expect("rows serialise").as_bytes())?;
     }
     Ok(())

@@ -197,34 +197,79 @@ fn fcc_bench_sample(n: usize, steps: u32, set: &[String]) -> Result<crate::sampl
     crate::sample_fcc::FccSample::build(&RunConfig::from_json_with_overrides(None, &o)?)
 }
 
-/// [`bench_fcc`] on the GPU engine (engine `gpu-fcc`, f32; `threads` 0 in the row):
-/// `replicas` copies of the block advanced together in one batch (`runs` in the row).
+/// How [`bench_fcc_gpu`] observes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GpuObserving {
+    /// At the end only (engine `gpu-fcc`).
+    AtEnd,
+    /// Every so many steps, summed on the device (`gpu-fcc-observed`).
+    Device(u32),
+    /// Every so many steps, by the host mirrors from the device's arrays
+    /// (`gpu-fcc-observed-host`: what an observation did before the device summed it).
+    Host(u32),
+}
+
+/// What [`bench_fcc_gpu`]'s observations cost: how many, their seconds and the bytes
+/// they read back from the device, in all.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct ObservingCost {
+    /// Observations made.
+    pub observations: u32,
+    /// Seconds spent in them.
+    pub seconds: f64,
+    /// Bytes they read back.
+    pub bytes: u64,
+}
+
+/// [`bench_fcc`] on the GPU engine (f32; `threads` 0 in the row): `replicas` copies of the
+/// block advanced together in one batch (`runs` in the row), observed as `observing`;
+/// with what the observations cost.
 pub fn bench_fcc_gpu(
     gpu: &crate::engine::gpu::Gpu,
     n: usize,
-    steps: u32,
-    replicas: usize,
+    (steps, replicas): (u32, usize),
+    observing: GpuObserving,
     set: &[String],
-) -> Result<BenchRow> {
+) -> Result<(BenchRow, ObservingCost)> {
     let s = fcc_bench_sample(n, steps, set)?;
     let samples = vec![&s; replicas.max(1)];
     let mut e = crate::engine::gpu::fcc::GpuFccBatch::new(gpu, &samples)?;
+    // The kernel's sums, on a software adapter too (whose default is the host's).
+    e.sum_on_device(matches!(observing, GpuObserving::Device(_)));
+    let (every, engine) = match observing {
+        GpuObserving::AtEnd => (steps, "gpu-fcc"),
+        GpuObserving::Device(k) => (k, "gpu-fcc-observed"),
+        GpuObserving::Host(k) => (k, "gpu-fcc-observed-host"),
+    };
     let start = Instant::now();
-    e.advance(steps)?;
-    for k in 0..samples.len() {
-        e.observe(k)?;
+    let mut done = 0;
+    let mut cost = ObservingCost::default();
+    while done < steps {
+        let k = every.max(1).min(steps - done);
+        e.advance(k)?;
+        let (t, b) = (Instant::now(), gpu.ctx.bytes_read());
+        if matches!(observing, GpuObserving::Host(_)) {
+            e.observe_on_host()?;
+        } else {
+            e.observe_all()?;
+        }
+        cost.observations += 1;
+        cost.seconds += t.elapsed().as_secs_f64();
+        cost.bytes += gpu.ctx.bytes_read() - b;
+        done += k;
     }
     let seconds = start.elapsed().as_secs_f64();
     let work = s.lattice.n_particles() as f64 * steps as f64 * samples.len() as f64;
-    Ok(BenchRow {
-        engine: "gpu-fcc".into(),
+    let row = BenchRow {
+        engine: engine.into(),
         precision: "f32".into(),
         runs: samples.len(),
         threads: 0,
         steps,
         seconds,
         particle_steps_per_second: work / seconds,
-    })
+    };
+    Ok((row, cost))
 }
 
 /// Times `runs` reference runs of `steps` steps advanced together on the GPU, as many

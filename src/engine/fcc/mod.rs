@@ -9,6 +9,7 @@
 
 mod drive;
 pub mod fused;
+pub mod observation;
 pub mod reference;
 mod sphere;
 

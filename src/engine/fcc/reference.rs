@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use super::drive::{sum_squares, Drive};
 use super::{count, engine_pool, CHUNK};
 use crate::engine::{EngineInfo, Observation, INTACT};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::lattice::fcc::in_plane_orientation;
 use crate::lattice::fcc::{slot_vector, FccLattice, FCC_NEIGHBOURS, FORWARD_SLOTS};
 use crate::lattice::NO_BOND;
@@ -26,6 +26,7 @@ use crate::model::{BrokenCounts, ClassKind};
 use crate::real::Real;
 use crate::sample_fcc::FccSample;
 
+use super::observation::{energy_sums, held_energy, speed_squared, Observed};
 use super::sphere::{restage, Strike};
 
 /// A running FCC simulation on the reference step.
@@ -134,30 +135,16 @@ impl<'s, T: Real> FccReference<'s, T> {
 
     /// Counts and energies at the current step; an error if the state went non-finite.
     pub fn observe(&self) -> Result<Observation> {
-        let m = self.sample.material.mass;
-        let kinetic = 0.5 * m * sum_squares(self.v.as_slice());
-        let potential = self.potential();
-        if !(kinetic.is_finite() && potential.is_finite()) {
-            return Err(Error::Other(format!(
-                "the state is not finite at step {} (kinetic {kinetic:e} J, potential {potential:e} J): lower run.dt or the load",
-                self.step
-            )));
-        }
-        if let Some(n) = self.strike.as_ref().and_then(|s| s.through) {
-            return Err(crate::engine::contact::through_error(n));
-        }
-        // The sphere's kinetic and contact energy count with the block's.
-        let (sphere_k, contact) = self.strike.as_ref().map_or((0.0, 0.0), Strike::energies);
-        Ok(Observation {
+        Observed {
             step: self.step,
             broken: self.broken,
-            kinetic: kinetic + sphere_k,
-            potential: potential + contact,
+            sums: self.energy_sums(),
+            mass: self.sample.material.mass,
             external_work: self.external_work,
             stress: self.drive.as_ref().map_or(0.0, |d| d.stress()),
-            projectile: None,
-            sphere: self.strike.as_ref().map(|s| s.flight.observed()),
-        })
+            strike: self.strike.as_ref(),
+        }
+        .finish()
     }
 
     /// Break state of every bond.
@@ -186,26 +173,38 @@ impl<'s, T: Real> FccReference<'s, T> {
         }
     }
 
-    /// Potential energy of every acting bond, J.
-    fn potential(&self) -> f64 {
+    /// `sum |v|^2` and the potential energy of every acting bond, J, in the order of
+    /// [`super::observation`] (each particle's bonds at its forward slots), on the
+    /// engine's threads.
+    fn energy_sums(&self) -> [f64; 2] {
         let l = &self.sample.lattice;
-        (0..self.state.len())
-            .map(|b| {
-                let c = &self.consts[self.sample.bond_class[b] as usize];
-                let [p, q] = l.bonds[b];
-                let eps = strain_measure3(
-                    self.reference[b],
-                    sub(self.u[q as usize], self.u[p as usize]),
-                    c.eps0,
-                    c.inv_r0sq,
-                );
-                if acts(self.state[b] != INTACT, eps) {
-                    bond_energy(eps, c.a).to_f64()
-                } else {
-                    0.0
-                }
+        self.pool.install(|| {
+            let e: Vec<T> = (0..self.state.len())
+                .into_par_iter()
+                .map(|b| {
+                    let c = &self.consts[self.sample.bond_class[b] as usize];
+                    let [p, q] = l.bonds[b];
+                    let eps = strain_measure3(
+                        self.reference[b],
+                        sub(self.u[q as usize], self.u[p as usize]),
+                        c.eps0,
+                        c.inv_r0sq,
+                    );
+                    if acts(self.state[b] != INTACT, eps) {
+                        bond_energy(eps, c.a)
+                    } else {
+                        T::ZERO
+                    }
+                })
+                .collect();
+            energy_sums(self.v.len(), |p| {
+                let held = FORWARD_SLOTS.iter().map(|&s| {
+                    let b = self.slots[p][s][0];
+                    (b != NO_BOND).then(|| e[(b & !REVERSED) as usize])
+                });
+                [speed_squared(self.v[p]), held_energy(held)]
             })
-            .sum()
+        })
     }
 
     /// One step of MODEL.md section 4.

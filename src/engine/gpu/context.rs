@@ -105,6 +105,8 @@ pub struct GpuContext {
     /// Whether the device has timestamp queries (for per-kernel profiles).
     pub timestamps: bool,
     error: Arc<Mutex<Option<String>>>,
+    /// Bytes read back from the device so far ([`GpuContext::bytes_read`]).
+    read: std::sync::atomic::AtomicU64,
 }
 
 /// Device limits lowered below the adapter's, for tests ([`GpuContext::with_caps`]).
@@ -212,6 +214,7 @@ impl GpuContext {
             limits,
             timestamps,
             error,
+            read: Default::default(),
         })
     }
 
@@ -231,6 +234,12 @@ impl GpuContext {
         self.check()
     }
 
+    /// Bytes read back from the device since it was opened (what an observation costs
+    /// beyond its kernels, on a device across a bus).
+    pub fn bytes_read(&self) -> u64 {
+        self.read.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
     /// Copies `(buffer, offset, size)` ranges to the host (one submission, one wait).
     pub(crate) fn read_ranges(
         &self,
@@ -238,6 +247,8 @@ impl GpuContext {
         ranges: &[(&wgpu::Buffer, u64, u64)],
     ) -> Result<Vec<Vec<u8>>> {
         let total: u64 = ranges.iter().map(|r| r.2).sum();
+        self.read
+            .fetch_add(total, std::sync::atomic::Ordering::Relaxed);
         let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("staging"),
             size: total.max(4),

@@ -10,7 +10,7 @@ use crate::engine::fcc::drive::{grip_travel, Field3};
 use crate::engine::{INTACT, PREBROKEN};
 use crate::error::Result;
 use crate::lattice::NO_BOND;
-use crate::model::BrokenCounts;
+use crate::model::{BrokenCounts, ClassKind};
 use crate::real::Real;
 use crate::sample_fcc::FccSample;
 
@@ -38,6 +38,27 @@ impl<'s, T: Real> FccFused<'s, T> {
     /// Its constants and layout.
     pub(crate) fn consts(&self) -> &Consts<T> {
         &self.c
+    }
+
+    /// The energy scale `A` of every bond class, where they are one number (the GPU then
+    /// sums an observation's energies on the device).
+    pub(crate) fn energy_scale(&self) -> Option<T> {
+        let a = self.class_a[0];
+        self.class_a.iter().all(|&x| x == a).then_some(a)
+    }
+
+    /// One bit per limit, 32 to a word: set where the bond there is of a boundary class.
+    pub(crate) fn boundary_bits(&self) -> Vec<u32> {
+        let s = self.sample;
+        let mut bits = vec![0u32; self.limit.len().div_ceil(32)];
+        for (at, &b) in self.bond_at.iter().enumerate() {
+            if b != NO_BOND
+                && s.classes[s.bond_class[b as usize] as usize].kind == ClassKind::Boundary
+            {
+                bits[at / 32] |= 1 << (at % 32);
+            }
+        }
+        bits
     }
 
     /// Its arrays, with the break states at the limits.

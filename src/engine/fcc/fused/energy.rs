@@ -8,15 +8,16 @@ use rayon::prelude::*;
 use super::layout::{Consts, Shape, PAD};
 use super::FccFused;
 use crate::engine::cpu::simd_dispatch;
+use crate::engine::fcc::observation::{energy_sums, held_energy, speed_squared};
 use crate::lattice::fcc::FORWARD_SLOTS;
 use crate::model::bond_law::{bond_energy, strain_measure3};
 use crate::real::Real;
 
 impl<T: Real> FccFused<'_, T> {
-    /// Potential energy of every acting bond, J, summed in the lattice's bond order.
-    pub(super) fn potential(&self) -> f64 {
-        let (s, c) = (self.sample, &self.c);
-        let (l, w) = (&s.lattice, c.shape.w);
+    /// `sum |v|^2` and the potential energy of every acting bond, J, in the order of
+    /// [`super::super::observation`] (each particle's held bonds at its forward slots'
+    /// limits), on the engine's threads.
+    pub(crate) fn energy_sums(&self) -> [f64; 2] {
         let a0 = self.class_a[0];
         let e = if self.class_a.iter().all(|&a| a == a0) {
             self.energies_by_row(a0)
@@ -24,18 +25,20 @@ impl<T: Real> FccFused<'_, T> {
             // Classes of one stiffness but of A apart by rounding.
             self.energies_by_bond()
         };
-        let mut last = (usize::MAX, 0);
-        (0..l.n_bonds())
-            .map(|b| {
-                // The holder's limits: bonds come by first end, so it changes about every
-                // sixth bond (no division per bond).
-                let a = self.located[self.holder(b)] as usize;
-                if last.0 != a {
-                    last = (a, limits_of(a, w));
-                }
-                e[last.1 + self.bond_slot[b] as usize * w].to_f64()
+        let (w, v, limit) = (self.c.shape.w, &self.v, &self.limit);
+        let n = self.sample.lattice.n_particles();
+        self.pool.install(|| {
+            energy_sums(n, |p| {
+                let a = self.located[p] as usize;
+                let at = limits_of(a, w);
+                // A slot holds a bond where its limit is not ABSENT (negative).
+                let held = (0..6).map(|f| (limit[at + f * w] >= T::ZERO).then(|| e[at + f * w]));
+                [
+                    speed_squared([v[a], v[a + w], v[a + 2 * w]]),
+                    held_energy(held),
+                ]
             })
-            .sum()
+        })
     }
 
     /// Each bond's energy at its limit's place, every bond with `A` `a`, row by row.

@@ -25,6 +25,7 @@ use self::driven::{Damping, Located, LocatedMut};
 use self::layout::{mirror_seam, row_offsets, Consts, Shape, ABSENT};
 use self::row::{step_row_dispatch, Row};
 use super::drive::{sum_squares, Drive};
+use super::observation::Observed;
 use super::sphere::Strike;
 use super::{count, engine_pool};
 use crate::engine::cpu::{simd_width, SimdWidth};
@@ -93,6 +94,12 @@ pub struct FccFused<'s, T: Real> {
     /// component; y and z follow at `w` and `2 w`).
     strike: Option<Strike>,
     located: Vec<u32>,
+}
+
+/// The in-plane orientation of each forward slot's bonds (0, +60, -60; 3 between layers),
+/// as the reference step counts them.
+pub(crate) fn forward_orientations() -> [u8; 6] {
+    FORWARD_SLOTS.map(|s| in_plane_orientation(slot_vector(s, 1.0), 1.0))
 }
 
 /// A contact force of the sphere: `(padded row, i, force)`.
@@ -215,7 +222,7 @@ impl<'s, T: Real> FccFused<'s, T> {
                 .iter()
                 .map(|k| k.constants::<T>(l.spacing, sample.breaking).a)
                 .collect(),
-            orientation: FORWARD_SLOTS.map(|s| in_plane_orientation(slot_vector(s, 1.0), 1.0)),
+            orientation: forward_orientations(),
             loaded_v: sample
                 .loaded
                 .iter()
@@ -401,34 +408,36 @@ impl<'s, T: Real> FccFused<'s, T> {
 
     /// Counts and energies at the current step; an error if the state went non-finite.
     pub fn observe(&self) -> Result<Observation> {
-        let v = Located {
-            w: self.c.shape.w,
-            at: &self.located,
-            x: &self.v,
-        };
-        let kinetic = 0.5 * self.sample.material.mass * sum_squares(&v);
-        let potential = self.potential();
-        if !(kinetic.is_finite() && potential.is_finite()) {
-            return Err(Error::Other(format!(
-                "the state is not finite at step {} (kinetic {kinetic:e} J, potential {potential:e} J): lower run.dt or the load",
-                self.step
-            )));
-        }
-        if let Some(n) = self.strike.as_ref().and_then(|s| s.through) {
-            return Err(crate::engine::contact::through_error(n));
-        }
-        // The sphere's kinetic and contact energy count with the block's.
-        let (sphere_k, contact) = self.strike.as_ref().map_or((0.0, 0.0), Strike::energies);
-        Ok(Observation {
-            step: self.step,
-            broken: self.broken,
-            kinetic: kinetic + sphere_k,
-            potential: potential + contact,
-            external_work: self.external_work,
+        self.observed(
+            self.step,
+            self.broken,
+            self.energy_sums(),
+            self.external_work,
+        )
+        .finish()
+    }
+
+    /// What it reports at `step` with counts `broken`, energy sums `sums`
+    /// ([`observation`]) and external work `external_work` (its own, or those the GPU
+    /// keeps for its mirror).
+    ///
+    /// [`observation`]: super::observation
+    pub(crate) fn observed(
+        &self,
+        step: u32,
+        broken: BrokenCounts,
+        sums: [f64; 2],
+        external_work: f64,
+    ) -> Observed<'_> {
+        Observed {
+            step,
+            broken,
+            sums,
+            mass: self.sample.material.mass,
+            external_work,
             stress: self.drive.as_ref().map_or(0.0, |d| d.stress()),
-            projectile: None,
-            sphere: self.strike.as_ref().map(|s| s.flight.observed()),
-        })
+            strike: self.strike.as_ref(),
+        }
     }
 
     /// Break state of every bond, in the lattice's bond order.

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::buffers::{bind_groups, Buffers};
+use super::buffers::{bind_groups, Buffers, Groups};
 use super::layout::{FccParams, WORKGROUP};
 use super::layout::{FccStepParams, LoadEntry};
 use super::pipelines::Pipelines;
@@ -100,14 +100,13 @@ pub struct GpuFccBatch<'s> {
     /// Whether the mirrors hold the device's current state.
     synced: bool,
     pub(super) ctx: Arc<GpuContext>,
-    pipes: Pipelines,
+    pub(super) pipes: Pipelines,
     /// Bind groups by which displacement and limit buffers are current (0: the first).
-    step_groups: [wgpu::BindGroup; 2],
-    kick_groups: [wgpu::BindGroup; 2],
-    step_group: wgpu::BindGroup,
+    pub(super) groups: Groups,
     pub(super) bufs: Buffers,
     pub(super) current: usize,
-    groups: [u32; 3],
+    /// The steps' dispatch grid.
+    grid: [u32; 3],
     n_loaded: usize,
     pub(super) step: u32,
     pub(super) external_work: Vec<f64>,
@@ -116,6 +115,13 @@ pub struct GpuFccBatch<'s> {
     pub(super) drive: Option<DeviceDrive>,
     /// Each replica's particles with a contact force in the contact buffer.
     pub(super) touched: Vec<Vec<usize>>,
+    /// Whether the observation kernel applies (every class of every replica has one
+    /// energy scale, which it takes) and whether observations use it
+    /// ([`GpuFccBatch::sum_on_device`]); the last observation of every replica, until the
+    /// next advance.
+    pub(super) kernel_applies: bool,
+    pub(super) on_device: bool,
+    pub(super) observed: Option<Vec<Observation>>,
 }
 
 impl<'s> GpuFccBatch<'s> {
@@ -138,6 +144,7 @@ impl<'s> GpuFccBatch<'s> {
             ));
         }
         let ctx = gpu.ctx.clone();
+        let ctx_is_software = ctx.adapter.is_software();
         let most = max_replicas(&ctx.limits, s0)?;
         if samples.len() > most {
             return Err(Error::Gpu(format!(
@@ -159,12 +166,14 @@ impl<'s> GpuFccBatch<'s> {
         let all = ((n * r) as u32).div_ceil(WORKGROUP).max(1);
         let gx = all.min(cap);
         let gy = all.div_ceil(gx).min(cap);
-        let groups = [gx, gy, all.div_ceil(gx * gy)];
+        let grid = [gx, gy, all.div_ceil(gx * gy)];
         let n_loaded = s0.loaded.len();
         let stride = gx * WORKGROUP;
         let spheres = samples.iter().any(|s| s.any_projectile());
+        let a = mirrors[0].energy_scale();
+        let kernel_applies = a.is_some() && mirrors.iter().all(|m| m.energy_scale() == a);
         let params = FccParams::of(
-            mirrors[0].consts(),
+            (mirrors[0].consts(), a.unwrap_or(0.0)),
             n_loaded as u32,
             [stride, stride * gy],
             [u_len as u32, limit_len as u32],
@@ -178,9 +187,16 @@ impl<'s> GpuFccBatch<'s> {
         } else {
             0
         };
-        let bufs = Buffers::new(&ctx, &states, &s0.loaded, (n, grips, spheres), &params);
+        let boundary: Vec<u32> = mirrors.iter().flat_map(|m| m.boundary_bits()).collect();
+        let bufs = Buffers::new(
+            &ctx,
+            (&states, &boundary),
+            &s0.loaded,
+            (n, grips, spheres),
+            &params,
+        );
         let pipes = Pipelines::new(&ctx)?;
-        let (step_groups, kick_groups, step_group) = bind_groups(&ctx, &pipes, &bufs);
+        let groups = bind_groups(&ctx, &pipes, &bufs);
         ctx.check()?;
         Ok(GpuFccBatch {
             step: states[0].step,
@@ -189,15 +205,16 @@ impl<'s> GpuFccBatch<'s> {
             synced: true,
             ctx,
             pipes,
-            step_groups,
-            kick_groups,
-            step_group,
+            groups,
             bufs,
             current: 0,
-            groups,
+            grid,
             n_loaded,
             drive: None,
             touched: vec![Vec::new(); r],
+            kernel_applies,
+            on_device: kernel_applies && !ctx_is_software,
+            observed: None,
         })
     }
 
@@ -224,6 +241,7 @@ impl<'s> GpuFccBatch<'s> {
     /// Advances every replica `n` steps, [`STEPS_PER_SUBMISSION`] to a submission, a
     /// stage at a time (each begun on the host, [`GpuFccBatch::begin_stage`]).
     pub fn advance(&mut self, n: u32) -> Result<()> {
+        self.observed = None;
         let end = self.step + n;
         while self.step < end {
             let stop = self.begin_stage()?.min(end);
@@ -334,19 +352,19 @@ impl<'s> GpuFccBatch<'s> {
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
-            let [gx, gy, gz] = self.groups;
+            let [gx, gy, gz] = self.grid;
             if first {
                 pass.set_pipeline(&self.pipes.kick);
-                pass.set_bind_group(0, &self.kick_groups[self.current], &[]);
+                pass.set_bind_group(0, &self.groups.kick[self.current], &[]);
                 let offset = (self.bufs.step_stride * STEPS_PER_SUBMISSION as u64) as u32;
-                pass.set_bind_group(1, &self.step_group, &[offset]);
+                pass.set_bind_group(1, &self.groups.step_params, &[offset]);
                 pass.dispatch_workgroups(gx, gy, gz);
             }
             pass.set_pipeline(&self.pipes.step);
             for i in 0..m {
-                pass.set_bind_group(0, &self.step_groups[self.current], &[]);
+                pass.set_bind_group(0, &self.groups.step[self.current], &[]);
                 let offset = (self.bufs.step_stride * i as u64) as u32;
-                pass.set_bind_group(1, &self.step_group, &[offset]);
+                pass.set_bind_group(1, &self.groups.step_params, &[offset]);
                 pass.dispatch_workgroups(gx, gy, gz);
                 self.current = 1 - self.current;
             }
@@ -405,7 +423,7 @@ impl<'s> GpuFccBatch<'s> {
     }
 
     /// The host mirror of replica `k`, holding the device's current state.
-    fn mirror(&mut self, k: usize) -> Result<&FccFused<'s, f32>> {
+    pub(super) fn mirror(&mut self, k: usize) -> Result<&FccFused<'s, f32>> {
         self.sync()?;
         self.mirrors.get(k).ok_or_else(|| {
             Error::Gpu(format!(
@@ -413,19 +431,6 @@ impl<'s> GpuFccBatch<'s> {
                 self.mirrors.len()
             ))
         })
-    }
-
-    /// Counts and energies of replica `k` at the current step (from its host mirror).
-    pub fn observe(&mut self, k: usize) -> Result<Observation> {
-        self.mirror(k)?.observe()
-    }
-
-    /// [`GpuFccBatch::observe`] of every replica, in order, the mirrors in parallel.
-    pub fn observe_all(&mut self) -> Result<Vec<Observation>> {
-        self.sync()?;
-        let all: Vec<Result<Observation>> = self.mirrors.par_iter().map(|m| m.observe()).collect();
-        // The first replica's error, as one by one.
-        all.into_iter().collect()
     }
 
     /// Break state of every bond of replica `k`, in the lattice's bond order.

@@ -3,10 +3,11 @@
 
 use wgpu::util::DeviceExt;
 
-use super::layout::{binding, FccKernel, FccParams, FccStepParams, LoadEntry};
+use super::layout::{binding, FccKernel, FccParams, FccStepParams, LoadEntry, OBSERVE_WORDS};
 use super::pipelines::Pipelines;
 use super::STEPS_PER_SUBMISSION;
 use crate::engine::fcc::fused::DeviceState;
+use crate::engine::fcc::observation::OBSERVE_CHUNK;
 use crate::engine::gpu::GpuContext;
 
 /// A batch's buffers; `u` and `limit` alternate between steps.
@@ -32,15 +33,21 @@ pub(super) struct Buffers {
     /// `step_stride` apart.
     pub(super) step_params: wgpu::Buffer,
     pub(super) step_stride: u64,
+    /// Each replica's boundary bits ([`crate::engine::fcc::FccFused::boundary_bits`]) and
+    /// the observation's records, one per replica and chunk of particles
+    /// ([`super::layout::OBSERVE_WORDS`] words each).
+    pub(super) boundary: wgpu::Buffer,
+    pub(super) records: wgpu::Buffer,
 }
 
 impl Buffers {
     /// The buffers of replicas in states `states` (`n` particles each, of which
-    /// `loaded_particles` are loaded) with kernel constants `params`, and room for a
-    /// drive of `grips` grips at most (0: none) and for spheres' contacts if `spheres`.
+    /// `loaded_particles` are loaded; `boundary` their boundary bits, one after another)
+    /// with kernel constants `params`, and room for a drive of `grips` grips at most (0:
+    /// none) and for spheres' contacts if `spheres`.
     pub(super) fn new(
         ctx: &GpuContext,
-        states: &[DeviceState<f32>],
+        (states, boundary): (&[DeviceState<f32>], &[u32]),
         loaded_particles: &[u32],
         (n, grips, spheres): (usize, usize, bool),
         params: &FccParams,
@@ -100,6 +107,9 @@ impl Buffers {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let boundary = init("fcc boundary", bytemuck::cast_slice(boundary), storage);
+        let records = r * n.div_ceil(OBSERVE_CHUNK) * OBSERVE_WORDS;
+        let records = init("fcc records", &vec![0u8; records * 4], storage);
         Buffers {
             params,
             u,
@@ -114,17 +124,24 @@ impl Buffers {
             contact,
             step_params,
             step_stride,
+            boundary,
+            records,
         }
     }
 }
 
-/// The step and kick kernels' bind groups (by which `u` and `limit` are current) and the
-/// step settings' group (both kernels').
-pub(super) fn bind_groups(
-    ctx: &GpuContext,
-    pipes: &Pipelines,
-    b: &Buffers,
-) -> ([wgpu::BindGroup; 2], [wgpu::BindGroup; 2], wgpu::BindGroup) {
+/// The kernels' bind groups.
+pub(super) struct Groups {
+    /// The step's, the kick's and the observation's, by which `u` and `limit` are current.
+    pub(super) step: [wgpu::BindGroup; 2],
+    pub(super) kick: [wgpu::BindGroup; 2],
+    pub(super) observe: [wgpu::BindGroup; 2],
+    /// The step settings' group (the step's and the kick's).
+    pub(super) step_params: wgpu::BindGroup,
+}
+
+/// The kernels' bind groups over `b`.
+pub(super) fn bind_groups(ctx: &GpuContext, pipes: &Pipelines, b: &Buffers) -> Groups {
     let dev = &ctx.device;
     // The buffers by binding name, with the current displacements and limits `c`.
     let buffer = |name: &str, c: usize| -> &wgpu::Buffer {
@@ -141,6 +158,8 @@ pub(super) fn bind_groups(
             "B_DRIVE_SITES" => &b.drive_sites,
             "B_GRIP_FORCE" => &b.grip_force,
             "B_CONTACT" => &b.contact,
+            "B_BOUNDARY" => &b.boundary,
+            "B_RECORDS" => &b.records,
             _ => &b.ext_v,
         }
     };
@@ -161,9 +180,10 @@ pub(super) fn bind_groups(
             })
         })
     };
-    let step_groups = groups_of(FccKernel::Step, &pipes.step_layout);
-    let kick_groups = groups_of(FccKernel::KickDrift, &pipes.kick_layout);
-    let step_group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+    let step = groups_of(FccKernel::Step, &pipes.step_layout);
+    let kick = groups_of(FccKernel::KickDrift, &pipes.kick_layout);
+    let observe = groups_of(FccKernel::Observe, &pipes.observe_layout);
+    let step_params = dev.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("fcc step"),
         layout: &pipes.step_params_layout,
         entries: &[wgpu::BindGroupEntry {
@@ -175,5 +195,10 @@ pub(super) fn bind_groups(
             }),
         }],
     });
-    (step_groups, kick_groups, step_group)
+    Groups {
+        step,
+        kick,
+        observe,
+        step_params,
+    }
 }

@@ -7,15 +7,23 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::engine::fcc::fused::layout::{Consts, ABSENT, PAD, PAD_JK, ROW_KINDS};
-use crate::engine::fcc::fused::GRIP_CLASSES;
+use crate::engine::fcc::fused::{forward_orientations, GRIP_CLASSES};
+use crate::engine::fcc::observation::OBSERVE_CHUNK;
+use crate::engine::{INTACT, PREBROKEN};
 use crate::lattice::fcc::{FCC_NEIGHBOURS, FORWARD_SLOTS};
 use crate::model::held::Held;
 
 /// Invocations per workgroup (`WG`).
 pub const WORKGROUP: u32 = 64;
 
+/// Words of an observation's record per replica and chunk of particles
+/// (`shaders/fcc_observe.wgsl`): `|v|^2` and the bonds' energy as f32 bits, then the
+/// chunk's broken bonds as [`crate::model::BrokenCounts::counters`] (total, matrix,
+/// boundary, three orientations).
+pub const OBSERVE_WORDS: usize = 8;
+
 /// Binding numbers of group 0 (group 1 binding 0 is the step's [`FccStepParams`]).
-pub const BINDINGS: [(&str, u32); 13] = [
+pub const BINDINGS: [(&str, u32); 15] = [
     ("B_PARAMS", 0),
     ("B_U", 1),
     ("B_U_NEXT", 2),
@@ -29,6 +37,8 @@ pub const BINDINGS: [(&str, u32); 13] = [
     ("B_DRIVE_SITES", 10),
     ("B_GRIP_FORCE", 11),
     ("B_CONTACT", 12),
+    ("B_BOUNDARY", 13),
+    ("B_RECORDS", 14),
 ];
 
 /// The binding number of `name` in [`BINDINGS`].
@@ -48,7 +58,7 @@ pub struct FccParams {
     /// n_replicas` (stride: sites per row of the dispatch grid, layer: per layer of rows;
     /// u_len and limit_len: one replica's share of the displacement and limit buffers).
     pub sizes: [u32; 12],
-    /// `k12, eps0, inv_r0sq, h (dt / 2m), dt` and padding.
+    /// `k12, eps0, inv_r0sq, h (dt / 2m), dt, a` (the bonds' energy scale) and padding.
     pub law: [f32; 8],
     /// Each slot's vector (xyz).
     pub vectors: [[f32; 4]; FCC_NEIGHBOURS],
@@ -71,13 +81,14 @@ impl FccParams {
 }
 ";
 
-    /// The params of `n_replicas` replicas of a fused engine's constants and arrays
+    /// The params of `n_replicas` replicas of a fused engine's constants `c` and energy
+    /// scale `a` (every class's, [`crate::engine::fcc::FccFused::energy_scale`]) and arrays
     /// (`lens`: `u_len` displacements and `limit_len` limits each), `n_loaded` loaded
     /// particles each, dispatched (`grid`) `stride` sites per grid row and `layer` per
     /// layer of rows, with the fixed faces `held`, the load along `load_axis` and rows that
     /// wrap if `periodic`, and contacts of spheres if `spheres`.
     pub(crate) fn of(
-        c: &Consts<f32>,
+        (c, a): (&Consts<f32>, f32),
         n_loaded: u32,
         grid: [u32; 2],
         lens: [u32; 2],
@@ -110,7 +121,7 @@ impl FccParams {
                 lens[1],
                 n_replicas,
             ],
-            law: [c.k12, c.eps0, c.inv_r0sq, c.h, c.dt, 0.0, 0.0, 0.0],
+            law: [c.k12, c.eps0, c.inv_r0sq, c.h, c.dt, a, 0.0, 0.0],
             vectors: c.vectors.map(|v| [v[0], v[1], v[2], 0.0]),
             offsets,
             flags: [
@@ -212,22 +223,26 @@ pub enum FccKernel {
     KickDrift,
     /// One step: forces over the 12 slots, breaks, load, kicks, drift.
     Step,
+    /// An observation's sums and counts, per chunk of particles.
+    Observe,
 }
 
 impl FccKernel {
-    /// Both kernels.
-    pub const ALL: [FccKernel; 2] = [FccKernel::KickDrift, FccKernel::Step];
+    /// Every kernel.
+    pub const ALL: [FccKernel; 3] = [FccKernel::KickDrift, FccKernel::Step, FccKernel::Observe];
 
     /// Name, as in `shaders/NAME.wgsl`.
     pub fn name(self) -> &'static str {
         match self {
             FccKernel::KickDrift => "fcc_kick_drift",
             FccKernel::Step => "fcc_step",
+            FccKernel::Observe => "fcc_observe",
         }
     }
 
-    /// Its bindings of group 0 and how it uses each (the host's bind group layouts; both
-    /// kernels also have group 1 binding 0, their [`FccStepParams`] at a dynamic offset).
+    /// Its bindings of group 0 and how it uses each (the host's bind group layouts; the
+    /// kick and the step also have group 1 binding 0, their [`FccStepParams`] at a dynamic
+    /// offset).
     pub fn bindings(self) -> &'static [(&'static str, Access)] {
         use Access::{Read, ReadWrite, Uniform};
         match self {
@@ -255,18 +270,31 @@ impl FccKernel {
                 ("B_GRIP_FORCE", ReadWrite),
                 ("B_CONTACT", Read),
             ],
+            FccKernel::Observe => &[
+                ("B_PARAMS", Uniform),
+                ("B_U", Read),
+                ("B_V", Read),
+                ("B_LIMIT", Read),
+                ("B_STATE", Read),
+                ("B_BOUNDARY", Read),
+                ("B_RECORDS", ReadWrite),
+            ],
         }
     }
 
-    /// The kernel's whole WGSL source: the prelude, the bond law, the site, the kernel.
+    /// The kernel's whole WGSL source: the prelude, the bond law, the site, the grips
+    /// (the kick and the step), the kernel.
     pub fn source(self) -> String {
         let mut s = prelude();
         s.push_str(crate::engine::gpu::kernels::BOND_LAW);
         s.push_str(include_str!("../../../../shaders/fcc_site.wgsl"));
-        s.push_str(include_str!("../../../../shaders/fcc_grips.wgsl"));
+        if self != FccKernel::Observe {
+            s.push_str(include_str!("../../../../shaders/fcc_grips.wgsl"));
+        }
         s.push_str(match self {
             FccKernel::KickDrift => include_str!("../../../../shaders/fcc_kick_drift.wgsl"),
             FccKernel::Step => include_str!("../../../../shaders/fcc_step.wgsl"),
+            FccKernel::Observe => include_str!("../../../../shaders/fcc_observe.wgsl"),
         });
         s
     }
@@ -285,6 +313,10 @@ pub fn prelude() -> String {
         ("HELD_RIGHT", Held::RIGHT),
         ("LOAD_WORDS", (std::mem::size_of::<LoadEntry>() / 4) as u32),
         ("GRIP_CLASSES", GRIP_CLASSES as u32),
+        ("INTACT", INTACT),
+        ("PREBROKEN", PREBROKEN),
+        ("OBSERVE_CHUNK", OBSERVE_CHUNK as u32),
+        ("OBSERVE_WORDS", OBSERVE_WORDS as u32),
     ] {
         s.push_str(&format!("const {name}: u32 = {value}u;\n"));
     }
@@ -304,6 +336,15 @@ pub fn prelude() -> String {
         "const FORWARD: array<u32, 12> = array<u32, 12>({});\n",
         forward.join(", ")
     ));
+    s.push_str(&format!(
+        "const FORWARD_SLOTS: array<u32, 6> = array<u32, 6>({});\n",
+        FORWARD_SLOTS.map(|x| format!("{x}u")).join(", ")
+    ));
+    // Each forward slot's in-plane orientation as the counts take it (3: between layers).
+    s.push_str(&format!(
+        "const ORIENTATION: array<u32, 6> = array<u32, 6>({});\n",
+        forward_orientations().map(|x| format!("{x}u")).join(", ")
+    ));
     s.push_str(FccParams::WGSL);
     s.push_str(FccStepParams::WGSL);
     // The FCC CPU engine's threads flush subnormal results to zero (FTZ/DAZ): every
@@ -319,6 +360,7 @@ pub fn prelude() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::BrokenCounts;
 
     #[test]
     fn the_prelude_states_the_layout() {
@@ -343,5 +385,16 @@ mod tests {
         assert_eq!(std::mem::size_of::<LoadEntry>(), 8);
         assert_eq!(binding("B_EXT_V"), 9);
         assert_eq!(binding("B_GRIP_FORCE"), 11);
+        assert_eq!(binding("B_RECORDS"), 14);
+        assert!(p.contains(
+            "const FORWARD_SLOTS: array<u32, 6> = array<u32, 6>(0u, 1u, 2u, 6u, 7u, 8u);"
+        ));
+        // Forward slots 0-2 lie in the layer at 0, 60 and 120 degrees (orientations 0,
+        // +60, -60); 6-8 reach the layer above (3: counted in the total and kind only).
+        assert!(
+            p.contains("const ORIENTATION: array<u32, 6> = array<u32, 6>(0u, 1u, 2u, 3u, 3u, 3u);")
+        );
+        assert!(p.contains("const OBSERVE_CHUNK: u32 = 64u;"));
+        assert_eq!(2 + BrokenCounts::ORIENTATION + 3, OBSERVE_WORDS);
     }
 }

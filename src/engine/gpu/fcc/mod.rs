@@ -2,10 +2,11 @@
 //! step ([`crate::engine::fcc::fused`]) as two WGSL kernels (`shaders/fcc_kick_drift.wgsl`,
 //! `shaders/fcc_step.wgsl`) over the same padded layout, one invocation per particle of
 //! each replica, no atomics. A fused CPU engine per replica is kept as its host mirror:
-//! its arrays are uploaded at the start and the device's loaded back into it to observe,
-//! so energies, counts, break states and fields come from the same code as on the CPU. On
-//! lavapipe each replica's run equals the CPU's fused f32 run to the bit
-//! (`tests/gpu_fcc.rs`).
+//! its arrays are uploaded at the start and the device's loaded back into it for break
+//! states, fields, stages and spheres, so these come from the same code as on the CPU.
+//! Observations are summed on the device by a third kernel (`shaders/fcc_observe.wgsl`,
+//! [`observe`]) in the order the CPU engines sum them. On lavapipe each replica's run
+//! equals the CPU's fused f32 run to the bit (`tests/gpu_fcc.rs`).
 //!
 //! Each step is one dispatch over every replica ([`batch::GpuFccBatch`]); the step's
 //! settings (its number, whether it drifts) sit in a uniform read at a dynamic offset and
@@ -17,6 +18,7 @@ pub mod batch;
 mod buffers;
 mod drive;
 pub mod layout;
+mod observe;
 mod pipelines;
 mod spheres;
 
@@ -39,6 +41,11 @@ impl<'s> GpuFccEngine<'s> {
     /// buffer is past the device's binding limit.
     pub fn new(gpu: &Gpu, sample: &'s FccSample) -> Result<Self> {
         Ok(GpuFccEngine(GpuFccBatch::new(gpu, &[sample])?))
+    }
+
+    /// [`GpuFccBatch::sum_on_device`].
+    pub fn sum_on_device(&mut self, on: bool) {
+        self.0.sum_on_device(on)
     }
 }
 

@@ -5,12 +5,14 @@ use super::layout::{binding, Access, FccKernel};
 use crate::engine::gpu::GpuContext;
 use crate::error::Result;
 
-/// The two kernels' pipelines and their bind group layouts.
+/// The kernels' pipelines and their bind group layouts.
 pub(super) struct Pipelines {
     pub(super) step: wgpu::ComputePipeline,
     pub(super) kick: wgpu::ComputePipeline,
+    pub(super) observe: wgpu::ComputePipeline,
     pub(super) step_layout: wgpu::BindGroupLayout,
     pub(super) kick_layout: wgpu::BindGroupLayout,
+    pub(super) observe_layout: wgpu::BindGroupLayout,
     pub(super) step_params_layout: wgpu::BindGroupLayout,
 }
 
@@ -49,6 +51,7 @@ impl Pipelines {
         };
         let step_layout = layout_of(FccKernel::Step);
         let kick_layout = layout_of(FccKernel::KickDrift);
+        let observe_layout = layout_of(FccKernel::Observe);
         let mut params_entry = entry("B_PARAMS", Uniform, true);
         params_entry.binding = 0;
         let step_params_layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -85,8 +88,10 @@ impl Pipelines {
                 FccKernel::KickDrift,
                 &[Some(&kick_layout), Some(&step_params_layout)],
             )?,
+            observe: pipeline(FccKernel::Observe, &[Some(&observe_layout)])?,
             step_layout,
             kick_layout,
+            observe_layout,
             step_params_layout,
         })
     }
