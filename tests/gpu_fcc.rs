@@ -653,6 +653,68 @@ fn spheres_on_the_gpu_are_the_cpu_run() {
 }
 
 #[test]
+fn spheres_on_the_gpu_read_back_only_the_particles_near_them() {
+    let Some(g) = gpu("spheres_on_the_gpu_read_back_only_the_particles_near_them") else {
+        return;
+    };
+    // Blocks several times a sphere's box, where the near kernel lists the particles in
+    // reach: the CPU run, whether the list holds them all or overflows (then every
+    // displacement is read), alone and across a periodic seam.
+    let p =
+        r#"projectile={"radius": 3, "density": 3800, "speed": 2500, "angle": 25, "x": 1, "y": 5}"#;
+    let wrap = ["boundaries.left=periodic", "boundaries.right=periodic"];
+    for (name, o) in [
+        ("alone", vec!["impact.f_max=0", p]),
+        ("periodic", vec!["impact.f_max=0", p, wrap[0], wrap[1]]),
+    ] {
+        let s = sample(30, 28, 12, &o);
+        let chunks = [1, 40, 90];
+        let a = on_cpu(&s, &chunks);
+        assert!(a[a.len() - 1][4] > 0, "{name}: bonds break");
+        let u_bytes = 4 * 3 * 34 * 30 * 14;
+        for (cap, listed) in [(usize::MAX, "all in reach"), (8, "8")] {
+            let mut e = GpuFccBatch::new(&g, &[&s]).unwrap();
+            e.sum_on_device(true);
+            let full = e.near_capacity();
+            assert!(full > 1000, "{name}: {full}");
+            e.list_near_at_most(cap);
+            let mut t = Trace::new();
+            let mut read = Vec::new();
+            for &n in &chunks {
+                let before = g.ctx.bytes_read();
+                e.advance(n).unwrap();
+                read.push((g.ctx.bytes_read() - before) / n as u64);
+                let o = e.observe(0).unwrap();
+                t.extend([
+                    bits(e.displacements(0).unwrap()),
+                    bits(e.velocities(0).unwrap()),
+                ]);
+                t.push(
+                    e.break_steps(0)
+                        .unwrap()
+                        .iter()
+                        .map(|&x| x as u64)
+                        .collect(),
+                );
+                t.push(obs_bits(&o));
+            }
+            agree(&g, &format!("{name}, {listed} listed"), &a, &t);
+            // Per step: the list (16 bytes a particle) and the loaded velocities, or, once
+            // the box holds more than are listed, every displacement too.
+            let step = read[2];
+            if cap == 8 {
+                assert!(step > u_bytes, "{name}: {step} bytes a step");
+            } else {
+                assert!(
+                    step < u_bytes / 4,
+                    "{name}: {step} bytes a step of {u_bytes}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn the_loose_criteria_pass_the_gpu_run_and_catch_another_run() {
     // The criteria of adapters that fuse multiply-adds, checked where they can be: the
     // GPU's run passes them (on lavapipe it is the CPU's), a run with a 5% stronger pulse

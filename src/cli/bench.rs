@@ -174,7 +174,8 @@ fn fcc_rows(args: &BenchArgs, n: usize) -> Result<()> {
         println!("gpu: {}", gpu.adapter_name());
         use crate::experiments::bench::{bench_fcc_gpu, GpuObserving};
         for r in [1, args.fcc_replicas] {
-            let (row, _) = bench_fcc_gpu(&gpu, n, (steps, r), GpuObserving::AtEnd, set)?;
+            let (row, cost) = bench_fcc_gpu(&gpu, n, (steps, r), GpuObserving::AtEnd, set)?;
+            costs.push((format!("{} x{r}", row.engine), cost));
             rows.push((row, f32_reference));
             if args.fcc_replicas == 1 {
                 break;
@@ -212,10 +213,11 @@ fn fcc_rows(args: &BenchArgs, n: usize) -> Result<()> {
     for (engine, c) in &costs {
         let k = c.observations.max(1) as f64;
         println!(
-            "{engine}: {} observations, {:.2} ms and {:.0} bytes read back each",
+            "{engine}: {} observations, {:.2} ms and {:.0} bytes read back each; {:.0} bytes read back a step in all",
             c.observations,
             1e3 * c.seconds / k,
-            c.bytes as f64 / k
+            c.bytes as f64 / k,
+            c.run_bytes as f64 / steps.max(1) as f64
         );
     }
     let rows: Vec<BenchRow> = rows.into_iter().map(|(r, _)| r).collect();

@@ -219,6 +219,9 @@ pub struct ObservingCost {
     pub seconds: f64,
     /// Bytes they read back.
     pub bytes: u64,
+    /// Bytes the whole run read back (its steps' too: the loaded velocities, a sphere's
+    /// contacts).
+    pub run_bytes: u64,
 }
 
 /// [`bench_fcc`] on the GPU engine (f32; `threads` 0 in the row): `replicas` copies of the
@@ -235,13 +238,15 @@ pub fn bench_fcc_gpu(
     let samples = vec![&s; replicas.max(1)];
     let mut e = crate::engine::gpu::fcc::GpuFccBatch::new(gpu, &samples)?;
     // The kernel's sums, on a software adapter too (whose default is the host's).
-    e.sum_on_device(matches!(observing, GpuObserving::Device(_)));
+    if let GpuObserving::Device(_) = observing {
+        e.sum_on_device(true);
+    }
     let (every, engine) = match observing {
         GpuObserving::AtEnd => (steps, "gpu-fcc"),
         GpuObserving::Device(k) => (k, "gpu-fcc-observed"),
         GpuObserving::Host(k) => (k, "gpu-fcc-observed-host"),
     };
-    let start = Instant::now();
+    let (start, first) = (Instant::now(), gpu.ctx.bytes_read());
     let mut done = 0;
     let mut cost = ObservingCost::default();
     while done < steps {
@@ -259,6 +264,7 @@ pub fn bench_fcc_gpu(
         done += k;
     }
     let seconds = start.elapsed().as_secs_f64();
+    cost.run_bytes = gpu.ctx.bytes_read() - first;
     let work = s.lattice.n_particles() as f64 * steps as f64 * samples.len() as f64;
     let row = BenchRow {
         engine: engine.into(),

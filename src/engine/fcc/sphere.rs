@@ -10,6 +10,9 @@ use crate::model::fcc_projectile::{Flight, Sphere};
 use crate::real::Real;
 use crate::sample_fcc::FccSample;
 
+/// A particle's contact: the force on it, N, the energy, J, and whether it went through.
+type Touch = ([f64; 3], f64, bool);
+
 /// The sphere of a run, in flight.
 pub(super) struct Strike {
     sphere: Sphere,
@@ -65,8 +68,6 @@ impl Strike {
         u: &F,
         next: u32,
     ) -> Vec<(usize, [T; 3])> {
-        let (c, reach) = (self.flight.x, self.sphere.radius + self.sphere.reach);
-        let (sphere, period) = (&self.sphere, self.period_x);
         // The particles within reach, found on the engine's threads in chunks of the
         // particle order, then added up in that order (the same sums on any threads).
         let hits: Vec<Vec<_>> = self
@@ -75,23 +76,62 @@ impl Strike {
             .map(|chunk| {
                 chunk
                     .iter()
-                    .filter_map(|&(p, site)| {
-                        let up = u.get3(p);
-                        let mut x: [f64; 3] = std::array::from_fn(|k| site[k] + up[k].to_f64());
-                        if let Some(l) = period {
-                            x[0] -= l * ((x[0] - c[0]) / l).round();
-                        }
-                        if (0..3).any(|k| (x[k] - c[k]).abs() >= reach) {
-                            return None;
-                        }
-                        Some((p, sphere.contact(x, c)))
-                    })
+                    .filter_map(|&(p, site)| self.hit(p, site, u.get3(p)))
                     .collect()
             })
             .collect();
+        self.gather(hits.into_iter().flatten(), next)
+    }
+
+    /// [`Strike::touch`] where `listed` (ascending particles, each with its displacement)
+    /// holds every particle within reach: the same forces, from these alone.
+    pub(super) fn touch_listed<T: Real>(
+        &mut self,
+        listed: &[(usize, [T; 3])],
+        next: u32,
+    ) -> Vec<(usize, [T; 3])> {
+        let free = &self.free;
+        let hits: Vec<_> = listed
+            .iter()
+            .filter_map(|&(p, up)| {
+                let at = free.binary_search_by_key(&p, |f| f.0).ok()?;
+                self.hit(p, free[at].1, up)
+            })
+            .collect();
+        self.gather(hits.into_iter(), next)
+    }
+
+    /// The centre and the half-width of the box a particle must be in to touch (each
+    /// coordinate within it of the centre's; along x at the nearest image where the rows
+    /// wrap), m.
+    pub(super) fn reach_box(&self) -> ([f64; 3], f64) {
+        (self.flight.x, self.sphere.radius + self.sphere.reach)
+    }
+
+    /// Particle `p`'s contact (force, energy, whether it went through) at site `site`
+    /// and displacement `up`, if it is within reach.
+    fn hit<T: Real>(&self, p: usize, site: [f64; 3], up: [T; 3]) -> Option<(usize, Touch)> {
+        let (c, reach) = self.reach_box();
+        let mut x: [f64; 3] = std::array::from_fn(|k| site[k] + up[k].to_f64());
+        if let Some(l) = self.period_x {
+            x[0] -= l * ((x[0] - c[0]) / l).round();
+        }
+        if (0..3).any(|k| (x[k] - c[k]).abs() >= reach) {
+            return None;
+        }
+        Some((p, self.sphere.contact(x, c)))
+    }
+
+    /// The contact forces of `hits` (in particle order) as the particles get them, their
+    /// sum's negative and their energy the sphere's.
+    fn gather<T: Real>(
+        &mut self,
+        hits: impl Iterator<Item = (usize, Touch)>,
+        next: u32,
+    ) -> Vec<(usize, [T; 3])> {
         let (mut force, mut energy) = ([0.0; 3], 0.0);
         let mut out = Vec::new();
-        for (p, (fc, e, through)) in hits.into_iter().flatten() {
+        for (p, (fc, e, through)) in hits {
             if through && self.through.is_none() {
                 self.through = Some(next);
             }

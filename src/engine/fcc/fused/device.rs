@@ -304,19 +304,48 @@ impl FccFused<'_, f32> {
         self.strike.is_some()
     }
 
-    /// The sphere's first half kick and drift of step `next`, and its contact forces at
+    /// The sphere's first half kick and drift of a step.
+    pub(crate) fn sphere_drift(&mut self) {
+        let dt = self.sample.dt;
+        if let Some(st) = &mut self.strike {
+            st.drift(dt);
+        }
+    }
+
+    /// Where a particle must be to touch the sphere: the centre and the half-width of a
+    /// box, m (none without a sphere).
+    pub(crate) fn sphere_box(&self) -> Option<([f64; 3], f64)> {
+        self.strike.as_ref().map(|s| s.reach_box())
+    }
+
+    /// The sphere's contact forces in step `next` (after [`FccFused::sphere_drift`]) at
     /// the device's drifted displacements `u` (this replica's padded array), in particle
     /// order: the CPU run's code, on its threads.
     pub(crate) fn sphere_touch(&mut self, u: &[f32], next: u32) -> Vec<(usize, [f32; 3])> {
         let pool = std::sync::Arc::clone(&self.pool);
-        let (dt, w) = (self.sample.dt, self.c.shape.w);
+        let w = self.c.shape.w;
         let (strike, at) = (&mut self.strike, &self.located);
         pool.install(|| {
             let Some(st) = strike else {
                 return Vec::new();
             };
-            st.drift(dt);
             st.touch(&Located { w, at, x: u }, next)
+        })
+    }
+
+    /// [`FccFused::sphere_touch`] from `listed` alone (ascending particles with their
+    /// displacements, among them every particle within the sphere's box): the same forces.
+    pub(crate) fn sphere_touch_listed(
+        &mut self,
+        listed: &[(usize, [f32; 3])],
+        next: u32,
+    ) -> Vec<(usize, [f32; 3])> {
+        let pool = std::sync::Arc::clone(&self.pool);
+        let strike = &mut self.strike;
+        pool.install(|| {
+            strike
+                .as_mut()
+                .map_or(Vec::new(), |st| st.touch_listed(listed, next))
         })
     }
 

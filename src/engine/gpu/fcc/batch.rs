@@ -122,6 +122,9 @@ pub struct GpuFccBatch<'s> {
     pub(super) kernel_applies: bool,
     pub(super) on_device: bool,
     pub(super) observed: Option<Vec<Observation>>,
+    /// Most particles the near kernel lists per replica and step (0: the host reads
+    /// every displacement for the spheres' contacts).
+    pub(super) near_capacity: usize,
 }
 
 impl<'s> GpuFccBatch<'s> {
@@ -188,13 +191,21 @@ impl<'s> GpuFccBatch<'s> {
             0
         };
         let boundary: Vec<u32> = mirrors.iter().flat_map(|m| m.boundary_bits()).collect();
+        let near = if spheres {
+            super::spheres::near_capacity(samples, u_len)
+        } else {
+            0
+        };
         let bufs = Buffers::new(
             &ctx,
             (&states, &boundary),
             &s0.loaded,
-            (n, grips, spheres),
+            (n, grips, spheres, near),
             &params,
         );
+        if near > 0 {
+            super::spheres::write_near_header(&ctx, &bufs, &s0.lattice, near);
+        }
         let pipes = Pipelines::new(&ctx)?;
         let groups = bind_groups(&ctx, &pipes, &bufs);
         ctx.check()?;
@@ -215,7 +226,13 @@ impl<'s> GpuFccBatch<'s> {
             kernel_applies,
             on_device: kernel_applies && !ctx_is_software,
             observed: None,
+            near_capacity: near,
         })
+    }
+
+    /// The steps' dispatch grid (one invocation per particle of each replica).
+    pub(super) fn grid(&self) -> [u32; 3] {
+        self.grid
     }
 
     /// Replicas in the batch.
@@ -352,7 +369,7 @@ impl<'s> GpuFccBatch<'s> {
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
-            let [gx, gy, gz] = self.grid;
+            let [gx, gy, gz] = self.grid();
             if first {
                 pass.set_pipeline(&self.pipes.kick);
                 pass.set_bind_group(0, &self.groups.kick[self.current], &[]);

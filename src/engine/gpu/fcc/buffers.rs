@@ -38,18 +38,23 @@ pub(super) struct Buffers {
     /// ([`super::layout::OBSERVE_WORDS`] words each).
     pub(super) boundary: wgpu::Buffer,
     pub(super) records: wgpu::Buffer,
+    /// A sphere's box per replica and the particles the near kernel lists in it
+    /// (`shaders/fcc_near.wgsl`; one word each without spheres).
+    pub(super) near: wgpu::Buffer,
+    pub(super) hits: wgpu::Buffer,
 }
 
 impl Buffers {
     /// The buffers of replicas in states `states` (`n` particles each, of which
     /// `loaded_particles` are loaded; `boundary` their boundary bits, one after another)
     /// with kernel constants `params`, and room for a drive of `grips` grips at most (0:
-    /// none) and for spheres' contacts if `spheres`.
+    /// none) and for spheres' contacts if `spheres`, listing up to `near` particles in
+    /// reach of each.
     pub(super) fn new(
         ctx: &GpuContext,
         (states, boundary): (&[DeviceState<f32>], &[u32]),
         loaded_particles: &[u32],
-        (n, grips, spheres): (usize, usize, bool),
+        (n, grips, spheres, near): (usize, usize, bool, usize),
         params: &FccParams,
     ) -> Self {
         let r = states.len();
@@ -110,6 +115,13 @@ impl Buffers {
         let boundary = init("fcc boundary", bytemuck::cast_slice(boundary), storage);
         let records = r * n.div_ceil(OBSERVE_CHUNK) * OBSERVE_WORDS;
         let records = init("fcc records", &vec![0u8; records * 4], storage);
+        let (boxes, hits) = if spheres {
+            (2 + r, r * (1 + 4 * near))
+        } else {
+            (1, 1)
+        };
+        let near = init("fcc near", &vec![0u8; boxes * 16], storage);
+        let hits = init("fcc hits", &vec![0u8; hits * 4], storage);
         Buffers {
             params,
             u,
@@ -126,6 +138,8 @@ impl Buffers {
             step_stride,
             boundary,
             records,
+            near,
+            hits,
         }
     }
 }
@@ -136,6 +150,7 @@ pub(super) struct Groups {
     pub(super) step: [wgpu::BindGroup; 2],
     pub(super) kick: [wgpu::BindGroup; 2],
     pub(super) observe: [wgpu::BindGroup; 2],
+    pub(super) near: [wgpu::BindGroup; 2],
     /// The step settings' group (the step's and the kick's).
     pub(super) step_params: wgpu::BindGroup,
 }
@@ -160,6 +175,8 @@ pub(super) fn bind_groups(ctx: &GpuContext, pipes: &Pipelines, b: &Buffers) -> G
             "B_CONTACT" => &b.contact,
             "B_BOUNDARY" => &b.boundary,
             "B_RECORDS" => &b.records,
+            "B_NEAR" => &b.near,
+            "B_HITS" => &b.hits,
             _ => &b.ext_v,
         }
     };
@@ -183,6 +200,7 @@ pub(super) fn bind_groups(ctx: &GpuContext, pipes: &Pipelines, b: &Buffers) -> G
     let step = groups_of(FccKernel::Step, &pipes.step_layout);
     let kick = groups_of(FccKernel::KickDrift, &pipes.kick_layout);
     let observe = groups_of(FccKernel::Observe, &pipes.observe_layout);
+    let near = groups_of(FccKernel::Near, &pipes.near_layout);
     let step_params = dev.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("fcc step"),
         layout: &pipes.step_params_layout,
@@ -199,6 +217,7 @@ pub(super) fn bind_groups(ctx: &GpuContext, pipes: &Pipelines, b: &Buffers) -> G
         step,
         kick,
         observe,
+        near,
         step_params,
     }
 }

@@ -23,7 +23,7 @@ pub const WORKGROUP: u32 = 64;
 pub const OBSERVE_WORDS: usize = 8;
 
 /// Binding numbers of group 0 (group 1 binding 0 is the step's [`FccStepParams`]).
-pub const BINDINGS: [(&str, u32); 15] = [
+pub const BINDINGS: [(&str, u32); 17] = [
     ("B_PARAMS", 0),
     ("B_U", 1),
     ("B_U_NEXT", 2),
@@ -39,6 +39,8 @@ pub const BINDINGS: [(&str, u32); 15] = [
     ("B_CONTACT", 12),
     ("B_BOUNDARY", 13),
     ("B_RECORDS", 14),
+    ("B_NEAR", 15),
+    ("B_HITS", 16),
 ];
 
 /// The binding number of `name` in [`BINDINGS`].
@@ -225,11 +227,18 @@ pub enum FccKernel {
     Step,
     /// An observation's sums and counts, per chunk of particles.
     Observe,
+    /// The particles within reach of a sphere, listed with their displacements.
+    Near,
 }
 
 impl FccKernel {
     /// Every kernel.
-    pub const ALL: [FccKernel; 3] = [FccKernel::KickDrift, FccKernel::Step, FccKernel::Observe];
+    pub const ALL: [FccKernel; 4] = [
+        FccKernel::KickDrift,
+        FccKernel::Step,
+        FccKernel::Observe,
+        FccKernel::Near,
+    ];
 
     /// Name, as in `shaders/NAME.wgsl`.
     pub fn name(self) -> &'static str {
@@ -237,6 +246,7 @@ impl FccKernel {
             FccKernel::KickDrift => "fcc_kick_drift",
             FccKernel::Step => "fcc_step",
             FccKernel::Observe => "fcc_observe",
+            FccKernel::Near => "fcc_near",
         }
     }
 
@@ -279,6 +289,12 @@ impl FccKernel {
                 ("B_BOUNDARY", Read),
                 ("B_RECORDS", ReadWrite),
             ],
+            FccKernel::Near => &[
+                ("B_PARAMS", Uniform),
+                ("B_U", Read),
+                ("B_NEAR", Read),
+                ("B_HITS", ReadWrite),
+            ],
         }
     }
 
@@ -288,13 +304,14 @@ impl FccKernel {
         let mut s = prelude();
         s.push_str(crate::engine::gpu::kernels::BOND_LAW);
         s.push_str(include_str!("../../../../shaders/fcc_site.wgsl"));
-        if self != FccKernel::Observe {
+        if matches!(self, FccKernel::KickDrift | FccKernel::Step) {
             s.push_str(include_str!("../../../../shaders/fcc_grips.wgsl"));
         }
         s.push_str(match self {
             FccKernel::KickDrift => include_str!("../../../../shaders/fcc_kick_drift.wgsl"),
             FccKernel::Step => include_str!("../../../../shaders/fcc_step.wgsl"),
             FccKernel::Observe => include_str!("../../../../shaders/fcc_observe.wgsl"),
+            FccKernel::Near => include_str!("../../../../shaders/fcc_near.wgsl"),
         });
         s
     }

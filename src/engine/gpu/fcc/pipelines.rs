@@ -10,9 +10,11 @@ pub(super) struct Pipelines {
     pub(super) step: wgpu::ComputePipeline,
     pub(super) kick: wgpu::ComputePipeline,
     pub(super) observe: wgpu::ComputePipeline,
+    pub(super) near: wgpu::ComputePipeline,
     pub(super) step_layout: wgpu::BindGroupLayout,
     pub(super) kick_layout: wgpu::BindGroupLayout,
     pub(super) observe_layout: wgpu::BindGroupLayout,
+    pub(super) near_layout: wgpu::BindGroupLayout,
     pub(super) step_params_layout: wgpu::BindGroupLayout,
 }
 
@@ -52,6 +54,7 @@ impl Pipelines {
         let step_layout = layout_of(FccKernel::Step);
         let kick_layout = layout_of(FccKernel::KickDrift);
         let observe_layout = layout_of(FccKernel::Observe);
+        let near_layout = layout_of(FccKernel::Near);
         let mut params_entry = entry("B_PARAMS", Uniform, true);
         params_entry.binding = 0;
         let step_params_layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -89,9 +92,11 @@ impl Pipelines {
                 &[Some(&kick_layout), Some(&step_params_layout)],
             )?,
             observe: pipeline(FccKernel::Observe, &[Some(&observe_layout)])?,
+            near: pipeline(FccKernel::Near, &[Some(&near_layout)])?,
             step_layout,
             kick_layout,
             observe_layout,
+            near_layout,
             step_params_layout,
         })
     }
