@@ -316,12 +316,18 @@ impl FccLattice {
         let dirs: Vec<[f64; 3]> = (0..FCC_NEIGHBOURS)
             .map(|s| slot_vector(s, self.spacing))
             .collect();
-        for b in 0..self.n_bonds() {
-            let [p, q] = self.bonds[b];
-            let r = self.reference_vector(b);
-            let near = |d: &[f64; 3]| (0..3).all(|c| (d[c] - r[c]).abs() < 1e-6 * self.spacing);
-            // A forward slot from p, or (across the seam of wrapping rows) a backward one.
-            let s = dirs.iter().position(near).expect("a bond along a slot");
+        // Each bond's slot from p, on every core: a forward one, or (across the seam of
+        // wrapping rows) a backward one.
+        let slots: Vec<u8> = (0..self.n_bonds())
+            .into_par_iter()
+            .map(|b| {
+                let r = self.reference_vector(b);
+                let near = |d: &[f64; 3]| (0..3).all(|c| (d[c] - r[c]).abs() < 1e-6 * self.spacing);
+                dirs.iter().position(near).expect("a bond along a slot") as u8
+            })
+            .collect();
+        for (b, (&[p, q], &s)) in self.bonds.iter().zip(&slots).enumerate() {
+            let s = s as usize;
             t[p as usize][s] = [b as u32, q];
             t[q as usize][opposite_slot(s)] = [b as u32, p];
         }
@@ -351,10 +357,15 @@ impl FccLattice {
     /// The 25 places a site's later partners can be, `(di, dj, dk)` in the order
     /// [`FccLattice::bonds_from`] tries them: the next sites of the same row and the next
     /// row, then three rows of the next layer.
-    fn candidates() -> impl Iterator<Item = [i64; 3]> {
-        [(0, 0..=1), (1, -1..=1)]
+    fn candidates() -> [[i64; 3]; 25] {
+        let mut all = [[0; 3]; 25];
+        let places = [(0, 0..=1), (1, -1..=1)]
             .into_iter()
-            .flat_map(|(dk, rows)| rows.flat_map(move |dj| (-2..=2).map(move |di| [di, dj, dk])))
+            .flat_map(|(dk, rows)| rows.flat_map(move |dj| (-2..=2).map(move |di| [di, dj, dk])));
+        for (c, x) in all.iter_mut().zip(places) {
+            *c = x;
+        }
+        all
     }
 
     /// Whether each of the [`FccLattice::candidates`] lies at `r0` from a site of each kind
@@ -367,7 +378,7 @@ impl FccLattice {
             let (j, k) = ((kind % 2) as i64 + 4, (kind / 2) as i64 + 6);
             let x = self.site_at(5, j, k);
             let mut at = [false; 25];
-            for (n, [di, dj, dk]) in Self::candidates().enumerate() {
+            for (n, [di, dj, dk]) in Self::candidates().into_iter().enumerate() {
                 let y = self.site_at(5 + di, j + dj, k + dk);
                 let d2: f64 = (0..3).map(|d| (y[d] - x[d]).powi(2)).sum();
                 at[n] = (d2 / r0sq - 1.0).abs() < 1e-9;
@@ -379,17 +390,14 @@ impl FccLattice {
     /// [`FccLattice::find_bonds`] of the sites `sites`.
     fn bonds_from(&self, sites: std::ops::Range<usize>) -> Vec<[u32; 2]> {
         let (nx, ny, nz) = (self.nx as i64, self.ny as i64, self.nz as i64);
-        let at_r0 = self.at_r0();
+        let (at_r0, places) = (self.at_r0(), Self::candidates());
         let mut bonds = Vec::with_capacity(6 * sites.len());
         let mut near = Vec::with_capacity(8);
         for p in sites.filter(|&p| self.is_present(p)) {
             let [i, j, k] = self.ijk(p).map(|v| v as i64);
             let at = &at_r0[(k % 3 * 2 + j % 2) as usize];
             near.clear();
-            for (n, [di, dj, dk]) in Self::candidates().enumerate() {
-                if !at[n] {
-                    continue;
-                }
+            for (&[di, dj, dk], _) in places.iter().zip(at).filter(|(_, &a)| a) {
                 let (mut a, b, c) = (i + di, j + dj, k + dk);
                 // Across the seam of wrapping rows: the site one period over (at the
                 // same distance as in the infinite lattice).
