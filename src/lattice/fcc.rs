@@ -313,25 +313,48 @@ impl FccLattice {
     pub fn neighbour_slots(&self) -> Vec<[[u32; 2]; FCC_NEIGHBOURS]> {
         let none = [NO_BOND, NO_BOND];
         let mut t = vec![[none; FCC_NEIGHBOURS]; self.n_particles()];
+        for (b, (&[p, q], &s)) in self.bonds.iter().zip(&self.bond_slots()).enumerate() {
+            let s = s as usize;
+            t[p as usize][s] = [b as u32, q];
+            t[q as usize][opposite_slot(s)] = [b as u32, p];
+        }
+        t
+    }
+
+    /// The bond each site holds at each of its forward slots ([`FORWARD_SLOTS`], in
+    /// order; `NO_BOND` where none): [`FccLattice::neighbour_slots`]' forward entries (a
+    /// site's bonds to later sites, and across the seam of wrapping rows a bond whose first
+    /// end reaches it backward), in 24 bytes a site instead of 96.
+    pub fn forward_bonds(&self) -> Vec<[u32; 6]> {
+        let mut t = vec![[NO_BOND; 6]; self.n_particles()];
+        let forward = |s: usize| FORWARD_SLOTS.iter().position(|&x| x == s);
+        for (b, (&[p, q], &s)) in self.bonds.iter().zip(&self.bond_slots()).enumerate() {
+            let s = s as usize;
+            match forward(s) {
+                Some(f) => t[p as usize][f] = b as u32,
+                None => {
+                    let f = forward(opposite_slot(s)).expect("the reverse of a backward slot");
+                    t[q as usize][f] = b as u32;
+                }
+            }
+        }
+        t
+    }
+
+    /// Each bond's slot from its first end: a forward one, or (across the seam of wrapping
+    /// rows) a backward one; found on every core.
+    fn bond_slots(&self) -> Vec<u8> {
         let dirs: Vec<[f64; 3]> = (0..FCC_NEIGHBOURS)
             .map(|s| slot_vector(s, self.spacing))
             .collect();
-        // Each bond's slot from p, on every core: a forward one, or (across the seam of
-        // wrapping rows) a backward one.
-        let slots: Vec<u8> = (0..self.n_bonds())
+        (0..self.n_bonds())
             .into_par_iter()
             .map(|b| {
                 let r = self.reference_vector(b);
                 let near = |d: &[f64; 3]| (0..3).all(|c| (d[c] - r[c]).abs() < 1e-6 * self.spacing);
                 dirs.iter().position(near).expect("a bond along a slot") as u8
             })
-            .collect();
-        for (b, (&[p, q], &s)) in self.bonds.iter().zip(&slots).enumerate() {
-            let s = s as usize;
-            t[p as usize][s] = [b as u32, q];
-            t[q as usize][opposite_slot(s)] = [b as u32, p];
-        }
-        t
+            .collect()
     }
 
     /// Bonds to the sites at `r0` with a larger index: the next sites of the same row, the
@@ -459,6 +482,24 @@ mod tests {
             bonds.extend(near.iter().map(|&q| [p as u32, q]));
         }
         bonds
+    }
+
+    /// The forward table is the slot table's forward entries, with rows that wrap and
+    /// rows that do not.
+    #[test]
+    fn forward_bonds_are_the_forward_slots() {
+        for periodic in [false, true] {
+            let mut l = FccLattice::sites(9, 6, 5, 1.0).unwrap();
+            l.periodic_x = periodic;
+            let l = FccLattice::with_present(l, None).unwrap();
+            let (slots, fwd) = (l.neighbour_slots(), l.forward_bonds());
+            let mut held = 0;
+            for (s, f) in slots.iter().zip(&fwd) {
+                assert_eq!(*f, FORWARD_SLOTS.map(|x| s[x][0]));
+                held += f.iter().filter(|&&b| b != NO_BOND).count();
+            }
+            assert_eq!(held, l.n_bonds(), "each bond held once");
+        }
     }
 
     /// The bonds found on every core from each kind of row's partners are those of the

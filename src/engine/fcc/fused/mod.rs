@@ -160,9 +160,8 @@ impl<'s, T: Real> FccFused<'s, T> {
         let mut bond_at = vec![NO_BOND; n_limits];
         let mut bond_slot = vec![0u8; l.n_bonds()];
         let mut held_by_second = vec![false; if l.periodic_x { l.n_bonds() } else { 0 }];
-        for (p, slots) in l.neighbour_slots().iter().enumerate() {
-            for (f, &s) in FORWARD_SLOTS.iter().enumerate() {
-                let b = slots[s][0];
+        for (p, held) in l.forward_bonds().iter().enumerate() {
+            for (f, &b) in held.iter().enumerate() {
                 if b == NO_BOND {
                     continue;
                 }
