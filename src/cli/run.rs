@@ -127,11 +127,11 @@ fn run_fcc(args: &RunArgs, config: &RunConfig) -> Result<()> {
     let kernels = crate::engine::fcc::FccFused::<f32>::kernels_apply(&sample);
     let gpu = gpu.filter(|_| args.engine != EngineChoice::Auto || kernels);
     let bar = progress_bar(config.run.steps);
-    let s = crate::experiments::fcc_run::run_fcc(
+    let s = crate::experiments::fcc_run::run_fcc_sample(
+        &sample,
         config,
         &outputs,
-        gpu.as_ref(),
-        &args.out,
+        (gpu.as_ref(), &args.out),
         &mut |t| bar.set_position(t as u64),
     )?;
     bar.finish_and_clear();

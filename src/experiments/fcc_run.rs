@@ -50,9 +50,21 @@ pub fn run_fcc(
     progress: &mut dyn FnMut(u32),
 ) -> Result<FccSummary> {
     let sample = FccSample::build(config)?;
-    crate::outputs::fcc_pictures::check_sections(&sample, &outputs.sections)?;
-    let mut engine = engine_for(&sample, config, gpu, cpu_threads(&sample, outputs.threads))?;
-    go(&sample, engine.as_mut(), config, outputs, dir, progress)
+    run_fcc_sample(&sample, config, outputs, (gpu, dir), progress)
+}
+
+/// [`run_fcc`] of `sample`, already built from `config` (so a caller that checked it
+/// does not build a second one).
+pub fn run_fcc_sample(
+    sample: &FccSample,
+    config: &RunConfig,
+    outputs: &FccOutputs,
+    (gpu, dir): (Option<&Gpu>, &Path),
+    progress: &mut dyn FnMut(u32),
+) -> Result<FccSummary> {
+    crate::outputs::fcc_pictures::check_sections(sample, &outputs.sections)?;
+    let mut engine = engine_for(sample, config, gpu, cpu_threads(sample, outputs.threads))?;
+    go(sample, engine.as_mut(), config, outputs, dir, progress)
 }
 
 /// The engine a run of `sample` gets: the GPU's (f32 only) when `gpu` is given, else the
