@@ -278,22 +278,27 @@ fn on_gpu_batch(g: &Gpu, samples: &[&FccSample], chunks: &[u32]) -> Vec<Trace> {
     for &n in chunks {
         e.advance(n).unwrap();
         for (k, t) in t.iter_mut().enumerate() {
-            let o = e.observe(k).unwrap();
-            t.extend([
-                bits(e.displacements(k).unwrap()),
-                bits(e.velocities(k).unwrap()),
-            ]);
-            t.push(
-                e.break_steps(k)
-                    .unwrap()
-                    .iter()
-                    .map(|&x| x as u64)
-                    .collect(),
-            );
-            t.push(obs_bits(&o));
+            trace_replica(&mut e, k, t);
         }
     }
     t
+}
+
+/// Adds replica `k`'s fields, break steps and observation now to its trace `t`.
+fn trace_replica(e: &mut GpuFccBatch, k: usize, t: &mut Trace) {
+    let o = e.observe(k).unwrap();
+    t.extend([
+        bits(e.displacements(k).unwrap()),
+        bits(e.velocities(k).unwrap()),
+    ]);
+    t.push(
+        e.break_steps(k)
+            .unwrap()
+            .iter()
+            .map(|&x| x as u64)
+            .collect(),
+    );
+    t.push(obs_bits(&o));
 }
 
 #[test]
@@ -684,19 +689,7 @@ fn spheres_on_the_gpu_read_back_only_the_particles_near_them() {
                 let before = g.ctx.bytes_read();
                 e.advance(n).unwrap();
                 read.push((g.ctx.bytes_read() - before) / n as u64);
-                let o = e.observe(0).unwrap();
-                t.extend([
-                    bits(e.displacements(0).unwrap()),
-                    bits(e.velocities(0).unwrap()),
-                ]);
-                t.push(
-                    e.break_steps(0)
-                        .unwrap()
-                        .iter()
-                        .map(|&x| x as u64)
-                        .collect(),
-                );
-                t.push(obs_bits(&o));
+                trace_replica(&mut e, 0, &mut t);
             }
             agree(&g, &format!("{name}, {listed} listed"), &a, &t);
             // Per step: the list (16 bytes a particle) and the loaded velocities, or, once

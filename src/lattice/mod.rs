@@ -9,6 +9,7 @@
 //! which lets the CPU engine stream them.
 
 pub mod fcc;
+mod fcc_bonds;
 pub mod fcc_faces;
 pub mod shape;
 

@@ -18,12 +18,10 @@ impl<T: Real> FccFused<'_, T> {
     /// [`super::super::observation`] (each particle's held bonds at its forward slots'
     /// limits), on the engine's threads.
     pub(crate) fn energy_sums(&self) -> [f64; 2] {
-        let a0 = self.class_a[0];
-        let e = if self.class_a.iter().all(|&a| a == a0) {
-            self.energies_by_row(a0)
-        } else {
+        let e = match self.energy_scale() {
+            Some(a) => self.energies_by_row(a),
             // Classes of one stiffness but of A apart by rounding.
-            self.energies_by_bond()
+            None => self.energies_by_bond(),
         };
         let (w, v, limit) = (self.c.shape.w, &self.v, &self.limit);
         let n = self.sample.lattice.n_particles();

@@ -105,8 +105,8 @@ pub struct GpuFccBatch<'s> {
     pub(super) groups: Groups,
     pub(super) bufs: Buffers,
     pub(super) current: usize,
-    /// The steps' dispatch grid.
-    grid: [u32; 3],
+    /// The steps' dispatch grid (one invocation per particle of each replica).
+    pub(super) grid: [u32; 3],
     n_loaded: usize,
     pub(super) step: u32,
     pub(super) external_work: Vec<f64>,
@@ -228,11 +228,6 @@ impl<'s> GpuFccBatch<'s> {
             observed: None,
             near_capacity: near,
         })
-    }
-
-    /// The steps' dispatch grid (one invocation per particle of each replica).
-    pub(super) fn grid(&self) -> [u32; 3] {
-        self.grid
     }
 
     /// Replicas in the batch.
@@ -369,7 +364,7 @@ impl<'s> GpuFccBatch<'s> {
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
-            let [gx, gy, gz] = self.grid();
+            let [gx, gy, gz] = self.grid;
             if first {
                 pass.set_pipeline(&self.pipes.kick);
                 pass.set_bind_group(0, &self.groups.kick[self.current], &[]);
@@ -396,6 +391,22 @@ impl<'s> GpuFccBatch<'s> {
             buffers.iter().map(|&b| (b, 0, b.size())).collect();
         let enc = self.ctx.device.create_command_encoder(&Default::default());
         self.ctx.read_ranges(enc, &ranges)
+    }
+
+    /// The first `len` bytes of `buffer` as `T`s, after the work recorded in `enc`, in
+    /// one submission.
+    pub(super) fn read_start<T: bytemuck::Pod>(
+        &self,
+        enc: wgpu::CommandEncoder,
+        buffer: &wgpu::Buffer,
+        len: u64,
+    ) -> Result<Vec<T>> {
+        let [b] = self
+            .ctx
+            .read_ranges(enc, &[(buffer, 0, len)])?
+            .try_into()
+            .expect("one range read");
+        Ok(bytemuck::pod_collect_to_vec(&b))
     }
 
     /// Loads the device's state into the mirrors (once per state).

@@ -90,12 +90,7 @@ impl GpuFccBatch<'_> {
         }
         let len = (m as usize * self.mirrors.len() * g * 4) as u64;
         let enc = self.ctx.device.create_command_encoder(&Default::default());
-        let [b] = self
-            .ctx
-            .read_ranges(enc, &[(&self.bufs.grip_force, 0, len)])?
-            .try_into()
-            .expect("one range read");
-        Ok(bytemuck::pod_collect_to_vec(&b))
+        self.read_start(enc, &self.bufs.grip_force, len)
     }
 
     /// The grips' pull and power at step `i` of the last submission, from its record

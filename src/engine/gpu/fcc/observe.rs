@@ -93,12 +93,7 @@ impl GpuFccBatch<'_> {
             pass.dispatch_workgroups(gx, gy.max(1), 1);
         }
         let len = (chunks * r * OBSERVE_WORDS * 4) as u64;
-        let [b] = self
-            .ctx
-            .read_ranges(enc, &[(&self.bufs.records, 0, len)])?
-            .try_into()
-            .expect("one range read");
-        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&b);
+        let words: Vec<u32> = self.read_start(enc, &self.bufs.records, len)?;
         Ok(words
             .chunks(chunks * OBSERVE_WORDS)
             .map(|rep| {

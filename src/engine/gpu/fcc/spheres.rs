@@ -130,16 +130,11 @@ impl GpuFccBatch<'_> {
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_pipeline(&self.pipes.near);
             pass.set_bind_group(0, &self.groups.near[self.current], &[]);
-            let [gx, gy, gz] = self.grid();
+            let [gx, gy, gz] = self.grid;
             pass.dispatch_workgroups(gx, gy, gz);
         }
         let len = (4 * r * (1 + 4 * cap)) as u64;
-        let [b] = self
-            .ctx
-            .read_ranges(enc, &[(&self.bufs.hits, 0, len)])?
-            .try_into()
-            .expect("one range read");
-        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&b);
+        let words: Vec<u32> = self.read_start(enc, &self.bufs.hits, len)?;
         let (counts, entries) = words.split_at(r);
         if counts.iter().any(|&c| c as usize > cap) {
             return Ok(None);
