@@ -128,3 +128,45 @@ fn threads_agree_on_a_projectile() {
     ]);
     check_threads::<f32>(&s, &[2, 3]);
 }
+
+#[test]
+fn the_avx512_row_kernel_equals_the_passes_at_every_row_width_around_its_lanes() {
+    // The one-pass step runs rows that span the lattice in AVX-512 registers (16 f32 or 8
+    // f64 lanes, the row's ends in masked lanes) where the CPU has it: rows narrower than
+    // one register, of one register, and one lane either side of one and two.
+    use brittle::engine::cpu::{simd_width, SimdWidth};
+    if simd_width() != SimdWidth::Avx512 {
+        println!("SKIPPED in part: this CPU has no AVX-512, so the row kernel does not run");
+    }
+    let mut broke = 0;
+    for nx in [2, 3, 7, 8, 9, 15, 16, 17, 31, 33] {
+        let width = format!("impact.width={}", (nx / 3).max(1));
+        let mut set = vec![
+            format!("lattice.nx={nx}"),
+            "lattice.ny=9".to_string(),
+            "impact.f_max=2".to_string(),
+            width,
+            "run.steps=300".to_string(),
+            "microstructure.microcracks.fraction=0.05".to_string(),
+        ];
+        if nx >= 31 {
+            // Two classes: per-bond constants.
+            set.extend(["lattice.ny=30", "microstructure.grains.radius=3"].map(String::from));
+        }
+        let s = sample(&set.iter().map(String::as_str).collect::<Vec<_>>());
+        for f32_run in [true, false] {
+            let (rows, passes, what) = if f32_run {
+                let rows = run(&s, CpuEngine::<f32>::new(&s));
+                let passes = run(&s, CpuEngine::<f32>::with_schedule(&s, Schedule::Passes));
+                (rows, passes, format!("nx = {nx}, f32"))
+            } else {
+                let rows = run(&s, CpuEngine::<f64>::new(&s));
+                let passes = run(&s, CpuEngine::<f64>::with_schedule(&s, Schedule::Passes));
+                (rows, passes, format!("nx = {nx}, f64"))
+            };
+            same(&what, &rows, &passes);
+            broke += rows.0.observations.last().unwrap().broken.total;
+        }
+    }
+    assert!(broke > 0, "the runs break bonds");
+}

@@ -13,15 +13,18 @@ mod rows;
 mod runs;
 mod setup;
 mod simd;
+#[cfg(target_arch = "x86_64")]
+mod wide;
 
 use std::ops::Range;
 use std::sync::Arc;
 
 use self::blocks::{halo, split_blocks};
 use self::grips::{Damping, GripStep};
-use self::rows::{runs_by_row, step_block, step_block_simd};
+use self::rows::{full_rows, runs_by_row, step_block, step_block_simd};
 use self::rows::{Block, BlockOut, BondArrays, Halo, Load, Shared};
 use self::runs::add_rows;
+
 pub(crate) use self::simd::simd_dispatch;
 pub use self::simd::{simd_width, SimdWidth};
 use crate::engine::contact::{initial_work, through_error, Disc};
@@ -86,6 +89,8 @@ pub struct CpuEngine<'s, T: Real> {
     last_finite_step: u32,
     /// `l.runs[row_runs[j]]`: the bond runs whose first particles are in row `j`.
     row_runs: Vec<Range<usize>>,
+    /// Whether row `j`'s runs span it (the AVX-512 row kernel's rows).
+    full_rows: Vec<bool>,
     schedule: Schedule,
     /// The row blocks, one per thread, and a pair of scratch rows for each.
     blocks: Vec<Range<usize>>,
@@ -144,6 +149,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             class_kinds: micro.class_kinds(),
             last_finite_step: 0,
             row_runs: runs_by_row(l),
+            full_rows: full_rows(l, &runs_by_row(l)),
             schedule: Schedule::Rows,
             blocks: std::iter::once(0..l.ny).collect(),
             scratch: vec![Self::scratch_rows(sample)],
@@ -247,7 +253,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             let mut sh = shared(
                 self.sample,
                 self.step,
-                &self.row_runs,
+                (&self.row_runs, &self.full_rows),
                 &self.bonds,
                 &self.class_kinds,
                 (self.grip_u0.as_deref(), &self.damping, &self.contact),
@@ -374,7 +380,7 @@ type StepLoads<'a, T> = (
 fn shared<'a, T: Real>(
     sample: &'a Sample,
     step: u32,
-    row_runs: &'a [Range<usize>],
+    (row_runs, full_rows): (&'a [Range<usize>], &'a [bool]),
     bonds: &'a BondArrays<T>,
     class_kinds: &'a [ClassKind],
     (grip_u0, damping, contact): StepLoads<'a, T>,
@@ -388,6 +394,8 @@ fn shared<'a, T: Real>(
     Shared {
         l: &sample.lattice,
         row_runs,
+        full_rows,
+        wide: cfg!(target_arch = "x86_64") && simd_width() == SimdWidth::Avx512,
         bonds,
         bond_class: &sample.microstructure.bond_class,
         class_kinds,

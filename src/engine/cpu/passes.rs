@@ -21,7 +21,7 @@ impl<T: Real> CpuEngine<'_, T> {
             let sh = shared(
                 self.sample,
                 self.step,
-                &self.row_runs,
+                (&self.row_runs, &self.full_rows),
                 &self.bonds,
                 &self.class_kinds,
                 (self.grip_u0.as_deref(), &self.damping, &self.contact),

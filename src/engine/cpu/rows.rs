@@ -23,7 +23,7 @@ use super::loads::contact_in_row;
 pub(super) use super::loads::Load;
 use super::runs::add_to;
 pub(super) use super::runs::{bond_run, kick, kick_drift, ordered_sum, squares_sum, sub_from};
-use crate::lattice::{Lattice, Orientation};
+use crate::lattice::{BondRun, Lattice, Orientation};
 use crate::model::bond_law::strain_measure;
 use crate::model::held::Held;
 use crate::model::{BrokenCounts, ClassKind};
@@ -80,6 +80,10 @@ pub(super) struct Shared<'a, T> {
     pub l: &'a Lattice,
     /// `l.runs[row_runs[j]]`: the runs of row `j`.
     pub row_runs: &'a [Range<usize>],
+    /// Whether row `j`'s runs span it (`wide::full_rows`): the AVX-512 row kernel's rows.
+    pub full_rows: &'a [bool],
+    /// Whether rows step with the AVX-512 row kernel where they can (the CPU has it).
+    pub wide: bool,
     pub bonds: &'a BondArrays<T>,
     pub bond_class: &'a [u8],
     pub class_kinds: &'a [ClassKind],
@@ -190,15 +194,21 @@ pub(super) fn step_block<T: Real>(
         if inside {
             kick_drift_row(sh, blk, j + 1);
         }
-        row_bonds(
-            sh,
-            blk,
-            j,
-            if inside { None } else { next },
-            scratch,
-            &mut out.broken,
-            &mut out.energies,
-        );
+        let above = if inside { None } else { next };
+        #[cfg(target_arch = "x86_64")]
+        let wide = sh.wide && above.is_none() && sh.full_rows[j];
+        #[cfg(not(target_arch = "x86_64"))]
+        let wide = false;
+        if wide {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `sh.wide` says the CPU has AVX-512; engines compute in f32 or f64.
+            unsafe {
+                super::wide::row_bonds(sh, blk, j, scratch, &mut out.broken, &mut out.energies)
+            };
+        } else {
+            let (broken, energies) = (&mut out.broken, &mut out.energies);
+            row_bonds(sh, blk, j, above, scratch, broken, energies);
+        }
         let r = (j * nx - blk.base)..((j + 1) * nx - blk.base);
         let f = if sh.load.axis == 0 {
             &mut blk.fx
@@ -216,8 +226,8 @@ pub(super) fn step_block<T: Real>(
             let f = if g.axis == 0 { &blk.fx } else { &blk.fy };
             g.pull(j, &f[r.clone()], &mut out.pulls);
         }
-        kick(&mut blk.vx[r.clone()], &blk.fx[r.clone()], sh.h);
-        kick(&mut blk.vy[r.clone()], &blk.fy[r.clone()], sh.h);
+        kick_row(sh.wide, &mut blk.vx[r.clone()], &blk.fx[r.clone()], sh.h);
+        kick_row(sh.wide, &mut blk.vy[r.clone()], &blk.fy[r.clone()], sh.h);
         after_kick(sh, j, &mut blk.vx[r.clone()], &mut blk.vy[r]);
         if sh.energy {
             // Row j is final for this step: its velocities and (drifted before its
@@ -300,20 +310,24 @@ unsafe fn step_block_avx2<T: Real>(
 pub(super) fn kick_drift_row<T: Real>(sh: &Shared<T>, blk: &mut Block<T>, j: usize) {
     let nx = sh.l.nx;
     let r = (j * nx - blk.base)..((j + 1) * nx - blk.base);
-    kick_drift(
+    let (vx, ux, fx) = (
         &mut blk.vx[r.clone()],
         &mut blk.ux[r.clone()],
-        &blk.fx[r.clone()],
-        sh.h,
-        sh.dt,
+        &mut blk.fx[r.clone()],
     );
-    kick_drift(
+    let (vy, uy, fy) = (
         &mut blk.vy[r.clone()],
         &mut blk.uy[r.clone()],
-        &blk.fy[r.clone()],
-        sh.h,
-        sh.dt,
+        &mut blk.fy[r.clone()],
     );
+    // The AVX-512 kernel clears the forces as it goes; held particles and grips below
+    // read no force.
+    let cleared = wide_kick_drift(sh.wide, [vx, ux, fx], sh.h, sh.dt)
+        && wide_kick_drift(sh.wide, [vy, uy, fy], sh.h, sh.dt);
+    if !cleared {
+        kick_drift(vx, ux, fx, sh.h, sh.dt);
+        kick_drift(vy, uy, fy, sh.h, sh.dt);
+    }
     if sh.held.any() {
         let held = sh.held.in_row(j, sh.l.ny);
         for a in [&mut blk.ux, &mut blk.uy, &mut blk.vx, &mut blk.vy] {
@@ -328,8 +342,36 @@ pub(super) fn kick_drift_row<T: Real>(sh: &Shared<T>, blk: &mut Block<T>, j: usi
         };
         g.hold(j, &mut u[r.clone()], &mut v[r.clone()]);
     }
-    blk.fx[r.clone()].fill(T::ZERO);
-    blk.fy[r].fill(T::ZERO);
+    if !cleared {
+        blk.fx[r.clone()].fill(T::ZERO);
+        blk.fy[r].fill(T::ZERO);
+    }
+}
+
+/// [`kick_drift`] of `[v, u, f]` by the AVX-512 kernel, which also clears `f`, where
+/// `wide` (the CPU has it); false, untouched, elsewhere.
+#[inline(always)]
+fn wide_kick_drift<T: Real>(wide: bool, [v, u, f]: [&mut [T]; 3], h: T, dt: T) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: `wide` says the CPU has AVX-512; engines compute in f32 or f64.
+        unsafe { super::wide::kick_drift_clear(v, u, f, h, dt) };
+        return true;
+    }
+    let _ = (wide, v, u, f, h, dt);
+    false
+}
+
+/// `v += h f` over a row: the AVX-512 kernel where `wide`, else [`kick`].
+#[inline(always)]
+fn kick_row<T: Real>(wide: bool, v: &mut [T], f: &[T], h: T) {
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: as in wide_kick_drift.
+        return unsafe { super::wide::kick(v, f, h) };
+    }
+    let _ = wide;
+    kick(v, f, h)
 }
 
 /// Stages 3 and 4 for the runs of row `j`: break check of every intact bond, then its
@@ -382,14 +424,7 @@ pub(super) fn row_bonds<T: Real>(
             energies.push(ordered_sum(se));
         }
         if newly > 0 {
-            let states = &mut blk.break_step[local];
-            match &sh.bonds.consts {
-                Consts::Uniform(k) => record_breaks(sh, r, u, k, limit, states, bonds, broken),
-                c @ Consts::PerBond { .. } => {
-                    let k = per_bond(c, bonds.clone());
-                    record_breaks(sh, r, u, &k, limit, states, bonds, broken)
-                }
-            }
+            record_run_breaks(sh, run, u, limit, &mut blk.break_step[local], broken);
         }
         add_to(&mut blk.fx[p0..p0 + len], sx);
         add_to(&mut blk.fy[p0..p0 + len], sy);
@@ -416,6 +451,28 @@ pub(super) fn per_bond<T>(c: &Consts<T>, b: Range<usize>) -> [&[T]; 4] {
             &a[b],
         ],
         Consts::Uniform(_) => unreachable!("per_bond of uniform constants"),
+    }
+}
+
+/// Records the bonds of `run` that broke in [`bond_run`] ([`record_breaks`]), given its
+/// ends' displacements `u` and its limits and break states.
+pub(super) fn record_run_breaks<T: Real>(
+    sh: &Shared<T>,
+    run: &BondRun,
+    u: [&[T]; 4],
+    limit: &mut [T],
+    states: &mut [u32],
+    broken: &mut BrokenCounts,
+) {
+    let r = sh.l.reference_vector(run.orientation);
+    let r = [T::from_f64(r[0]), T::from_f64(r[1])];
+    let bonds = run.first_bond as usize..(run.first_bond + run.len) as usize;
+    match &sh.bonds.consts {
+        Consts::Uniform(k) => record_breaks(sh, r, u, k, limit, states, bonds, broken),
+        c @ Consts::PerBond { .. } => {
+            let k = per_bond(c, bonds.clone());
+            record_breaks(sh, r, u, &k, limit, states, bonds, broken)
+        }
     }
 }
 
@@ -471,4 +528,32 @@ pub(super) fn runs_by_row(l: &Lattice) -> Vec<Range<usize>> {
     }
     debug_assert_eq!(i, l.runs.len(), "runs are in row order");
     out
+}
+
+/// Whether each row's runs are the three that span it: the horizontal run over the row,
+/// and the `+60` and `-60` runs to the next row, as long as the row's parity allows.
+pub(super) fn full_rows(l: &Lattice, row_runs: &[Range<usize>]) -> Vec<bool> {
+    let nx = l.nx as u32;
+    row_runs
+        .iter()
+        .enumerate()
+        .map(|(j, r)| {
+            let runs = &l.runs[r.clone()];
+            let (row, odd) = (j as u32 * nx, (j % 2) as u32);
+            let is = |run: &BondRun, o: Orientation, p0: u32, dq: u32, len: u32| {
+                run.orientation == o && run.p0 == p0 && run.dq == dq && run.len == len
+            };
+            runs.len() == 3
+                && j + 1 < l.ny
+                && is(&runs[0], Orientation::Deg0, row, 1, nx - 1)
+                && is(&runs[1], Orientation::Plus60, row, nx + odd, nx - odd)
+                && is(
+                    &runs[2],
+                    Orientation::Minus60,
+                    row + 1 - odd,
+                    nx - 1 + odd,
+                    nx - 1 + odd,
+                )
+        })
+        .collect()
 }

@@ -1,0 +1,501 @@
+//! Row `j`'s bonds in AVX-512 registers, for a row whose three runs span it (no holes, no
+//! wrap bonds, row `j + 1` in the same block): the operations of [`super::rows::row_bonds`]
+//! on the same values in the same order, so its results bit for bit, in one pass over the
+//! row. Where `row_bonds` writes each run's forces to scratch rows and adds them to both
+//! ends in four more passes, with scalar loops for the lanes left over, this keeps a
+//! chunk's three bond forces in registers, adds them to row `j` and row `j + 1` at once
+//! (the horizontal bond's reaction and the row above's shifted bonds by a lane shift of
+//! the neighbouring chunk's forces), and handles the row's ends with masked lanes.
+//!
+//! Per particle the order of additions is `row_bonds`'s: row `j` gets `+F(0)` (its own
+//! horizontal bond), `-F(0)` of the bond from its left neighbour, then `+F(+60)` and
+//! `+F(-60)`; row `j + 1` gets `-F(+60)` then `-F(-60)` of the bonds from below.
+
+mod lanes;
+
+use std::any::TypeId;
+
+use self::lanes::{add_in, lanes_in, ld, st, sub_in, Lanes};
+use super::rows::{record_run_breaks, Block, Consts, Shared};
+use super::runs::ordered_sum;
+use crate::model::BrokenCounts;
+use crate::real::Real;
+
+/// [`super::rows::row_bonds`] of row `j` (a [`super::rows::full_rows`] row whose next row is in the
+/// block) in AVX-512 registers.
+///
+/// # Safety
+/// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+pub(super) unsafe fn row_bonds<T: Real>(
+    sh: &Shared<T>,
+    blk: &mut Block<T>,
+    j: usize,
+    scratch: &mut [Vec<T>; 3],
+    broken: &mut BrokenCounts,
+    energies: &mut Vec<f64>,
+) {
+    // SAFETY: when the type ids match, `T` is that type, so the casts change nothing.
+    macro_rules! as_is {
+        ($u:ty) => {{
+            let sh = &*(sh as *const Shared<T> as *const Shared<$u>);
+            let blk = &mut *(blk as *mut Block<T> as *mut Block<$u>);
+            let scratch = &mut *(scratch as *mut [Vec<T>; 3] as *mut [Vec<$u>; 3]);
+            let per_bond = matches!(sh.bonds.consts, Consts::PerBond { .. });
+            match (sh.energy, per_bond) {
+                (false, false) => row::<$u, false, false>(sh, blk, j, scratch, broken, energies),
+                (false, true) => row::<$u, false, true>(sh, blk, j, scratch, broken, energies),
+                (true, false) => row::<$u, true, false>(sh, blk, j, scratch, broken, energies),
+                (true, true) => row::<$u, true, true>(sh, blk, j, scratch, broken, energies),
+            }
+        }};
+    }
+    if TypeId::of::<T>() == TypeId::of::<f32>() {
+        as_is!(f32)
+    } else if TypeId::of::<T>() == TypeId::of::<f64>() {
+        as_is!(f64)
+    } else {
+        unreachable!("Real is f32 or f64")
+    }
+}
+
+/// Row `j`'s arrays at column 0 (wrapping pointers: a run that starts at column 1 has its
+/// column-0 lane masked), as the chunks read and write them.
+struct Streams<L> {
+    /// Row `j`'s displacements, and row `j + 1`'s at the far end of column 0's +60 bond.
+    u: [*const L; 2],
+    ua: [*const L; 2],
+    /// Each run's limits.
+    lim: [*const L; 3],
+    /// With per-bond constants: each run's `k12`, `1/r0^2`, `eps0` and `A`.
+    k: [[*const L; 4]; 3],
+    /// Row `j`'s forces and row `j + 1`'s.
+    f: [*mut L; 2],
+    fa: [*mut L; 2],
+    /// Each run's energies.
+    se: [*mut L; 3],
+}
+
+/// The values every chunk of a row uses.
+struct Fixed<L: Lanes> {
+    uniform: [L::V; 4],
+    /// Each run's reference vector.
+    r: [[L::V; 2]; 3],
+    zero: L::V,
+    one: L::V,
+    two: L::V,
+    three: L::V,
+}
+
+/// A chunk's lanes: in the row, in each run, and with a left neighbour in the row.
+#[derive(Clone, Copy)]
+struct Masks {
+    row: u32,
+    run: [u32; 3],
+    left: u32,
+}
+
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
+    sh: &Shared<L>,
+    blk: &mut Block<L>,
+    j: usize,
+    scratch: &mut [Vec<L>; 3],
+    broken: &mut BrokenCounts,
+    energies: &mut Vec<f64>,
+) {
+    let (l, n) = (sh.l, L::N);
+    let nx = l.nx;
+    let runs = &l.runs[sh.row_runs[j].clone()];
+    let odd = j % 2 == 1;
+    let row = j * nx - blk.base;
+    let above = row + nx;
+    // Every lane a mask lets through lies in rows j and j + 1 and in the row's bonds.
+    assert!(above + nx <= blk.ux.len() && blk.ux.len() == blk.fy.len());
+    let last = &runs[2];
+    assert!((last.first_bond + last.len) as usize - blk.first_bond <= blk.limit.len());
+    let i0 = [0, 1, 2].map(|o| runs[o].p0 as usize - j * nx);
+    let bond = [0, 1, 2].map(|o| (runs[o].first_bond as usize).wrapping_sub(i0[o]));
+    let per_bond = match &sh.bonds.consts {
+        Consts::PerBond {
+            k12,
+            inv_r0sq,
+            eps0,
+            a,
+        } => [k12.as_ptr(), inv_r0sq.as_ptr(), eps0.as_ptr(), a.as_ptr()],
+        Consts::Uniform(_) => [std::ptr::null(); 4],
+    };
+    let limit = blk.limit.as_ptr().wrapping_sub(blk.first_bond);
+    let ua = above + usize::from(odd);
+    let s = Streams {
+        u: [blk.ux.as_ptr().add(row), blk.uy.as_ptr().add(row)],
+        ua: [blk.ux.as_ptr().add(ua), blk.uy.as_ptr().add(ua)],
+        lim: bond.map(|b| limit.wrapping_add(b)),
+        k: bond.map(|b| per_bond.map(|p| p.wrapping_add(b))),
+        f: [blk.fx.as_mut_ptr().add(row), blk.fy.as_mut_ptr().add(row)],
+        fa: [
+            blk.fx.as_mut_ptr().add(above),
+            blk.fy.as_mut_ptr().add(above),
+        ],
+        se: [0, 1, 2].map(|o| scratch[o].as_mut_ptr().wrapping_sub(i0[o])),
+    };
+    let uniform = match &sh.bonds.consts {
+        Consts::Uniform(k) => [
+            L::splat(k[0]),
+            L::splat(k[1]),
+            L::splat(k[2]),
+            L::splat(k[3]),
+        ],
+        Consts::PerBond { .. } => [L::splat(L::ZERO); 4],
+    };
+    let rv = |o: usize| {
+        let v = l.reference_vector(runs[o].orientation);
+        [L::from_f64(v[0]), L::from_f64(v[1])]
+    };
+    let r = [rv(0), rv(1), rv(2)];
+    let k = Fixed {
+        uniform,
+        r: [
+            [L::splat(r[0][0]), L::splat(r[0][1])],
+            [L::splat(r[1][0]), L::splat(r[1][1])],
+            [L::splat(r[2][0]), L::splat(r[2][1])],
+        ],
+        zero: L::splat(L::ZERO),
+        one: L::splat(L::ONE),
+        two: L::splat(L::ONE + L::ONE),
+        three: L::splat(L::from_f64(3.0)),
+    };
+    let len = [0, 1, 2].map(|o| runs[o].len as usize);
+    let masks = |c0: usize| Masks {
+        row: lanes_in(n, c0, 0, nx),
+        run: [0, 1, 2].map(|o| lanes_in(n, c0, i0[o], i0[o] + len[o])),
+        left: lanes_in(n, c0, 1, nx),
+    };
+    let full = Masks {
+        row: L::ALL,
+        run: [L::ALL; 3],
+        left: L::ALL,
+    };
+    let mut prev = [[k.zero; 2]; 3];
+    let mut breaking = 0u32;
+    let mut c0 = 0;
+    while c0 < nx {
+        // Every lane of a chunk away from the row's ends is in every run.
+        if c0 > 0 && c0 + n < nx {
+            if odd {
+                chunk::<L, ENERGY, PER_BOND, true, false>(
+                    &s,
+                    &k,
+                    c0,
+                    full,
+                    &mut prev,
+                    &mut breaking,
+                )
+            } else {
+                chunk::<L, ENERGY, PER_BOND, false, false>(
+                    &s,
+                    &k,
+                    c0,
+                    full,
+                    &mut prev,
+                    &mut breaking,
+                )
+            }
+        } else if odd {
+            chunk::<L, ENERGY, PER_BOND, true, true>(
+                &s,
+                &k,
+                c0,
+                masks(c0),
+                &mut prev,
+                &mut breaking,
+            )
+        } else {
+            chunk::<L, ENERGY, PER_BOND, false, true>(
+                &s,
+                &k,
+                c0,
+                masks(c0),
+                &mut prev,
+                &mut breaking,
+            )
+        }
+        c0 += n;
+    }
+    if !odd {
+        // Row j + 1's last chunk: the -60 bonds from its columns c + 1 are all in.
+        let cp = c0 - n;
+        let ms = [lanes_in(n, cp, 0, nx), lanes_in(n, cp, 0, nx - 1)];
+        for (a, fa) in s.fa.iter().enumerate() {
+            let from_m60 = L::from_right(prev[2][a], k.zero);
+            below::<L, true>(fa.add(cp), ms, [prev[1][a], from_m60]);
+        }
+    }
+    for (o, r) in runs.iter().enumerate() {
+        let (p0, q0, len) = (r.p0 as usize - blk.base, r.q0() - blk.base, r.len as usize);
+        if breaking != 0 {
+            // record_breaks finds which (if any) of the run's bonds broke.
+            let u = [&blk.ux[p0..], &blk.uy[p0..], &blk.ux[q0..], &blk.uy[q0..]];
+            let local = r.first_bond as usize - blk.first_bond;
+            let local = local..local + len;
+            let (limit, states) = (&mut blk.limit[local.clone()], &mut blk.break_step[local]);
+            record_run_breaks(sh, r, u, limit, states, broken);
+        }
+        if ENERGY {
+            energies.push(ordered_sum(&scratch[o][..len]));
+        }
+    }
+}
+
+/// The chunk of row `j` at column `c0`: its three bond forces, added to row `j` and to
+/// row `j + 1` (on an even row, to row `j + 1`'s previous chunk, which needs this one's
+/// first -60 bond). `prev` holds the previous chunk's forces; `M`: lanes outside `m`.
+#[inline(always)]
+unsafe fn chunk<
+    L: Lanes,
+    const ENERGY: bool,
+    const PER_BOND: bool,
+    const ODD: bool,
+    const M: bool,
+>(
+    s: &Streams<L>,
+    k: &Fixed<L>,
+    c0: usize,
+    m: Masks,
+    prev: &mut [[L::V; 2]; 3],
+    breaking: &mut u32,
+) {
+    let up = [
+        ld::<L, M>(s.u[0].add(c0), m.row),
+        ld::<L, M>(s.u[1].add(c0), m.row),
+    ];
+    let q = [
+        [s.u[0].wrapping_add(c0 + 1), s.u[1].wrapping_add(c0 + 1)],
+        [s.ua[0].wrapping_add(c0), s.ua[1].wrapping_add(c0)],
+        [
+            s.ua[0].wrapping_add(c0).wrapping_sub(1),
+            s.ua[1].wrapping_add(c0).wrapping_sub(1),
+        ],
+    ];
+    let f = bonds::<L, ENERGY, PER_BOND, M>(s, k, c0, q, up, m.run, breaking);
+    for a in 0..2 {
+        // Row j: its horizontal bond, its left neighbour's, then the two upward runs.
+        let at = s.f[a].add(c0);
+        let mut v = ld::<L, M>(at, m.row);
+        v = add_in::<L, M>(m.run[0], v, f[0][a]);
+        v = sub_in::<L, M>(m.left, v, L::from_left(prev[0][a], f[0][a]));
+        v = add_in::<L, M>(m.run[1], v, f[1][a]);
+        v = add_in::<L, M>(m.run[2], v, f[2][a]);
+        st::<L, M>(at, m.row, v);
+        if ODD {
+            // Row j + 1, column c: the +60 bond from column c - 1, the -60 from c.
+            let from_p60 = L::from_left(prev[1][a], f[1][a]);
+            below::<L, M>(s.fa[a].add(c0), [m.left, m.row], [from_p60, f[2][a]]);
+        } else if c0 > 0 {
+            // Row j + 1, column c: the +60 bond from column c, the -60 from c + 1. The
+            // previous chunk's columns lie inside the row, so no lane is masked.
+            let from_m60 = L::from_right(prev[2][a], f[2][a]);
+            let at = s.fa[a].add(c0 - L::N);
+            below::<L, false>(at, [L::ALL; 2], [prev[1][a], from_m60]);
+        }
+    }
+    *prev = f;
+}
+
+/// The three runs' bond forces on their first particles in a chunk (zero where a bond
+/// does not act), from `q`'s displacements and `up` (the first particles'):
+/// [`super::runs::bond_run`] operation for operation. Each step is taken for the three
+/// runs in turn, so that the core always has three independent chains to work on (one
+/// run after the other left the scheduler full of one chain's waiting operations). Bonds
+/// that break now go into `breaking`; with `ENERGY`, each bond's energy to its run's
+/// energies.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+unsafe fn bonds<L: Lanes, const ENERGY: bool, const PER_BOND: bool, const M: bool>(
+    s: &Streams<L>,
+    k: &Fixed<L>,
+    c0: usize,
+    q: [[*const L; 2]; 3],
+    up: [L::V; 2],
+    m: [u32; 3],
+    breaking: &mut u32,
+) -> [[L::V; 2]; 3] {
+    macro_rules! each {
+        (|$o:ident| $e:expr) => {
+            [
+                {
+                    let $o = 0;
+                    $e
+                },
+                {
+                    let $o = 1;
+                    $e
+                },
+                {
+                    let $o = 2;
+                    $e
+                },
+            ]
+        };
+    }
+    let dx = each!(|o| L::vsub(ld::<L, M>(q[o][0], m[o]), up[0]));
+    let dy = each!(|o| L::vsub(ld::<L, M>(q[o][1], m[o]), up[1]));
+    let lim = each!(|o| ld::<L, M>(s.lim[o].wrapping_add(c0), m[o]));
+    let kk = each!(|o| if PER_BOND {
+        let kp = s.k[o];
+        [
+            ld::<L, M>(kp[0].wrapping_add(c0), m[o]),
+            ld::<L, M>(kp[1].wrapping_add(c0), m[o]),
+            ld::<L, M>(kp[2].wrapping_add(c0), m[o]),
+            ld::<L, M>(kp[3].wrapping_add(c0), m[o]),
+        ]
+    } else {
+        k.uniform
+    });
+    let r = k.r;
+    // strain_measure, force_coefficient and bond_energy.
+    let t = each!(|o| L::vadd(L::vmul(r[o][0], dx[o]), L::vmul(r[o][1], dy[o])));
+    let t = each!(|o| L::vadd(L::vmul(k.two, t[o]), L::vmul(dx[o], dx[o])));
+    let t = each!(|o| L::vadd(t[o], L::vmul(dy[o], dy[o])));
+    let eps = each!(|o| L::vadd(kk[o][2], L::vmul(t[o], kk[o][1])));
+    let lanes = if M { m } else { [L::ALL; 3] };
+    let acts = each!(|o| L::vle(eps[o], lim[o]) & lanes[o]);
+    // Intact bonds that do not act: the bonds that break now, and where `eps` is NaN
+    // (record_run_breaks, which decides, finds no break there).
+    for o in 0..3 {
+        *breaking |= !acts[o] & L::vlt(k.zero, lim[o]) & lanes[o];
+    }
+    let g = each!(|o| L::vadd(k.three, eps[o]));
+    let g = each!(|o| L::vadd(k.three, L::vmul(eps[o], g[o])));
+    let g = each!(|o| L::vmul(eps[o], g[o]));
+    let qg = each!(|o| L::vadd(k.one, g[o]));
+    let den = each!(|o| L::vmul(qg[o], qg[o]));
+    let den = each!(|o| L::vmul(den[o], L::vadd(k.one, eps[o])));
+    let c = each!(|o| L::div_or_zero(acts[o], L::vmul(kk[o][0], g[o]), den[o]));
+    if ENERGY {
+        for o in 0..3 {
+            let x = L::div_or_zero(acts[o], g[o], qg[o]);
+            let phi = L::or_zero(acts[o], L::vmul(L::vmul(kk[o][3], x), x));
+            st::<L, M>(s.se[o].wrapping_add(c0), m[o], phi);
+        }
+    }
+    each!(|o| [
+        L::vmul(c[o], L::vadd(r[o][0], dx[o])),
+        L::vmul(c[o], L::vadd(r[o][1], dy[o]))
+    ])
+}
+
+/// Subtracts from a chunk of row `j + 1`'s forces at `at` the bond forces `f` from below,
+/// each in the lanes of its mask where `M`, in order.
+#[inline(always)]
+unsafe fn below<L: Lanes, const M: bool>(at: *mut L, m: [u32; 2], f: [L::V; 2]) {
+    let mut v = ld::<L, M>(at, m[0] | m[1]);
+    v = sub_in::<L, M>(m[0], v, f[0]);
+    v = sub_in::<L, M>(m[1], v, f[1]);
+    st::<L, M>(at, m[0] | m[1], v);
+}
+
+/// `v += h f; u += dt v; f = 0` over a row's slices (the half kick with `f(t_n)`, the
+/// drift, and the force cleared for the new positions): [`super::runs::kick_drift`]'s
+/// operations, with the row's end in masked lanes.
+///
+/// # Safety
+/// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+pub(super) unsafe fn kick_drift_clear<T: Real>(v: &mut [T], u: &mut [T], f: &mut [T], h: T, dt: T) {
+    if TypeId::of::<T>() == TypeId::of::<f32>() {
+        kick_drift_lanes::<f32>(
+            cast(v),
+            cast(u),
+            cast(f),
+            h.to_f64() as f32,
+            dt.to_f64() as f32,
+        )
+    } else {
+        kick_drift_lanes::<f64>(cast(v), cast(u), cast(f), h.to_f64(), dt.to_f64())
+    }
+}
+
+/// `v += h f` over a row's slices: [`super::runs::kick`]'s operations, with the row's end
+/// in masked lanes.
+///
+/// # Safety
+/// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+pub(super) unsafe fn kick<T: Real>(v: &mut [T], f: &[T], h: T) {
+    if TypeId::of::<T>() == TypeId::of::<f32>() {
+        kick_lanes::<f32>(cast(v), cast_ref(f), h.to_f64() as f32)
+    } else {
+        kick_lanes::<f64>(cast(v), cast_ref(f), h.to_f64())
+    }
+}
+
+/// `x` as a slice of `U`, which is `T` (engines compute in f32 or f64).
+#[inline(always)]
+unsafe fn cast<T: 'static, U: 'static>(x: &mut [T]) -> &mut [U] {
+    assert!(TypeId::of::<T>() == TypeId::of::<U>());
+    // SAFETY: the same type.
+    &mut *(x as *mut [T] as *mut [U])
+}
+
+/// [`cast`] of a shared slice.
+#[inline(always)]
+unsafe fn cast_ref<T: 'static, U: 'static>(x: &[T]) -> &[U] {
+    assert!(TypeId::of::<T>() == TypeId::of::<U>());
+    // SAFETY: the same type.
+    &*(x as *const [T] as *const [U])
+}
+
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+unsafe fn kick_drift_lanes<L: Lanes>(v: &mut [L], u: &mut [L], f: &mut [L], h: L, dt: L) {
+    let len = v.len();
+    assert!(u.len() == len && f.len() == len);
+    let (hv, dtv, zero) = (L::splat(h), L::splat(dt), L::splat(L::ZERO));
+    let (pv, pu, pf) = (v.as_mut_ptr(), u.as_mut_ptr(), f.as_mut_ptr());
+    #[inline(always)]
+    unsafe fn at<L: Lanes, const M: bool>(p: [*mut L; 3], m: u32, [h, dt, zero]: [L::V; 3]) {
+        let nv = L::vadd(ld::<L, M>(p[0], m), L::vmul(h, ld::<L, M>(p[2], m)));
+        st::<L, M>(p[0], m, nv);
+        st::<L, M>(p[1], m, L::vadd(ld::<L, M>(p[1], m), L::vmul(dt, nv)));
+        st::<L, M>(p[2], m, zero);
+    }
+    let mut i = 0;
+    while i + L::N <= len {
+        at::<L, false>([pv.add(i), pu.add(i), pf.add(i)], L::ALL, [hv, dtv, zero]);
+        i += L::N;
+    }
+    if i < len {
+        let m = lanes_in(L::N, i, 0, len);
+        at::<L, true>([pv.add(i), pu.add(i), pf.add(i)], m, [hv, dtv, zero]);
+    }
+}
+
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+unsafe fn kick_lanes<L: Lanes>(v: &mut [L], f: &[L], h: L) {
+    let len = v.len();
+    assert!(f.len() == len);
+    let hv = L::splat(h);
+    let (pv, pf) = (v.as_mut_ptr(), f.as_ptr());
+    #[inline(always)]
+    unsafe fn at<L: Lanes, const M: bool>(pv: *mut L, pf: *const L, m: u32, h: L::V) {
+        st::<L, M>(
+            pv,
+            m,
+            L::vadd(ld::<L, M>(pv, m), L::vmul(h, ld::<L, M>(pf, m))),
+        );
+    }
+    let mut i = 0;
+    while i + L::N <= len {
+        at::<L, false>(pv.add(i), pf.add(i), L::ALL, hv);
+        i += L::N;
+    }
+    if i < len {
+        at::<L, true>(pv.add(i), pf.add(i), lanes_in(L::N, i, 0, len), hv);
+    }
+}
