@@ -5,10 +5,12 @@
 //! `cpu/energy.rs` does), as ordered partial sums: per run or row, then in order.
 
 mod blocks;
+mod breaks;
 mod energy;
 mod grips;
 mod loads;
 mod passes;
+mod row_runs;
 mod rows;
 mod runs;
 mod setup;
@@ -21,7 +23,8 @@ use std::sync::Arc;
 
 use self::blocks::{halo, split_blocks};
 use self::grips::{Damping, GripStep};
-use self::rows::{full_rows, runs_by_row, step_block, step_block_simd};
+use self::row_runs::{full_rows, runs_by_row};
+use self::rows::{step_block, step_block_simd};
 use self::rows::{Block, BlockOut, BondArrays, Halo, Load, Shared};
 use self::runs::add_rows;
 
@@ -130,6 +133,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         let (vx, vy) = (touched(vx), touched(vy));
         let first_projectile = sample.stages.list[0].projectile.as_ref();
         let damping = setup::dampings::<T>(sample);
+        let row_runs = runs_by_row(l);
         CpuEngine {
             sample,
             step: 0,
@@ -148,8 +152,8 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             broken: BrokenCounts::default(),
             class_kinds: micro.class_kinds(),
             last_finite_step: 0,
-            row_runs: runs_by_row(l),
-            full_rows: full_rows(l, &runs_by_row(l)),
+            full_rows: full_rows(l, &row_runs),
+            row_runs,
             schedule: Schedule::Rows,
             blocks: std::iter::once(0..l.ny).collect(),
             scratch: vec![Self::scratch_rows(sample)],

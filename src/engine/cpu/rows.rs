@@ -18,13 +18,13 @@
 
 use std::ops::Range;
 
+pub(super) use super::breaks::record_run_breaks;
 use super::grips::{Damping, GripStep};
 use super::loads::contact_in_row;
 pub(super) use super::loads::Load;
 use super::runs::add_to;
 pub(super) use super::runs::{bond_run, kick, kick_drift, ordered_sum, squares_sum, sub_from};
-use crate::lattice::{BondRun, Lattice, Orientation};
-use crate::model::bond_law::strain_measure;
+use crate::lattice::{Lattice, Orientation};
 use crate::model::held::Held;
 use crate::model::{BrokenCounts, ClassKind};
 use crate::real::Real;
@@ -452,108 +452,4 @@ pub(super) fn per_bond<T>(c: &Consts<T>, b: Range<usize>) -> [&[T]; 4] {
         ],
         Consts::Uniform(_) => unreachable!("per_bond of uniform constants"),
     }
-}
-
-/// Records the bonds of `run` that broke in [`bond_run`] ([`record_breaks`]), given its
-/// ends' displacements `u` and its limits and break states.
-pub(super) fn record_run_breaks<T: Real>(
-    sh: &Shared<T>,
-    run: &BondRun,
-    u: [&[T]; 4],
-    limit: &mut [T],
-    states: &mut [u32],
-    broken: &mut BrokenCounts,
-) {
-    let r = sh.l.reference_vector(run.orientation);
-    let r = [T::from_f64(r[0]), T::from_f64(r[1])];
-    let bonds = run.first_bond as usize..(run.first_bond + run.len) as usize;
-    match &sh.bonds.consts {
-        Consts::Uniform(k) => record_breaks(sh, r, u, k, limit, states, bonds, broken),
-        c @ Consts::PerBond { .. } => {
-            let k = per_bond(c, bonds.clone());
-            record_breaks(sh, r, u, &k, limit, states, bonds, broken)
-        }
-    }
-}
-
-/// Records the bonds of a run that broke in [`bond_run`] (the same strains, computed
-/// again): their break step, a limit of 0, and the counts. Rare: a run with new breaks.
-#[cold]
-#[allow(clippy::too_many_arguments)]
-fn record_breaks<T: Real>(
-    sh: &Shared<T>,
-    r: [T; 2],
-    u: [&[T]; 4],
-    k: &impl RunConsts<T>,
-    limit: &mut [T],
-    states: &mut [u32],
-    bonds: Range<usize>,
-    broken: &mut BrokenCounts,
-) {
-    for (t, b) in bonds.enumerate() {
-        let [_, inv_r0sq, eps0, _] = k.at(t);
-        let eps = strain_measure(
-            r[0],
-            r[1],
-            u[2][t] - u[0][t],
-            u[3][t] - u[1][t],
-            eps0,
-            inv_r0sq,
-        );
-        if breaks_now(eps, limit[t]) {
-            limit[t] = T::ZERO;
-            states[t] = sh.step;
-            let kind = sh.class_kinds[sh.bond_class[b] as usize];
-            broken.add(kind, sh.l.bonds[b].orientation as usize);
-        }
-    }
-}
-
-/// Whether an intact bond (limit > 0) breaks at strain `eps`: past its limit.
-#[inline(always)]
-pub(super) fn breaks_now<T: Real>(eps: T, limit: T) -> bool {
-    eps > limit && limit > T::ZERO
-}
-
-/// The runs of each row, as index ranges into `l.runs` (which is in row order).
-pub(super) fn runs_by_row(l: &Lattice) -> Vec<Range<usize>> {
-    let mut out = vec![0..0; l.ny];
-    let mut i = 0;
-    for (j, r) in out.iter_mut().enumerate() {
-        let start = i;
-        while i < l.runs.len() && l.runs[i].p0 as usize / l.nx == j {
-            i += 1;
-        }
-        *r = start..i;
-    }
-    debug_assert_eq!(i, l.runs.len(), "runs are in row order");
-    out
-}
-
-/// Whether each row's runs are the three that span it: the horizontal run over the row,
-/// and the `+60` and `-60` runs to the next row, as long as the row's parity allows.
-pub(super) fn full_rows(l: &Lattice, row_runs: &[Range<usize>]) -> Vec<bool> {
-    let nx = l.nx as u32;
-    row_runs
-        .iter()
-        .enumerate()
-        .map(|(j, r)| {
-            let runs = &l.runs[r.clone()];
-            let (row, odd) = (j as u32 * nx, (j % 2) as u32);
-            let is = |run: &BondRun, o: Orientation, p0: u32, dq: u32, len: u32| {
-                run.orientation == o && run.p0 == p0 && run.dq == dq && run.len == len
-            };
-            runs.len() == 3
-                && j + 1 < l.ny
-                && is(&runs[0], Orientation::Deg0, row, 1, nx - 1)
-                && is(&runs[1], Orientation::Plus60, row, nx + odd, nx - odd)
-                && is(
-                    &runs[2],
-                    Orientation::Minus60,
-                    row + 1 - odd,
-                    nx - 1 + odd,
-                    nx - 1 + odd,
-                )
-        })
-        .collect()
 }

@@ -1,7 +1,8 @@
 //! The CPU step's inner loops over a run of particles or of bonds, written for the
 //! compiler to vectorise: kicks, drift, force sums, and one run of bonds' forces.
 
-use super::rows::{breaks_now, RunConsts};
+use super::breaks::breaks_now;
+use super::rows::RunConsts;
 use crate::model::bond_law::{bond_energy, force_coefficient, strain_measure};
 use crate::real::Real;
 
@@ -95,7 +96,7 @@ pub(super) fn sub_from<T: Real>(acc: &mut [T], x: &[T]) {
 
 /// Force of one run of bonds at the new positions: `out = c d` is the force on each bond's
 /// first particle, zero where the bond does not act (`eps > limit`: broken and stretched,
-/// or breaking now). Returns how many break now; [`record_breaks`] records them. With
+/// or breaking now). Returns how many break now; [`super::breaks::record_run_breaks`] records them. With
 /// `ENERGY`, also each bond's potential energy where it acts (`out_e`).
 #[inline(always)]
 pub(super) fn bond_run<T: Real, const ENERGY: bool>(

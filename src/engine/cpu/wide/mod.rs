@@ -11,17 +11,21 @@
 //! horizontal bond), `-F(0)` of the bond from its left neighbour, then `+F(+60)` and
 //! `+F(-60)`; row `j + 1` gets `-F(+60)` then `-F(-60)` of the bonds from below.
 
+mod bonds;
+mod kicks;
 mod lanes;
 
 use std::any::TypeId;
 
+use self::bonds::{chunk_bonds, pair_bonds};
+pub(in crate::engine::cpu) use self::kicks::{kick, kick_drift_clear};
 use self::lanes::{add_in, lanes_in, ld, st, sub_in, Lanes};
 use super::rows::{record_run_breaks, Block, Consts, Shared};
 use super::runs::ordered_sum;
 use crate::model::BrokenCounts;
 use crate::real::Real;
 
-/// [`super::rows::row_bonds`] of row `j` (a [`super::rows::full_rows`] row whose next row is in the
+/// [`super::rows::row_bonds`] of row `j` (a [`super::row_runs::full_rows`] row whose next row is in the
 /// block) in AVX-512 registers.
 ///
 /// # Safety
@@ -182,6 +186,20 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
     let mut breaking = 0u32;
     let mut c0 = 0;
     while c0 < nx {
+        if c0 > 0 && c0 + 2 * n < nx {
+            // Two inner chunks side by side.
+            let f = pair_bonds::<L, ENERGY, PER_BOND, false>(&s, &k, c0, [full; 2], &mut breaking);
+            let (f0, f1) = ([f[0], f[1], f[2]], [f[3], f[4], f[5]]);
+            if odd {
+                accumulate::<L, true, false>(&s, c0, full, f0, &mut prev);
+                accumulate::<L, true, false>(&s, c0 + n, full, f1, &mut prev);
+            } else {
+                accumulate::<L, false, false>(&s, c0, full, f0, &mut prev);
+                accumulate::<L, false, false>(&s, c0 + n, full, f1, &mut prev);
+            }
+            c0 += 2 * n;
+            continue;
+        }
         // Every lane of a chunk away from the row's ends is in every run.
         if c0 > 0 && c0 + n < nx {
             if odd {
@@ -267,19 +285,19 @@ unsafe fn chunk<
     prev: &mut [[L::V; 2]; 3],
     breaking: &mut u32,
 ) {
-    let up = [
-        ld::<L, M>(s.u[0].add(c0), m.row),
-        ld::<L, M>(s.u[1].add(c0), m.row),
-    ];
-    let q = [
-        [s.u[0].wrapping_add(c0 + 1), s.u[1].wrapping_add(c0 + 1)],
-        [s.ua[0].wrapping_add(c0), s.ua[1].wrapping_add(c0)],
-        [
-            s.ua[0].wrapping_add(c0).wrapping_sub(1),
-            s.ua[1].wrapping_add(c0).wrapping_sub(1),
-        ],
-    ];
-    let f = bonds::<L, ENERGY, PER_BOND, M>(s, k, c0, q, up, m.run, breaking);
+    let f = chunk_bonds::<L, ENERGY, PER_BOND, M>(s, k, c0, [m], breaking);
+    accumulate::<L, ODD, M>(s, c0, m, f, prev);
+}
+
+/// Adds a chunk's bond forces `f` to row `j` and row `j + 1` ([`chunk`]).
+#[inline(always)]
+unsafe fn accumulate<L: Lanes, const ODD: bool, const M: bool>(
+    s: &Streams<L>,
+    c0: usize,
+    m: Masks,
+    f: [[L::V; 2]; 3],
+    prev: &mut [[L::V; 2]; 3],
+) {
     for a in 0..2 {
         // Row j: its horizontal bond, its left neighbour's, then the two upward runs.
         let at = s.f[a].add(c0);
@@ -304,89 +322,6 @@ unsafe fn chunk<
     *prev = f;
 }
 
-/// The three runs' bond forces on their first particles in a chunk (zero where a bond
-/// does not act), from `q`'s displacements and `up` (the first particles'):
-/// [`super::runs::bond_run`] operation for operation. Each step is taken for the three
-/// runs in turn, so that the core always has three independent chains to work on (one
-/// run after the other left the scheduler full of one chain's waiting operations). Bonds
-/// that break now go into `breaking`; with `ENERGY`, each bond's energy to its run's
-/// energies.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-unsafe fn bonds<L: Lanes, const ENERGY: bool, const PER_BOND: bool, const M: bool>(
-    s: &Streams<L>,
-    k: &Fixed<L>,
-    c0: usize,
-    q: [[*const L; 2]; 3],
-    up: [L::V; 2],
-    m: [u32; 3],
-    breaking: &mut u32,
-) -> [[L::V; 2]; 3] {
-    macro_rules! each {
-        (|$o:ident| $e:expr) => {
-            [
-                {
-                    let $o = 0;
-                    $e
-                },
-                {
-                    let $o = 1;
-                    $e
-                },
-                {
-                    let $o = 2;
-                    $e
-                },
-            ]
-        };
-    }
-    let dx = each!(|o| L::vsub(ld::<L, M>(q[o][0], m[o]), up[0]));
-    let dy = each!(|o| L::vsub(ld::<L, M>(q[o][1], m[o]), up[1]));
-    let lim = each!(|o| ld::<L, M>(s.lim[o].wrapping_add(c0), m[o]));
-    let kk = each!(|o| if PER_BOND {
-        let kp = s.k[o];
-        [
-            ld::<L, M>(kp[0].wrapping_add(c0), m[o]),
-            ld::<L, M>(kp[1].wrapping_add(c0), m[o]),
-            ld::<L, M>(kp[2].wrapping_add(c0), m[o]),
-            ld::<L, M>(kp[3].wrapping_add(c0), m[o]),
-        ]
-    } else {
-        k.uniform
-    });
-    let r = k.r;
-    // strain_measure, force_coefficient and bond_energy.
-    let t = each!(|o| L::vadd(L::vmul(r[o][0], dx[o]), L::vmul(r[o][1], dy[o])));
-    let t = each!(|o| L::vadd(L::vmul(k.two, t[o]), L::vmul(dx[o], dx[o])));
-    let t = each!(|o| L::vadd(t[o], L::vmul(dy[o], dy[o])));
-    let eps = each!(|o| L::vadd(kk[o][2], L::vmul(t[o], kk[o][1])));
-    let lanes = if M { m } else { [L::ALL; 3] };
-    let acts = each!(|o| L::vle(eps[o], lim[o]) & lanes[o]);
-    // Intact bonds that do not act: the bonds that break now, and where `eps` is NaN
-    // (record_run_breaks, which decides, finds no break there).
-    for o in 0..3 {
-        *breaking |= !acts[o] & L::vlt(k.zero, lim[o]) & lanes[o];
-    }
-    let g = each!(|o| L::vadd(k.three, eps[o]));
-    let g = each!(|o| L::vadd(k.three, L::vmul(eps[o], g[o])));
-    let g = each!(|o| L::vmul(eps[o], g[o]));
-    let qg = each!(|o| L::vadd(k.one, g[o]));
-    let den = each!(|o| L::vmul(qg[o], qg[o]));
-    let den = each!(|o| L::vmul(den[o], L::vadd(k.one, eps[o])));
-    let c = each!(|o| L::div_or_zero(acts[o], L::vmul(kk[o][0], g[o]), den[o]));
-    if ENERGY {
-        for o in 0..3 {
-            let x = L::div_or_zero(acts[o], g[o], qg[o]);
-            let phi = L::or_zero(acts[o], L::vmul(L::vmul(kk[o][3], x), x));
-            st::<L, M>(s.se[o].wrapping_add(c0), m[o], phi);
-        }
-    }
-    each!(|o| [
-        L::vmul(c[o], L::vadd(r[o][0], dx[o])),
-        L::vmul(c[o], L::vadd(r[o][1], dy[o]))
-    ])
-}
-
 /// Subtracts from a chunk of row `j + 1`'s forces at `at` the bond forces `f` from below,
 /// each in the lanes of its mask where `M`, in order.
 #[inline(always)]
@@ -395,107 +330,4 @@ unsafe fn below<L: Lanes, const M: bool>(at: *mut L, m: [u32; 2], f: [L::V; 2]) 
     v = sub_in::<L, M>(m[0], v, f[0]);
     v = sub_in::<L, M>(m[1], v, f[1]);
     st::<L, M>(at, m[0] | m[1], v);
-}
-
-/// `v += h f; u += dt v; f = 0` over a row's slices (the half kick with `f(t_n)`, the
-/// drift, and the force cleared for the new positions): [`super::runs::kick_drift`]'s
-/// operations, with the row's end in masked lanes.
-///
-/// # Safety
-/// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
-#[inline]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
-pub(super) unsafe fn kick_drift_clear<T: Real>(v: &mut [T], u: &mut [T], f: &mut [T], h: T, dt: T) {
-    if TypeId::of::<T>() == TypeId::of::<f32>() {
-        kick_drift_lanes::<f32>(
-            cast(v),
-            cast(u),
-            cast(f),
-            h.to_f64() as f32,
-            dt.to_f64() as f32,
-        )
-    } else {
-        kick_drift_lanes::<f64>(cast(v), cast(u), cast(f), h.to_f64(), dt.to_f64())
-    }
-}
-
-/// `v += h f` over a row's slices: [`super::runs::kick`]'s operations, with the row's end
-/// in masked lanes.
-///
-/// # Safety
-/// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
-#[inline]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
-pub(super) unsafe fn kick<T: Real>(v: &mut [T], f: &[T], h: T) {
-    if TypeId::of::<T>() == TypeId::of::<f32>() {
-        kick_lanes::<f32>(cast(v), cast_ref(f), h.to_f64() as f32)
-    } else {
-        kick_lanes::<f64>(cast(v), cast_ref(f), h.to_f64())
-    }
-}
-
-/// `x` as a slice of `U`, which is `T` (engines compute in f32 or f64).
-#[inline(always)]
-unsafe fn cast<T: 'static, U: 'static>(x: &mut [T]) -> &mut [U] {
-    assert!(TypeId::of::<T>() == TypeId::of::<U>());
-    // SAFETY: the same type.
-    &mut *(x as *mut [T] as *mut [U])
-}
-
-/// [`cast`] of a shared slice.
-#[inline(always)]
-unsafe fn cast_ref<T: 'static, U: 'static>(x: &[T]) -> &[U] {
-    assert!(TypeId::of::<T>() == TypeId::of::<U>());
-    // SAFETY: the same type.
-    &*(x as *const [T] as *const [U])
-}
-
-#[inline]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
-unsafe fn kick_drift_lanes<L: Lanes>(v: &mut [L], u: &mut [L], f: &mut [L], h: L, dt: L) {
-    let len = v.len();
-    assert!(u.len() == len && f.len() == len);
-    let (hv, dtv, zero) = (L::splat(h), L::splat(dt), L::splat(L::ZERO));
-    let (pv, pu, pf) = (v.as_mut_ptr(), u.as_mut_ptr(), f.as_mut_ptr());
-    #[inline(always)]
-    unsafe fn at<L: Lanes, const M: bool>(p: [*mut L; 3], m: u32, [h, dt, zero]: [L::V; 3]) {
-        let nv = L::vadd(ld::<L, M>(p[0], m), L::vmul(h, ld::<L, M>(p[2], m)));
-        st::<L, M>(p[0], m, nv);
-        st::<L, M>(p[1], m, L::vadd(ld::<L, M>(p[1], m), L::vmul(dt, nv)));
-        st::<L, M>(p[2], m, zero);
-    }
-    let mut i = 0;
-    while i + L::N <= len {
-        at::<L, false>([pv.add(i), pu.add(i), pf.add(i)], L::ALL, [hv, dtv, zero]);
-        i += L::N;
-    }
-    if i < len {
-        let m = lanes_in(L::N, i, 0, len);
-        at::<L, true>([pv.add(i), pu.add(i), pf.add(i)], m, [hv, dtv, zero]);
-    }
-}
-
-#[inline]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
-unsafe fn kick_lanes<L: Lanes>(v: &mut [L], f: &[L], h: L) {
-    let len = v.len();
-    assert!(f.len() == len);
-    let hv = L::splat(h);
-    let (pv, pf) = (v.as_mut_ptr(), f.as_ptr());
-    #[inline(always)]
-    unsafe fn at<L: Lanes, const M: bool>(pv: *mut L, pf: *const L, m: u32, h: L::V) {
-        st::<L, M>(
-            pv,
-            m,
-            L::vadd(ld::<L, M>(pv, m), L::vmul(h, ld::<L, M>(pf, m))),
-        );
-    }
-    let mut i = 0;
-    while i + L::N <= len {
-        at::<L, false>(pv.add(i), pf.add(i), L::ALL, hv);
-        i += L::N;
-    }
-    if i < len {
-        at::<L, true>(pv.add(i), pf.add(i), lanes_in(L::N, i, 0, len), hv);
-    }
 }

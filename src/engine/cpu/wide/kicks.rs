@@ -1,0 +1,116 @@
+//! The half kicks and the drift of a row in AVX-512 registers, the row's end in masked
+//! lanes: the operations of [`super::super::runs::kick`] and `kick_drift`.
+
+use std::any::TypeId;
+
+use super::lanes::{lanes_in, ld, st, Lanes};
+use crate::real::Real;
+
+/// `v += h f; u += dt v; f = 0` over a row's slices (the half kick with `f(t_n)`, the
+/// drift, and the force cleared for the new positions): [`super::super::runs::kick_drift`]'s
+/// operations, with the row's end in masked lanes.
+///
+/// # Safety
+/// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+pub(in crate::engine::cpu) unsafe fn kick_drift_clear<T: Real>(
+    v: &mut [T],
+    u: &mut [T],
+    f: &mut [T],
+    h: T,
+    dt: T,
+) {
+    if TypeId::of::<T>() == TypeId::of::<f32>() {
+        kick_drift_lanes::<f32>(
+            cast(v),
+            cast(u),
+            cast(f),
+            h.to_f64() as f32,
+            dt.to_f64() as f32,
+        )
+    } else {
+        kick_drift_lanes::<f64>(cast(v), cast(u), cast(f), h.to_f64(), dt.to_f64())
+    }
+}
+
+/// `v += h f` over a row's slices: [`super::super::runs::kick`]'s operations, with the row's end
+/// in masked lanes.
+///
+/// # Safety
+/// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+pub(in crate::engine::cpu) unsafe fn kick<T: Real>(v: &mut [T], f: &[T], h: T) {
+    if TypeId::of::<T>() == TypeId::of::<f32>() {
+        kick_lanes::<f32>(cast(v), cast_ref(f), h.to_f64() as f32)
+    } else {
+        kick_lanes::<f64>(cast(v), cast_ref(f), h.to_f64())
+    }
+}
+
+/// `x` as a slice of `U`, which is `T` (engines compute in f32 or f64).
+#[inline(always)]
+unsafe fn cast<T: 'static, U: 'static>(x: &mut [T]) -> &mut [U] {
+    assert!(TypeId::of::<T>() == TypeId::of::<U>());
+    // SAFETY: the same type.
+    &mut *(x as *mut [T] as *mut [U])
+}
+
+/// [`cast`] of a shared slice.
+#[inline(always)]
+unsafe fn cast_ref<T: 'static, U: 'static>(x: &[T]) -> &[U] {
+    assert!(TypeId::of::<T>() == TypeId::of::<U>());
+    // SAFETY: the same type.
+    &*(x as *const [T] as *const [U])
+}
+
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+unsafe fn kick_drift_lanes<L: Lanes>(v: &mut [L], u: &mut [L], f: &mut [L], h: L, dt: L) {
+    let len = v.len();
+    assert!(u.len() == len && f.len() == len);
+    let (hv, dtv, zero) = (L::splat(h), L::splat(dt), L::splat(L::ZERO));
+    let (pv, pu, pf) = (v.as_mut_ptr(), u.as_mut_ptr(), f.as_mut_ptr());
+    #[inline(always)]
+    unsafe fn at<L: Lanes, const M: bool>(p: [*mut L; 3], m: u32, [h, dt, zero]: [L::V; 3]) {
+        let nv = L::vadd(ld::<L, M>(p[0], m), L::vmul(h, ld::<L, M>(p[2], m)));
+        st::<L, M>(p[0], m, nv);
+        st::<L, M>(p[1], m, L::vadd(ld::<L, M>(p[1], m), L::vmul(dt, nv)));
+        st::<L, M>(p[2], m, zero);
+    }
+    let mut i = 0;
+    while i + L::N <= len {
+        at::<L, false>([pv.add(i), pu.add(i), pf.add(i)], L::ALL, [hv, dtv, zero]);
+        i += L::N;
+    }
+    if i < len {
+        let m = lanes_in(L::N, i, 0, len);
+        at::<L, true>([pv.add(i), pu.add(i), pf.add(i)], m, [hv, dtv, zero]);
+    }
+}
+
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+unsafe fn kick_lanes<L: Lanes>(v: &mut [L], f: &[L], h: L) {
+    let len = v.len();
+    assert!(f.len() == len);
+    let hv = L::splat(h);
+    let (pv, pf) = (v.as_mut_ptr(), f.as_ptr());
+    #[inline(always)]
+    unsafe fn at<L: Lanes, const M: bool>(pv: *mut L, pf: *const L, m: u32, h: L::V) {
+        st::<L, M>(
+            pv,
+            m,
+            L::vadd(ld::<L, M>(pv, m), L::vmul(h, ld::<L, M>(pf, m))),
+        );
+    }
+    let mut i = 0;
+    while i + L::N <= len {
+        at::<L, false>(pv.add(i), pf.add(i), L::ALL, hv);
+        i += L::N;
+    }
+    if i < len {
+        at::<L, true>(pv.add(i), pf.add(i), lanes_in(L::N, i, 0, len), hv);
+    }
+}
