@@ -1,5 +1,6 @@
 //! The CPU engine: the step of [`crate::engine`] over structure-of-arrays state, in f32 or
-//! f64, in one pass over the rows per step (`cpu/rows.rs`), on one thread or several
+//! f64, in one pass over the rows per step (`cpu/rows.rs`; rows that span the lattice in
+//! AVX-512 registers where the CPU has it, `cpu/wide/`), on one thread or several
 //! (`cpu/blocks.rs`). The last step of each `advance` also adds up the potential energy,
 //! `|v|^2` and `|u|^2` for the observation that follows, in the same pass (else
 //! `cpu/energy.rs` does), as ordered partial sums: per run or row, then in order.

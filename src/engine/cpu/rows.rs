@@ -195,10 +195,8 @@ pub(super) fn step_block<T: Real>(
             kick_drift_row(sh, blk, j + 1);
         }
         let above = if inside { None } else { next };
-        #[cfg(target_arch = "x86_64")]
+        // (`sh.wide` is false off x86_64.)
         let wide = sh.wide && above.is_none() && sh.full_rows[j];
-        #[cfg(not(target_arch = "x86_64"))]
-        let wide = false;
         if wide {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `sh.wide` says the CPU has AVX-512; engines compute in f32 or f64.

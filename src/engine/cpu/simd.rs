@@ -3,7 +3,7 @@
 /// The vector instructions the CPU engine steps with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SimdWidth {
-    /// AVX-512 (16 f32 lanes).
+    /// AVX-512 (16 f32 lanes), with the row kernel of `cpu/wide/`.
     Avx512,
     /// AVX2 (8 f32 lanes).
     Avx2,
