@@ -10,7 +10,7 @@ import pytest
 import brittle
 from conftest import STUDY
 
-# Long enough that it cannot finish before the interrupt (about a minute on one core).
+# Long enough that it cannot finish before the interrupt (seconds on one core).
 LONG = {"lattice": {"nx": 300, "ny": 301}, "run": {"steps": 20000}}
 
 
@@ -46,10 +46,12 @@ def test_ctrl_c_stops_advance_where_it_is():
 
 
 def test_interrupted_study_resumes_to_the_same_records(tmp_path):
-    # 8 runs of about a third of a second each on one thread.
+    # 8 runs of a tenth of a second or more each on one thread; the interrupt comes a
+    # third of the way through (a fixed delay let a faster engine finish first).
     slow = dict(STUDY, base={"run": {"steps": 3000}}, seeds=4)
+    start = time.monotonic()
     whole = brittle.study(slow, tmp_path / "whole", threads=1)
-    interrupt_after(0.5)
+    interrupt_after((time.monotonic() - start) / 3)
     with pytest.raises(KeyboardInterrupt):
         brittle.study(slow, tmp_path / "cut", threads=1)
     assert not (tmp_path / "cut" / "conditions.csv").exists()
@@ -63,7 +65,7 @@ def test_the_gil_is_released_while_running():
     done = threading.Event()
 
     def work():
-        brittle.run({"lattice": {"nx": 150, "ny": 151}, "run": {"steps": 3000}})
+        brittle.run({"lattice": {"nx": 150, "ny": 151}, "run": {"steps": 20000}})
         done.set()
 
     t = threading.Thread(target=work)
@@ -72,5 +74,5 @@ def test_the_gil_is_released_while_running():
         ticks += 1
         time.sleep(0.001)
     t.join()
-    # Held for the whole run (about a second), the main thread would tick a few times.
+    # Held for the whole run (a second or more), the main thread would tick a few times.
     assert ticks > 100

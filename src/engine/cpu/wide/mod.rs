@@ -25,8 +25,8 @@ use super::runs::ordered_sum;
 use crate::model::BrokenCounts;
 use crate::real::Real;
 
-/// [`super::rows::row_bonds`] of row `j` (a [`super::row_runs::full_rows`] row whose next row is in the
-/// block) in AVX-512 registers.
+/// [`super::rows::row_bonds`] of row `j` (a [`super::row_runs::full_rows`] row whose next
+/// row is in the block) in AVX-512 registers.
 ///
 /// # Safety
 /// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
