@@ -200,45 +200,25 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
             c0 += 2 * n;
             continue;
         }
+        // One chunk: `$odd` row, `$masked` lanes.
+        macro_rules! one {
+            ($odd:literal, $masked:literal, $m:expr) => {
+                chunk::<L, ENERGY, PER_BOND, $odd, $masked>(
+                    &s,
+                    &k,
+                    c0,
+                    $m,
+                    &mut prev,
+                    &mut breaking,
+                )
+            };
+        }
         // Every lane of a chunk away from the row's ends is in every run.
-        if c0 > 0 && c0 + n < nx {
-            if odd {
-                chunk::<L, ENERGY, PER_BOND, true, false>(
-                    &s,
-                    &k,
-                    c0,
-                    full,
-                    &mut prev,
-                    &mut breaking,
-                )
-            } else {
-                chunk::<L, ENERGY, PER_BOND, false, false>(
-                    &s,
-                    &k,
-                    c0,
-                    full,
-                    &mut prev,
-                    &mut breaking,
-                )
-            }
-        } else if odd {
-            chunk::<L, ENERGY, PER_BOND, true, true>(
-                &s,
-                &k,
-                c0,
-                masks(c0),
-                &mut prev,
-                &mut breaking,
-            )
-        } else {
-            chunk::<L, ENERGY, PER_BOND, false, true>(
-                &s,
-                &k,
-                c0,
-                masks(c0),
-                &mut prev,
-                &mut breaking,
-            )
+        match (c0 > 0 && c0 + n < nx, odd) {
+            (true, true) => one!(true, false, full),
+            (true, false) => one!(false, false, full),
+            (false, true) => one!(true, true, masks(c0)),
+            (false, false) => one!(false, true, masks(c0)),
         }
         c0 += n;
     }
