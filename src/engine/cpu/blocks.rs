@@ -9,7 +9,7 @@ use crate::real::Real;
 
 /// The halo of the block starting at row `e` (>= 1), from the state at the start of the
 /// step (read only): rows `e - 1` and `e` drifted as [`super::rows::kick_drift_row`]
-/// drifts them, and row `e - 1`'s bond forces on row `e` as [`super::rows::row_bonds`]
+/// drifts them (or as they are, with [`Shared::drifted`]), and row `e - 1`'s bond forces on row `e` as [`super::rows::row_bonds`]
 /// adds them to the cleared row. Limits are read, not written: a bond that breaks now
 /// acts as broken either way.
 pub(super) fn halo<T: Real>(
@@ -24,6 +24,9 @@ pub(super) fn halo<T: Real>(
     let drifted = |row: usize, c: usize| -> Vec<T> {
         (row * nx..(row + 1) * nx)
             .map(|p| {
+                if sh.drifted {
+                    return u[c][p]; // drifted at the end of the last step
+                }
                 if sh.held.site(p - row * nx, row, nx, ny) {
                     return T::ZERO;
                 }

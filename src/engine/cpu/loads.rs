@@ -201,7 +201,11 @@ impl<T: Real> CpuEngine<'_, T> {
         patch
             .particles()
             .filter(|&p| !sh.held.site(p % nx, p / nx, nx, ny))
-            .map(|p| sign * (v[p] + sh.h * f[p]).to_f64())
+            .map(|p| {
+                // With `drifted`, the kick has been made (with this f, since cleared).
+                let half = if sh.drifted { v[p] } else { v[p] + sh.h * f[p] };
+                sign * half.to_f64()
+            })
             .sum()
     }
 }

@@ -117,6 +117,9 @@ pub struct CpuEngine<'s, T: Real> {
     disc: Option<Disc>,
     /// Its contact forces on the particles this step, by particle.
     contact: Vec<(usize, T, T)>,
+    /// Whether the last step made the next one's first half kick and drift (inside
+    /// [`Engine::advance`] only: see [`Shared::drift_next`]).
+    drifted: bool,
     /// The first step at which a particle went through the projectile's contact.
     through: Option<u32>,
 }
@@ -166,6 +169,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             power: 0.0,
             disc: first_projectile.map(|p| Disc::start(p, 0)),
             contact: Vec::new(),
+            drifted: false,
             through: None,
         }
     }
@@ -240,10 +244,27 @@ impl<'s, T: Real> CpuEngine<'s, T> {
     fn advance_portable(&mut self, n: u32) {
         for i in 0..n {
             match self.schedule {
-                Schedule::Rows => self.step_rows(i + 1 == n),
+                Schedule::Rows => {
+                    let last = i + 1 == n;
+                    self.step_rows(last, !last && self.can_drift_ahead());
+                }
                 Schedule::Passes => self.step_in_passes(),
             }
         }
+        debug_assert!(!self.drifted, "observers read the state as of a whole step");
+    }
+
+    /// Whether the step after the next drifts as the next step's rows would, with
+    /// nothing read in between (the rows' `drift_next`): the same stage, no grips (whose
+    /// displacement moves with the step) and no projectile (whose contact reads the
+    /// state before the drift).
+    fn can_drift_ahead(&self) -> bool {
+        let stages = &self.sample.stages;
+        let (k, stage) = stages.of_step(self.step + 1);
+        stages.of_step(self.step + 2).0 == k
+            && stage.tension.is_none()
+            && stage.projectile.is_none()
+            && self.disc.is_none()
     }
 
     /// One step (stages 1-5 of [`crate::engine`]) in one pass over the rows, each block of
@@ -251,7 +272,8 @@ impl<'s, T: Real> CpuEngine<'s, T> {
     /// With `energy`, the step also adds up the potential energy at the new positions
     /// (kept for [`Engine::observe`] at this step).
     #[inline(always)]
-    fn step_rows(&mut self, energy: bool) {
+    /// With `drift_next`, each row ends with the next step's drift ([`Shared::drift_next`]).
+    fn step_rows(&mut self, energy: bool, drift_next: bool) {
         self.begin_stage();
         self.contact_forces();
         let (outs, work) = {
@@ -264,7 +286,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                 (self.grip_u0.as_deref(), &self.damping, &self.contact),
                 [self.half_dt_over_m, self.dt],
             );
-            sh.energy = energy;
+            (sh.energy, sh.drifted, sh.drift_next) = (energy, self.drifted, drift_next);
             let work = self.load_work(&sh);
             // The halos first, from the state at the start of the step (read only): a
             // row each, on this thread.
@@ -320,6 +342,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         let pulls: Vec<[T; 3]> = outs.iter().flat_map(|o| o.pulls.iter().copied()).collect();
         self.add_grip_work(pull_and_power(&pulls));
         self.disc_kick();
+        self.drifted = drift_next;
         self.step += 1;
         self.sums = energy.then(|| {
             let e = outs
@@ -423,6 +446,8 @@ fn shared<'a, T: Real>(
         damping: damping[k].as_ref(),
         contact,
         energy: false,
+        drifted: false,
+        drift_next: false,
     }
 }
 

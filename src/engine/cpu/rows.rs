@@ -6,7 +6,9 @@
 //! `j + 1`, the bonds of row `j`, then row `j`'s second half kick, while the rows are in
 //! cache. Every value gets the same operations in the same order as in stage-by-stage
 //! passes over whole arrays (the lattice's runs are in row order), so results are bitwise
-//! those of the passes.
+//! those of the passes. Between two steps of one `advance` that nothing observes, row `j`'s
+//! second half kick is followed at once by the next step's first half kick and drift
+//! ([`Shared::drift_next`]), so that step starts with every row drifted.
 //!
 //! A run on several threads splits the rows into blocks. Where block `b` starts, at row
 //! `e`, two things come from the block above: row `e - 1`'s bonds to row `e` add to row
@@ -23,7 +25,9 @@ use super::grips::{Damping, GripStep};
 use super::loads::contact_in_row;
 pub(super) use super::loads::Load;
 use super::runs::add_to;
-pub(super) use super::runs::{bond_run, kick, kick_drift, ordered_sum, squares_sum, sub_from};
+pub(super) use super::runs::{
+    bond_run, kick, kick_drift, kicks_drift, ordered_sum, squares_sum, sub_from,
+};
 use crate::lattice::{Lattice, Orientation};
 use crate::model::held::Held;
 use crate::model::{BrokenCounts, ClassKind};
@@ -108,6 +112,13 @@ pub(super) struct Shared<'a, T> {
     /// are computed (the step before an observation): the same terms, summed the same
     /// way, as a separate energy pass over the bonds would give.
     pub energy: bool,
+    /// Whether the previous step already made this step's first half kick and drift
+    /// (its `drift_next`), so the rows start drifted with their forces cleared.
+    pub drifted: bool,
+    /// Whether each row ends with the next step's first half kick and drift, while its
+    /// values are in cache ([`drift_ahead`]). The engine asks for it only where nothing
+    /// reads the state between the two steps and the next step drifts the same way.
+    pub drift_next: bool,
 }
 
 /// The particles and bonds of a block of rows, mutably; particle `p` is at `p - base`,
@@ -183,7 +194,9 @@ pub(super) fn step_block<T: Real>(
         squares: Vec::new(),
     };
     let first = blk.rows.start;
-    kick_drift_row(sh, blk, first);
+    if !sh.drifted {
+        kick_drift_row(sh, blk, first);
+    }
     if let Some(h) = own {
         let r = (first * nx - blk.base)..((first + 1) * nx - blk.base);
         blk.fx[r.clone()].copy_from_slice(&h.fx);
@@ -191,7 +204,7 @@ pub(super) fn step_block<T: Real>(
     }
     for j in blk.rows.clone() {
         let inside = j + 1 < blk.rows.end;
-        if inside {
+        if inside && !sh.drifted {
             kick_drift_row(sh, blk, j + 1);
         }
         let above = if inside { None } else { next };
@@ -224,6 +237,10 @@ pub(super) fn step_block<T: Real>(
             let f = if g.axis == 0 { &blk.fx } else { &blk.fy };
             g.pull(j, &f[r.clone()], &mut out.pulls);
         }
+        if sh.drift_next {
+            drift_ahead(sh, blk, j);
+            continue;
+        }
         kick_row(sh.wide, &mut blk.vx[r.clone()], &blk.fx[r.clone()], sh.h);
         kick_row(sh.wide, &mut blk.vy[r.clone()], &blk.fy[r.clone()], sh.h);
         after_kick(sh, j, &mut blk.vx[r.clone()], &mut blk.vy[r]);
@@ -235,6 +252,37 @@ pub(super) fn step_block<T: Real>(
         }
     }
     out
+}
+
+/// Row `j`'s second half kick, then the next step's first half kick and drift
+/// ([`kick_drift_row`]): the values of the two in one pass where nothing acts between
+/// the kicks but stopping held particles, whose values the drift's end sets to 0 anyway.
+/// Nothing else reads row `j` in between: rows `j - 1` and `j` have made their bonds.
+#[inline(always)]
+fn drift_ahead<T: Real>(sh: &Shared<T>, blk: &mut Block<T>, j: usize) {
+    let nx = sh.l.nx;
+    let r = (j * nx - blk.base)..((j + 1) * nx - blk.base);
+    // The engine never drifts ahead into a step with other grips, or before an observation.
+    debug_assert!(sh.grip.is_none() && !sh.energy);
+    if sh.damping.is_some() {
+        kick_row(sh.wide, &mut blk.vx[r.clone()], &blk.fx[r.clone()], sh.h);
+        kick_row(sh.wide, &mut blk.vy[r.clone()], &blk.fy[r.clone()], sh.h);
+        after_kick(sh, j, &mut blk.vx[r.clone()], &mut blk.vy[r]);
+        return kick_drift_row(sh, blk, j);
+    }
+    for (v, u, f) in [
+        (&mut blk.vx, &mut blk.ux, &mut blk.fx),
+        (&mut blk.vy, &mut blk.uy, &mut blk.fy),
+    ] {
+        let (v, u, f) = (&mut v[r.clone()], &mut u[r.clone()], &mut f[r.clone()]);
+        kicks_drift_row(sh.wide, [v, u, f], sh.h, sh.dt);
+    }
+    if sh.held.any() {
+        let held = sh.held.in_row(j, sh.l.ny);
+        for a in [&mut blk.ux, &mut blk.uy, &mut blk.vx, &mut blk.vy] {
+            held.zero(&mut a[r.clone()], T::ZERO);
+        }
+    }
 }
 
 /// What follows the second half kick of row `j` (its velocities): held particles stopped,
@@ -358,6 +406,19 @@ fn wide_kick_drift<T: Real>(wide: bool, [v, u, f]: [&mut [T]; 3], h: T, dt: T) -
     }
     let _ = (wide, v, u, f, h, dt);
     false
+}
+
+/// [`kicks_drift`] of `[v, u, f]` (and `f` cleared): the AVX-512 kernel where `wide`.
+#[inline(always)]
+fn kicks_drift_row<T: Real>(wide: bool, [v, u, f]: [&mut [T]; 3], h: T, dt: T) {
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: as in wide_kick_drift.
+        return unsafe { super::wide::kicks_drift_clear(v, u, f, h, dt) };
+    }
+    let _ = wide;
+    kicks_drift(v, u, f, h, dt);
+    f.fill(T::ZERO);
 }
 
 /// `v += h f` over a row: the AVX-512 kernel where `wide`, else [`kick`].

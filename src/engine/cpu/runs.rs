@@ -17,6 +17,19 @@ pub(super) fn kick_drift<T: Real>(v: &mut [T], u: &mut [T], f: &[T], h: T, dt: T
     }
 }
 
+/// `v += h f; v += h f; u += dt v` over a run: a step's second half kick, then the
+/// next step's first half kick and drift, with the same force.
+#[inline(always)]
+pub(super) fn kicks_drift<T: Real>(v: &mut [T], u: &mut [T], f: &[T], h: T, dt: T) {
+    let n = v.len();
+    let (u, f) = (&mut u[..n], &f[..n]);
+    for i in 0..n {
+        let half = v[i] + h * f[i];
+        v[i] = half + h * f[i];
+        u[i] += dt * v[i];
+    }
+}
+
 /// `v += h f` over a run.
 #[inline(always)]
 pub(super) fn kick<T: Real>(v: &mut [T], f: &[T], h: T) {

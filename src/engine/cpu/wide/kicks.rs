@@ -22,7 +22,7 @@ pub(in crate::engine::cpu) unsafe fn kick_drift_clear<T: Real>(
     dt: T,
 ) {
     if TypeId::of::<T>() == TypeId::of::<f32>() {
-        kick_drift_lanes::<f32>(
+        kick_drift_lanes::<f32, false>(
             cast(v),
             cast(u),
             cast(f),
@@ -30,7 +30,35 @@ pub(in crate::engine::cpu) unsafe fn kick_drift_clear<T: Real>(
             dt.to_f64() as f32,
         )
     } else {
-        kick_drift_lanes::<f64>(cast(v), cast(u), cast(f), h.to_f64(), dt.to_f64())
+        kick_drift_lanes::<f64, false>(cast(v), cast(u), cast(f), h.to_f64(), dt.to_f64())
+    }
+}
+
+/// `v += h f; v += h f; u += dt v; f = 0` over a row's slices (a step's second half kick,
+/// the next step's first and its drift, and the force cleared):
+/// [`super::super::runs::kicks_drift`]'s operations, with the row's end in masked lanes.
+///
+/// # Safety
+/// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+pub(in crate::engine::cpu) unsafe fn kicks_drift_clear<T: Real>(
+    v: &mut [T],
+    u: &mut [T],
+    f: &mut [T],
+    h: T,
+    dt: T,
+) {
+    if TypeId::of::<T>() == TypeId::of::<f32>() {
+        kick_drift_lanes::<f32, true>(
+            cast(v),
+            cast(u),
+            cast(f),
+            h.to_f64() as f32,
+            dt.to_f64() as f32,
+        )
+    } else {
+        kick_drift_lanes::<f64, true>(cast(v), cast(u), cast(f), h.to_f64(), dt.to_f64())
     }
 }
 
@@ -67,26 +95,41 @@ unsafe fn cast_ref<T: 'static, U: 'static>(x: &[T]) -> &[U] {
 
 #[inline]
 #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
-unsafe fn kick_drift_lanes<L: Lanes>(v: &mut [L], u: &mut [L], f: &mut [L], h: L, dt: L) {
+/// With `TWICE`, the kick is made twice (`kicks_drift_clear`).
+unsafe fn kick_drift_lanes<L: Lanes, const TWICE: bool>(
+    v: &mut [L],
+    u: &mut [L],
+    f: &mut [L],
+    h: L,
+    dt: L,
+) {
     let len = v.len();
     assert!(u.len() == len && f.len() == len);
     let (hv, dtv, zero) = (L::splat(h), L::splat(dt), L::splat(L::ZERO));
     let (pv, pu, pf) = (v.as_mut_ptr(), u.as_mut_ptr(), f.as_mut_ptr());
     #[inline(always)]
-    unsafe fn at<L: Lanes, const M: bool>(p: [*mut L; 3], m: u32, [h, dt, zero]: [L::V; 3]) {
-        let nv = L::vadd(ld::<L, M>(p[0], m), L::vmul(h, ld::<L, M>(p[2], m)));
+    unsafe fn at<L: Lanes, const M: bool, const TWICE: bool>(
+        p: [*mut L; 3],
+        m: u32,
+        [h, dt, zero]: [L::V; 3],
+    ) {
+        let hf = L::vmul(h, ld::<L, M>(p[2], m));
+        let mut nv = L::vadd(ld::<L, M>(p[0], m), hf);
+        if TWICE {
+            nv = L::vadd(nv, hf);
+        }
         st::<L, M>(p[0], m, nv);
         st::<L, M>(p[1], m, L::vadd(ld::<L, M>(p[1], m), L::vmul(dt, nv)));
         st::<L, M>(p[2], m, zero);
     }
     let mut i = 0;
     while i + L::N <= len {
-        at::<L, false>([pv.add(i), pu.add(i), pf.add(i)], L::ALL, [hv, dtv, zero]);
+        at::<L, false, TWICE>([pv.add(i), pu.add(i), pf.add(i)], L::ALL, [hv, dtv, zero]);
         i += L::N;
     }
     if i < len {
         let m = lanes_in(L::N, i, 0, len);
-        at::<L, true>([pv.add(i), pu.add(i), pf.add(i)], m, [hv, dtv, zero]);
+        at::<L, true, TWICE>([pv.add(i), pu.add(i), pf.add(i)], m, [hv, dtv, zero]);
     }
 }
 
