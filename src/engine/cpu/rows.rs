@@ -161,19 +161,30 @@ pub(super) struct BlockOut<T> {
 
 /// `[sum |v|^2, sum |u|^2]` of row `j` of arrays that start at particle `base`: what an
 /// observation adds up row by row, in row order (the kinetic energy, and the check that
-/// the state is finite).
+/// the state is finite). With `wide` (the CPU has AVX-512), the same sums in its
+/// registers.
 #[inline(always)]
 pub(super) fn row_squares<T: Real>(
+    wide: bool,
     nx: usize,
     j: usize,
     base: usize,
     [ux, uy, vx, vy]: [&[T]; 4],
 ) -> [f64; 2] {
     let r = (j * nx - base)..((j + 1) * nx - base);
-    [
-        squares_sum(&vx[r.clone()], &vy[r.clone()]),
-        squares_sum(&ux[r.clone()], &uy[r]),
-    ]
+    let (v, u) = ([&vx[r.clone()], &vy[r.clone()]], [&ux[r.clone()], &uy[r]]);
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: `wide` says the CPU has AVX-512; engines compute in f32 or f64.
+        return unsafe {
+            [
+                super::wide::squares_sum(v[0], v[1]),
+                super::wide::squares_sum(u[0], u[1]),
+            ]
+        };
+    }
+    let _ = wide;
+    [squares_sum(v[0], v[1]), squares_sum(u[0], u[1])]
 }
 
 /// One step of `blk`'s rows. `own` is the halo of its first row (none for row 0), `next`
@@ -248,7 +259,7 @@ pub(super) fn step_block<T: Real>(
             // Row j is final for this step: its velocities and (drifted before its
             // bonds) displacements.
             let a = [&*blk.ux, &*blk.uy, &*blk.vx, &*blk.vy];
-            out.squares.push(row_squares(nx, j, blk.base, a));
+            out.squares.push(row_squares(sh.wide, nx, j, blk.base, a));
         }
     }
     out

@@ -14,14 +14,15 @@
 mod bonds;
 mod kicks;
 mod lanes;
+mod sums;
 
 use std::any::TypeId;
 
 use self::bonds::{chunk_bonds, pair_bonds};
 pub(in crate::engine::cpu) use self::kicks::{kick, kick_drift_clear, kicks_drift_clear};
 use self::lanes::{add_in, lanes_in, ld, st, sub_in, Lanes};
+pub(in crate::engine::cpu) use self::sums::squares_sum;
 use super::rows::{record_run_breaks, Block, Consts, Shared};
-use super::runs::ordered_sum;
 use crate::model::BrokenCounts;
 use crate::real::Real;
 
@@ -242,7 +243,7 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
             record_run_breaks(sh, r, u, limit, states, broken);
         }
         if ENERGY {
-            energies.push(ordered_sum(&scratch[o][..len]));
+            energies.push(sums::ordered_sum(&scratch[o][..len]));
         }
     }
 }

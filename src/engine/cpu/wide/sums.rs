@@ -1,0 +1,110 @@
+//! The observation's f64 sums of a row in AVX-512 registers: [`super::super::runs`]'
+//! `ordered_sum` and `squares_sum`, whose sixteen lanes are two registers of eight f64,
+//! added in the same order (term `i` into lane `i % 16`, then strides 8, 4, 2, 1), so
+//! the same numbers bit for bit. The scalar loops took a tenth of a run's time on the
+//! steps before an observation.
+
+use std::any::TypeId;
+use std::arch::x86_64::*;
+
+use crate::real::Real;
+
+/// `sum(x)` in f64, in `ordered_sum`'s order.
+///
+/// # Safety
+/// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+pub(in crate::engine::cpu) unsafe fn ordered_sum<T: Real>(x: &[T]) -> f64 {
+    let p = x.as_ptr();
+    lanes_sum(x.len(), |i, m| eight::<T>(p.add(i), m))
+}
+
+/// `sum(a^2 + b^2)` in f64, in `squares_sum`'s order.
+///
+/// # Safety
+/// As [`ordered_sum`].
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+pub(in crate::engine::cpu) unsafe fn squares_sum<T: Real>(a: &[T], b: &[T]) -> f64 {
+    let b = &b[..a.len()];
+    let (pa, pb) = (a.as_ptr(), b.as_ptr());
+    lanes_sum(a.len(), |i, m| {
+        let (x, y) = (eight::<T>(pa.add(i), m), eight::<T>(pb.add(i), m));
+        _mm512_add_pd(_mm512_mul_pd(x, x), _mm512_mul_pd(y, y))
+    })
+}
+
+/// The values at `p` of the lanes in `m` (of eight) as f64, zero elsewhere (not read).
+#[inline(always)]
+unsafe fn eight<T: 'static>(p: *const T, m: u8) -> __m512d {
+    if TypeId::of::<T>() == TypeId::of::<f32>() {
+        _mm512_cvtps_pd(_mm256_maskz_loadu_ps(m, p as *const f32))
+    } else {
+        assert!(TypeId::of::<T>() == TypeId::of::<f64>());
+        _mm512_maskz_loadu_pd(m, p as *const f64)
+    }
+}
+
+/// `sum(term)` over `0..n` in `runs::lanes_sum`'s order; `term(i, m)` gives terms
+/// `i..i + 8` in the lanes of `m`.
+#[inline(always)]
+unsafe fn lanes_sum(n: usize, term: impl Fn(usize, u8) -> __m512d) -> f64 {
+    // Lanes 0-7 and 8-15 of the scalar sum's sixteen.
+    let (mut lo, mut hi) = (_mm512_setzero_pd(), _mm512_setzero_pd());
+    let full = n - n % 16;
+    let mut i = 0;
+    while i < full {
+        lo = _mm512_add_pd(lo, term(i, 0xff));
+        hi = _mm512_add_pd(hi, term(i + 8, 0xff));
+        i += 16;
+    }
+    // The rest into the first lanes; lanes past the end keep their sums as they are.
+    let rest = n - full;
+    let m = |k: usize| (((1u32 << k.min(8)) - 1) & 0xff) as u8;
+    if rest > 0 {
+        lo = _mm512_mask_add_pd(lo, m(rest), lo, term(i, m(rest)));
+    }
+    if rest > 8 {
+        hi = _mm512_mask_add_pd(hi, m(rest - 8), hi, term(i + 8, m(rest - 8)));
+    }
+    let s8 = _mm512_add_pd(lo, hi);
+    let s4 = _mm256_add_pd(_mm512_castpd512_pd256(s8), _mm512_extractf64x4_pd::<1>(s8));
+    let s2 = _mm_add_pd(_mm256_castpd256_pd128(s4), _mm256_extractf128_pd::<1>(s4));
+    _mm_cvtsd_f64(s2) + _mm_cvtsd_f64(_mm_unpackhi_pd(s2, s2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::super::runs;
+    use super::*;
+
+    fn check<T: Real>(x: &[T], y: &[T]) {
+        for n in 0..x.len() {
+            // SAFETY: the test runs only where the CPU has AVX-512.
+            let (s, q) = unsafe { (ordered_sum(&x[..n]), squares_sum(&x[..n], &y[..n])) };
+            assert_eq!(
+                s.to_bits(),
+                runs::ordered_sum(&x[..n]).to_bits(),
+                "sum of {n}"
+            );
+            let want = runs::squares_sum(&x[..n], &y[..n]);
+            assert_eq!(q.to_bits(), want.to_bits(), "squares of {n}");
+        }
+    }
+
+    #[test]
+    fn the_sums_are_the_scalar_sums_to_the_bit() {
+        if crate::engine::cpu::simd_width() != crate::engine::cpu::SimdWidth::Avx512 {
+            println!("SKIPPED: the CPU has no AVX-512");
+            return;
+        }
+        // Values of many magnitudes and both signs, so any change of order shows.
+        let v = |i: usize, s: f64| ((i as f64 * s).sin() * 10f64.powi((i % 13) as i32 - 6));
+        let x: Vec<f64> = (0..70).map(|i| v(i, 1.7)).collect();
+        let y: Vec<f64> = (0..70).map(|i| v(i, 0.3)).collect();
+        check(&x, &y);
+        let f = |a: &[f64]| a.iter().map(|&z| z as f32).collect::<Vec<f32>>();
+        check(&f(&x), &f(&y));
+    }
+}
