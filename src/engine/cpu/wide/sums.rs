@@ -100,7 +100,7 @@ mod tests {
             return;
         }
         // Values of many magnitudes and both signs, so any change of order shows.
-        let v = |i: usize, s: f64| ((i as f64 * s).sin() * 10f64.powi((i % 13) as i32 - 6));
+        let v = |i: usize, s: f64| (i as f64 * s).sin() * 10f64.powi((i % 13) as i32 - 6);
         let x: Vec<f64> = (0..70).map(|i| v(i, 1.7)).collect();
         let y: Vec<f64> = (0..70).map(|i| v(i, 0.3)).collect();
         check(&x, &y);
