@@ -3,12 +3,12 @@
 
 use std::ops::Range;
 
-use super::rows::{bond_run, per_bond, sub_from, Block, Consts, Halo, Shared};
+use super::rows::{bond_run, per_bond, sub_from, Block, Consts, Forces, Halo, Shared};
 use crate::lattice::Orientation;
 use crate::real::Real;
 
 /// The halo of the block starting at row `e` (>= 1), from the state at the start of the
-/// step (read only): rows `e - 1` and `e` drifted as [`super::rows::kick_drift_row`]
+/// step (read only): rows `e - 1` and `e` drifted as [`super::row_kicks::kick_drift_row`]
 /// drifts them (or as they are, with [`Shared::drifted`]), and row `e - 1`'s bond forces on row `e` as [`super::rows::row_bonds`]
 /// adds them to the cleared row. Limits are read, not written: a bond that breaks now
 /// acts as broken either way.
@@ -76,14 +76,16 @@ pub(super) fn halo<T: Real>(
 }
 
 /// The blocks' mutable views of the particle arrays (`u`, `v`, `f`, x and y) and break
-/// states.
+/// states, and with `rings` (one per block) each block's ring of forces ([`Forces`]).
 pub(super) fn split_blocks<'a, T: Real>(
     blocks: &[Range<usize>],
     sh: &Shared<T>,
     arrays: [&'a mut [T]; 6],
     limit: &'a mut [T],
     break_step: &'a mut [u32],
+    rings: Option<&'a mut [[Vec<T>; 2]]>,
 ) -> Vec<Block<'a, T>> {
+    let mut rings = rings.map(|r| r.iter_mut());
     let nx = sh.l.nx;
     let first_bond = |j: usize| {
         sh.row_runs
@@ -108,6 +110,10 @@ pub(super) fn split_blocks<'a, T: Real>(
         let (lim, more) = std::mem::take(&mut limits_rest).split_at_mut(nb);
         limits_rest = more;
         let [ux, uy, vx, vy, fx, fy] = mine;
+        let ring = rings.as_mut().map(|r| {
+            let [x, y] = r.next().expect("a ring for each block");
+            [&mut x[..], &mut y[..]]
+        });
         out.push(Block {
             rows: rows.clone(),
             base: rows.start * nx,
@@ -116,8 +122,12 @@ pub(super) fn split_blocks<'a, T: Real>(
             uy,
             vx,
             vy,
-            fx,
-            fy,
+            f: Forces {
+                fx,
+                fy,
+                base: rows.start * nx,
+                ring,
+            },
             limit: lim,
             break_step: bs,
         });

@@ -8,9 +8,11 @@
 mod blocks;
 mod breaks;
 mod energy;
+mod forces;
 mod grips;
 mod loads;
 mod passes;
+mod row_kicks;
 mod row_runs;
 mod rows;
 mod runs;
@@ -99,6 +101,8 @@ pub struct CpuEngine<'s, T: Real> {
     /// The row blocks, one per thread, and a pair of scratch rows for each.
     blocks: Vec<Range<usize>>,
     scratch: Vec<[Vec<T>; 3]>,
+    /// Each block's ring of forces, x and y, two rows each (`rows::Forces`).
+    rings: Vec<[Vec<T>; 2]>,
     /// The threads, when there are several blocks.
     pool: Option<Arc<rayon::ThreadPool>>,
     /// The potential energy and `[|v|^2, |u|^2]` at a step, added up during that step's
@@ -161,6 +165,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             schedule: Schedule::Rows,
             blocks: std::iter::once(0..l.ny).collect(),
             scratch: vec![Self::scratch_rows(sample)],
+            rings: vec![Self::ring(sample)],
             pool: None,
             sums: None,
             damping,
@@ -188,6 +193,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                 .map_err(|e| Error::Other(format!("could not start {} threads: {e}", n - 1)))?;
             e.blocks = (0..n).map(|b| b * ny / n..(b + 1) * ny / n).collect();
             e.scratch = (0..n).map(|_| Self::scratch_rows(sample)).collect();
+            e.rings = (0..n).map(|_| Self::ring(sample)).collect();
             e.pool = Some(Arc::new(pool));
         }
         Ok(e)
@@ -205,6 +211,11 @@ impl<'s, T: Real> CpuEngine<'s, T> {
     /// Threads it steps on.
     pub fn threads(&self) -> usize {
         self.blocks.len()
+    }
+
+    fn ring(sample: &Sample) -> [Vec<T>; 2] {
+        let n = 2 * sample.lattice.nx;
+        [vec![T::ZERO; n], vec![T::ZERO; n]]
     }
 
     fn scratch_rows(sample: &Sample) -> [Vec<T>; 3] {
@@ -318,6 +329,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
                 ],
                 &mut self.limit,
                 &mut self.break_step,
+                drift_next.then_some(&mut self.rings[..]),
             );
             let outs = match &self.pool {
                 Some(pool) => step_on_threads(pool, &sh, blocks, &halos, &mut self.scratch),

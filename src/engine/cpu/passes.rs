@@ -65,6 +65,7 @@ impl<T: Real> CpuEngine<'_, T> {
                 arrays,
                 &mut self.limit,
                 &mut self.break_step,
+                None,
             );
             let blk = &mut blocks[0];
             for j in 0..sh.l.ny {
@@ -79,9 +80,9 @@ impl<T: Real> CpuEngine<'_, T> {
                 );
             }
             let f = if sh.load.axis == 0 {
-                &mut blk.fx
+                &mut blk.f.fx
             } else {
-                &mut blk.fy
+                &mut blk.f.fy
             };
             for j in 0..ny {
                 for p in sh.load.in_row(j, nx) {
@@ -89,12 +90,12 @@ impl<T: Real> CpuEngine<'_, T> {
                 }
             }
             for &(p, fx, fy) in sh.contact {
-                blk.fx[p] += fx;
-                blk.fy[p] += fy;
+                blk.f.fx[p] += fx;
+                blk.f.fy[p] += fy;
             }
             let mut pulls = Vec::new();
             if let Some(g) = &sh.grip {
-                let f = if g.axis == 0 { &blk.fx } else { &blk.fy };
+                let f = if g.axis == 0 { &blk.f.fx } else { &blk.f.fy };
                 for j in (0..ny).filter(|&j| g.has_row(j)) {
                     g.pull(j, &f[j * nx..(j + 1) * nx], &mut pulls);
                 }

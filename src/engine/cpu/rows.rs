@@ -8,7 +8,9 @@
 //! passes over whole arrays (the lattice's runs are in row order), so results are bitwise
 //! those of the passes. Between two steps of one `advance` that nothing observes, row `j`'s
 //! second half kick is followed at once by the next step's first half kick and drift
-//! ([`Shared::drift_next`]), so that step starts with every row drifted.
+//! ([`Shared::drift_next`]), so that step starts with every row drifted. Such a step's
+//! forces are used up within it, so it adds them up in a ring of two rows ([`Forces`])
+//! instead of the force arrays, which a large sample would read and write in memory.
 //!
 //! A run on several threads splits the rows into blocks. Where block `b` starts, at row
 //! `e`, two things come from the block above: row `e - 1`'s bonds to row `e` add to row
@@ -21,13 +23,14 @@
 use std::ops::Range;
 
 pub(super) use super::breaks::record_run_breaks;
+pub(super) use super::forces::{Forces, KickWith};
 use super::grips::{Damping, GripStep};
 use super::loads::contact_in_row;
 pub(super) use super::loads::Load;
+pub(super) use super::row_kicks::after_kick;
+use super::row_kicks::{drift_ahead, kick_drift_row, kick_row};
 use super::runs::add_to;
-pub(super) use super::runs::{
-    bond_run, kick, kick_drift, kicks_drift, ordered_sum, squares_sum, sub_from,
-};
+pub(super) use super::runs::{bond_run, kick, kick_drift, ordered_sum, squares_sum, sub_from};
 use crate::lattice::{Lattice, Orientation};
 use crate::model::held::Held;
 use crate::model::{BrokenCounts, ClassKind};
@@ -131,8 +134,7 @@ pub(super) struct Block<'a, T> {
     pub uy: &'a mut [T],
     pub vx: &'a mut [T],
     pub vy: &'a mut [T],
-    pub fx: &'a mut [T],
-    pub fy: &'a mut [T],
+    pub f: Forces<'a, T>,
     pub limit: &'a mut [T],
     pub break_step: &'a mut [u32],
 }
@@ -206,17 +208,17 @@ pub(super) fn step_block<T: Real>(
     };
     let first = blk.rows.start;
     if !sh.drifted {
-        kick_drift_row(sh, blk, first);
+        kick_drift_row(sh, blk, first, KickWith::Start);
     }
     if let Some(h) = own {
-        let r = (first * nx - blk.base)..((first + 1) * nx - blk.base);
-        blk.fx[r.clone()].copy_from_slice(&h.fx);
-        blk.fy[r].copy_from_slice(&h.fy);
+        let [fx, fy] = blk.f.now(first, nx);
+        fx.copy_from_slice(&h.fx);
+        fy.copy_from_slice(&h.fy);
     }
     for j in blk.rows.clone() {
         let inside = j + 1 < blk.rows.end;
         if inside && !sh.drifted {
-            kick_drift_row(sh, blk, j + 1);
+            kick_drift_row(sh, blk, j + 1, KickWith::Start);
         }
         let above = if inside { None } else { next };
         // (`sh.wide` is false off x86_64.)
@@ -232,28 +234,29 @@ pub(super) fn step_block<T: Real>(
             row_bonds(sh, blk, j, above, scratch, broken, energies);
         }
         let r = (j * nx - blk.base)..((j + 1) * nx - blk.base);
+        let [fx, fy] = blk.f.now(j, nx);
         let f = if sh.load.axis == 0 {
-            &mut blk.fx
+            &mut *fx
         } else {
-            &mut blk.fy
+            &mut *fy
         };
         for p in sh.load.in_row(j, nx) {
-            f[p - blk.base] += sh.f_ext;
+            f[p - j * nx] += sh.f_ext;
         }
-        for &(p, fx, fy) in contact_in_row(sh.contact, j, nx) {
-            blk.fx[p - blk.base] += fx;
-            blk.fy[p - blk.base] += fy;
+        for &(p, cx, cy) in contact_in_row(sh.contact, j, nx) {
+            fx[p - j * nx] += cx;
+            fy[p - j * nx] += cy;
         }
         if let Some(g) = sh.grip.as_ref().filter(|g| g.has_row(j)) {
-            let f = if g.axis == 0 { &blk.fx } else { &blk.fy };
-            g.pull(j, &f[r.clone()], &mut out.pulls);
+            let f = if g.axis == 0 { &*fx } else { &*fy };
+            g.pull(j, f, &mut out.pulls);
         }
         if sh.drift_next {
             drift_ahead(sh, blk, j);
             continue;
         }
-        kick_row(sh.wide, &mut blk.vx[r.clone()], &blk.fx[r.clone()], sh.h);
-        kick_row(sh.wide, &mut blk.vy[r.clone()], &blk.fy[r.clone()], sh.h);
+        kick_row(sh.wide, &mut blk.vx[r.clone()], fx, sh.h);
+        kick_row(sh.wide, &mut blk.vy[r.clone()], fy, sh.h);
         after_kick(sh, j, &mut blk.vx[r.clone()], &mut blk.vy[r]);
         if sh.energy {
             // Row j is final for this step: its velocities and (drifted before its
@@ -263,54 +266,6 @@ pub(super) fn step_block<T: Real>(
         }
     }
     out
-}
-
-/// Row `j`'s second half kick, then the next step's first half kick and drift
-/// ([`kick_drift_row`]): the values of the two in one pass where nothing acts between
-/// the kicks but stopping held particles, whose values the drift's end sets to 0 anyway.
-/// Nothing else reads row `j` in between: rows `j - 1` and `j` have made their bonds.
-#[inline(always)]
-fn drift_ahead<T: Real>(sh: &Shared<T>, blk: &mut Block<T>, j: usize) {
-    let nx = sh.l.nx;
-    let r = (j * nx - blk.base)..((j + 1) * nx - blk.base);
-    // The engine never drifts ahead into a step with other grips, or before an observation.
-    debug_assert!(sh.grip.is_none() && !sh.energy);
-    if sh.damping.is_some() {
-        kick_row(sh.wide, &mut blk.vx[r.clone()], &blk.fx[r.clone()], sh.h);
-        kick_row(sh.wide, &mut blk.vy[r.clone()], &blk.fy[r.clone()], sh.h);
-        after_kick(sh, j, &mut blk.vx[r.clone()], &mut blk.vy[r]);
-        return kick_drift_row(sh, blk, j);
-    }
-    for (v, u, f) in [
-        (&mut blk.vx, &mut blk.ux, &mut blk.fx),
-        (&mut blk.vy, &mut blk.uy, &mut blk.fy),
-    ] {
-        let (v, u, f) = (&mut v[r.clone()], &mut u[r.clone()], &mut f[r.clone()]);
-        kicks_drift_row(sh.wide, [v, u, f], sh.h, sh.dt);
-    }
-    if sh.held.any() {
-        let held = sh.held.in_row(j, sh.l.ny);
-        for a in [&mut blk.ux, &mut blk.uy, &mut blk.vx, &mut blk.vy] {
-            held.zero(&mut a[r.clone()], T::ZERO);
-        }
-    }
-}
-
-/// What follows the second half kick of row `j` (its velocities): held particles stopped,
-/// damping, the grips' velocity.
-#[inline(always)]
-pub(super) fn after_kick<T: Real>(sh: &Shared<T>, j: usize, vx: &mut [T], vy: &mut [T]) {
-    if sh.held.any() {
-        let held = sh.held.in_row(j, sh.l.ny);
-        held.zero(vx, T::ZERO);
-        held.zero(vy, T::ZERO);
-    }
-    if let Some(d) = sh.damping {
-        d.damp(j, vx, vy);
-    }
-    if let Some(g) = &sh.grip {
-        g.hold_velocity(j, if g.axis == 0 { vx } else { vy });
-    }
 }
 
 /// [`step_block`] compiled for the widest vector instructions the CPU has: a block's
@@ -359,89 +314,6 @@ unsafe fn step_block_avx2<T: Real>(
     scratch: &mut [Vec<T>; 3],
 ) -> BlockOut<T> {
     step_block(sh, blk, own, next, scratch)
-}
-
-/// Stages 1-2 for row `j`: half kick with its `f(t_n)` and drift (held particles stay at
-/// rest); then its force is cleared for the bonds at the new positions.
-#[inline(always)]
-pub(super) fn kick_drift_row<T: Real>(sh: &Shared<T>, blk: &mut Block<T>, j: usize) {
-    let nx = sh.l.nx;
-    let r = (j * nx - blk.base)..((j + 1) * nx - blk.base);
-    let (vx, ux, fx) = (
-        &mut blk.vx[r.clone()],
-        &mut blk.ux[r.clone()],
-        &mut blk.fx[r.clone()],
-    );
-    let (vy, uy, fy) = (
-        &mut blk.vy[r.clone()],
-        &mut blk.uy[r.clone()],
-        &mut blk.fy[r.clone()],
-    );
-    // The AVX-512 kernel clears the forces as it goes; held particles and grips below
-    // read no force.
-    let cleared = wide_kick_drift(sh.wide, [vx, ux, fx], sh.h, sh.dt)
-        && wide_kick_drift(sh.wide, [vy, uy, fy], sh.h, sh.dt);
-    if !cleared {
-        kick_drift(vx, ux, fx, sh.h, sh.dt);
-        kick_drift(vy, uy, fy, sh.h, sh.dt);
-    }
-    if sh.held.any() {
-        let held = sh.held.in_row(j, sh.l.ny);
-        for a in [&mut blk.ux, &mut blk.uy, &mut blk.vx, &mut blk.vy] {
-            held.zero(&mut a[r.clone()], T::ZERO);
-        }
-    }
-    if let Some(g) = &sh.grip {
-        let (u, v) = if g.axis == 0 {
-            (&mut blk.ux, &mut blk.vx)
-        } else {
-            (&mut blk.uy, &mut blk.vy)
-        };
-        g.hold(j, &mut u[r.clone()], &mut v[r.clone()]);
-    }
-    if !cleared {
-        blk.fx[r.clone()].fill(T::ZERO);
-        blk.fy[r].fill(T::ZERO);
-    }
-}
-
-/// [`kick_drift`] of `[v, u, f]` by the AVX-512 kernel, which also clears `f`, where
-/// `wide` (the CPU has it); false, untouched, elsewhere.
-#[inline(always)]
-fn wide_kick_drift<T: Real>(wide: bool, [v, u, f]: [&mut [T]; 3], h: T, dt: T) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: `wide` says the CPU has AVX-512; engines compute in f32 or f64.
-        unsafe { super::wide::kick_drift_clear(v, u, f, h, dt) };
-        return true;
-    }
-    let _ = (wide, v, u, f, h, dt);
-    false
-}
-
-/// [`kicks_drift`] of `[v, u, f]` (and `f` cleared): the AVX-512 kernel where `wide`.
-#[inline(always)]
-fn kicks_drift_row<T: Real>(wide: bool, [v, u, f]: [&mut [T]; 3], h: T, dt: T) {
-    #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: as in wide_kick_drift.
-        return unsafe { super::wide::kicks_drift_clear(v, u, f, h, dt) };
-    }
-    let _ = wide;
-    kicks_drift(v, u, f, h, dt);
-    f.fill(T::ZERO);
-}
-
-/// `v += h f` over a row: the AVX-512 kernel where `wide`, else [`kick`].
-#[inline(always)]
-fn kick_row<T: Real>(wide: bool, v: &mut [T], f: &[T], h: T) {
-    #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: as in wide_kick_drift.
-        return unsafe { super::wide::kick(v, f, h) };
-    }
-    let _ = wide;
-    kick(v, f, h)
 }
 
 /// Stages 3 and 4 for the runs of row `j`: break check of every intact bond, then its
@@ -496,11 +368,16 @@ pub(super) fn row_bonds<T: Real>(
         if newly > 0 {
             record_run_breaks(sh, run, u, limit, &mut blk.break_step[local], broken);
         }
-        add_to(&mut blk.fx[p0..p0 + len], sx);
-        add_to(&mut blk.fy[p0..p0 + len], sy);
+        // Each end's run lies in one row: p's in row j, q's in row j or j + 1.
+        let (pc, q) = (run.p0 as usize - j * l.nx, run.q0());
+        let [fx, fy] = blk.f.now(j, l.nx);
+        add_to(&mut fx[pc..pc + len], sx);
+        add_to(&mut fy[pc..pc + len], sy);
         if outside.is_none() {
-            sub_from(&mut blk.fx[q0..q0 + len], sx);
-            sub_from(&mut blk.fy[q0..q0 + len], sy);
+            let qc = q % l.nx;
+            let [fx, fy] = blk.f.now(q / l.nx, l.nx);
+            sub_from(&mut fx[qc..qc + len], sx);
+            sub_from(&mut fy[qc..qc + len], sy);
         }
     }
 }

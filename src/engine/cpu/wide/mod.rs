@@ -118,7 +118,7 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
     let row = j * nx - blk.base;
     let above = row + nx;
     // Every lane a mask lets through lies in rows j and j + 1 and in the row's bonds.
-    assert!(above + nx <= blk.ux.len() && blk.ux.len() == blk.fy.len());
+    assert!(above + nx <= blk.ux.len());
     let last = &runs[2];
     assert!((last.first_bond + last.len) as usize - blk.first_bond <= blk.limit.len());
     let i0 = [0, 1, 2].map(|o| runs[o].p0 as usize - j * nx);
@@ -134,16 +134,18 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
     };
     let limit = blk.limit.as_ptr().wrapping_sub(blk.first_bond);
     let ua = above + usize::from(odd);
+    // Rows j and j + 1 of this step's forces (slices of nx: the lanes masks let through).
+    let [fx, fy] = blk.f.now(j, nx);
+    let f = [fx.as_mut_ptr(), fy.as_mut_ptr()];
+    let [fx, fy] = blk.f.now(j + 1, nx);
+    let fa = [fx.as_mut_ptr(), fy.as_mut_ptr()];
     let s = Streams {
         u: [blk.ux.as_ptr().add(row), blk.uy.as_ptr().add(row)],
         ua: [blk.ux.as_ptr().add(ua), blk.uy.as_ptr().add(ua)],
         lim: bond.map(|b| limit.wrapping_add(b)),
         k: bond.map(|b| per_bond.map(|p| p.wrapping_add(b))),
-        f: [blk.fx.as_mut_ptr().add(row), blk.fy.as_mut_ptr().add(row)],
-        fa: [
-            blk.fx.as_mut_ptr().add(above),
-            blk.fy.as_mut_ptr().add(above),
-        ],
+        f,
+        fa,
         se: [0, 1, 2].map(|o| scratch[o].as_mut_ptr().wrapping_sub(i0[o])),
     };
     let uniform = match &sh.bonds.consts {
