@@ -198,4 +198,44 @@ mod tests {
         assert_eq!(chain, 1.0);
         assert!(ordered_sum(&x) > 1.0, "{}", ordered_sum(&x));
     }
+
+    /// [`lanes_sum`]'s order written out plainly, one term at a time.
+    fn plain(terms: &[f64]) -> f64 {
+        let mut acc = [0.0f64; LANES];
+        for (i, t) in terms.iter().enumerate() {
+            acc[i % LANES] += t;
+        }
+        for w in [8, 4, 2, 1] {
+            for l in 0..w {
+                acc[l] += acc[l + w];
+            }
+        }
+        acc[0]
+    }
+
+    fn check<T: Real>(x: &[T], y: &[T]) {
+        for n in 0..x.len() {
+            let (a, b) = (&x[..n], &y[..n]);
+            let t: Vec<f64> = a.iter().map(|v| v.to_f64()).collect();
+            assert_eq!(ordered_sum(a).to_bits(), plain(&t).to_bits(), "sum of {n}");
+            let sq = |(p, q): (&T, &T)| p.to_f64() * p.to_f64() + q.to_f64() * q.to_f64();
+            let t: Vec<f64> = a.iter().zip(b).map(sq).collect();
+            assert_eq!(
+                squares_sum(a, b).to_bits(),
+                plain(&t).to_bits(),
+                "squares of {n}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_run_sums_add_in_their_lanes_order_to_the_bit() {
+        // Values of many magnitudes and both signs, so any change of order shows.
+        let v = |i: usize, s: f64| (i as f64 * s).sin() * 10f64.powi((i % 13) as i32 - 6);
+        let x: Vec<f64> = (0..70).map(|i| v(i, 1.7)).collect();
+        let y: Vec<f64> = (0..70).map(|i| v(i, 0.3)).collect();
+        check(&x, &y);
+        let f = |a: &[f64]| a.iter().map(|&z| z as f32).collect::<Vec<f32>>();
+        check(&f(&x), &f(&y));
+    }
 }
