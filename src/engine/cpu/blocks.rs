@@ -9,8 +9,8 @@ use crate::real::Real;
 
 /// The halo of the block starting at row `e` (>= 1), from the state at the start of the
 /// step (read only): rows `e - 1` and `e` drifted as [`super::row_kicks::kick_drift_row`]
-/// drifts them (or as they are, with [`Shared::drifted`]), and row `e - 1`'s bond forces on row `e` as [`super::rows::row_bonds`]
-/// adds them to the cleared row. Limits are read, not written: a bond that breaks now
+/// drifts them (or as they are, with [`Shared::drifted`]), and row `e - 1`'s bond forces
+/// on row `e` as [`super::rows::row_bonds`] adds them to the cleared row. Limits are read, not written: a bond that breaks now
 /// acts as broken either way.
 pub(super) fn halo<T: Real>(
     sh: &Shared<T>,

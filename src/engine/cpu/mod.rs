@@ -265,10 +265,10 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         debug_assert!(!self.drifted, "observers read the state as of a whole step");
     }
 
-    /// Whether the step after the next drifts as the next step's rows would, with
-    /// nothing read in between (the rows' `drift_next`): the same stage, no grips (whose
-    /// displacement moves with the step) and no projectile (whose contact reads the
-    /// state before the drift).
+    /// Whether the next step may end with the following step's first half kick and drift
+    /// (the rows' `drift_next`): both steps in one stage (none begins between them), no
+    /// grips (their displacement moves with the step) and no projectile (its contact
+    /// reads the state before the drift).
     fn can_drift_ahead(&self) -> bool {
         let stages = &self.sample.stages;
         let (k, stage) = stages.of_step(self.step + 1);
@@ -281,9 +281,9 @@ impl<'s, T: Real> CpuEngine<'s, T> {
     /// One step (stages 1-5 of [`crate::engine`]) in one pass over the rows, each block of
     /// rows on its own thread.
     /// With `energy`, the step also adds up the potential energy at the new positions
-    /// (kept for [`Engine::observe`] at this step).
+    /// (kept for [`Engine::observe`] at this step); with `drift_next`, each row ends with
+    /// the next step's first half kick and drift ([`Shared::drift_next`]).
     #[inline(always)]
-    /// With `drift_next`, each row ends with the next step's drift ([`Shared::drift_next`]).
     fn step_rows(&mut self, energy: bool, drift_next: bool) {
         self.begin_stage();
         self.contact_forces();
