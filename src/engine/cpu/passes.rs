@@ -9,7 +9,7 @@ use crate::model::BrokenCounts;
 use crate::real::Real;
 
 impl<T: Real> CpuEngine<'_, T> {
-    /// One step as stage-by-stage passes over whole arrays (the [`Schedule::Passes`]
+    /// One step as stage-by-stage passes over whole arrays (the [`super::Schedule::Passes`]
     /// baseline).
     #[inline(always)]
     pub(super) fn step_in_passes(&mut self) {
