@@ -2,8 +2,11 @@
 //! engine's step before the one-pass schedule, kept as the baseline of `brittle bench`
 //! and as a check that the schedules agree bit for bit.
 
+use super::blocks::split_blocks;
+use super::row_kicks::hold_row;
 use super::rows::{after_kick, kick, kick_drift, row_bonds};
-use super::{shared, split_blocks, CpuEngine};
+use super::step::shared;
+use super::CpuEngine;
 use crate::engine::tension::pull_and_power;
 use crate::model::BrokenCounts;
 use crate::real::Real;
@@ -35,20 +38,9 @@ impl<T: Real> CpuEngine<'_, T> {
             let (nx, ny) = (sh.l.nx, sh.l.ny);
             for j in 0..ny {
                 let r = j * nx..(j + 1) * nx;
-                if sh.held.any() {
-                    let held = sh.held.in_row(j, ny);
-                    for a in [&mut self.ux, &mut self.uy, &mut self.vx, &mut self.vy] {
-                        held.zero(&mut a[r.clone()], T::ZERO);
-                    }
-                }
-                if let Some(g) = &sh.grip {
-                    let (u, v) = if g.axis == 0 {
-                        (&mut self.ux, &mut self.vx)
-                    } else {
-                        (&mut self.uy, &mut self.vy)
-                    };
-                    g.hold(j, &mut u[r.clone()], &mut v[r]);
-                }
+                let (ux, uy) = (&mut self.ux[r.clone()], &mut self.uy[r.clone()]);
+                let (vx, vy) = (&mut self.vx[r.clone()], &mut self.vy[r]);
+                hold_row(&sh, j, [ux, uy, vx, vy]);
             }
             let whole = 0..sh.l.ny;
             let arrays = [

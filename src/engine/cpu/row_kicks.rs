@@ -24,19 +24,11 @@ pub(super) fn drift_ahead<T: Real>(sh: &Shared<T>, blk: &mut Block<T>, j: usize)
         after_kick(sh, j, &mut blk.vx[r.clone()], &mut blk.vy[r]);
         return kick_drift_row(sh, blk, j, KickWith::Now);
     }
-    for (v, u, f) in [
-        (&mut blk.vx, &mut blk.ux, fx),
-        (&mut blk.vy, &mut blk.uy, fy),
-    ] {
-        let (v, u) = (&mut v[r.clone()], &mut u[r.clone()]);
-        kicks_drift_row(sh.wide, [v, u, f], sh.h, sh.dt);
-    }
-    if sh.held.any() {
-        let held = sh.held.in_row(j, sh.l.ny);
-        for a in [&mut blk.ux, &mut blk.uy, &mut blk.vx, &mut blk.vy] {
-            held.zero(&mut a[r.clone()], T::ZERO);
-        }
-    }
+    let (vx, ux) = (&mut blk.vx[r.clone()], &mut blk.ux[r.clone()]);
+    let (vy, uy) = (&mut blk.vy[r.clone()], &mut blk.uy[r.clone()]);
+    kick_drift_clear::<T, true>(sh.wide, [&mut *vx, &mut *ux, fx], sh.h, sh.dt);
+    kick_drift_clear::<T, true>(sh.wide, [&mut *vy, &mut *uy, fy], sh.h, sh.dt);
+    hold_row(sh, j, [ux, uy, vx, vy]);
 }
 
 /// What follows the second half kick of row `j` (its velocities): held particles stopped,
@@ -74,56 +66,43 @@ pub(super) fn kick_drift_row<T: Real>(
     };
     let (vx, ux) = (&mut blk.vx[r.clone()], &mut blk.ux[r.clone()]);
     let (vy, uy) = (&mut blk.vy[r.clone()], &mut blk.uy[r.clone()]);
-    // The AVX-512 kernel clears the forces as it goes; held particles and grips below
-    // read no force.
-    let cleared = wide_kick_drift(sh.wide, [vx, ux, &mut *fx], sh.h, sh.dt)
-        && wide_kick_drift(sh.wide, [vy, uy, &mut *fy], sh.h, sh.dt);
-    if !cleared {
-        kick_drift(vx, ux, fx, sh.h, sh.dt);
-        kick_drift(vy, uy, fy, sh.h, sh.dt);
-        fx.fill(T::ZERO);
-        fy.fill(T::ZERO);
-    }
+    kick_drift_clear::<T, false>(sh.wide, [&mut *vx, &mut *ux, fx], sh.h, sh.dt);
+    kick_drift_clear::<T, false>(sh.wide, [&mut *vy, &mut *uy, fy], sh.h, sh.dt);
+    hold_row(sh, j, [ux, uy, vx, vy]);
+}
+
+/// Row `j`'s held particles and grips where they must be after a drift: the held at
+/// rest at 0, the grips at their displacement and velocity.
+#[inline(always)]
+pub(super) fn hold_row<T: Real>(sh: &Shared<T>, j: usize, [ux, uy, vx, vy]: [&mut [T]; 4]) {
     if sh.held.any() {
         let held = sh.held.in_row(j, sh.l.ny);
-        for a in [&mut blk.ux, &mut blk.uy, &mut blk.vx, &mut blk.vy] {
-            held.zero(&mut a[r.clone()], T::ZERO);
+        for a in [&mut *ux, &mut *uy, &mut *vx, &mut *vy] {
+            held.zero(a, T::ZERO);
         }
     }
     if let Some(g) = &sh.grip {
-        let (u, v) = if g.axis == 0 {
-            (&mut blk.ux, &mut blk.vx)
-        } else {
-            (&mut blk.uy, &mut blk.vy)
-        };
-        g.hold(j, &mut u[r.clone()], &mut v[r.clone()]);
+        let (u, v) = if g.axis == 0 { (ux, vx) } else { (uy, vy) };
+        g.hold(j, u, v);
     }
 }
 
-/// [`kick_drift`] of `[v, u, f]` by the AVX-512 kernel, which also clears `f`, where
-/// `wide` (the CPU has it); false, untouched, elsewhere.
+/// `v += h f; u += dt v; f = 0` over a row (with `TWICE`, `v += h f` twice: a step's
+/// second half kick and the next one's first, [`kicks_drift`]): the AVX-512 kernel where
+/// `wide` (the CPU has it), else [`kick_drift`].
 #[inline(always)]
-fn wide_kick_drift<T: Real>(wide: bool, [v, u, f]: [&mut [T]; 3], h: T, dt: T) -> bool {
+fn kick_drift_clear<T: Real, const TWICE: bool>(wide: bool, [v, u, f]: [&mut [T]; 3], h: T, dt: T) {
     #[cfg(target_arch = "x86_64")]
     if wide {
         // SAFETY: `wide` says the CPU has AVX-512; engines compute in f32 or f64.
-        unsafe { super::wide::kick_drift_clear(v, u, f, h, dt) };
-        return true;
-    }
-    let _ = (wide, v, u, f, h, dt);
-    false
-}
-
-/// [`kicks_drift`] of `[v, u, f]` (and `f` cleared): the AVX-512 kernel where `wide`.
-#[inline(always)]
-fn kicks_drift_row<T: Real>(wide: bool, [v, u, f]: [&mut [T]; 3], h: T, dt: T) {
-    #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: as in wide_kick_drift.
-        return unsafe { super::wide::kicks_drift_clear(v, u, f, h, dt) };
+        return unsafe { super::wide::kick_drift_clear::<T, TWICE>(v, u, f, h, dt) };
     }
     let _ = wide;
-    kicks_drift(v, u, f, h, dt);
+    if TWICE {
+        kicks_drift(v, u, f, h, dt);
+    } else {
+        kick_drift(v, u, f, h, dt);
+    }
     f.fill(T::ZERO);
 }
 
@@ -132,7 +111,7 @@ fn kicks_drift_row<T: Real>(wide: bool, [v, u, f]: [&mut [T]; 3], h: T, dt: T) {
 pub(super) fn kick_row<T: Real>(wide: bool, v: &mut [T], f: &[T], h: T) {
     #[cfg(target_arch = "x86_64")]
     if wide {
-        // SAFETY: as in wide_kick_drift.
+        // SAFETY: as in kick_drift_clear.
         return unsafe { super::wide::kick(v, f, h) };
     }
     let _ = wide;

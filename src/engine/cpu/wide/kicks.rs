@@ -8,13 +8,14 @@ use crate::real::Real;
 
 /// `v += h f; u += dt v; f = 0` over a row's slices (the half kick with `f(t_n)`, the
 /// drift, and the force cleared for the new positions): [`super::super::runs::kick_drift`]'s
-/// operations, with the row's end in masked lanes.
+/// operations, with the row's end in masked lanes. With `TWICE`, `v += h f` twice (a
+/// step's second half kick and the next step's first): [`super::super::runs::kicks_drift`]'s.
 ///
 /// # Safety
 /// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
 #[inline]
 #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
-pub(in crate::engine::cpu) unsafe fn kick_drift_clear<T: Real>(
+pub(in crate::engine::cpu) unsafe fn kick_drift_clear<T: Real, const TWICE: bool>(
     v: &mut [T],
     u: &mut [T],
     f: &mut [T],
@@ -22,7 +23,7 @@ pub(in crate::engine::cpu) unsafe fn kick_drift_clear<T: Real>(
     dt: T,
 ) {
     if TypeId::of::<T>() == TypeId::of::<f32>() {
-        kick_drift_lanes::<f32, false>(
+        kick_drift_lanes::<f32, TWICE>(
             cast(v),
             cast(u),
             cast(f),
@@ -30,35 +31,7 @@ pub(in crate::engine::cpu) unsafe fn kick_drift_clear<T: Real>(
             dt.to_f64() as f32,
         )
     } else {
-        kick_drift_lanes::<f64, false>(cast(v), cast(u), cast(f), h.to_f64(), dt.to_f64())
-    }
-}
-
-/// `v += h f; v += h f; u += dt v; f = 0` over a row's slices (a step's second half kick,
-/// the next step's first and its drift, and the force cleared):
-/// [`super::super::runs::kicks_drift`]'s operations, with the row's end in masked lanes.
-///
-/// # Safety
-/// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
-#[inline]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
-pub(in crate::engine::cpu) unsafe fn kicks_drift_clear<T: Real>(
-    v: &mut [T],
-    u: &mut [T],
-    f: &mut [T],
-    h: T,
-    dt: T,
-) {
-    if TypeId::of::<T>() == TypeId::of::<f32>() {
-        kick_drift_lanes::<f32, true>(
-            cast(v),
-            cast(u),
-            cast(f),
-            h.to_f64() as f32,
-            dt.to_f64() as f32,
-        )
-    } else {
-        kick_drift_lanes::<f64, true>(cast(v), cast(u), cast(f), h.to_f64(), dt.to_f64())
+        kick_drift_lanes::<f64, TWICE>(cast(v), cast(u), cast(f), h.to_f64(), dt.to_f64())
     }
 }
 
@@ -93,9 +66,9 @@ unsafe fn cast_ref<T: 'static, U: 'static>(x: &[T]) -> &[U] {
     &*(x as *const [T] as *const [U])
 }
 
+/// [`kick_drift_clear`] in lanes of `L`.
 #[inline]
 #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
-/// With `TWICE`, the kick is made twice (`kicks_drift_clear`).
 unsafe fn kick_drift_lanes<L: Lanes, const TWICE: bool>(
     v: &mut [L],
     u: &mut [L],

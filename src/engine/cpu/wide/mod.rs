@@ -19,8 +19,10 @@ mod sums;
 use std::any::TypeId;
 
 use self::bonds::{chunk_bonds, pair_bonds};
-pub(in crate::engine::cpu) use self::kicks::{kick, kick_drift_clear, kicks_drift_clear};
+pub(in crate::engine::cpu) use self::kicks::{kick, kick_drift_clear};
 use self::lanes::{add_in, lanes_in, ld, st, sub_in, Lanes};
+#[cfg(test)]
+pub(in crate::engine::cpu) use self::sums::ordered_sum;
 pub(in crate::engine::cpu) use self::sums::squares_sum;
 use super::rows::{record_run_breaks, Block, Consts, Shared};
 use crate::model::BrokenCounts;

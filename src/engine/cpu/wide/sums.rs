@@ -73,38 +73,3 @@ unsafe fn lanes_sum(n: usize, term: impl Fn(usize, u8) -> __m512d) -> f64 {
     let s2 = _mm_add_pd(_mm256_castpd256_pd128(s4), _mm256_extractf128_pd::<1>(s4));
     _mm_cvtsd_f64(s2) + _mm_cvtsd_f64(_mm_unpackhi_pd(s2, s2))
 }
-
-#[cfg(test)]
-mod tests {
-    use super::super::super::runs;
-    use super::*;
-
-    fn check<T: Real>(x: &[T], y: &[T]) {
-        for n in 0..x.len() {
-            // SAFETY: the test runs only where the CPU has AVX-512.
-            let (s, q) = unsafe { (ordered_sum(&x[..n]), squares_sum(&x[..n], &y[..n])) };
-            assert_eq!(
-                s.to_bits(),
-                runs::ordered_sum(&x[..n]).to_bits(),
-                "sum of {n}"
-            );
-            let want = runs::squares_sum(&x[..n], &y[..n]);
-            assert_eq!(q.to_bits(), want.to_bits(), "squares of {n}");
-        }
-    }
-
-    #[test]
-    fn the_sums_are_the_scalar_sums_to_the_bit() {
-        if crate::engine::cpu::simd_width() != crate::engine::cpu::SimdWidth::Avx512 {
-            println!("SKIPPED: the CPU has no AVX-512");
-            return;
-        }
-        // Values of many magnitudes and both signs, so any change of order shows.
-        let v = |i: usize, s: f64| (i as f64 * s).sin() * 10f64.powi((i % 13) as i32 - 6);
-        let x: Vec<f64> = (0..70).map(|i| v(i, 1.7)).collect();
-        let y: Vec<f64> = (0..70).map(|i| v(i, 0.3)).collect();
-        check(&x, &y);
-        let f = |a: &[f64]| a.iter().map(|&z| z as f32).collect::<Vec<f32>>();
-        check(&f(&x), &f(&y));
-    }
-}
