@@ -158,11 +158,12 @@ fi
 bin_dir="$pack"
 if [ "$pack_ok" = 1 ] && { [ ! -x "$pack/brittle" ] || [ ! -x "$pack/gpu_parity" ] ||
   { [ -e "$pack/gpu_fcc" ] && [ ! -x "$pack/gpu_fcc" ]; } ||
-  { [ -e "$pack/gpu_windows" ] && [ ! -x "$pack/gpu_windows" ]; }; }; then
+  { [ -e "$pack/gpu_windows" ] && [ ! -x "$pack/gpu_windows" ]; } ||
+  { [ -e "$pack/gpu_fcc_windows" ] && [ ! -x "$pack/gpu_fcc_windows" ]; }; }; then
   bin_dir="$scratch/bin"
   mkdir -p "$bin_dir"
   cp "$pack/brittle" "$pack/gpu_parity" "$bin_dir/" 2>/dev/null
-  for t in gpu_fcc gpu_windows; do
+  for t in gpu_fcc gpu_windows gpu_fcc_windows; do
     [ -e "$pack/$t" ] && cp "$pack/$t" "$bin_dir/" 2>/dev/null && chmod 755 "$bin_dir/$t" 2>/dev/null
   done
   chmod 755 "$bin_dir/brittle" "$bin_dir/gpu_parity" 2>/dev/null
@@ -172,6 +173,7 @@ brittle="$bin_dir/brittle"
 parity="$bin_dir/gpu_parity"
 parity_fcc="$bin_dir/gpu_fcc"
 parity_windows="$bin_dir/gpu_windows"
+parity_fcc_windows="$bin_dir/gpu_fcc_windows"
 
 # Vulkan loader: the system's if it has one, else the packed one.
 ldconfig_bin="$(command -v ldconfig 2>/dev/null || echo /sbin/ldconfig)"
@@ -404,11 +406,12 @@ record() {
   write_report
 }
 
-# a. GPU parity tests on this adapter: 2D, then FCC, then 2D samples in windows (a pack
-# of before 2026-12-24 has only the 2D ones, one of before its second session no windows).
+# a. GPU parity tests on this adapter: 2D, then FCC, then 2D samples and FCC blocks in
+# windows (a pack of before 2026-12-24 has only the 2D ones, one of before its second
+# session no windows, one of before its seventh no FCC windows).
 step_parity() {
   local bins=("$parity")
-  for t in "$parity_fcc" "$parity_windows"; do
+  for t in "$parity_fcc" "$parity_windows" "$parity_fcc_windows"; do
     [ -x "$t" ] && bins+=("$t")
   done
   run_step parity env BRITTLE_REQUIRE_GPU=1 bash -c 'for b in "$@"; do "$b" || exit 1; done' parity "${bins[@]}"

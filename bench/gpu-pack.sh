@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the pack that bench/gpu-check.sh runs on a GPU machine without a Rust toolchain
 # or network: the stripped release `brittle` binary, the stripped release test binaries of
-# tests/gpu_parity.rs, tests/gpu_fcc.rs and tests/gpu_windows.rs, this machine's Vulkan loader (for a GPU machine that lacks one),
+# tests/gpu_parity.rs, tests/gpu_fcc.rs, tests/gpu_windows.rs and tests/gpu_fcc_windows.rs, this machine's Vulkan loader (for a GPU machine that lacks one),
 # a MANIFEST and SHA256SUMS, in target/gpu-pack/ (ignored by git: name it explicitly when
 # the working tree is sent). Fails if the pack is over 60 MiB.
 #
@@ -32,7 +32,8 @@ bin="$(sed -n 's/.*"executable":"\([^"]*\/brittle\)".*/\1/p' "$log" | tail -n 1)
 if [ -z "$bin" ] || [ ! -x "$bin" ]; then die "cannot find the brittle executable in cargo's output"; fi
 
 # The release test binaries of the GPU parity tests: 2D (tests/gpu_parity.rs), FCC
-# (tests/gpu_fcc.rs) and 2D samples past one binding (tests/gpu_windows.rs).
+# (tests/gpu_fcc.rs), 2D samples and FCC blocks past one binding (tests/gpu_windows.rs,
+# tests/gpu_fcc_windows.rs).
 test_bin_of() {
   echo "gpu-pack: building the release test binary of tests/$1.rs" >&2
   "$cargo" test --release --test "$1" --no-run --message-format=json >"$log" ||
@@ -47,6 +48,7 @@ test_bin_of() {
 test_bin="$(test_bin_of gpu_parity)"
 fcc_test_bin="$(test_bin_of gpu_fcc)"
 windows_test_bin="$(test_bin_of gpu_windows)"
+fcc_windows_test_bin="$(test_bin_of gpu_fcc_windows)"
 
 # The Vulkan loader of this machine (the real file behind libvulkan.so.1).
 loader=""
@@ -71,8 +73,9 @@ strip --strip-all -o "$pack/brittle" "$bin"
 strip --strip-all -o "$pack/gpu_parity" "$test_bin"
 strip --strip-all -o "$pack/gpu_fcc" "$fcc_test_bin"
 strip --strip-all -o "$pack/gpu_windows" "$windows_test_bin"
+strip --strip-all -o "$pack/gpu_fcc_windows" "$fcc_windows_test_bin"
 cp "$loader" "$pack/lib/libvulkan.so.1"
-chmod 755 "$pack/brittle" "$pack/gpu_parity" "$pack/gpu_fcc" "$pack/gpu_windows"
+chmod 755 "$pack/brittle" "$pack/gpu_parity" "$pack/gpu_fcc" "$pack/gpu_windows" "$pack/gpu_fcc_windows"
 chmod 644 "$pack/lib/libvulkan.so.1"
 
 # Highest GLIBC symbol version any packed ELF file needs.
@@ -83,7 +86,7 @@ glibc_of() {
     grep -ao 'GLIBC_[0-9][0-9.]*' "$1" || true
   fi
 }
-glibc_max="$(for f in "$pack/brittle" "$pack/gpu_parity" "$pack/gpu_fcc" "$pack/gpu_windows" "$pack/lib/libvulkan.so.1"; do glibc_of "$f"; done |
+glibc_max="$(for f in "$pack/brittle" "$pack/gpu_parity" "$pack/gpu_fcc" "$pack/gpu_windows" "$pack/gpu_fcc_windows" "$pack/lib/libvulkan.so.1"; do glibc_of "$f"; done |
   sed 's/^GLIBC_//' | sort -u -V | tail -n 1)"
 
 commit="$(git rev-parse HEAD 2>/dev/null || echo unknown)"
@@ -93,11 +96,11 @@ if [ -n "$(git status --porcelain --untracked-files=no 2>/dev/null)" ]; then
 fi
 size_of() { stat -c %s "$1"; }
 total=0
-for f in brittle gpu_parity gpu_fcc gpu_windows lib/libvulkan.so.1; do
+for f in brittle gpu_parity gpu_fcc gpu_windows gpu_fcc_windows lib/libvulkan.so.1; do
   total=$((total + $(size_of "$pack/$f")))
 done
 
-(cd "$pack" && sha256sum brittle gpu_parity gpu_fcc gpu_windows lib/libvulkan.so.1 >SHA256SUMS)
+(cd "$pack" && sha256sum brittle gpu_parity gpu_fcc gpu_windows gpu_fcc_windows lib/libvulkan.so.1 >SHA256SUMS)
 {
   echo "commit=$commit"
   echo "dirty=$dirty"
@@ -111,6 +114,7 @@ done
   echo "size_gpu_parity=$(size_of "$pack/gpu_parity")"
   echo "size_gpu_fcc=$(size_of "$pack/gpu_fcc")"
   echo "size_gpu_windows=$(size_of "$pack/gpu_windows")"
+  echo "size_gpu_fcc_windows=$(size_of "$pack/gpu_fcc_windows")"
   echo "size_libvulkan=$(size_of "$pack/lib/libvulkan.so.1")"
   echo "size_total=$total"
   sed 's/^\([0-9a-f]*\)  \(.*\)$/sha256_\2=\1/' "$pack/SHA256SUMS"

@@ -36,7 +36,7 @@ fn terms(p: u32, r: u32, t: ptr<function, Tally>) -> vec2<f32> {
     let lim_base = limit_base(site);
     // The replica's share of the boundary bits starts at a word.
     let words = (params.sizes[2].z + 31u) / 32u;
-    let own = lim_base - r * params.sizes[2].z;
+    let own = limit_index(site) - r * params.sizes[2].z;
     var e = 0.0;
     for (var fw = 0u; fw < 6u; fw++) {
         let at = lim_base + fw * w;
@@ -73,12 +73,13 @@ fn terms(p: u32, r: u32, t: ptr<function, Tally>) -> vec2<f32> {
 fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let n = params.sizes[1].y;
     let chunks = (n + OBSERVE_CHUNK - 1u) / OBSERVE_CHUNK;
-    let all = gid.x + gid.y * groups.x * WG;
-    let r = all / chunks;
-    let g = all % chunks;
-    if (r >= params.sizes[2].w) {
+    // The window's chunks (as replica * chunks + g).
+    let all = win.g_begin + gid.x + gid.y * groups.x * WG;
+    if (all >= win.g_end) {
         return;
     }
+    let r = all / chunks;
+    let g = all % chunks;
     var t: Tally;
     var sums: array<vec2<f32>, OBSERVE_CHUNK>;
     for (var li = 0u; li < OBSERVE_CHUNK; li++) {

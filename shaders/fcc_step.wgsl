@@ -97,7 +97,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     // A sphere's contact, after the load (the CPU's order).
     if (params.flags.w != 0u) {
-        let cf = contact[site.replica * params.sizes[1].y + p];
+        let cf = contact[site.replica * params.sizes[1].y + p - win.c_base];
         if (cf.w != 0.0) {
             fx = fl(fx + cf.x);
             fy = fl(fy + cf.y);

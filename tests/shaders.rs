@@ -114,7 +114,7 @@ fn the_prelude_carries_the_rust_constants() {
 #[test]
 fn fcc_kernels_validate_and_match_their_rust_layouts() {
     use brittle::engine::gpu::fcc::layout::{
-        self as fl, Access, FccKernel, FccParams, FccStepParams,
+        self as fl, Access, FccKernel, FccParams, FccStepParams, FccWindow,
     };
     use std::mem::{offset_of, size_of};
     for k in FccKernel::ALL {
@@ -165,7 +165,24 @@ fn fcc_kernels_validate_and_match_their_rust_layouts() {
             offset_of!(FccStepParams, grip_v),
         ];
         assert_eq!(offsets, want);
-        // Group 0 as the host binds it; group 1 is the step's uniform.
+        let (span, offsets) = layout("FccWindow");
+        assert_eq!(span, size_of::<FccWindow>());
+        let want = vec![
+            offset_of!(FccWindow, p_begin),
+            offset_of!(FccWindow, p_end),
+            offset_of!(FccWindow, g_begin),
+            offset_of!(FccWindow, g_end),
+            offset_of!(FccWindow, u_base),
+            offset_of!(FccWindow, l_base),
+            offset_of!(FccWindow, c_base),
+            offset_of!(FccWindow, stride),
+            offset_of!(FccWindow, layer),
+            offset_of!(FccWindow, pad),
+            offset_of!(FccWindow, pad) + 4,
+            offset_of!(FccWindow, pad) + 8,
+        ];
+        assert_eq!(offsets, want);
+        // Group 0 as the host binds it; group 1 the step's uniform and the window's.
         let mut got = Vec::new();
         for (_, g) in m.global_variables.iter() {
             let Some(b) = &g.binding else { continue };
@@ -188,8 +205,8 @@ fn fcc_kernels_validate_and_match_their_rust_layouts() {
             .iter()
             .map(|&(name, a)| (0, fl::binding(name), a))
             .collect();
-        // Both kernels' group 1: the step's uniform.
-        want.push((1, 0, Access::Uniform));
+        // Every kernel's group 1: the step's uniform and the window's.
+        want.extend([(1, 0, Access::Uniform), (1, 1, Access::Uniform)]);
         want.sort_by_key(|&(g, b, _)| (g, b));
         assert_eq!(got, want, "{}", k.name());
     }

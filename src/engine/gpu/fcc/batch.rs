@@ -8,9 +8,10 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use super::buffers::{bind_groups, Buffers, Groups};
-use super::layout::{FccParams, WORKGROUP};
+use super::layout::FccParams;
 use super::layout::{FccStepParams, LoadEntry};
 use super::pipelines::Pipelines;
+use super::windows::{self, Window};
 use super::STEPS_PER_SUBMISSION;
 use crate::engine::fcc::fused::layout::Shape;
 use crate::engine::fcc::fused::{DeviceDrive, DeviceState};
@@ -80,18 +81,68 @@ fn limit_bytes(s: &FccSample) -> u64 {
 }
 
 /// How many replicas of `s` one batch holds on a device of `limits`: each buffer within
-/// one storage binding; an error if not even one fits.
+/// one storage binding; past it, one replica stepped in windows ([`batch_windows`]); an
+/// error where even that does not fit.
 pub fn max_replicas(limits: &wgpu::Limits, s: &FccSample) -> Result<usize> {
     let max = limits
         .max_storage_buffer_binding_size
         .min(limits.max_buffer_size);
     let per = limit_bytes(s);
     if per > max {
-        return Err(Error::Gpu(format!(
-            "the block's bond limits take {per} bytes, past this adapter's {max}-byte storage binding: use a smaller lattice.nx x ny x nz on the GPU"
-        )));
+        batch_windows(limits, s, 1)?;
+        return Ok(1);
     }
     Ok((max / per) as usize)
+}
+
+/// The windows a batch of `r` replicas of `s` is dispatched in on a device of `limits`:
+/// one over everything where a replica's buffers fit one binding, else one replica's
+/// [`windows::split`], whose tables bound whole (8 bytes a particle) must fit one binding
+/// and whose buffers the largest buffer.
+fn batch_windows(limits: &wgpu::Limits, s: &FccSample, r: usize) -> Result<Vec<Window>> {
+    let binding = limits.max_storage_buffer_binding_size;
+    let per = limit_bytes(s);
+    let sh = Shape::of(&s.lattice);
+    let cap = limits.max_compute_workgroups_per_dimension;
+    if per <= binding.min(limits.max_buffer_size) {
+        return Ok(vec![windows::whole(&sh, r, cap)?]);
+    }
+    if per > limits.max_buffer_size {
+        return Err(Error::Gpu(format!(
+            "the block's bond limits take {per} bytes, past this adapter's {}-byte max_buffer_size: use a smaller lattice.nx x ny x nz on the GPU",
+            limits.max_buffer_size
+        )));
+    }
+    // Bound whole: the drive's table (two words a particle, then the grips' class and
+    // start) and the grips' forces at each step of a submission.
+    let grips = grip_room(s) as u64;
+    let tables = [
+        (
+            "drive's table",
+            4 * (2 * s.lattice.n_particles() as u64 + 2 * grips),
+        ),
+        ("grips' forces", 4 * STEPS_PER_SUBMISSION as u64 * grips),
+    ];
+    for (what, bytes) in tables {
+        if bytes > binding {
+            return Err(Error::Gpu(format!(
+                "the block's {what} takes {bytes} bytes, past this adapter's {binding}-byte storage binding (max_storage_buffer_binding_size): use a smaller lattice.nx x ny x nz on the GPU"
+            )));
+        }
+    }
+    let align = limits.min_storage_buffer_offset_alignment as u64;
+    windows::split(&sh, binding, align, cap, s.any_projectile())
+}
+
+/// Room for the grips of `s`'s tension stages (0: none): twice its largest face.
+fn grip_room(s: &FccSample) -> usize {
+    let l = &s.lattice;
+    let faces = [l.nx * l.ny, l.ny * l.nz, l.nx * l.nz];
+    if s.any_tension() {
+        2 * faces.into_iter().max().unwrap_or(0)
+    } else {
+        0
+    }
 }
 
 /// A running batch of FCC replicas on the GPU.
@@ -105,8 +156,8 @@ pub struct GpuFccBatch<'s> {
     pub(super) groups: Groups,
     pub(super) bufs: Buffers,
     pub(super) current: usize,
-    /// The steps' dispatch grid (one invocation per particle of each replica).
-    pub(super) grid: [u32; 3],
+    /// The windows every dispatch runs in (one where a replica fits a binding).
+    pub(super) windows: Vec<Window>,
     n_loaded: usize,
     pub(super) step: u32,
     pub(super) external_work: Vec<f64>,
@@ -164,35 +215,23 @@ impl<'s> GpuFccBatch<'s> {
         let n = s0.lattice.n_particles();
         let (u_len, limit_len) = (states[0].u.len(), states[0].limit.len());
         debug_assert_eq!(limit_len as u64 * 4, limit_bytes(s0));
-        // Workgroups along x, then rows of them along y, then layers of rows along z.
-        let cap = ctx.limits.max_compute_workgroups_per_dimension.max(1);
-        let all = ((n * r) as u32).div_ceil(WORKGROUP).max(1);
-        let gx = all.min(cap);
-        let gy = all.div_ceil(gx).min(cap);
-        let grid = [gx, gy, all.div_ceil(gx * gy)];
+        let windows = batch_windows(&ctx.limits, s0, r)?;
         let n_loaded = s0.loaded.len();
-        let stride = gx * WORKGROUP;
         let spheres = samples.iter().any(|s| s.any_projectile());
         let a = mirrors[0].energy_scale();
         let kernel_applies = a.is_some() && mirrors.iter().all(|m| m.energy_scale() == a);
         let params = FccParams::of(
             (mirrors[0].consts(), a.unwrap_or(0.0)),
             n_loaded as u32,
-            [stride, stride * gy],
             [u_len as u32, limit_len as u32],
             r as u32,
             (s0.held, s0.load_axis(), s0.lattice.periodic_x, spheres),
         );
-        let l = &s0.lattice;
-        let faces = [l.nx * l.ny, l.ny * l.nz, l.nx * l.nz];
-        let grips = if s0.any_tension() {
-            2 * faces.into_iter().max().unwrap_or(0)
-        } else {
-            0
-        };
+        let grips = grip_room(s0);
         let boundary: Vec<u32> = mirrors.iter().flat_map(|m| m.boundary_bits()).collect();
         let near = if spheres {
-            super::spheres::near_capacity(samples, u_len)
+            let binding = ctx.limits.max_storage_buffer_binding_size;
+            super::spheres::near_capacity(samples, u_len, binding)
         } else {
             0
         };
@@ -201,13 +240,13 @@ impl<'s> GpuFccBatch<'s> {
             (&states, &boundary),
             &s0.loaded,
             (n, grips, spheres, near),
-            &params,
+            (&params, &windows),
         );
         if near > 0 {
             super::spheres::write_near_header(&ctx, &bufs, &s0.lattice, near);
         }
         let pipes = Pipelines::new(&ctx)?;
-        let groups = bind_groups(&ctx, &pipes, &bufs);
+        let groups = bind_groups(&ctx, &pipes, &bufs, &windows);
         ctx.check()?;
         Ok(GpuFccBatch {
             step: states[0].step,
@@ -219,7 +258,7 @@ impl<'s> GpuFccBatch<'s> {
             groups,
             bufs,
             current: 0,
-            grid,
+            windows,
             n_loaded,
             drive: None,
             touched: vec![Vec::new(); r],
@@ -233,6 +272,18 @@ impl<'s> GpuFccBatch<'s> {
     /// Replicas in the batch.
     pub fn n_replicas(&self) -> usize {
         self.mirrors.len()
+    }
+
+    /// Windows each dispatch runs in: 1 where a replica fits one storage binding (see
+    /// [`super::windows`]).
+    pub fn windows(&self) -> usize {
+        self.windows.len()
+    }
+
+    /// Group 1's dynamic offsets: step settings entry `entry`, window `k`.
+    pub(super) fn offsets(&self, entry: u32, k: usize) -> [u32; 2] {
+        let stride = self.bufs.step_stride;
+        [stride * entry as u64, stride * k as u64].map(|o| o as u32)
     }
 
     /// Engine name, precision and adapter.
@@ -364,20 +415,26 @@ impl<'s> GpuFccBatch<'s> {
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
-            let [gx, gy, gz] = self.grid;
             if first {
                 pass.set_pipeline(&self.pipes.kick);
-                pass.set_bind_group(0, &self.groups.kick[self.current], &[]);
-                let offset = (self.bufs.step_stride * STEPS_PER_SUBMISSION as u64) as u32;
-                pass.set_bind_group(1, &self.groups.step_params, &[offset]);
-                pass.dispatch_workgroups(gx, gy, gz);
+                for (k, win) in self.windows.iter().enumerate() {
+                    pass.set_bind_group(0, &self.groups.kick[k][self.current], &[]);
+                    let offsets = self.offsets(STEPS_PER_SUBMISSION, k);
+                    pass.set_bind_group(1, &self.groups.step_params, &offsets);
+                    let [gx, gy, gz] = win.groups;
+                    pass.dispatch_workgroups(gx, gy, gz);
+                }
             }
             pass.set_pipeline(&self.pipes.step);
             for i in 0..m {
-                pass.set_bind_group(0, &self.groups.step[self.current], &[]);
-                let offset = (self.bufs.step_stride * i as u64) as u32;
-                pass.set_bind_group(1, &self.groups.step_params, &[offset]);
-                pass.dispatch_workgroups(gx, gy, gz);
+                // Every window reads this step's displacements and limits, and writes
+                // the next ones and its own particles' velocities and forces.
+                for (k, win) in self.windows.iter().enumerate() {
+                    pass.set_bind_group(0, &self.groups.step[k][self.current], &[]);
+                    pass.set_bind_group(1, &self.groups.step_params, &self.offsets(i, k));
+                    let [gx, gy, gz] = win.groups;
+                    pass.dispatch_workgroups(gx, gy, gz);
+                }
                 self.current = 1 - self.current;
             }
         }

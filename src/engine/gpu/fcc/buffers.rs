@@ -3,8 +3,11 @@
 
 use wgpu::util::DeviceExt;
 
-use super::layout::{binding, FccKernel, FccParams, FccStepParams, LoadEntry, OBSERVE_WORDS};
+use super::layout::{
+    binding, FccKernel, FccParams, FccStepParams, FccWindow, LoadEntry, OBSERVE_WORDS,
+};
 use super::pipelines::Pipelines;
+use super::windows::Window;
 use super::STEPS_PER_SUBMISSION;
 use crate::engine::fcc::fused::DeviceState;
 use crate::engine::fcc::observation::OBSERVE_CHUNK;
@@ -33,6 +36,8 @@ pub(super) struct Buffers {
     /// `step_stride` apart.
     pub(super) step_params: wgpu::Buffer,
     pub(super) step_stride: u64,
+    /// Each window's [`FccWindow`], `step_stride` apart.
+    pub(super) windows: wgpu::Buffer,
     /// Each replica's boundary bits ([`crate::engine::fcc::FccFused::boundary_bits`]) and
     /// the observation's records, one per replica and chunk of particles
     /// ([`super::layout::OBSERVE_WORDS`] words each).
@@ -49,13 +54,13 @@ impl Buffers {
     /// `loaded_particles` are loaded; `boundary` their boundary bits, one after another)
     /// with kernel constants `params`, and room for a drive of `grips` grips at most (0:
     /// none) and for spheres' contacts if `spheres`, listing up to `near` particles in
-    /// reach of each.
+    /// reach of each, dispatched in `windows`.
     pub(super) fn new(
         ctx: &GpuContext,
         (states, boundary): (&[DeviceState<f32>], &[u32]),
         loaded_particles: &[u32],
         (n, grips, spheres, near): (usize, usize, bool, usize),
-        params: &FccParams,
+        (params, windows): (&FccParams, &[Window]),
     ) -> Self {
         let r = states.len();
         let n_loaded = loaded_particles.len();
@@ -112,6 +117,13 @@ impl Buffers {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let mut table = vec![0u8; step_stride as usize * windows.len()];
+        for (k, w) in windows.iter().enumerate() {
+            let at = k * step_stride as usize;
+            table[at..at + std::mem::size_of::<FccWindow>()]
+                .copy_from_slice(bytemuck::bytes_of(&w.uniform));
+        }
+        let windows = init("fcc windows", &table, wgpu::BufferUsages::UNIFORM);
         let boundary = init("fcc boundary", bytemuck::cast_slice(boundary), storage);
         let records = r * n.div_ceil(OBSERVE_CHUNK) * OBSERVE_WORDS;
         let records = init("fcc records", &vec![0u8; records * 4], storage);
@@ -136,6 +148,7 @@ impl Buffers {
             contact,
             step_params,
             step_stride,
+            windows,
             boundary,
             records,
             near,
@@ -146,17 +159,37 @@ impl Buffers {
 
 /// The kernels' bind groups.
 pub(super) struct Groups {
-    /// The step's, the kick's and the observation's, by which `u` and `limit` are current.
-    pub(super) step: [wgpu::BindGroup; 2],
-    pub(super) kick: [wgpu::BindGroup; 2],
-    pub(super) observe: [wgpu::BindGroup; 2],
-    pub(super) near: [wgpu::BindGroup; 2],
-    /// The step settings' group (the step's and the kick's).
+    /// Per window, the step's, the kick's, the observation's and the near kernel's, by
+    /// which `u` and `limit` are current.
+    pub(super) step: Vec<[wgpu::BindGroup; 2]>,
+    pub(super) kick: Vec<[wgpu::BindGroup; 2]>,
+    pub(super) observe: Vec<[wgpu::BindGroup; 2]>,
+    pub(super) near: Vec<[wgpu::BindGroup; 2]>,
+    /// Group 1 of every kernel: the step's settings and the window, each at a dynamic
+    /// offset (`step_stride` times the entry).
     pub(super) step_params: wgpu::BindGroup,
 }
 
-/// The kernels' bind groups over `b`.
-pub(super) fn bind_groups(ctx: &GpuContext, pipes: &Pipelines, b: &Buffers) -> Groups {
+/// Binding `binding` of a uniform: the first `size` bytes of `buffer`, at the dynamic
+/// offset set with the group.
+fn uniform(binding: u32, buffer: &wgpu::Buffer, size: usize) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer,
+            offset: 0,
+            size: std::num::NonZeroU64::new(size as u64),
+        }),
+    }
+}
+
+/// The kernels' bind groups over `b`, one set per window of `windows`.
+pub(super) fn bind_groups(
+    ctx: &GpuContext,
+    pipes: &Pipelines,
+    b: &Buffers,
+    windows: &[Window],
+) -> Groups {
     let dev = &ctx.device;
     // The buffers by binding name, with the current displacements and limits `c`.
     let buffer = |name: &str, c: usize| -> &wgpu::Buffer {
@@ -180,14 +213,31 @@ pub(super) fn bind_groups(ctx: &GpuContext, pipes: &Pipelines, b: &Buffers) -> G
             _ => &b.ext_v,
         }
     };
+    // The range of binding `name` in window `win` (`None`: the whole buffer).
+    let range = |name: &str, win: &Window| {
+        let b = win.bound.as_ref()?;
+        match name {
+            "B_U" | "B_U_NEXT" | "B_V" | "B_F" => Some(b.u.clone()),
+            "B_LIMIT" | "B_LIMIT_NEXT" | "B_STATE" => Some(b.limit.clone()),
+            "B_CONTACT" => b.contact.clone(),
+            _ => None,
+        }
+    };
     let groups_of = |k: FccKernel, layout: &wgpu::BindGroupLayout| {
-        [0, 1].map(|c| {
+        let of = |win: &Window, c: usize| {
             let entries: Vec<wgpu::BindGroupEntry> = k
                 .bindings()
                 .iter()
                 .map(|&(name, _)| wgpu::BindGroupEntry {
                     binding: binding(name),
-                    resource: buffer(name, c).as_entire_binding(),
+                    resource: match range(name, win) {
+                        Some(r) => wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                            buffer: buffer(name, c),
+                            offset: r.start,
+                            size: std::num::NonZeroU64::new(r.end - r.start),
+                        }),
+                        None => buffer(name, c).as_entire_binding(),
+                    },
                 })
                 .collect();
             dev.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -195,7 +245,11 @@ pub(super) fn bind_groups(ctx: &GpuContext, pipes: &Pipelines, b: &Buffers) -> G
                 layout,
                 entries: &entries,
             })
-        })
+        };
+        windows
+            .iter()
+            .map(|win| [0, 1].map(|c| of(win, c)))
+            .collect::<Vec<_>>()
     };
     let step = groups_of(FccKernel::Step, &pipes.step_layout);
     let kick = groups_of(FccKernel::KickDrift, &pipes.kick_layout);
@@ -204,14 +258,10 @@ pub(super) fn bind_groups(ctx: &GpuContext, pipes: &Pipelines, b: &Buffers) -> G
     let step_params = dev.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("fcc step"),
         layout: &pipes.step_params_layout,
-        entries: &[wgpu::BindGroupEntry {
-            binding: 0,
-            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                buffer: &b.step_params,
-                offset: 0,
-                size: std::num::NonZeroU64::new(std::mem::size_of::<FccStepParams>() as u64),
-            }),
-        }],
+        entries: &[
+            uniform(0, &b.step_params, std::mem::size_of::<FccStepParams>()),
+            uniform(1, &b.windows, std::mem::size_of::<FccWindow>()),
+        ],
     });
     Groups {
         step,

@@ -56,9 +56,9 @@ pub fn binding(name: &str) -> u32 {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct FccParams {
-    /// `nx, ny, nz, w, h, n_particles, n_loaded, stride, layer, u_len, limit_len,
-    /// n_replicas` (stride: sites per row of the dispatch grid, layer: per layer of rows;
-    /// u_len and limit_len: one replica's share of the displacement and limit buffers).
+    /// `nx, ny, nz, w, h, n_particles, n_loaded, 0, 0, u_len, limit_len, n_replicas`
+    /// (two spare words; u_len and limit_len: one replica's share of the displacement
+    /// and limit buffers). A dispatch's grid and range are its [`FccWindow`]'s.
     pub sizes: [u32; 12],
     /// `k12, eps0, inv_r0sq, h (dt / 2m), dt, a` (the bonds' energy scale) and padding.
     pub law: [f32; 8],
@@ -86,18 +86,15 @@ impl FccParams {
     /// The params of `n_replicas` replicas of a fused engine's constants `c` and energy
     /// scale `a` (every class's, [`crate::engine::fcc::FccFused::energy_scale`]) and arrays
     /// (`lens`: `u_len` displacements and `limit_len` limits each), `n_loaded` loaded
-    /// particles each, dispatched (`grid`) `stride` sites per grid row and `layer` per
-    /// layer of rows, with the fixed faces `held`, the load along `load_axis` and rows that
-    /// wrap if `periodic`, and contacts of spheres if `spheres`.
+    /// particles each, with the fixed faces `held`, the load along `load_axis` and rows
+    /// that wrap if `periodic`, and contacts of spheres if `spheres`.
     pub(crate) fn of(
         (c, a): (&Consts<f32>, f32),
         n_loaded: u32,
-        grid: [u32; 2],
         lens: [u32; 2],
         n_replicas: u32,
         (held, load_axis, periodic, spheres): (Held, usize, bool, bool),
     ) -> Self {
-        let [stride, layer] = grid;
         let sh = c.shape;
         let n = (sh.nx * sh.ny * sh.nz) as u32;
         let mut offsets = [[0i32; 4]; ROW_KINDS * 2 * FCC_NEIGHBOURS / 4];
@@ -117,8 +114,8 @@ impl FccParams {
                 sh.h as u32,
                 n,
                 n_loaded,
-                stride,
-                layer,
+                0,
+                0,
                 lens[0],
                 lens[1],
                 n_replicas,
@@ -181,6 +178,56 @@ impl FccStepParams {
     pad: u32,
     travel: array<vec4<f32>, 3>,
     grip_v: array<vec4<f32>, 3>,
+}
+";
+}
+
+/// Where one dispatch works (group 1 binding 1: a uniform at a dynamic offset, one entry
+/// per window of [`super::windows`]): the sites it steps, the observation chunks it sums,
+/// the first element of its bound range of each windowed array (which every index
+/// subtracts), and its grid. A batch that fits one binding has one window over everything
+/// (bases 0).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
+pub struct FccWindow {
+    /// First site it steps and the end, as `replica * n_particles + p`.
+    pub p_begin: u32,
+    /// End of its sites.
+    pub p_end: u32,
+    /// First observation chunk it sums and the end, as `replica * chunks + g`.
+    pub g_begin: u32,
+    /// End of its chunks.
+    pub g_end: u32,
+    /// First bound element of the per-component arrays (`u`, `u_next`, `v`, `f`).
+    pub u_base: u32,
+    /// First bound element of the per-limit arrays (`limit`, `limit_next`, `state`).
+    pub l_base: u32,
+    /// First bound element (a `vec4`) of the contacts.
+    pub c_base: u32,
+    /// Sites per row of its grid (x workgroups times `WG`) and per layer of rows: site
+    /// `p_begin + gid.x + gid.y stride + gid.z layer`.
+    pub stride: u32,
+    /// Sites per layer of rows of its grid.
+    pub layer: u32,
+    /// Padding to 48 bytes.
+    pub pad: [u32; 3],
+}
+
+impl FccWindow {
+    /// WGSL declaration (checked against this type by `tests/shaders.rs`).
+    pub const WGSL: &'static str = "struct FccWindow {
+    p_begin: u32,
+    p_end: u32,
+    g_begin: u32,
+    g_end: u32,
+    u_base: u32,
+    l_base: u32,
+    c_base: u32,
+    stride: u32,
+    layer: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 ";
 }
@@ -250,9 +297,9 @@ impl FccKernel {
         }
     }
 
-    /// Its bindings of group 0 and how it uses each (the host's bind group layouts; the
-    /// kick and the step also have group 1 binding 0, their [`FccStepParams`] at a dynamic
-    /// offset).
+    /// Its bindings of group 0 and how it uses each (the host's bind group layouts). Every
+    /// kernel also has group 1: binding 0 the step's [`FccStepParams`], binding 1 its
+    /// [`FccWindow`], each at a dynamic offset.
     pub fn bindings(self) -> &'static [(&'static str, Access)] {
         use Access::{Read, ReadWrite, Uniform};
         match self {
@@ -364,6 +411,7 @@ pub fn prelude() -> String {
     ));
     s.push_str(FccParams::WGSL);
     s.push_str(FccStepParams::WGSL);
+    s.push_str(FccWindow::WGSL);
     // The FCC CPU engine's threads flush subnormal results to zero (FTZ/DAZ): every
     // result the kernels compute goes through this, so a device that keeps subnormals
     // gets the CPU's numbers (x * 0 keeps the sign, as FTZ does).
@@ -398,6 +446,7 @@ mod tests {
             48 + 32 + 12 * 16 + 36 * 16 + 16
         );
         assert_eq!(std::mem::size_of::<FccStepParams>(), 32 + 2 * 48);
+        assert_eq!(std::mem::size_of::<FccWindow>(), 48);
         assert!(p.contains("const GRIP_CLASSES: u32 = 12u;"));
         assert_eq!(std::mem::size_of::<LoadEntry>(), 8);
         assert_eq!(binding("B_EXT_V"), 9);

@@ -12,7 +12,8 @@
 //! settings (its number, whether it drifts) sit in a uniform read at a dynamic offset and
 //! each replica's load in a table after the loaded flags, so [`STEPS_PER_SUBMISSION`]
 //! steps go in one submission. The displacement and limit buffers alternate between
-//! steps. [`GpuFccEngine`] is a batch of one.
+//! steps. A block past one storage binding runs alone in its batch, each dispatch once
+//! per window of particles ([`windows`]). [`GpuFccEngine`] is a batch of one.
 
 pub mod batch;
 mod buffers;
@@ -21,6 +22,7 @@ pub mod layout;
 mod observe;
 mod pipelines;
 mod spheres;
+pub mod windows;
 
 pub use batch::{max_replicas, FccBatchKey, GpuFccBatch};
 

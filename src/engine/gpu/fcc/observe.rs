@@ -8,7 +8,7 @@
 use rayon::prelude::*;
 
 use super::batch::GpuFccBatch;
-use super::layout::{OBSERVE_WORDS, WORKGROUP};
+use super::layout::OBSERVE_WORDS;
 use crate::engine::fcc::observation::{add_partials, OBSERVE_CHUNK};
 use crate::engine::Observation;
 use crate::error::{Error, Result};
@@ -77,20 +77,17 @@ impl GpuFccBatch<'_> {
         let r = self.n_replicas();
         let n = self.mirrors[0].sample().lattice.n_particles();
         let chunks = n.div_ceil(OBSERVE_CHUNK);
-        let groups = ((chunks * r) as u32).div_ceil(WORKGROUP);
-        let cap = self.ctx.limits.max_compute_workgroups_per_dimension.max(1);
-        let (gx, gy) = (groups.min(cap), groups.div_ceil(cap));
-        if gy > cap {
-            return Err(Error::Gpu(format!(
-                "an observation of {r} replicas of {n} particles exceeds this adapter's dispatch"
-            )));
-        }
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_pipeline(&self.pipes.observe);
-            pass.set_bind_group(0, &self.groups.observe[self.current], &[]);
-            pass.dispatch_workgroups(gx, gy.max(1), 1);
+            // Each window sums its chunks into their own records.
+            for (k, win) in self.windows.iter().enumerate() {
+                pass.set_bind_group(0, &self.groups.observe[k][self.current], &[]);
+                pass.set_bind_group(1, &self.groups.step_params, &self.offsets(0, k));
+                let [gx, gy] = win.observe_groups;
+                pass.dispatch_workgroups(gx, gy, 1);
+            }
         }
         let len = (chunks * r * OBSERVE_WORDS * 4) as u64;
         let words: Vec<u32> = self.read_start(enc, &self.bufs.records, len)?;

@@ -15,6 +15,7 @@ pub(super) struct Pipelines {
     pub(super) kick_layout: wgpu::BindGroupLayout,
     pub(super) observe_layout: wgpu::BindGroupLayout,
     pub(super) near_layout: wgpu::BindGroupLayout,
+    /// Group 1 of every kernel: the step's settings and the window, at dynamic offsets.
     pub(super) step_params_layout: wgpu::BindGroupLayout,
 }
 
@@ -55,11 +56,12 @@ impl Pipelines {
         let kick_layout = layout_of(FccKernel::KickDrift);
         let observe_layout = layout_of(FccKernel::Observe);
         let near_layout = layout_of(FccKernel::Near);
-        let mut params_entry = entry("B_PARAMS", Uniform, true);
-        params_entry.binding = 0;
+        // Group 1: the step's settings (binding 0) and the dispatch's window (binding 1).
+        let [mut step_entry, mut window_entry] = [0, 1].map(|_| entry("B_PARAMS", Uniform, true));
+        (step_entry.binding, window_entry.binding) = (0, 1);
         let step_params_layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("fcc step"),
-            entries: &[params_entry],
+            entries: &[step_entry, window_entry],
         });
         let pipeline = |k: FccKernel, groups: &[Option<&wgpu::BindGroupLayout>]| {
             ctx.scoped(&format!("kernel {}", k.name()), || {
@@ -91,8 +93,14 @@ impl Pipelines {
                 FccKernel::KickDrift,
                 &[Some(&kick_layout), Some(&step_params_layout)],
             )?,
-            observe: pipeline(FccKernel::Observe, &[Some(&observe_layout)])?,
-            near: pipeline(FccKernel::Near, &[Some(&near_layout)])?,
+            observe: pipeline(
+                FccKernel::Observe,
+                &[Some(&observe_layout), Some(&step_params_layout)],
+            )?,
+            near: pipeline(
+                FccKernel::Near,
+                &[Some(&near_layout), Some(&step_params_layout)],
+            )?,
             step_layout,
             kick_layout,
             observe_layout,

@@ -21,8 +21,9 @@ const NEAR_MARGIN: f64 = 0.01;
 
 /// Most particles the near kernel lists per replica of `samples` (whose displacements
 /// take `u_len` floats each): the sites in the largest box of their spheres' with a
-/// quarter to spare; 0 where that list would be no smaller than half the displacements.
-pub(super) fn near_capacity(samples: &[&FccSample], u_len: usize) -> usize {
+/// quarter to spare; 0 where that list would be no smaller than half the displacements,
+/// or would not fit one storage binding of `binding` bytes.
+pub(super) fn near_capacity(samples: &[&FccSample], u_len: usize, binding: u64) -> usize {
     let r0 = samples[0].lattice.spacing;
     let half = samples
         .iter()
@@ -32,7 +33,8 @@ pub(super) fn near_capacity(samples: &[&FccSample], u_len: usize) -> usize {
     let side = 2.0 * (half + NEAR_MARGIN) + 2.0;
     // An fcc lattice holds sqrt(2) sites per r0^3.
     let cap = (side.powi(3) * std::f64::consts::SQRT_2 * 1.25).ceil() as usize + 64;
-    if 2 * (1 + 4 * cap) >= u_len {
+    let bytes = 4 * samples.len() * (1 + 4 * cap);
+    if 2 * (1 + 4 * cap) >= u_len || bytes as u64 > binding {
         0
     } else {
         cap
@@ -129,9 +131,12 @@ impl GpuFccBatch<'_> {
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_pipeline(&self.pipes.near);
-            pass.set_bind_group(0, &self.groups.near[self.current], &[]);
-            let [gx, gy, gz] = self.grid;
-            pass.dispatch_workgroups(gx, gy, gz);
+            for (k, win) in self.windows.iter().enumerate() {
+                pass.set_bind_group(0, &self.groups.near[k][self.current], &[]);
+                pass.set_bind_group(1, &self.groups.step_params, &self.offsets(0, k));
+                let [gx, gy, gz] = win.groups;
+                pass.dispatch_workgroups(gx, gy, gz);
+            }
         }
         let len = (4 * r * (1 + 4 * cap)) as u64;
         let words: Vec<u32> = self.read_start(enc, &self.bufs.hits, len)?;
