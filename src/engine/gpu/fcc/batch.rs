@@ -134,6 +134,19 @@ fn batch_windows(limits: &wgpu::Limits, s: &FccSample, r: usize) -> Result<Vec<W
     windows::split(&sh, binding, align, cap, s.any_projectile())
 }
 
+/// Bytes of memory a batch of `r` replicas takes on a software adapter, `lens` the
+/// displacements and limits of each, `n` particles a replica, with contacts if
+/// `spheres`: the two displacement buffers, velocities and forces (4 bytes an entry), the
+/// two limit buffers and the break states (4 bytes a limit), per particle the contacts
+/// (16 bytes a replica), the loaded flags and the drive's table (12 bytes), and a sync's
+/// staging and host copies of one displacement, velocity, force, limit and state buffer
+/// (twice 4 bytes an entry); the rest is small.
+fn device_bytes(r: usize, [u_len, limit_len]: [usize; 2], n: usize, spheres: bool) -> u64 {
+    let buffers = 4 * (4 * u_len + 3 * limit_len) + if spheres { 16 * n } else { 0 };
+    let sync = 2 * 4 * (3 * u_len + 2 * limit_len);
+    (r * (buffers + sync) + 12 * n) as u64
+}
+
 /// Room for the grips of `s`'s tension stages (0: none): twice its largest face.
 fn grip_room(s: &FccSample) -> usize {
     let l = &s.lattice;
@@ -235,6 +248,20 @@ impl<'s> GpuFccBatch<'s> {
         } else {
             0
         };
+        if ctx.adapter.is_software() {
+            // A software adapter's buffers are this machine's memory: refuse a batch that
+            // would not fit, as a CPU run is refused (the mirrors are already held).
+            let bytes = device_bytes(r, [u_len, limit_len], n, spheres);
+            crate::resources::check_memory(
+                bytes,
+                "lattice",
+                &format!(
+                    "a GPU batch of {r} x {n} fcc particles on the software adapter {:?}",
+                    ctx.adapter.name
+                ),
+                "use a smaller lattice, fewer replicas per batch, or --engine cpu (faster than a software adapter)",
+            )?;
+        }
         let bufs = Buffers::new(
             &ctx,
             (&states, &boundary),
