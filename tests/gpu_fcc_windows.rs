@@ -10,7 +10,7 @@
 mod common;
 mod fcc_traces;
 
-use brittle::engine::gpu::fcc::{GpuFccBatch, GpuFccEngine};
+use brittle::engine::gpu::fcc::{max_replicas, GpuFccBatch, GpuFccEngine};
 use brittle::engine::gpu::{Caps, Gpu};
 use common::{fcc_sample as sample, gpu};
 use fcc_traces::{agree, on_cpu, on_gpu};
@@ -154,4 +154,21 @@ fn an_fcc_batch_past_this_machine_s_memory_on_a_software_adapter_is_refused_by_n
     );
     assert!(!out.join("timeseries.csv").exists());
     let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn a_batch_holds_no_more_replicas_than_its_grips_forces_fit_one_binding() {
+    // No adapter needed: the limits of a device with lavapipe's 128 MiB bindings.
+    let limits = wgpu::Limits {
+        max_storage_buffer_binding_size: 128 << 20,
+        max_buffer_size: 2 << 30,
+        ..wgpu::Limits::default()
+    };
+    // A thin block: its limits take 5.9 MB a replica (22 to a binding), but a pull's
+    // grips (twice its 200 x 200 face) record 20.5 MB of forces a submission (6).
+    let pull = r#"tension={"axis": "z", "strain_rate": 1e6}"#;
+    let thin = sample(200, 200, 4, &[pull, "impact.f_max=0"]);
+    assert_eq!(max_replicas(&limits, &thin).unwrap(), 6);
+    let free = sample(200, 200, 4, &[]);
+    assert_eq!(max_replicas(&limits, &free).unwrap(), 22);
 }

@@ -81,8 +81,9 @@ fn limit_bytes(s: &FccSample) -> u64 {
 }
 
 /// How many replicas of `s` one batch holds on a device of `limits`: each buffer within
-/// one storage binding; past it, one replica stepped in windows ([`batch_windows`]); an
-/// error where even that does not fit.
+/// one storage binding (the limits, and under a pull a submission's grip forces and the
+/// drive's table, which hold every replica's grips); past it, one replica stepped in
+/// windows ([`batch_windows`]); an error where even that does not fit.
 pub fn max_replicas(limits: &wgpu::Limits, s: &FccSample) -> Result<usize> {
     let max = limits
         .max_storage_buffer_binding_size
@@ -92,7 +93,21 @@ pub fn max_replicas(limits: &wgpu::Limits, s: &FccSample) -> Result<usize> {
         batch_windows(limits, s, 1)?;
         return Ok(1);
     }
-    Ok((max / per) as usize)
+    let mut most = max / per;
+    let grips = grip_room(s) as u64;
+    if grips > 0 {
+        let record = 4 * STEPS_PER_SUBMISSION as u64 * grips;
+        let sites = 4 * (2 * s.lattice.n_particles() as u64 + grips);
+        most = most
+            .min(max / record)
+            .min(max.saturating_sub(sites) / (4 * grips));
+        if most == 0 {
+            return Err(Error::Gpu(format!(
+                "the grips of this block's faces take {record} bytes of forces a submission, past this adapter's {max}-byte storage binding (max_storage_buffer_binding_size): use a smaller lattice on the GPU"
+            )));
+        }
+    }
+    Ok(most as usize)
 }
 
 /// The windows a batch of `r` replicas of `s` is dispatched in on a device of `limits`:
