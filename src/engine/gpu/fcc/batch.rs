@@ -83,7 +83,7 @@ fn limit_bytes(s: &FccSample) -> u64 {
 /// How many replicas of `s` one batch holds on a device of `limits`: each buffer within
 /// one storage binding (the limits, and under a pull a submission's grip forces and the
 /// drive's table, which hold every replica's grips); past it, one replica stepped in
-/// windows ([`batch_windows`]); an error where even that does not fit.
+/// windows ([`super::windows`]); an error where even that does not fit.
 pub fn max_replicas(limits: &wgpu::Limits, s: &FccSample) -> Result<usize> {
     let max = limits
         .max_storage_buffer_binding_size
