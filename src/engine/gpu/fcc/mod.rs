@@ -21,10 +21,12 @@ mod drive;
 pub mod layout;
 mod observe;
 mod pipelines;
+mod sizing;
 mod spheres;
 pub mod windows;
 
-pub use batch::{max_replicas, FccBatchKey, GpuFccBatch};
+pub use batch::{FccBatchKey, GpuFccBatch};
+pub use sizing::max_replicas;
 
 use super::Gpu;
 use crate::engine::{EngineInfo, Observation};
