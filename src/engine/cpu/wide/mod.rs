@@ -95,6 +95,14 @@ struct Fixed<L: Lanes> {
     three: L::V,
 }
 
+/// A cache line on the kernel's stack ([`row`]): an over-aligned local that makes the
+/// compiler align the kernel's frame to 64 bytes, so its 64-byte register spills (the
+/// row's constants, which every chunk reloads) each lie on one cache line. Without it the
+/// frame is only 16-byte aligned and most spills straddle two lines: 1.06x on the
+/// reference case's 100-wide rows, 1.02x on 1600-wide ones (bench/RESULTS.md).
+#[repr(align(64))]
+struct LineAligned(#[allow(dead_code)] [u8; 64]);
+
 /// A chunk's lanes: in the row, in each run, and with a left neighbour in the row.
 #[derive(Clone, Copy)]
 struct Masks {
@@ -113,6 +121,9 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
     broken: &mut BrokenCounts,
     energies: &mut Vec<f64>,
 ) {
+    // Kept in memory (so the frame is aligned): see LineAligned.
+    let line = LineAligned([0; 64]);
+    std::hint::black_box(&line);
     let (l, n) = (sh.l, L::N);
     let nx = l.nx;
     let runs = &l.runs[sh.row_runs[j].clone()];
