@@ -122,38 +122,20 @@ fn a_windowed_block_runs_alone_and_a_binding_below_one_window_is_refused() {
 
 #[test]
 fn an_fcc_batch_past_this_machine_s_memory_on_a_software_adapter_is_refused_by_name() {
-    let name = "an_fcc_batch_past_this_machine_s_memory_on_a_software_adapter_is_refused_by_name";
-    let Some(g) = gpu(name) else {
-        return;
-    };
-    if !g.adapter_name().contains("llvmpipe") {
-        println!(
-            "{name}: SKIPPED (the check is for software adapters; this one is {:?})",
-            g.adapter_name()
-        );
-        return;
-    }
     // A 100^3 block: its CPU-side estimate (about 340 MiB) fits 500 MiB, but with the
     // adapter's buffers and a sync's copies (about 320 MiB more) it does not.
-    let out = std::env::temp_dir().join(format!("brittle-fcc-memory-{}", std::process::id()));
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_brittle"))
-        .args(["run", "--engine", "gpu", "--adapter", "llvmpipe"])
-        .args(["--set", "lattice.kind=fcc", "--set", "run.steps=10"])
-        .args(["--set", "lattice.nx=100", "--set", "lattice.ny=100"])
-        .args(["--set", "lattice.nz=100"])
-        .arg("--out")
-        .arg(&out)
-        .env("BRITTLE_MEMORY_LIMIT", "500M")
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&run.stderr);
-    assert!(!run.status.success(), "{err}");
-    assert!(
-        err.contains("software adapter") && err.contains("fcc") && err.contains("`lattice`"),
-        "{err}"
+    let set = [
+        "lattice.kind=fcc",
+        "run.steps=10",
+        "lattice.nx=100",
+        "lattice.ny=100",
+    ];
+    common::refused_past_memory(
+        "an_fcc_batch_past_this_machine_s_memory_on_a_software_adapter_is_refused_by_name",
+        &[&set[..], &["lattice.nz=100"]].concat(),
+        "500M",
+        &["fcc"],
     );
-    assert!(!out.join("timeseries.csv").exists());
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]

@@ -184,41 +184,12 @@ fn the_device_memory_estimate_covers_the_buffers_made() {
 
 #[test]
 fn a_batch_past_this_machine_s_memory_on_a_software_adapter_is_refused_by_name() {
-    let name = "a_batch_past_this_machine_s_memory_on_a_software_adapter_is_refused_by_name";
-    let Some(g) = common::gpu(name) else {
-        return;
-    };
-    if !g.adapter_name().contains("llvmpipe") {
-        println!(
-            "{name}: SKIPPED (the check is for software adapters; this one is {:?})",
-            g.adapter_name()
-        );
-        return;
-    }
     // A 4e6-particle run: its CPU-side estimate (about 540 MiB) fits 800 MiB, but with
     // the adapter's buffers (about 460 MiB more) it does not.
-    let out = std::env::temp_dir().join(format!("brittle-gpu-memory-{}", std::process::id()));
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_brittle"))
-        .args(["run", "--engine", "gpu", "--adapter", "llvmpipe"])
-        .args([
-            "--set",
-            "lattice.nx=2000",
-            "--set",
-            "lattice.ny=2001",
-            "--set",
-            "run.steps=10",
-        ])
-        .arg("--out")
-        .arg(&out)
-        .env("BRITTLE_MEMORY_LIMIT", "800M")
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&run.stderr);
-    assert!(!run.status.success(), "{err}");
-    assert!(
-        err.contains("software adapter") && err.contains("`lattice`"),
-        "{err}"
+    common::refused_past_memory(
+        "a_batch_past_this_machine_s_memory_on_a_software_adapter_is_refused_by_name",
+        &["lattice.nx=2000", "lattice.ny=2001", "run.steps=10"],
+        "800M",
+        &[],
     );
-    assert!(!out.join("timeseries.csv").exists());
-    let _ = std::fs::remove_dir_all(&out);
 }

@@ -329,3 +329,45 @@ pub fn patch_stages() -> Sample {
                     "tension": {"strain_rate": 1e5}}]"#,
     ])
 }
+
+/// Runs `brittle run --engine gpu --adapter llvmpipe` with `set` (`KEY=VALUE`s) under
+/// `BRITTLE_MEMORY_LIMIT=limit` and asserts that it is refused: a non-zero exit, stderr
+/// naming the software adapter, `lattice` and every word of `says`, and no result
+/// written. Skipped without an adapter, or where it is not lavapipe (the check is for
+/// software adapters).
+#[allow(dead_code)]
+pub fn refused_past_memory(name: &str, set: &[&str], limit: &str, says: &[&str]) {
+    let Some(g) = gpu(name) else {
+        return;
+    };
+    if !g.adapter_name().contains("llvmpipe") {
+        println!(
+            "{name}: SKIPPED (the check is for software adapters; this one is {:?})",
+            g.adapter_name()
+        );
+        return;
+    }
+    let out = std::env::temp_dir().join(format!("brittle-{name}-{}", std::process::id()));
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_brittle"));
+    cmd.args(["run", "--engine", "gpu", "--adapter", "llvmpipe"]);
+    for kv in set {
+        cmd.args(["--set", kv]);
+    }
+    let run = cmd
+        .arg("--out")
+        .arg(&out)
+        .env("BRITTLE_MEMORY_LIMIT", limit)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "{err}");
+    assert!(
+        err.contains("software adapter") && err.contains("`lattice`"),
+        "{err}"
+    );
+    for w in says {
+        assert!(err.contains(w), "{w}: {err}");
+    }
+    assert!(!out.join("timeseries.csv").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}
