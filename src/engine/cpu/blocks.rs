@@ -3,6 +3,7 @@
 
 use std::ops::Range;
 
+use super::forces::aligned_ring;
 use super::rows::{bond_run, per_bond, sub_from, Block, Consts, Forces, Halo, Shared};
 use crate::lattice::Orientation;
 use crate::real::Real;
@@ -112,7 +113,7 @@ pub(super) fn split_blocks<'a, T: Real>(
         let [ux, uy, vx, vy, fx, fy] = mine;
         let ring = rings.as_mut().map(|r| {
             let [x, y] = r.next().expect("a ring for each block");
-            [&mut x[..], &mut y[..]]
+            [aligned_ring(x, nx), aligned_ring(y, nx)]
         });
         out.push(Block {
             rows: rows.clone(),

@@ -25,6 +25,7 @@ mod wide;
 use std::ops::Range;
 use std::sync::Arc;
 
+use self::forces::ring_component;
 use self::grips::Damping;
 use self::row_runs::{full_rows, runs_by_row};
 use self::rows::BondArrays;
@@ -97,7 +98,7 @@ pub struct CpuEngine<'s, T: Real> {
     /// The row blocks, one per thread, and a pair of scratch rows for each.
     blocks: Vec<Range<usize>>,
     scratch: Vec<[Vec<T>; 3]>,
-    /// Each block's ring of forces, x and y, two rows each (`rows::Forces`).
+    /// Each block's ring of forces, x and y, two rows each (`forces::ring_component`).
     rings: Vec<[Vec<T>; 2]>,
     /// The threads, when there are several blocks.
     pool: Option<Arc<rayon::ThreadPool>>,
@@ -210,8 +211,8 @@ impl<'s, T: Real> CpuEngine<'s, T> {
     }
 
     fn ring(sample: &Sample) -> [Vec<T>; 2] {
-        let n = 2 * sample.lattice.nx;
-        [vec![T::ZERO; n], vec![T::ZERO; n]]
+        let nx = sample.lattice.nx;
+        [ring_component(nx, T::ZERO), ring_component(nx, T::ZERO)]
     }
 
     fn scratch_rows(sample: &Sample) -> [Vec<T>; 3] {

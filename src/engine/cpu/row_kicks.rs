@@ -3,7 +3,7 @@
 //! drifts ahead.
 
 use super::forces::KickWith;
-use super::rows::{Block, Shared};
+use super::rows::{wide_row, Block, Shared};
 use super::runs::{kick, kick_drift, kicks_drift};
 use crate::real::Real;
 
@@ -11,12 +11,17 @@ use crate::real::Real;
 /// ([`kick_drift_row`]): the values of the two in one pass where nothing acts between
 /// the kicks but stopping held particles, whose values the drift's end sets to 0 anyway.
 /// Nothing else reads row `j` in between: rows `j - 1` and `j` have made their bonds.
+/// Its forces are cleared unless the row kernel writes the slot whole next.
 #[inline(always)]
 pub(super) fn drift_ahead<T: Real>(sh: &Shared<T>, blk: &mut Block<T>, j: usize) {
     let nx = sh.l.nx;
     let r = (j * nx - blk.base)..((j + 1) * nx - blk.base);
     // The engine never drifts ahead into a step with other grips, or before an observation.
     debug_assert!(sh.grip.is_none() && !sh.energy);
+    // Row j's slot of the ring holds row j + 2's forces next, whose first values the row
+    // kernel of row j + 1 writes whole (wide::below): then it is not cleared, one store
+    // in three fewer (1.03x on the reference case, bench/RESULTS.md).
+    let clear = !wide_row(sh, blk, j + 1);
     let [fx, fy] = blk.f.now(j, nx);
     if sh.damping.is_some() {
         kick_row(sh.wide, &mut blk.vx[r.clone()], fx, sh.h);
@@ -26,8 +31,13 @@ pub(super) fn drift_ahead<T: Real>(sh: &Shared<T>, blk: &mut Block<T>, j: usize)
     }
     let (vx, ux) = (&mut blk.vx[r.clone()], &mut blk.ux[r.clone()]);
     let (vy, uy) = (&mut blk.vy[r.clone()], &mut blk.uy[r.clone()]);
-    kick_drift_clear::<T, true>(sh.wide, [&mut *vx, &mut *ux, fx], sh.h, sh.dt);
-    kick_drift_clear::<T, true>(sh.wide, [&mut *vy, &mut *uy, fy], sh.h, sh.dt);
+    if clear {
+        kick_drift_clear::<T, true, true>(sh.wide, [&mut *vx, &mut *ux, fx], sh.h, sh.dt);
+        kick_drift_clear::<T, true, true>(sh.wide, [&mut *vy, &mut *uy, fy], sh.h, sh.dt);
+    } else {
+        kick_drift_clear::<T, true, false>(sh.wide, [&mut *vx, &mut *ux, fx], sh.h, sh.dt);
+        kick_drift_clear::<T, true, false>(sh.wide, [&mut *vy, &mut *uy, fy], sh.h, sh.dt);
+    }
     hold_row(sh, j, [ux, uy, vx, vy]);
 }
 
@@ -66,8 +76,8 @@ pub(super) fn kick_drift_row<T: Real>(
     };
     let (vx, ux) = (&mut blk.vx[r.clone()], &mut blk.ux[r.clone()]);
     let (vy, uy) = (&mut blk.vy[r.clone()], &mut blk.uy[r.clone()]);
-    kick_drift_clear::<T, false>(sh.wide, [&mut *vx, &mut *ux, fx], sh.h, sh.dt);
-    kick_drift_clear::<T, false>(sh.wide, [&mut *vy, &mut *uy, fy], sh.h, sh.dt);
+    kick_drift_clear::<T, false, true>(sh.wide, [&mut *vx, &mut *ux, fx], sh.h, sh.dt);
+    kick_drift_clear::<T, false, true>(sh.wide, [&mut *vy, &mut *uy, fy], sh.h, sh.dt);
     hold_row(sh, j, [ux, uy, vx, vy]);
 }
 
@@ -87,15 +97,20 @@ pub(super) fn hold_row<T: Real>(sh: &Shared<T>, j: usize, [ux, uy, vx, vy]: [&mu
     }
 }
 
-/// `v += h f; u += dt v; f = 0` over a row (with `TWICE`, `v += h f` twice: a step's
-/// second half kick and the next one's first, [`kicks_drift`]): the AVX-512 kernel where
-/// `wide` (the CPU has it), else [`kick_drift`].
+/// `v += h f; u += dt v`, then with `CLEAR` `f = 0`, over a row (with `TWICE`, `v += h f`
+/// twice: a step's second half kick and the next one's first, [`kicks_drift`]): the
+/// AVX-512 kernel where `wide` (the CPU has it), else [`kick_drift`].
 #[inline(always)]
-fn kick_drift_clear<T: Real, const TWICE: bool>(wide: bool, [v, u, f]: [&mut [T]; 3], h: T, dt: T) {
+fn kick_drift_clear<T: Real, const TWICE: bool, const CLEAR: bool>(
+    wide: bool,
+    [v, u, f]: [&mut [T]; 3],
+    h: T,
+    dt: T,
+) {
     #[cfg(target_arch = "x86_64")]
     if wide {
         // SAFETY: `wide` says the CPU has AVX-512; engines compute in f32 or f64.
-        return unsafe { super::wide::kick_drift_clear::<T, TWICE>(v, u, f, h, dt) };
+        return unsafe { super::wide::kick_drift_clear::<T, TWICE, CLEAR>(v, u, f, h, dt) };
     }
     let _ = wide;
     if TWICE {
@@ -103,7 +118,9 @@ fn kick_drift_clear<T: Real, const TWICE: bool>(wide: bool, [v, u, f]: [&mut [T]
     } else {
         kick_drift(v, u, f, h, dt);
     }
-    f.fill(T::ZERO);
+    if CLEAR {
+        f.fill(T::ZERO);
+    }
 }
 
 /// `v += h f` over a row: the AVX-512 kernel where `wide`, else [`kick`].

@@ -221,9 +221,7 @@ pub(super) fn step_block<T: Real>(
             kick_drift_row(sh, blk, j + 1, KickWith::Start);
         }
         let above = if inside { None } else { next };
-        // (`sh.wide` is false off x86_64.)
-        let wide = sh.wide && above.is_none() && sh.full_rows[j];
-        if wide {
+        if wide_row(sh, blk, j) {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `sh.wide` says the CPU has AVX-512; engines compute in f32 or f64.
             unsafe {
@@ -266,6 +264,14 @@ pub(super) fn step_block<T: Real>(
         }
     }
     out
+}
+
+/// Whether [`step_block`] steps row `j` of `blk` with the AVX-512 row kernel: the CPU has
+/// it (`sh.wide` is false off x86_64), the row's runs span it, and row `j + 1` is in the
+/// block (else the next block's halo gives its positions).
+#[inline(always)]
+pub(super) fn wide_row<T>(sh: &Shared<T>, blk: &Block<T>, j: usize) -> bool {
+    sh.wide && j + 1 < blk.rows.end && sh.full_rows[j]
 }
 
 /// [`step_block`] compiled for the widest vector instructions the CPU has: a block's

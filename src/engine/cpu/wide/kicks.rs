@@ -6,16 +6,21 @@ use std::any::TypeId;
 use super::lanes::{lanes_in, ld, st, Lanes};
 use crate::real::Real;
 
-/// `v += h f; u += dt v; f = 0` over a row's slices (the half kick with `f(t_n)`, the
-/// drift, and the force cleared for the new positions): [`super::super::runs::kick_drift`]'s
-/// operations, with the row's end in masked lanes. With `TWICE`, `v += h f` twice (a
-/// step's second half kick and the next step's first): [`super::super::runs::kicks_drift`]'s.
+/// `v += h f; u += dt v`, then with `CLEAR` `f = 0`, over a row's slices (the half kick
+/// with `f(t_n)`, the drift, and the force cleared for the new positions):
+/// [`super::super::runs::kick_drift`]'s operations, with the row's end in masked lanes.
+/// With `TWICE`, `v += h f` twice (a step's second half kick and the next step's first):
+/// [`super::super::runs::kicks_drift`]'s.
 ///
 /// # Safety
 /// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
 #[inline]
 #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
-pub(in crate::engine::cpu) unsafe fn kick_drift_clear<T: Real, const TWICE: bool>(
+pub(in crate::engine::cpu) unsafe fn kick_drift_clear<
+    T: Real,
+    const TWICE: bool,
+    const CLEAR: bool,
+>(
     v: &mut [T],
     u: &mut [T],
     f: &mut [T],
@@ -23,7 +28,7 @@ pub(in crate::engine::cpu) unsafe fn kick_drift_clear<T: Real, const TWICE: bool
     dt: T,
 ) {
     if TypeId::of::<T>() == TypeId::of::<f32>() {
-        kick_drift_lanes::<f32, TWICE>(
+        kick_drift_lanes::<f32, TWICE, CLEAR>(
             cast(v),
             cast(u),
             cast(f),
@@ -31,7 +36,7 @@ pub(in crate::engine::cpu) unsafe fn kick_drift_clear<T: Real, const TWICE: bool
             dt.to_f64() as f32,
         )
     } else {
-        kick_drift_lanes::<f64, TWICE>(cast(v), cast(u), cast(f), h.to_f64(), dt.to_f64())
+        kick_drift_lanes::<f64, TWICE, CLEAR>(cast(v), cast(u), cast(f), h.to_f64(), dt.to_f64())
     }
 }
 
@@ -69,7 +74,7 @@ unsafe fn cast_ref<T: 'static, U: 'static>(x: &[T]) -> &[U] {
 /// [`kick_drift_clear`] in lanes of `L`.
 #[inline]
 #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
-unsafe fn kick_drift_lanes<L: Lanes, const TWICE: bool>(
+unsafe fn kick_drift_lanes<L: Lanes, const TWICE: bool, const CLEAR: bool>(
     v: &mut [L],
     u: &mut [L],
     f: &mut [L],
@@ -81,7 +86,7 @@ unsafe fn kick_drift_lanes<L: Lanes, const TWICE: bool>(
     let (hv, dtv, zero) = (L::splat(h), L::splat(dt), L::splat(L::ZERO));
     let (pv, pu, pf) = (v.as_mut_ptr(), u.as_mut_ptr(), f.as_mut_ptr());
     #[inline(always)]
-    unsafe fn at<L: Lanes, const M: bool, const TWICE: bool>(
+    unsafe fn at<L: Lanes, const M: bool, const TWICE: bool, const CLEAR: bool>(
         p: [*mut L; 3],
         m: u32,
         [h, dt, zero]: [L::V; 3],
@@ -93,16 +98,18 @@ unsafe fn kick_drift_lanes<L: Lanes, const TWICE: bool>(
         }
         st::<L, M>(p[0], m, nv);
         st::<L, M>(p[1], m, L::vadd(ld::<L, M>(p[1], m), L::vmul(dt, nv)));
-        st::<L, M>(p[2], m, zero);
+        if CLEAR {
+            st::<L, M>(p[2], m, zero);
+        }
     }
     let mut i = 0;
     while i + L::N <= len {
-        at::<L, false, TWICE>([pv.add(i), pu.add(i), pf.add(i)], L::ALL, [hv, dtv, zero]);
+        at::<L, false, TWICE, CLEAR>([pv.add(i), pu.add(i), pf.add(i)], L::ALL, [hv, dtv, zero]);
         i += L::N;
     }
     if i < len {
         let m = lanes_in(L::N, i, 0, len);
-        at::<L, true, TWICE>([pv.add(i), pu.add(i), pf.add(i)], m, [hv, dtv, zero]);
+        at::<L, true, TWICE, CLEAR>([pv.add(i), pu.add(i), pf.add(i)], m, [hv, dtv, zero]);
     }
 }
 

@@ -156,7 +156,12 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
         u: [blk.ux.as_ptr().add(row), blk.uy.as_ptr().add(row)],
         ua: [blk.ux.as_ptr().add(ua), blk.uy.as_ptr().add(ua)],
         lim: bond.map(|b| limit.wrapping_add(b)),
-        k: bond.map(|b| per_bond.map(|p| p.wrapping_add(b))),
+        // (Not built for uniform constants: this closure was once left out of line.)
+        k: if PER_BOND {
+            bond.map(|b| per_bond.map(|p| p.wrapping_add(b)))
+        } else {
+            [[std::ptr::null(); 4]; 3]
+        },
         f,
         fa,
         se: [0, 1, 2].map(|o| scratch[o].as_mut_ptr().wrapping_sub(i0[o])),
@@ -318,11 +323,14 @@ unsafe fn accumulate<L: Lanes, const ODD: bool, const M: bool>(
     *prev = f;
 }
 
-/// Subtracts from a chunk of row `j + 1`'s forces at `at` the bond forces `f` from below,
-/// each in the lanes of its mask where `M`, in order.
+/// Writes a chunk of row `j + 1`'s forces at `at`: zero less the bond forces `f` from
+/// below, each in the lanes of its mask where `M`, in order. Row `j`'s bonds are the
+/// first to add to row `j + 1`'s forces in a step, and the chunks write every lane of the
+/// row (the masks' union), so the values there before are not read: a ring slot need not
+/// be cleared for them ([`super::row_kicks::drift_ahead`]).
 #[inline(always)]
 unsafe fn below<L: Lanes, const M: bool>(at: *mut L, m: [u32; 2], f: [L::V; 2]) {
-    let mut v = ld::<L, M>(at, m[0] | m[1]);
+    let mut v = L::splat(L::ZERO);
     v = sub_in::<L, M>(m[0], v, f[0]);
     v = sub_in::<L, M>(m[1], v, f[1]);
     st::<L, M>(at, m[0] | m[1], v);
