@@ -87,7 +87,7 @@ impl<T: Real> CpuEngine<'_, T> {
         } else {
             (&self.uy, &self.fy)
         };
-        self.grip_u0 = Some(u.clone());
+        self.grip_u0 = Some(u.to_vec());
         // The grips pull from here: the first point of the trapezoid of their work.
         [self.pull, self.power] = starting_pull(t, l, f);
     }

@@ -10,6 +10,7 @@ mod breaks;
 mod energy;
 mod forces;
 mod grips;
+mod lines;
 mod loads;
 mod passes;
 mod row_kicks;
@@ -27,6 +28,7 @@ use std::sync::Arc;
 
 use self::forces::ring_component;
 use self::grips::Damping;
+use self::lines::Lines;
 use self::row_runs::{full_rows, runs_by_row};
 use self::rows::BondArrays;
 
@@ -71,12 +73,12 @@ pub enum Schedule {
 pub struct CpuEngine<'s, T: Real> {
     sample: &'s Sample,
     step: u32,
-    ux: Vec<T>,
-    uy: Vec<T>,
-    vx: Vec<T>,
-    vy: Vec<T>,
-    fx: Vec<T>,
-    fy: Vec<T>,
+    ux: Lines<T>,
+    uy: Lines<T>,
+    vx: Lines<T>,
+    vy: Lines<T>,
+    fx: Lines<T>,
+    fy: Lines<T>,
     bonds: BondArrays<T>,
     /// Per bond: the strain up to which it acts ([`BondArrays`]).
     limit: Vec<T>,
@@ -132,10 +134,10 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         let n = l.n_particles();
         let micro = &sample.microstructure;
         let (bonds, limit, break_step) = setup::bond_arrays::<T>(sample);
-        let zeros = touched(vec![T::ZERO; n]);
+        let zeros = Lines::zeros(n);
         // A tension test starts from the affine velocity field.
         let (vx, vy) = initial_velocities(sample);
-        let (vx, vy) = (touched(vx), touched(vy));
+        let (vx, vy) = (Lines::from_slice(&vx), Lines::from_slice(&vy));
         let first_projectile = sample.stages.list[0].projectile.as_ref();
         let damping = setup::dampings::<T>(sample);
         let row_runs = runs_by_row(l);
@@ -261,15 +263,6 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         }
         debug_assert!(!self.drifted, "observers read the state as of a whole step");
     }
-}
-
-/// `v` with every page written: a zeroed allocation is mapped lazily, and its page
-/// faults would fall in the first step (and on both threads at once), not in the setup.
-fn touched<T: Real>(mut v: Vec<T>) -> Vec<T> {
-    for x in v.iter_mut().step_by(512) {
-        *x = std::hint::black_box(*x);
-    }
-    v
 }
 
 impl<T: Real> Engine for CpuEngine<'_, T> {
