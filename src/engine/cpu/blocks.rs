@@ -3,7 +3,7 @@
 
 use std::ops::Range;
 
-use super::forces::aligned_ring;
+use super::lines::Lines;
 use super::rows::{bond_run, per_bond, sub_from, Block, Consts, Forces, Halo, Shared};
 use crate::lattice::Orientation;
 use crate::real::Real;
@@ -84,7 +84,7 @@ pub(super) fn split_blocks<'a, T: Real>(
     arrays: [&'a mut [T]; 6],
     limit: &'a mut [T],
     break_step: &'a mut [u32],
-    rings: Option<&'a mut [[Vec<T>; 2]]>,
+    rings: Option<&'a mut [[Lines<T>; 2]]>,
 ) -> Vec<Block<'a, T>> {
     let mut rings = rings.map(|r| r.iter_mut());
     let nx = sh.l.nx;
@@ -113,7 +113,7 @@ pub(super) fn split_blocks<'a, T: Real>(
         let [ux, uy, vx, vy, fx, fy] = mine;
         let ring = rings.as_mut().map(|r| {
             let [x, y] = r.next().expect("a ring for each block");
-            [aligned_ring(x, nx), aligned_ring(y, nx)]
+            [&mut x[..], &mut y[..]]
         });
         out.push(Block {
             rows: rows.clone(),

@@ -1,5 +1,7 @@
 //! A block's forces: the arrays, or a ring of two rows for a step that uses them up.
 
+use super::lines::LINE;
+
 /// A block's forces: the arrays (particle `p` at `p - base`), and for a step whose forces
 /// are used up within it ([`super::rows::Shared::drift_next`]) a ring of two rows where
 /// it adds them up instead, row `j` in slot `j % 2`. Each row's forces live from the
@@ -10,34 +12,20 @@ pub(super) struct Forces<'a, T> {
     pub fx: &'a mut [T],
     pub fy: &'a mut [T],
     pub base: usize,
-    /// x and y, two slots of [`ring_slot`] values each ([`aligned_ring`]), zero between
+    /// x and y, two slots of [`ring_slot`] values each from a cache line, zero between
     /// steps. Within a step, a slot that the row kernel writes whole next is not cleared
     /// (`row_kicks::drift_ahead`).
     pub ring: Option<[&'a mut [T]; 2]>,
 }
 
-/// A cache line, bytes.
-const LINE: usize = 64;
-
-/// The values a ring slot holds for rows of `nx`: whole cache lines. Each slot then
-/// starts on a line, so the vector kernels' chunks of a row's forces (from column 0) are
-/// whole lines, where a slot of `nx` values would split most of the second slot's chunks
-/// over two lines (4% of the 100-wide reference case's time, bench/RESULTS.md).
+/// The values a ring slot holds for rows of `nx`: whole cache lines. On a ring of
+/// [`super::lines::Lines`] each slot then starts on a line, so the vector kernels' chunks
+/// of a row's forces (from column 0) are whole lines, where a slot of `nx` values would
+/// split most of the second slot's chunks over two lines (4% of the 100-wide reference
+/// case's time, bench/RESULTS.md).
 pub(super) fn ring_slot<T>(nx: usize) -> usize {
     let per_line = LINE / std::mem::size_of::<T>();
     nx.div_ceil(per_line) * per_line
-}
-
-/// One component of a ring for rows of `nx`, zero: two slots and a line's slack, from
-/// which [`aligned_ring`] takes the slots on a line boundary.
-pub(super) fn ring_component<T: Copy>(nx: usize, zero: T) -> Vec<T> {
-    vec![zero; 2 * ring_slot::<T>(nx) + LINE / std::mem::size_of::<T>()]
-}
-
-/// The two slots of a [`ring_component`], starting on a cache line.
-pub(super) fn aligned_ring<T>(v: &mut [T], nx: usize) -> &mut [T] {
-    let start = v.as_ptr().align_offset(LINE).min(v.len());
-    &mut v[start..start + 2 * ring_slot::<T>(nx)]
 }
 
 impl<T> Forces<'_, T> {
@@ -79,18 +67,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn ring_slots_are_whole_lines_from_a_line_boundary() {
+    fn ring_slots_are_whole_lines() {
         assert_eq!(ring_slot::<f32>(100), 112);
         assert_eq!(ring_slot::<f64>(100), 104);
         assert_eq!(ring_slot::<f32>(16), 16);
-        for nx in [1, 15, 17, 100, 1601] {
-            let mut v = ring_component(nx, 0.0f32);
-            let r = aligned_ring(&mut v, nx);
-            assert_eq!(r.as_ptr() as usize % LINE, 0, "nx = {nx}");
-            assert_eq!(r.len(), 2 * ring_slot::<f32>(nx));
-            let mut v = ring_component(nx, 0.0f64);
-            let r = aligned_ring(&mut v, nx);
-            assert_eq!(r.as_ptr() as usize % LINE, 0, "nx = {nx}, f64");
-        }
+        assert_eq!(ring_slot::<f64>(1601) * 8 % LINE, 0);
     }
 }

@@ -1,4 +1,4 @@
-//! The particle arrays on cache lines: each array starts on a 64-byte boundary, so a row
+//! The particle arrays (and the ring of forces) on cache lines: each array starts on a 64-byte boundary, so a row
 //! whose length is a whole number of lines (16 f32 or 8 f64 particles a line) lies on
 //! lines, and the vector kernels' chunks of it do not straddle two. A `Vec<T>` is
 //! aligned to its element only. 1.06x on a 1600 x 7 sample in f32; nothing on the
@@ -9,10 +9,13 @@ use std::ops::{Deref, DerefMut};
 
 use crate::real::Real;
 
+/// A cache line, bytes.
+pub(super) const LINE: usize = 64;
+
 /// A cache line of storage.
 #[derive(Clone, Copy)]
 #[repr(C, align(64))]
-struct Line([u8; 64]);
+struct Line([u8; LINE]);
 
 /// `len` values of `T` on whole cache lines from a line boundary; a slice otherwise.
 #[derive(Clone)]
@@ -27,7 +30,7 @@ impl<T: Real> Lines<T> {
     /// faults would fall in the first step (and on both threads at once), not in the setup.
     pub fn zeros(n: usize) -> Self {
         let per_line = std::mem::size_of::<Line>() / std::mem::size_of::<T>();
-        let mut lines = vec![Line([0; 64]); n.div_ceil(per_line)];
+        let mut lines = vec![Line([0; LINE]); n.div_ceil(per_line)];
         // A line in every 4 KiB page.
         for l in lines.iter_mut().step_by(64) {
             *l = std::hint::black_box(*l);
@@ -74,10 +77,10 @@ mod tests {
         for n in [0, 1, 15, 16, 17, 1000] {
             let v: Vec<f32> = (0..n).map(|i| i as f32 * 0.5 - 3.0).collect();
             let a = Lines::from_slice(&v);
-            assert_eq!(a.as_ptr() as usize % 64, 0);
+            assert_eq!(a.as_ptr() as usize % LINE, 0);
             assert_eq!(&a[..], &v[..]);
             let z = Lines::<f64>::zeros(n);
-            assert_eq!(z.as_ptr() as usize % 64, 0);
+            assert_eq!(z.as_ptr() as usize % LINE, 0);
             assert!(z.len() == n && z.iter().all(|&x| x == 0.0));
         }
     }

@@ -26,7 +26,7 @@ mod wide;
 use std::ops::Range;
 use std::sync::Arc;
 
-use self::forces::ring_component;
+use self::forces::ring_slot;
 use self::grips::Damping;
 use self::lines::Lines;
 use self::row_runs::{full_rows, runs_by_row};
@@ -100,8 +100,8 @@ pub struct CpuEngine<'s, T: Real> {
     /// The row blocks, one per thread, and a pair of scratch rows for each.
     blocks: Vec<Range<usize>>,
     scratch: Vec<[Vec<T>; 3]>,
-    /// Each block's ring of forces, x and y, two rows each (`forces::ring_component`).
-    rings: Vec<[Vec<T>; 2]>,
+    /// Each block's ring of forces, x and y, two slots of `forces::ring_slot` values each.
+    rings: Vec<[Lines<T>; 2]>,
     /// The threads, when there are several blocks.
     pool: Option<Arc<rayon::ThreadPool>>,
     /// The potential energy and `[|v|^2, |u|^2]` at a step, added up during that step's
@@ -212,9 +212,9 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         self.blocks.len()
     }
 
-    fn ring(sample: &Sample) -> [Vec<T>; 2] {
-        let nx = sample.lattice.nx;
-        [ring_component(nx, T::ZERO), ring_component(nx, T::ZERO)]
+    fn ring(sample: &Sample) -> [Lines<T>; 2] {
+        let n = 2 * ring_slot::<T>(sample.lattice.nx);
+        [Lines::zeros(n), Lines::zeros(n)]
     }
 
     fn scratch_rows(sample: &Sample) -> [Vec<T>; 3] {
