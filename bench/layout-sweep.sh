@@ -2,7 +2,7 @@
 # brittle binaries over a sweep of memory layouts, alternated: with address-space
 # randomisation off (setarch -R), each layout pads the environment by a different size,
 # which moves the main thread's stack, and with it the engine's stack frames, against its
-# heap arrays. The CPU engine's speed depends on that layout, by up to 1.5x on the
+# heap arrays. The CPU engine's speed depends on that layout, by up to 1.7x on the
 # reference case (bench/RESULTS.md, "What bounds the row kernel"), so a comparison of two
 # binaries should average over the same layouts rather than trust a few runs.
 #
