@@ -28,13 +28,14 @@ core=$(( $(nproc) - 1 ))
 pss() { python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['particle_steps_per_second'])" "$1"; }
 printf '%-8s' layout; for b in "${bins[@]}"; do printf ' %14s' "$(basename "$(dirname "$b")")/$(basename "$b")"; done; echo
 for l in $(seq 0 $(( layouts - 1 ))); do
-  # Pads of 0 to 4 KiB in steps that do not repeat a page offset of the stack.
-  pad=$(( l * 4096 / layouts + 16 * (l % 4) ))
+  # Pads spread over a 4 KiB page: the stack's offset in a page is what moves.
+  pad=$(( l * 4096 / layouts ))
   printf '%-8s' "$pad"
   for i in "${!bins[@]}"; do
     out="$tmp/out"; rm -rf "$out"
     PAD_LAYOUT="$(head -c "$pad" /dev/zero | tr '\0' x)" \
-      setarch -R taskset -c "$core" "${bins[$i]}" run "$@" --out "$out" >/dev/null 2>&1
+      setarch -R taskset -c "$core" "${bins[$i]}" run "$@" --out "$out" >"$tmp/log" 2>&1 ||
+      { echo; echo "${bins[$i]} failed:" >&2; tail -5 "$tmp/log" >&2; exit 1; }
     r="$(pss "$out/summary.json")"
     echo "$r" >>"$tmp/rates.$i"
     printf ' %14.3e' "$r"

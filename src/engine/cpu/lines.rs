@@ -1,9 +1,9 @@
-//! The particle arrays (and the ring of forces) on cache lines: each array starts on a 64-byte boundary, so a row
-//! whose length is a whole number of lines (16 f32 or 8 f64 particles a line) lies on
-//! lines, and the vector kernels' chunks of it do not straddle two. A `Vec<T>` is
-//! aligned to its element only. 1.06x on a 1600 x 7 sample in f32; nothing on the
-//! reference case (a row in four starts on a line) or on a 4e6-particle sample, whose
-//! arrays stream from memory (bench/RESULTS.md).
+//! The particle arrays (and the ring of forces) on cache lines: each array starts on a
+//! 64-byte boundary, so a row whose length is a whole number of lines (16 f32 or 8 f64
+//! particles a line) lies on lines, and the vector kernels' chunks of it do not straddle
+//! two. A `Vec<T>` is aligned to its element only. 1.06x on a 1600 x 7 sample in f32;
+//! nothing on the reference case (a row in four starts on a line) or on a 4e6-particle
+//! sample, whose arrays stream from memory (bench/RESULTS.md).
 
 use std::ops::{Deref, DerefMut};
 
