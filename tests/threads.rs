@@ -130,16 +130,17 @@ fn threads_agree_on_a_projectile() {
 }
 
 #[test]
-fn the_avx512_row_kernel_equals_the_passes_at_every_row_width_around_its_lanes() {
+fn the_vector_row_kernel_equals_the_passes_at_every_row_width_around_its_lanes() {
     // The one-pass step runs rows that span the lattice in AVX-512 registers (16 f32 or 8
-    // f64 lanes, the row's ends in masked lanes) where the CPU has it: rows narrower than
-    // one register, of one register, and one lane either side of one and two.
+    // f64 lanes, the row's ends in masked lanes) or AVX2 ones (8 or 4), whichever the CPU
+    // has: rows narrower than one register, of one register, and one lane either side of
+    // one and two.
     use brittle::engine::cpu::{simd_width, SimdWidth};
-    if simd_width() != SimdWidth::Avx512 {
-        println!("SKIPPED in part: this CPU has no AVX-512, so the row kernel does not run");
+    if simd_width() == SimdWidth::Baseline {
+        println!("SKIPPED in part: this CPU has no AVX2, so the row kernel does not run");
     }
     let mut broke = 0;
-    for nx in [2, 3, 7, 8, 9, 15, 16, 17, 31, 33] {
+    for nx in [2, 3, 4, 5, 7, 8, 9, 15, 16, 17, 31, 33] {
         let width = format!("impact.width={}", (nx / 3).max(1));
         let mut set = vec![
             format!("lattice.nx={nx}"),
@@ -169,4 +170,35 @@ fn the_avx512_row_kernel_equals_the_passes_at_every_row_width_around_its_lanes()
         }
     }
     assert!(broke > 0, "the runs break bonds");
+}
+
+#[test]
+fn the_row_kernel_in_avx2_registers_on_a_cpu_with_avx512() {
+    // A CPU with AVX-512 steps in its registers, so the AVX2 copy of the row kernel (what
+    // most laptops run) would go untested there: run the tests that compare the row
+    // kernel with the passes again, in a child process capped at AVX2 (`BRITTLE_SIMD`
+    // holds for a whole process).
+    use brittle::engine::cpu::{simd_width, SimdWidth};
+    if std::env::var_os("BRITTLE_SIMD").is_some() {
+        return println!("(a child of this test, or capped by the caller: not run again)");
+    }
+    if simd_width() != SimdWidth::Avx512 {
+        return println!("SKIPPED: this CPU has no AVX-512; the tests above ran its widest path");
+    }
+    let tests = [
+        "the_vector_row_kernel_equals_the_passes_at_every_row_width_around_its_lanes",
+        "threads_and_schedules_agree_on_a_microcracked_polycrystal",
+    ];
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(tests)
+        .args(["--exact", "--test-threads", "1", "--nocapture"])
+        .env("BRITTLE_SIMD", "avx2")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "capped at AVX2:\n{text}");
+    assert!(
+        text.contains("2 passed"),
+        "capped at AVX2, both ran:\n{text}"
+    );
 }

@@ -43,7 +43,7 @@ impl<T: Real> CpuEngine<'_, T> {
         let nx = self.sample.lattice.nx;
         let a = [&self.ux[..], &self.uy[..], &self.vx[..], &self.vy[..]];
         let rows: Vec<[f64; 2]> = (0..self.sample.lattice.ny)
-            .map(|j| row_squares(false, nx, j, 0, a))
+            .map(|j| row_squares(None, nx, j, 0, a))
             .collect();
         add_rows(&rows)
     }

@@ -1,6 +1,6 @@
 //! The CPU engine: the step of [`crate::engine`] over structure-of-arrays state, in f32 or
 //! f64, in one pass over the rows per step (`cpu/step.rs`, `cpu/rows.rs`; rows that span
-//! the lattice in AVX-512 registers where the CPU has it, `cpu/wide/`), on one thread or
+//! the lattice in AVX-512 or AVX2 registers where the CPU has them, `cpu/wide/`), on one thread or
 //! several (`cpu/blocks.rs`). The last step of each `advance` also adds up the potential energy,
 //! `|v|^2` and `|u|^2` for the observation that follows, in the same pass (else
 //! `cpu/energy.rs` does), as ordered partial sums: per run or row, then in order.
@@ -94,7 +94,7 @@ pub struct CpuEngine<'s, T: Real> {
     last_finite_step: u32,
     /// `l.runs[row_runs[j]]`: the bond runs whose first particles are in row `j`.
     row_runs: Vec<Range<usize>>,
-    /// Whether row `j`'s runs span it (the AVX-512 row kernel's rows).
+    /// Whether row `j`'s runs span it (the vector row kernel's rows).
     full_rows: Vec<bool>,
     schedule: Schedule,
     /// The row blocks, one per thread, and a pair of scratch rows for each.

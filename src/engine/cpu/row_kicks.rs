@@ -5,6 +5,7 @@
 use super::forces::KickWith;
 use super::rows::{wide_row, Block, Shared};
 use super::runs::{kick, kick_drift, kicks_drift};
+use super::simd::Width;
 use crate::real::Real;
 
 /// Row `j`'s second half kick, then the next step's first half kick and drift
@@ -99,18 +100,20 @@ pub(super) fn hold_row<T: Real>(sh: &Shared<T>, j: usize, [ux, uy, vx, vy]: [&mu
 
 /// `v += h f; u += dt v`, then with `CLEAR` `f = 0`, over a row (with `TWICE`, `v += h f`
 /// twice: a step's second half kick and the next one's first, [`kicks_drift`]): the
-/// AVX-512 kernel where `wide` (the CPU has it), else [`kick_drift`].
+/// vector kernel in the registers of `wide` (where the CPU has AVX-512 or AVX2), else
+/// [`kick_drift`].
 #[inline(always)]
 fn kick_drift_clear<T: Real, const TWICE: bool, const CLEAR: bool>(
-    wide: bool,
+    wide: Option<Width>,
     [v, u, f]: [&mut [T]; 3],
     h: T,
     dt: T,
 ) {
     #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: `wide` says the CPU has AVX-512; engines compute in f32 or f64.
-        return unsafe { super::wide::kick_drift_clear::<T, TWICE, CLEAR>(v, u, f, h, dt) };
+    if let Some(w) = wide {
+        // SAFETY: `wide` says the CPU has `w`'s instructions; engines compute in f32 or
+        // f64.
+        return unsafe { super::wide::kick_drift_clear::<T, TWICE, CLEAR>(w, v, u, f, h, dt) };
     }
     let _ = wide;
     if TWICE {
@@ -123,13 +126,13 @@ fn kick_drift_clear<T: Real, const TWICE: bool, const CLEAR: bool>(
     }
 }
 
-/// `v += h f` over a row: the AVX-512 kernel where `wide`, else [`kick`].
+/// `v += h f` over a row: the vector kernel in the registers of `wide`, else [`kick`].
 #[inline(always)]
-pub(super) fn kick_row<T: Real>(wide: bool, v: &mut [T], f: &[T], h: T) {
+pub(super) fn kick_row<T: Real>(wide: Option<Width>, v: &mut [T], f: &[T], h: T) {
     #[cfg(target_arch = "x86_64")]
-    if wide {
+    if let Some(w) = wide {
         // SAFETY: as in kick_drift_clear.
-        return unsafe { super::wide::kick(v, f, h) };
+        return unsafe { super::wide::kick(w, v, f, h) };
     }
     let _ = wide;
     kick(v, f, h)

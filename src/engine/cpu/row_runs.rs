@@ -1,4 +1,4 @@
-//! Which bond runs each row has, and which rows the AVX-512 row kernel can step.
+//! Which bond runs each row has, and which rows the vector row kernel can step.
 
 use std::ops::Range;
 

@@ -31,6 +31,7 @@ pub(super) use super::row_kicks::after_kick;
 use super::row_kicks::{drift_ahead, kick_drift_row, kick_row};
 use super::runs::add_to;
 pub(super) use super::runs::{bond_run, kick, kick_drift, ordered_sum, squares_sum, sub_from};
+use super::simd::Width;
 use crate::lattice::{Lattice, Orientation};
 use crate::model::held::Held;
 use crate::model::{BrokenCounts, ClassKind};
@@ -87,10 +88,11 @@ pub(super) struct Shared<'a, T> {
     pub l: &'a Lattice,
     /// `l.runs[row_runs[j]]`: the runs of row `j`.
     pub row_runs: &'a [Range<usize>],
-    /// Whether row `j`'s runs span it (`wide::full_rows`): the AVX-512 row kernel's rows.
+    /// Whether row `j`'s runs span it (`wide::full_rows`): the vector row kernel's rows.
     pub full_rows: &'a [bool],
-    /// Whether rows step with the AVX-512 row kernel where they can (the CPU has it).
-    pub wide: bool,
+    /// The registers rows step in with the vector row kernel where they can (the CPU has
+    /// AVX-512 or AVX2); none on the baseline.
+    pub wide: Option<Width>,
     pub bonds: &'a BondArrays<T>,
     pub bond_class: &'a [u8],
     pub class_kinds: &'a [ClassKind],
@@ -163,11 +165,10 @@ pub(super) struct BlockOut<T> {
 
 /// `[sum |v|^2, sum |u|^2]` of row `j` of arrays that start at particle `base`: what an
 /// observation adds up row by row, in row order (the kinetic energy, and the check that
-/// the state is finite). With `wide` (the CPU has AVX-512), the same sums in its
-/// registers.
+/// the state is finite). With vector registers, the same sums in them.
 #[inline(always)]
 pub(super) fn row_squares<T: Real>(
-    wide: bool,
+    wide: Option<Width>,
     nx: usize,
     j: usize,
     base: usize,
@@ -176,14 +177,18 @@ pub(super) fn row_squares<T: Real>(
     let r = (j * nx - base)..((j + 1) * nx - base);
     let (v, u) = ([&vx[r.clone()], &vy[r.clone()]], [&ux[r.clone()], &uy[r]]);
     #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: `wide` says the CPU has AVX-512; engines compute in f32 or f64.
-        return unsafe {
-            [
-                super::wide::squares_sum(v[0], v[1]),
-                super::wide::squares_sum(u[0], u[1]),
-            ]
-        };
+    match wide {
+        // SAFETY: `wide` says the CPU has AVX-512 or AVX2; engines compute in f32 or f64.
+        Some(Width::Zmm) => unsafe {
+            use super::wide::squares_sum as sum;
+            return [sum(v[0], v[1]), sum(u[0], u[1])];
+        },
+        // SAFETY: as above.
+        Some(Width::Ymm) => unsafe {
+            use super::wide::squares_sum_ymm as sum;
+            return [sum(v[0], v[1]), sum(u[0], u[1])];
+        },
+        None => {}
     }
     let _ = wide;
     [squares_sum(v[0], v[1]), squares_sum(u[0], u[1])]
@@ -221,15 +226,13 @@ pub(super) fn step_block<T: Real>(
             kick_drift_row(sh, blk, j + 1, KickWith::Start);
         }
         let above = if inside { None } else { next };
-        if wide_row(sh, blk, j) {
+        let (broken, energies) = (&mut out.broken, &mut out.energies);
+        match sh.wide.filter(|_| wide_row(sh, blk, j)) {
+            // SAFETY: `sh.wide` says the CPU has `w`'s instructions; engines compute in
+            // f32 or f64.
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: `sh.wide` says the CPU has AVX-512; engines compute in f32 or f64.
-            unsafe {
-                super::wide::row_bonds(sh, blk, j, scratch, &mut out.broken, &mut out.energies)
-            };
-        } else {
-            let (broken, energies) = (&mut out.broken, &mut out.energies);
-            row_bonds(sh, blk, j, above, scratch, broken, energies);
+            Some(w) => unsafe { super::wide::row_bonds(w, sh, blk, j, scratch, broken, energies) },
+            _ => row_bonds(sh, blk, j, above, scratch, broken, energies),
         }
         let r = (j * nx - blk.base)..((j + 1) * nx - blk.base);
         let [fx, fy] = blk.f.now(j, nx);
@@ -266,12 +269,12 @@ pub(super) fn step_block<T: Real>(
     out
 }
 
-/// Whether [`step_block`] steps row `j` of `blk` with the AVX-512 row kernel: the CPU has
-/// it (`sh.wide` is false off x86_64), the row's runs span it, and row `j + 1` is in the
-/// block (else the next block's halo gives its positions).
+/// Whether [`step_block`] steps row `j` of `blk` with the vector row kernel: the CPU has
+/// AVX-512 or AVX2 (`sh.wide` is none off x86_64), the row's runs span it, and row
+/// `j + 1` is in the block (else the next block's halo gives its positions).
 #[inline(always)]
 pub(super) fn wide_row<T>(sh: &Shared<T>, blk: &Block<T>, j: usize) -> bool {
-    sh.wide && j + 1 < blk.rows.end && sh.full_rows[j]
+    sh.wide.is_some() && j + 1 < blk.rows.end && sh.full_rows[j]
 }
 
 /// [`step_block`] compiled for the widest vector instructions the CPU has: a block's

@@ -146,6 +146,7 @@ pub(super) fn bond_run<T: Real, const ENERGY: bool>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::engine::cpu::SimdWidth;
 
     /// Values of mixed sign and size, reproducible (a linear congruential sequence).
     fn values(n: usize) -> Vec<f32> {
@@ -213,29 +214,33 @@ mod tests {
         acc[0]
     }
 
-    /// The run sums, and with `wide` the AVX-512 kernel's, against [`plain`].
-    fn check<T: Real>(x: &[T], y: &[T], wide: bool) {
-        let _ = wide; // (read on x86_64 only)
+    /// The run sums, and those in the vector registers `simd` allows (AVX-512's, AVX2's),
+    /// against [`plain`].
+    fn check<T: Real>(x: &[T], y: &[T], simd: SimdWidth) {
+        let _ = simd; // (read on x86_64 only)
         for n in 0..x.len() {
             let (a, b) = (&x[..n], &y[..n]);
             let t: Vec<f64> = a.iter().map(|v| v.to_f64()).collect();
             let want = plain(&t).to_bits();
             assert_eq!(ordered_sum(a).to_bits(), want, "sum of {n}");
-            #[cfg(target_arch = "x86_64")]
-            if wide {
-                // SAFETY: `wide` says the CPU has AVX-512.
-                let s = unsafe { super::super::wide::ordered_sum(a) };
-                assert_eq!(s.to_bits(), want, "AVX-512 sum of {n}");
-            }
             let sq = |(p, q): (&T, &T)| p.to_f64() * p.to_f64() + q.to_f64() * q.to_f64();
             let t: Vec<f64> = a.iter().zip(b).map(sq).collect();
-            let want = plain(&t).to_bits();
-            assert_eq!(squares_sum(a, b).to_bits(), want, "squares of {n}");
+            let want_sq = plain(&t).to_bits();
+            assert_eq!(squares_sum(a, b).to_bits(), want_sq, "squares of {n}");
             #[cfg(target_arch = "x86_64")]
-            if wide {
-                // SAFETY: as above.
-                let s = unsafe { super::super::wide::squares_sum(a, b) };
-                assert_eq!(s.to_bits(), want, "AVX-512 squares of {n}");
+            // SAFETY: `simd` says the CPU has the instructions of each.
+            unsafe {
+                use super::super::wide;
+                if simd == SimdWidth::Avx512 {
+                    assert_eq!(wide::ordered_sum(a).to_bits(), want, "AVX-512 sum of {n}");
+                    let s = wide::squares_sum(a, b).to_bits();
+                    assert_eq!(s, want_sq, "AVX-512 squares of {n}");
+                }
+                if simd != SimdWidth::Baseline {
+                    assert_eq!(wide::ordered_sum_ymm(a).to_bits(), want, "AVX2 sum of {n}");
+                    let s = wide::squares_sum_ymm(a, b).to_bits();
+                    assert_eq!(s, want_sq, "AVX2 squares of {n}");
+                }
             }
         }
     }
@@ -246,12 +251,15 @@ mod tests {
         let v = |i: usize, s: f64| (i as f64 * s).sin() * 10f64.powi((i % 13) as i32 - 6);
         let x: Vec<f64> = (0..70).map(|i| v(i, 1.7)).collect();
         let y: Vec<f64> = (0..70).map(|i| v(i, 0.3)).collect();
-        let wide = super::super::simd_width() == super::super::SimdWidth::Avx512;
-        if !wide {
-            println!("SKIPPED in part: the CPU has no AVX-512, so its sums are not checked");
+        let simd = super::super::simd_width();
+        if simd != SimdWidth::Avx512 {
+            println!("SKIPPED in part: the CPU has no AVX-512, so those sums are not checked");
         }
-        check(&x, &y, wide);
+        if simd == SimdWidth::Baseline {
+            println!("SKIPPED in part: the CPU has no AVX2, so those sums are not checked");
+        }
+        check(&x, &y, simd);
         let f = |a: &[f64]| a.iter().map(|&z| z as f32).collect::<Vec<f32>>();
-        check(&f(&x), &f(&y), wide);
+        check(&f(&x), &f(&y), simd);
     }
 }

@@ -5,7 +5,7 @@
 pub enum SimdWidth {
     /// AVX-512 (16 f32 lanes), with the row kernel of `cpu/wide/`.
     Avx512,
-    /// AVX2 (8 f32 lanes).
+    /// AVX2 (8 f32 lanes), with the same row kernel in its registers.
     Avx2,
     /// What the compile target guarantees (SSE2 on x86_64, NEON on aarch64: 4 f32
     /// lanes; `bench/aarch64-check.sh` checks that an aarch64 build computes the x86_64
@@ -20,6 +20,28 @@ impl SimdWidth {
             SimdWidth::Avx512 => "avx512",
             SimdWidth::Avx2 => "avx2",
             SimdWidth::Baseline => "baseline",
+        }
+    }
+}
+
+/// The vector registers of the row kernel and the kicks of `cpu/wide/`, where the engine
+/// steps with AVX-512 or AVX2.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Width {
+    /// AVX-512: 16 f32 or 8 f64 lanes.
+    Zmm,
+    /// AVX2 with FMA: 8 f32 or 4 f64 lanes.
+    Ymm,
+}
+
+impl Width {
+    /// The row kernel's registers for `simd` (none on the baseline, or off x86_64).
+    pub fn of(simd: SimdWidth) -> Option<Width> {
+        match simd {
+            _ if !cfg!(target_arch = "x86_64") => None,
+            SimdWidth::Avx512 => Some(Width::Zmm),
+            SimdWidth::Avx2 => Some(Width::Ymm),
+            SimdWidth::Baseline => None,
         }
     }
 }

@@ -8,7 +8,8 @@ use super::grips::{Damping, GripStep};
 use super::rows::{step_block, step_block_simd};
 use super::rows::{Block, BlockOut, BondArrays, Halo, Load, Shared};
 use super::runs::add_rows;
-use super::{simd_width, CpuEngine, SimdWidth};
+use super::simd::Width;
+use super::{simd_width, CpuEngine};
 use crate::engine::tension::pull_and_power;
 use crate::model::held::Held;
 use crate::model::ClassKind;
@@ -177,7 +178,7 @@ pub(super) fn shared<'a, T: Real>(
         l: &sample.lattice,
         row_runs,
         full_rows,
-        wide: cfg!(target_arch = "x86_64") && simd_width() == SimdWidth::Avx512,
+        wide: Width::of(simd_width()),
         bonds,
         bond_class: &sample.microstructure.bond_class,
         class_kinds,

@@ -36,12 +36,12 @@ macro_rules! bond_forces {
             s: &Streams<L>,
             k: &Fixed<L>,
             c0: usize,
-            masks: [Masks; $h],
+            masks: [Masks<L>; $h],
             breaking: &mut u32,
         ) -> [[L::V; 2]; 3 * $h] {
             let n = L::N;
             let cc = each!([$($i),*], |i| c0 + (i / 3) * n);
-            let m = each!([$($i),*], |i| if M { masks[i / 3].run[i % 3] } else { L::ALL });
+            let m = each!([$($i),*], |i| if M { masks[i / 3].run[i % 3] } else { L::all() });
             let up = each!([$($i),*], |i| {
                 let row = masks[i / 3].row;
                 let at = c0 + (i / 3) * n;
@@ -76,11 +76,11 @@ macro_rules! bond_forces {
             let t = each!([$($i),*], |o| L::vadd(L::vmul(k.two, t[o]), L::vmul(dx[o], dx[o])));
             let t = each!([$($i),*], |o| L::vadd(t[o], L::vmul(dy[o], dy[o])));
             let eps = each!([$($i),*], |o| L::vadd(kk[o][2], L::vmul(t[o], kk[o][1])));
-            let acts = each!([$($i),*], |o| L::vle(eps[o], lim[o]) & m[o]);
+            let acts = each!([$($i),*], |o| L::and(L::vle(eps[o], lim[o]), m[o]));
             // Intact bonds that do not act: the bonds that break now, and where `eps` is
             // NaN (record_run_breaks, which decides, finds no break there).
             for o in [$($i),*] {
-                *breaking |= !acts[o] & L::vlt(k.zero, lim[o]) & m[o];
+                *breaking |= L::bits(L::andnot(acts[o], L::and(L::vlt(k.zero, lim[o]), m[o])));
             }
             let g = each!([$($i),*], |o| L::vadd(k.three, eps[o]));
             let g = each!([$($i),*], |o| L::vadd(k.three, L::vmul(eps[o], g[o])));

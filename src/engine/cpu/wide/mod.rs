@@ -1,7 +1,7 @@
-//! Row `j`'s bonds in AVX-512 registers, for a row whose three runs span it (no holes, no
-//! wrap bonds, row `j + 1` in the same block): the operations of [`super::rows::row_bonds`]
-//! on the same values in the same order, so its results bit for bit, in one pass over the
-//! row. Where `row_bonds` writes each run's forces to scratch rows and adds them to both
+//! Row `j`'s bonds in vector registers (AVX-512's or AVX2's), for a row whose three runs
+//! span it (no holes, no wrap bonds, row `j + 1` in the same block): the operations of
+//! [`super::rows::row_bonds`] on the same values in the same order, so its results bit
+//! for bit, in one pass over the row. Where `row_bonds` writes each run's forces to scratch rows and adds them to both
 //! ends in four more passes, with scalar loops for the lanes left over, this keeps a
 //! chunk's three bond forces in registers, adds them to row `j` and row `j + 1` at once
 //! (the horizontal bond's reaction and the row above's shifted bonds by a lane shift of
@@ -16,26 +16,42 @@ mod kicks;
 mod lanes;
 mod sums;
 
-use std::any::TypeId;
-
 use self::bonds::{chunk_bonds, pair_bonds};
 pub(in crate::engine::cpu) use self::kicks::{kick, kick_drift_clear};
-use self::lanes::{add_in, lanes_in, ld, st, sub_in, Lanes};
+use self::lanes::{add_in, lanes_in, ld, st, sub_in, Lanes, Ymm, Zmm};
 #[cfg(test)]
-pub(in crate::engine::cpu) use self::sums::ordered_sum;
-pub(in crate::engine::cpu) use self::sums::squares_sum;
+pub(in crate::engine::cpu) use self::sums::{ordered_sum, ordered_sum_ymm};
+pub(in crate::engine::cpu) use self::sums::{squares_sum, squares_sum_ymm};
 use super::rows::{record_run_breaks, Block, Consts, Shared};
+use super::simd::Width;
 use crate::model::BrokenCounts;
 use crate::real::Real;
 
+/// `$body` with `L` the register of `$w` (`Zmm` or `Ymm`) for the precision `$t`, and
+/// `$t`-typed arguments seen as that precision.
+macro_rules! for_precision {
+    ($t:ty, $w:ident, |$l:ident| $body:expr) => {{
+        if ::std::any::TypeId::of::<$t>() == ::std::any::TypeId::of::<f32>() {
+            type $l = $w<f32>;
+            $body
+        } else if ::std::any::TypeId::of::<$t>() == ::std::any::TypeId::of::<f64>() {
+            type $l = $w<f64>;
+            $body
+        } else {
+            unreachable!("Real is f32 or f64")
+        }
+    }};
+}
+pub(super) use for_precision;
+
 /// [`super::rows::row_bonds`] of row `j` (a [`super::row_runs::full_rows`] row whose next
-/// row is in the block) in AVX-512 registers.
+/// row is in the block) in the vector registers of `w`.
 ///
 /// # Safety
-/// The CPU must have AVX-512 F, and `T` must be `f32` or `f64`.
-#[inline]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+/// The CPU must have `w`'s instructions, and `T` must be `f32` or `f64`.
+#[inline(always)]
 pub(super) unsafe fn row_bonds<T: Real>(
+    w: Width,
     sh: &Shared<T>,
     blk: &mut Block<T>,
     j: usize,
@@ -43,45 +59,104 @@ pub(super) unsafe fn row_bonds<T: Real>(
     broken: &mut BrokenCounts,
     energies: &mut Vec<f64>,
 ) {
-    // SAFETY: when the type ids match, `T` is that type, so the casts change nothing.
-    macro_rules! as_is {
-        ($u:ty) => {{
-            let sh = &*(sh as *const Shared<T> as *const Shared<$u>);
-            let blk = &mut *(blk as *mut Block<T> as *mut Block<$u>);
-            let scratch = &mut *(scratch as *mut [Vec<T>; 3] as *mut [Vec<$u>; 3]);
+    match w {
+        Width::Zmm => row_bonds_zmm(sh, blk, j, scratch, broken, energies),
+        Width::Ymm => row_bonds_ymm(sh, blk, j, scratch, broken, energies),
+    }
+}
+
+/// `row::<L, ..>` for this row's energy and constants, `L` of precision `T`.
+macro_rules! row_of {
+    ($w:ident, $row:ident, $sh:ident, $blk:ident, $j:ident, $scratch:ident, $broken:ident,
+     $energies:ident) => {
+        for_precision!(T, $w, |L| {
+            // SAFETY: `L::T` is `T`, so the casts change nothing.
+            let sh = &*($sh as *const Shared<T> as *const Shared<<L as Lanes>::T>);
+            let blk = &mut *($blk as *mut Block<T> as *mut Block<<L as Lanes>::T>);
+            let scratch = &mut *($scratch as *mut [Vec<T>; 3] as *mut [Vec<<L as Lanes>::T>; 3]);
             let per_bond = matches!(sh.bonds.consts, Consts::PerBond { .. });
+            let (j, broken, energies) = ($j, $broken, $energies);
             match (sh.energy, per_bond) {
-                (false, false) => row::<$u, false, false>(sh, blk, j, scratch, broken, energies),
-                (false, true) => row::<$u, false, true>(sh, blk, j, scratch, broken, energies),
-                (true, false) => row::<$u, true, false>(sh, blk, j, scratch, broken, energies),
-                (true, true) => row::<$u, true, true>(sh, blk, j, scratch, broken, energies),
+                (false, false) => $row::<L, false, false>(sh, blk, j, scratch, broken, energies),
+                (false, true) => $row::<L, false, true>(sh, blk, j, scratch, broken, energies),
+                (true, false) => $row::<L, true, false>(sh, blk, j, scratch, broken, energies),
+                (true, true) => $row::<L, true, true>(sh, blk, j, scratch, broken, energies),
             }
-        }};
-    }
-    if TypeId::of::<T>() == TypeId::of::<f32>() {
-        as_is!(f32)
-    } else if TypeId::of::<T>() == TypeId::of::<f64>() {
-        as_is!(f64)
-    } else {
-        unreachable!("Real is f32 or f64")
-    }
+        })
+    };
+}
+
+/// [`row_bonds`] in AVX-512 registers.
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+unsafe fn row_bonds_zmm<T: Real>(
+    sh: &Shared<T>,
+    blk: &mut Block<T>,
+    j: usize,
+    scratch: &mut [Vec<T>; 3],
+    broken: &mut BrokenCounts,
+    energies: &mut Vec<f64>,
+) {
+    row_of!(Zmm, row_zmm, sh, blk, j, scratch, broken, energies)
+}
+
+/// [`row_bonds`] in AVX2 registers.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn row_bonds_ymm<T: Real>(
+    sh: &Shared<T>,
+    blk: &mut Block<T>,
+    j: usize,
+    scratch: &mut [Vec<T>; 3],
+    broken: &mut BrokenCounts,
+    energies: &mut Vec<f64>,
+) {
+    row_of!(Ymm, row_ymm, sh, blk, j, scratch, broken, energies)
+}
+
+/// [`row`] compiled for AVX-512.
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+unsafe fn row_zmm<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
+    sh: &Shared<L::T>,
+    blk: &mut Block<L::T>,
+    j: usize,
+    scratch: &mut [Vec<L::T>; 3],
+    broken: &mut BrokenCounts,
+    energies: &mut Vec<f64>,
+) {
+    row::<L, ENERGY, PER_BOND>(sh, blk, j, scratch, broken, energies)
+}
+
+/// [`row`] compiled for AVX2.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn row_ymm<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
+    sh: &Shared<L::T>,
+    blk: &mut Block<L::T>,
+    j: usize,
+    scratch: &mut [Vec<L::T>; 3],
+    broken: &mut BrokenCounts,
+    energies: &mut Vec<f64>,
+) {
+    row::<L, ENERGY, PER_BOND>(sh, blk, j, scratch, broken, energies)
 }
 
 /// Row `j`'s arrays at column 0 (wrapping pointers: a run that starts at column 1 has its
 /// column-0 lane masked), as the chunks read and write them.
-struct Streams<L> {
+struct Streams<L: Lanes> {
     /// Row `j`'s displacements, and row `j + 1`'s at the far end of column 0's +60 bond.
-    u: [*const L; 2],
-    ua: [*const L; 2],
+    u: [*const L::T; 2],
+    ua: [*const L::T; 2],
     /// Each run's limits.
-    lim: [*const L; 3],
+    lim: [*const L::T; 3],
     /// With per-bond constants: each run's `k12`, `1/r0^2`, `eps0` and `A`.
-    k: [[*const L; 4]; 3],
+    k: [[*const L::T; 4]; 3],
     /// Row `j`'s forces and row `j + 1`'s.
-    f: [*mut L; 2],
-    fa: [*mut L; 2],
+    f: [*mut L::T; 2],
+    fa: [*mut L::T; 2],
     /// Each run's energies.
-    se: [*mut L; 3],
+    se: [*mut L::T; 3],
 }
 
 /// The values every chunk of a row uses.
@@ -104,20 +179,44 @@ struct Fixed<L: Lanes> {
 struct LineAligned(#[allow(dead_code)] [u8; 64]);
 
 /// A chunk's lanes: in the row, in each run, and with a left neighbour in the row.
-#[derive(Clone, Copy)]
-struct Masks {
-    row: u32,
-    run: [u32; 3],
-    left: u32,
+struct Masks<L: Lanes> {
+    row: L::M,
+    run: [L::M; 3],
+    left: L::M,
 }
 
-#[inline]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+impl<L: Lanes> Masks<L> {
+    /// The masks of the chunk at column `c0` of a row of `nx` whose runs' bonds start at
+    /// the columns of `runs`. (A function, not a closure: a closure would not inherit the
+    /// kernel's target features, and its call would leave every vector register to be
+    /// saved: 1.06x with AVX2.)
+    #[inline(always)]
+    unsafe fn at(c0: usize, nx: usize, runs: &[std::ops::Range<usize>; 3]) -> Self {
+        let n = L::N;
+        let run = |o: usize| lanes_in(n, c0, runs[o].start, runs[o].end);
+        Masks {
+            row: L::mask(lanes_in(n, c0, 0, nx)),
+            run: [L::mask(run(0)), L::mask(run(1)), L::mask(run(2))],
+            left: L::mask(lanes_in(n, c0, 1, nx)),
+        }
+    }
+}
+
+impl<L: Lanes> Clone for Masks<L> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<L: Lanes> Copy for Masks<L> {}
+
+/// The row kernel in registers `L`, inlined into its copy for `L`'s instructions.
+#[inline(always)]
 unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
-    sh: &Shared<L>,
-    blk: &mut Block<L>,
+    sh: &Shared<L::T>,
+    blk: &mut Block<L::T>,
     j: usize,
-    scratch: &mut [Vec<L>; 3],
+    scratch: &mut [Vec<L::T>; 3],
     broken: &mut BrokenCounts,
     energies: &mut Vec<f64>,
 ) {
@@ -125,6 +224,7 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
     let line = LineAligned([0; 64]);
     std::hint::black_box(&line);
     let (l, n) = (sh.l, L::N);
+    let (zero, one) = (<L::T as Real>::ZERO, <L::T as Real>::ONE);
     let nx = l.nx;
     let runs = &l.runs[sh.row_runs[j].clone()];
     let odd = j % 2 == 1;
@@ -173,11 +273,11 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
             L::splat(k[2]),
             L::splat(k[3]),
         ],
-        Consts::PerBond { .. } => [L::splat(L::ZERO); 4],
+        Consts::PerBond { .. } => [L::splat(zero); 4],
     };
     let rv = |o: usize| {
         let v = l.reference_vector(runs[o].orientation);
-        [L::from_f64(v[0]), L::from_f64(v[1])]
+        [L::T::from_f64(v[0]), L::T::from_f64(v[1])]
     };
     let r = [rv(0), rv(1), rv(2)];
     let k = Fixed {
@@ -187,27 +287,23 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
             [L::splat(r[1][0]), L::splat(r[1][1])],
             [L::splat(r[2][0]), L::splat(r[2][1])],
         ],
-        zero: L::splat(L::ZERO),
-        one: L::splat(L::ONE),
-        two: L::splat(L::ONE + L::ONE),
-        three: L::splat(L::from_f64(3.0)),
+        zero: L::splat(zero),
+        one: L::splat(one),
+        two: L::splat(one + one),
+        three: L::splat(L::T::from_f64(3.0)),
     };
     let len = [0, 1, 2].map(|o| runs[o].len as usize);
-    let masks = |c0: usize| Masks {
-        row: lanes_in(n, c0, 0, nx),
-        run: [0, 1, 2].map(|o| lanes_in(n, c0, i0[o], i0[o] + len[o])),
-        left: lanes_in(n, c0, 1, nx),
-    };
-    let full = Masks {
-        row: L::ALL,
-        run: [L::ALL; 3],
-        left: L::ALL,
+    let runs_at = [0, 1, 2].map(|o| i0[o]..i0[o] + len[o]);
+    let full = Masks::<L> {
+        row: L::all(),
+        run: [L::all(); 3],
+        left: L::all(),
     };
     let mut prev = [[k.zero; 2]; 3];
     let mut breaking = 0u32;
     let mut c0 = 0;
     while c0 < nx {
-        if c0 > 0 && c0 + 2 * n < nx {
+        if L::PAIRS && c0 > 0 && c0 + 2 * n < nx {
             // Two inner chunks side by side.
             let f = pair_bonds::<L, ENERGY, PER_BOND, false>(&s, &k, c0, [full; 2], &mut breaking);
             let (f0, f1) = ([f[0], f[1], f[2]], [f[3], f[4], f[5]]);
@@ -238,15 +334,18 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
         match (c0 > 0 && c0 + n < nx, odd) {
             (true, true) => one!(true, false, full),
             (true, false) => one!(false, false, full),
-            (false, true) => one!(true, true, masks(c0)),
-            (false, false) => one!(false, true, masks(c0)),
+            (false, true) => one!(true, true, Masks::at(c0, nx, &runs_at)),
+            (false, false) => one!(false, true, Masks::at(c0, nx, &runs_at)),
         }
         c0 += n;
     }
     if !odd {
         // Row j + 1's last chunk: the -60 bonds from its columns c + 1 are all in.
         let cp = c0 - n;
-        let ms = [lanes_in(n, cp, 0, nx), lanes_in(n, cp, 0, nx - 1)];
+        let ms = [
+            L::mask(lanes_in(n, cp, 0, nx)),
+            L::mask(lanes_in(n, cp, 0, nx - 1)),
+        ];
         for (a, fa) in s.fa.iter().enumerate() {
             let from_m60 = L::from_right(prev[2][a], k.zero);
             below::<L, true>(fa.add(cp), ms, [prev[1][a], from_m60]);
@@ -263,7 +362,7 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
             record_run_breaks(sh, r, u, limit, states, broken);
         }
         if ENERGY {
-            energies.push(sums::ordered_sum(&scratch[o][..len]));
+            energies.push(L::ordered_sum(&scratch[o][..len]));
         }
     }
 }
@@ -282,7 +381,7 @@ unsafe fn chunk<
     s: &Streams<L>,
     k: &Fixed<L>,
     c0: usize,
-    m: Masks,
+    m: Masks<L>,
     prev: &mut [[L::V; 2]; 3],
     breaking: &mut u32,
 ) {
@@ -295,7 +394,7 @@ unsafe fn chunk<
 unsafe fn accumulate<L: Lanes, const ODD: bool, const M: bool>(
     s: &Streams<L>,
     c0: usize,
-    m: Masks,
+    m: Masks<L>,
     f: [[L::V; 2]; 3],
     prev: &mut [[L::V; 2]; 3],
 ) {
@@ -317,7 +416,7 @@ unsafe fn accumulate<L: Lanes, const ODD: bool, const M: bool>(
             // previous chunk's columns lie inside the row, so no lane is masked.
             let from_m60 = L::from_right(prev[2][a], f[2][a]);
             let at = s.fa[a].add(c0 - L::N);
-            below::<L, false>(at, [L::ALL; 2], [prev[1][a], from_m60]);
+            below::<L, false>(at, [L::all(); 2], [prev[1][a], from_m60]);
         }
     }
     *prev = f;
@@ -329,9 +428,9 @@ unsafe fn accumulate<L: Lanes, const ODD: bool, const M: bool>(
 /// row (the masks' union), so the values there before are not read: a ring slot need not
 /// be cleared for them ([`super::row_kicks::drift_ahead`]).
 #[inline(always)]
-unsafe fn below<L: Lanes, const M: bool>(at: *mut L, m: [u32; 2], f: [L::V; 2]) {
-    let mut v = L::splat(L::ZERO);
+unsafe fn below<L: Lanes, const M: bool>(at: *mut L::T, m: [L::M; 2], f: [L::V; 2]) {
+    let mut v = L::splat(<L::T as Real>::ZERO);
     v = sub_in::<L, M>(m[0], v, f[0]);
     v = sub_in::<L, M>(m[1], v, f[1]);
-    st::<L, M>(at, m[0] | m[1], v);
+    st::<L, M>(at, L::or(m[0], m[1]), v);
 }
