@@ -21,7 +21,7 @@ macro_rules! each {
 /// Each step is taken for every chain in turn, so the core always has independent work
 /// (one run after the other left it waiting on one chain; twelve chains, on four chunks,
 /// spill registers). With `M`, lanes outside the masks are not read and their forces
-/// not used. Bonds that break now go into `breaking`; with `ENERGY`, each bond's energy
+/// not used. Bonds that break now go into the lanes of `breaking`; with `ENERGY`, each bond's energy
 /// to its run's energies.
 macro_rules! bond_forces {
     ($(#[$doc:meta])* $name:ident, $h:literal, [$($i:literal),*]) => {
@@ -37,7 +37,7 @@ macro_rules! bond_forces {
             k: &Fixed<L>,
             c0: usize,
             masks: [Masks<L>; $h],
-            breaking: &mut u32,
+            breaking: &mut L::M,
         ) -> [[L::V; 2]; 3 * $h] {
             let n = L::N;
             let cc = each!([$($i),*], |i| c0 + (i / 3) * n);
@@ -80,7 +80,8 @@ macro_rules! bond_forces {
             // Intact bonds that do not act: the bonds that break now, and where `eps` is
             // NaN (record_run_breaks, which decides, finds no break there).
             for o in [$($i),*] {
-                *breaking |= L::bits(L::andnot(acts[o], L::and(L::vlt(k.zero, lim[o]), m[o])));
+                let now = L::andnot(acts[o], L::and(L::vlt(k.zero, lim[o]), m[o]));
+                *breaking = L::or(*breaking, now);
             }
             let g = each!([$($i),*], |o| L::vadd(k.three, eps[o]));
             let g = each!([$($i),*], |o| L::vadd(k.three, L::vmul(eps[o], g[o])));

@@ -160,9 +160,23 @@ unsafe fn kick_drift_lanes<L: Lanes, const TWICE: bool, const CLEAR: bool>(
         at::<L, false, TWICE, CLEAR>([pv.add(i), pu.add(i), pf.add(i)], L::all(), [hv, dtv, zero]);
         i += L::N;
     }
-    if i < len {
+    if i < len && L::MASKED_TAILS {
         let m = L::mask(lanes_in(L::N, i, 0, len));
         at::<L, true, TWICE, CLEAR>([pv.add(i), pu.add(i), pf.add(i)], m, [hv, dtv, zero]);
+    } else {
+        // The same operations, lane by lane.
+        for k in i..len {
+            let hf = h * f[k];
+            let mut nv = v[k] + hf;
+            if TWICE {
+                nv += hf;
+            }
+            v[k] = nv;
+            u[k] += dt * nv;
+            if CLEAR {
+                f[k] = <L::T as Real>::ZERO;
+            }
+        }
     }
 }
 
@@ -186,7 +200,11 @@ unsafe fn kick_lanes<L: Lanes>(v: &mut [L::T], f: &[L::T], h: L::T) {
         at::<L, false>(pv.add(i), pf.add(i), L::all(), hv);
         i += L::N;
     }
-    if i < len {
+    if i < len && L::MASKED_TAILS {
         at::<L, true>(pv.add(i), pf.add(i), L::mask(lanes_in(L::N, i, 0, len)), hv);
+    } else {
+        for k in i..len {
+            v[k] += h * f[k];
+        }
     }
 }

@@ -25,11 +25,14 @@ pub(in crate::engine::cpu) trait Lanes {
     type M: Copy;
     /// Lanes in a register.
     const N: usize;
-    /// Whether the row kernel steps inner chunks two at a time (six chains side by side),
-    /// which needs more registers than AVX2 has.
-    const PAIRS: bool;
+    /// Whether the kicks take a row's last lanes in masked loads and stores (cheap with
+    /// AVX-512's mask registers) rather than lane by lane (AVX2's masked stores take
+    /// many cycles on Zen).
+    const MASKED_TAILS: bool;
     /// Every lane.
     unsafe fn all() -> Self::M;
+    /// No lane.
+    unsafe fn none() -> Self::M;
     /// The lanes of `bits` (bit `k`: lane `k`).
     unsafe fn mask(bits: u32) -> Self::M;
     /// A mask's lanes as bits.
@@ -87,10 +90,14 @@ macro_rules! lanes {
             type V = $v;
             type M = u32;
             const N: usize = $n;
-            const PAIRS: bool = true;
+            const MASKED_TAILS: bool = true;
             #[inline(always)]
             unsafe fn all() -> u32 {
                 (1u32 << $n) - 1
+            }
+            #[inline(always)]
+            unsafe fn none() -> u32 {
+                0
             }
             #[inline(always)]
             unsafe fn mask(bits: u32) -> u32 {
@@ -262,8 +269,6 @@ pub(super) fn lanes_in(n: usize, c0: usize, lo: usize, hi: usize) -> u32 {
     }
 }
 
-const PAIRS_YMM: bool = true;
-
 /// `impl Lanes for Ymm<_>` for one precision, from its intrinsics' names; `$lane` is a
 /// lane's bytes (for the lane shifts) and `$mask` makes the lanes of a bit mask.
 macro_rules! ymm {
@@ -277,11 +282,16 @@ macro_rules! ymm {
             type V = $v;
             type M = $v;
             const N: usize = $n;
-            const PAIRS: bool = PAIRS_YMM;
+            const MASKED_TAILS: bool = false;
             #[inline]
             #[target_feature(enable = "avx2,fma")]
             unsafe fn all() -> $v {
                 $from_int(_mm256_set1_epi32(-1))
+            }
+            #[inline]
+            #[target_feature(enable = "avx2,fma")]
+            unsafe fn none() -> $v {
+                $from_int(_mm256_setzero_si256())
             }
             #[inline]
             #[target_feature(enable = "avx2,fma")]

@@ -300,10 +300,11 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
         left: L::all(),
     };
     let mut prev = [[k.zero; 2]; 3];
-    let mut breaking = 0u32;
+    // The lanes of bonds that break now, in any chunk: one test after the row.
+    let mut breaking = L::none();
     let mut c0 = 0;
     while c0 < nx {
-        if L::PAIRS && c0 > 0 && c0 + 2 * n < nx {
+        if c0 > 0 && c0 + 2 * n < nx {
             // Two inner chunks side by side.
             let f = pair_bonds::<L, ENERGY, PER_BOND, false>(&s, &k, c0, [full; 2], &mut breaking);
             let (f0, f1) = ([f[0], f[1], f[2]], [f[3], f[4], f[5]]);
@@ -353,7 +354,7 @@ unsafe fn row<L: Lanes, const ENERGY: bool, const PER_BOND: bool>(
     }
     for (o, r) in runs.iter().enumerate() {
         let (p0, q0, len) = (r.p0 as usize - blk.base, r.q0() - blk.base, r.len as usize);
-        if breaking != 0 {
+        if L::bits(breaking) != 0 {
             // record_breaks finds which (if any) of the run's bonds broke.
             let u = [&blk.ux[p0..], &blk.uy[p0..], &blk.ux[q0..], &blk.uy[q0..]];
             let local = r.first_bond as usize - blk.first_bond;
@@ -383,7 +384,7 @@ unsafe fn chunk<
     c0: usize,
     m: Masks<L>,
     prev: &mut [[L::V; 2]; 3],
-    breaking: &mut u32,
+    breaking: &mut L::M,
 ) {
     let f = chunk_bonds::<L, ENERGY, PER_BOND, M>(s, k, c0, [m], breaking);
     accumulate::<L, ODD, M>(s, c0, m, f, prev);
