@@ -21,8 +21,8 @@ macro_rules! each {
 /// Each step is taken for every chain in turn, so the core always has independent work
 /// (one run after the other left it waiting on one chain; twelve chains, on four chunks,
 /// spill registers). With `M`, lanes outside the masks are not read and their forces
-/// not used. Bonds that break now go into the lanes of `breaking`; with `ENERGY`, each bond's energy
-/// to its run's energies.
+/// not used. Bonds that break now go into the lanes of `breaking`; with `ENERGY`, each
+/// bond's energy to its run's energies.
 macro_rules! bond_forces {
     ($(#[$doc:meta])* $name:ident, $h:literal, [$($i:literal),*]) => {
         $(#[$doc])*

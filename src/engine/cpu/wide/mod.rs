@@ -1,11 +1,13 @@
 //! Row `j`'s bonds in vector registers (AVX-512's or AVX2's), for a row whose three runs
 //! span it (no holes, no wrap bonds, row `j + 1` in the same block): the operations of
 //! [`super::rows::row_bonds`] on the same values in the same order, so its results bit
-//! for bit, in one pass over the row. Where `row_bonds` writes each run's forces to scratch rows and adds them to both
-//! ends in four more passes, with scalar loops for the lanes left over, this keeps a
-//! chunk's three bond forces in registers, adds them to row `j` and row `j + 1` at once
-//! (the horizontal bond's reaction and the row above's shifted bonds by a lane shift of
-//! the neighbouring chunk's forces), and handles the row's ends with masked lanes.
+//! for bit, in one pass over the row. Where `row_bonds` writes each run's forces to
+//! scratch rows and adds them to both ends in four more passes, with scalar loops for the
+//! lanes left over, this keeps a chunk's three bond forces in registers, adds them to row
+//! `j` and row `j + 1` at once (the horizontal bond's reaction and the row above's shifted
+//! bonds by a lane shift of the neighbouring chunk's forces), and handles the row's ends
+//! with masked lanes. AVX2 has 16 registers to AVX-512's 32, so its pairs of chunks spill
+//! some, yet ran 1.1-1.2x faster than its chunks one at a time (bench/RESULTS.md).
 //!
 //! Per particle the order of additions is `row_bonds`'s: row `j` gets `+F(0)` (its own
 //! horizontal bond), `-F(0)` of the bond from its left neighbour, then `+F(+60)` and
@@ -15,6 +17,8 @@ mod bonds;
 mod kicks;
 mod lanes;
 mod sums;
+mod ymm;
+mod zmm;
 
 use self::bonds::{chunk_bonds, pair_bonds};
 pub(in crate::engine::cpu) use self::kicks::{kick, kick_drift_clear};
