@@ -177,18 +177,11 @@ pub(super) fn row_squares<T: Real>(
     let r = (j * nx - base)..((j + 1) * nx - base);
     let (v, u) = ([&vx[r.clone()], &vy[r.clone()]], [&ux[r.clone()], &uy[r]]);
     #[cfg(target_arch = "x86_64")]
-    match wide {
-        // SAFETY: `wide` says the CPU has AVX-512 or AVX2; engines compute in f32 or f64.
-        Some(Width::Zmm) => unsafe {
-            use super::wide::squares_sum as sum;
-            return [sum(v[0], v[1]), sum(u[0], u[1])];
-        },
-        // SAFETY: as above.
-        Some(Width::Ymm) => unsafe {
-            use super::wide::squares_sum_ymm as sum;
-            return [sum(v[0], v[1]), sum(u[0], u[1])];
-        },
-        None => {}
+    if let Some(w) = wide {
+        use super::wide::squares_sum_in as sum;
+        // SAFETY: `wide` says the CPU has `w`'s instructions; engines compute in f32 or
+        // f64.
+        return unsafe { [sum(w, v[0], v[1]), sum(w, u[0], u[1])] };
     }
     let _ = wide;
     [squares_sum(v[0], v[1]), squares_sum(u[0], u[1])]

@@ -73,7 +73,7 @@ pub(in crate::engine::cpu) trait Lanes {
     unsafe fn from_left(prev: Self::V, cur: Self::V) -> Self::V;
     /// `[cur[1], .., cur[N - 1], next[0]]`: each lane gets its right neighbour's value.
     unsafe fn from_right(cur: Self::V, next: Self::V) -> Self::V;
-    /// `runs::ordered_sum(x)`, in registers of this width where that is written.
+    /// `runs::ordered_sum(x)`, the same sum in registers of this width (`super::sums`).
     unsafe fn ordered_sum(x: &[Self::T]) -> f64;
 }
 

@@ -25,6 +25,7 @@ pub(in crate::engine::cpu) use self::kicks::{kick, kick_drift_clear};
 use self::lanes::{add_in, lanes_in, ld, st, sub_in, Lanes, Ymm, Zmm};
 #[cfg(test)]
 pub(in crate::engine::cpu) use self::sums::{ordered_sum, ordered_sum_ymm};
+#[cfg(test)]
 pub(in crate::engine::cpu) use self::sums::{squares_sum, squares_sum_ymm};
 use super::rows::{record_run_breaks, Block, Consts, Shared};
 use super::simd::Width;
@@ -66,6 +67,18 @@ pub(super) unsafe fn row_bonds<T: Real>(
     match w {
         Width::Zmm => row_bonds_zmm(sh, blk, j, scratch, broken, energies),
         Width::Ymm => row_bonds_ymm(sh, blk, j, scratch, broken, energies),
+    }
+}
+
+/// `runs::squares_sum(a, b)` (a row's `|v|^2` or `|u|^2`) in the vector registers of `w`.
+///
+/// # Safety
+/// As [`row_bonds`].
+#[inline(always)]
+pub(super) unsafe fn squares_sum_in<T: Real>(w: Width, a: &[T], b: &[T]) -> f64 {
+    match w {
+        Width::Zmm => sums::squares_sum(a, b),
+        Width::Ymm => sums::squares_sum_ymm(a, b),
     }
 }
 

@@ -1,8 +1,8 @@
-//! The observation's f64 sums of a row in AVX-512 registers: [`super::super::runs`]'
-//! `ordered_sum` and `squares_sum`, whose sixteen lanes are two registers of eight f64,
-//! added in the same order (term `i` into lane `i % 16`, then strides 8, 4, 2, 1), so
-//! the same numbers bit for bit. The scalar loops took a tenth of a run's time on the
-//! steps before an observation.
+//! The observation's f64 sums of a row in vector registers: [`super::super::runs`]'
+//! `ordered_sum` and `squares_sum`, whose sixteen lanes are two AVX-512 registers of
+//! eight f64 (or four AVX2 registers of four), added in the same order (term `i` into
+//! lane `i % 16`, then strides 8, 4, 2, 1), so the same numbers bit for bit. The scalar
+//! loops took a tenth of a run's time on the steps before an observation.
 
 use std::any::TypeId;
 use std::arch::x86_64::*;
