@@ -1,7 +1,8 @@
 //! The CPU engine's schedules and thread counts give one result, to the bit: one run split
 //! over threads by blocks of rows equals the one-thread run, and the one-pass step (whose
 //! last step before an observation also adds up the potential energy) equals the
-//! stage-by-stage passes it replaced (with their separate energy pass).
+//! stage-by-stage passes it replaced (with their separate energy pass), whether it makes
+//! two steps a pass (the default) or one.
 
 mod common;
 
@@ -46,6 +47,8 @@ fn check_threads<T: Real>(s: &Sample, threads: &[usize]) {
     }
     let passes = run(s, CpuEngine::<T>::with_schedule(s, Schedule::Passes));
     same(&format!("passes, {}", T::NAME), &passes, &one);
+    let rows = run(s, CpuEngine::<T>::with_schedule(s, Schedule::Rows));
+    same(&format!("a pass a step, {}", T::NAME), &rows, &one);
 }
 
 #[test]

@@ -382,8 +382,8 @@ fn scaling_work(s: &str) -> std::result::Result<f64, String> {
     }
 }
 
-/// The CPU step schedules side by side: the one-pass step against the stage-by-stage
-/// passes it replaced, one thread, one run each, alternated.
+/// The CPU step schedules side by side: two steps a pass, one step a pass, and the
+/// stage-by-stage passes they replaced, one thread, one run each, alternated.
 fn schedule_rows(args: &BenchArgs, out: &mut Vec<ScheduleRow>) -> Result<()> {
     println!("one run, one thread: the step's schedules side by side (median of 5, alternated)");
     println!(
@@ -398,10 +398,12 @@ fn schedule_rows(args: &BenchArgs, out: &mut Vec<ScheduleRow>) -> Result<()> {
                 r.schedule, r.precision, r.simd, r.seconds, r.particle_steps_per_second
             );
         }
+        let rate = |i: usize| rows[i].particle_steps_per_second;
         println!(
-            "         {}: rows / passes = {:.2}",
+            "         {}: pairs / rows = {:.2}, rows / passes = {:.2}",
             precision.name(),
-            rows[0].particle_steps_per_second / rows[1].particle_steps_per_second
+            rate(0) / rate(1),
+            rate(1) / rate(2)
         );
         out.extend(rows);
     }

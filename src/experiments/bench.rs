@@ -43,8 +43,8 @@ pub fn reference_sample(precision: Precision, steps: u32, seed: u64) -> Result<S
 /// runs alternated with the other schedule's (so both see the same machine state).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ScheduleRow {
-    /// `"rows"` (one pass per step, the engine's step) or `"passes"` (a pass per stage,
-    /// the step before it).
+    /// `"pairs"` (one pass per two steps, the engine's step), `"rows"` (one pass per
+    /// step) or `"passes"` (a pass per stage, the step before those).
     pub schedule: String,
     /// Precision.
     pub precision: String,
@@ -59,7 +59,7 @@ pub struct ScheduleRow {
 }
 
 /// Times the CPU step schedules side by side on one reference run each, alternated
-/// `repeats` times; one row per schedule (rows first).
+/// `repeats` times; one row per schedule (pairs, rows, passes).
 pub fn bench_schedules(
     precision: Precision,
     steps: u32,
@@ -68,7 +68,11 @@ pub fn bench_schedules(
     use crate::engine::cpu::{simd_width, CpuEngine, Schedule};
     use crate::engine::{run_to_end, Engine};
     let sample = reference_sample(precision, steps, 1)?;
-    let schedules = [(Schedule::Rows, "rows"), (Schedule::Passes, "passes")];
+    let schedules = [
+        (Schedule::Pairs, "pairs"),
+        (Schedule::Rows, "rows"),
+        (Schedule::Passes, "passes"),
+    ];
     let mut times = vec![Vec::new(); schedules.len()];
     for _ in 0..repeats.max(1) {
         for (i, &(schedule, _)) in schedules.iter().enumerate() {

@@ -4,35 +4,40 @@
 use std::ops::Range;
 
 use super::lines::Lines;
-use super::rows::{bond_run, per_bond, sub_from, Block, Consts, Forces, Halo, Shared};
+use super::rows::{
+    bond_run, per_bond, step_block_simd, sub_from, Block, Consts, Forces, Halo, Shared,
+};
 use crate::lattice::Orientation;
 use crate::real::Real;
 
 /// The halo of the block starting at row `e` (>= 1), from the state at the start of the
 /// step (read only): rows `e - 1` and `e` drifted as [`super::row_kicks::kick_drift_row`]
 /// drifts them (or as they are, with [`Shared::drifted`]), and row `e - 1`'s bond forces
-/// on row `e` as [`super::rows::row_bonds`] adds them to the cleared row. Limits are read, not written: a bond that breaks now
-/// acts as broken either way.
+/// on row `e` as [`super::rows::row_bonds`] adds them to the cleared row. Limits are read,
+/// not written: a bond that breaks now acts as broken either way. The arrays start at
+/// particle `base` and `limit` at bond `bond_base` (both 0 for the engine's arrays).
 pub(super) fn halo<T: Real>(
     sh: &Shared<T>,
     e: usize,
     [u, v, f]: [[&[T]; 2]; 3],
     limit: &[T],
+    (base, bond_base): (usize, usize),
     scratch: &mut [Vec<T>; 3],
 ) -> Halo<T> {
     let nx = sh.l.nx;
     let ny = sh.l.ny;
     let drifted = |row: usize, c: usize| -> Vec<T> {
         (row * nx..(row + 1) * nx)
-            .map(|p| {
+            .map(|q| {
+                let p = q - base;
                 if sh.drifted {
                     return u[c][p]; // drifted at the end of the last step
                 }
-                if sh.held.site(p - row * nx, row, nx, ny) {
+                if sh.held.site(q - row * nx, row, nx, ny) {
                     return T::ZERO;
                 }
                 if let Some(g) = sh.grip.as_ref().filter(|g| g.axis == c) {
-                    let i = p - row * nx;
+                    let i = q - row * nx;
                     if let Some((_, which)) = g.in_row(row).find(|&(k, _)| k == i) {
                         return g.u_at(row, i, which);
                     }
@@ -63,7 +68,7 @@ pub(super) fn halo<T: Real>(
         let [sx, sy, se] = scratch;
         let (sx, sy, se) = (&mut sx[..len], &mut sy[..len], &mut se[..len]);
         let u = [&below_x[p..], &below_y[p..], &h.ux[q..], &h.uy[q..]];
-        let limit = &limit[bonds.clone()];
+        let limit = &limit[b0 - bond_base..b0 - bond_base + len];
         match &sh.bonds.consts {
             Consts::Uniform(k) => bond_run::<T, false>(r, u, k, limit, sx, sy, se),
             c @ Consts::PerBond { .. } => {
@@ -74,6 +79,57 @@ pub(super) fn halo<T: Real>(
         sub_from(&mut h.fy[q..q + len], sy);
     }
     h
+}
+
+/// The engine's state as a step starts, read only: `u`, `v` and `f` (x and y), the bonds'
+/// limits and break steps.
+pub(super) type StepState<'a, T> = ([[&'a [T]; 2]; 3], &'a [T], &'a [u32]);
+
+/// The halo of the block starting at row `e` (>= 1) for the second step of a pair (`sh`,
+/// `cpu/pairs.rs`), from the state at the start of the first (read only): the first step
+/// made on copies of rows `e - 2` to `e` (with the halo of row `e + 1`), which leaves rows
+/// `e - 1` and `e` as it leaves them in the engine's arrays (row `e - 2`'s forces lack
+/// row `e - 3`'s bonds, but nothing here reads it), then [`halo`] of those.
+pub(super) fn halo_after<T: Real>(
+    sh: [&Shared<T>; 2],
+    e: usize,
+    (uvf, limit, break_step): StepState<'_, T>,
+    scratch: &mut [Vec<T>; 3],
+) -> Halo<T> {
+    let l = sh[0].l;
+    let nx = l.nx;
+    let rows = e.saturating_sub(2)..e + 1;
+    let first_bond = |j| first_bond(sh[0], j);
+    let (p, b) = (
+        rows.start * nx..rows.end * nx,
+        first_bond(rows.start)..first_bond(rows.end),
+    );
+    let [[ux, uy], [vx, vy], [fx, fy]] = uvf.map(|c| c.map(|a| a[p.clone()].to_vec()));
+    let (mut ux, mut uy, mut vx, mut vy, mut fx, mut fy) = (ux, uy, vx, vy, fx, fy);
+    let (mut lim, mut bs) = (limit[b.clone()].to_vec(), break_step[b.clone()].to_vec());
+    let n = 2 * super::forces::ring_slot::<T>(nx);
+    let (mut rx, mut ry) = (Lines::<T>::zeros(n), Lines::<T>::zeros(n));
+    let above = (rows.end < l.ny).then(|| halo(sh[0], rows.end, uvf, limit, (0, 0), scratch));
+    let mut blk = Block {
+        rows: rows.clone(),
+        base: p.start,
+        first_bond: b.start,
+        ux: &mut ux,
+        uy: &mut uy,
+        vx: &mut vx,
+        vy: &mut vy,
+        f: Forces {
+            fx: &mut fx,
+            fy: &mut fy,
+            base: p.start,
+            ring: Some([&mut rx[..], &mut ry[..]]),
+        },
+        limit: &mut lim,
+        break_step: &mut bs,
+    };
+    step_block_simd(sh[0], &mut blk, None, above.as_ref(), scratch);
+    let copies = [[&ux[..], &uy[..]], [&vx[..], &vy[..]], [&fx[..], &fy[..]]];
+    halo(sh[1], e, copies, &lim, (p.start, b.start), scratch)
 }
 
 /// The blocks' mutable views of the particle arrays (`u`, `v`, `f`, x and y) and break
@@ -88,11 +144,7 @@ pub(super) fn split_blocks<'a, T: Real>(
 ) -> Vec<Block<'a, T>> {
     let mut rings = rings.map(|r| r.iter_mut());
     let nx = sh.l.nx;
-    let first_bond = |j: usize| {
-        sh.row_runs
-            .get(j)
-            .map_or(sh.l.n_bonds(), |r| sh.l.runs[r.start].first_bond as usize)
-    };
+    let first_bond = |j| first_bond(sh, j);
     let mut rest = arrays;
     let mut bonds_rest = break_step;
     let mut limits_rest = limit;
@@ -134,4 +186,11 @@ pub(super) fn split_blocks<'a, T: Real>(
         });
     }
     out
+}
+
+/// The first bond of row `j`'s runs (all bonds for `j` past the last row).
+fn first_bond<T>(sh: &Shared<T>, j: usize) -> usize {
+    sh.row_runs
+        .get(j)
+        .map_or(sh.l.n_bonds(), |r| sh.l.runs[r.start].first_bond as usize)
 }

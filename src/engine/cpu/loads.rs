@@ -165,8 +165,10 @@ impl<T: Real> CpuEngine<'_, T> {
 
     /// The pulse's work over this step (the force of step `n` acts on the patch of the
     /// stage making step `n`): trapezoidal in the force on each patch, with its loaded
-    /// particles' half-kicked velocity; none without a force.
-    pub(super) fn load_work(&self, sh: &Shared<T>) -> Option<f64> {
+    /// particles' half-kicked velocity; none without a force. `loaded`, if given, holds
+    /// those velocities as the step starts drifted, in the patch's order (the second step
+    /// of a pass that makes two has moved on when the work is added up, `cpu/pairs.rs`).
+    pub(super) fn load_work(&self, sh: &Shared<T>, loaded: Option<&[T]>) -> Option<f64> {
         let (run, stages) = (&self.sample.impact, &self.sample.stages);
         let (n, m) = (self.step, self.step + 1);
         let (a, b) = (stages.patch_at(n, run), stages.patch_at(m, run));
@@ -174,12 +176,14 @@ impl<T: Real> CpuEngine<'_, T> {
         let dt = self.dt.to_f64();
         if a.same_patch(b) {
             let f_mean = 0.5 * (fa + fb);
-            return (f_mean != 0.0).then(|| f_mean * dt * self.half_kicked_velocity(sh, b));
+            return (f_mean != 0.0).then(|| f_mean * dt * self.half_kicked_velocity(sh, b, loaded));
         }
-        // Where the patch changes, each patch's force ends or starts over the step.
+        // Where the patch changes, each patch's force ends or starts over the step (a new
+        // stage: never in the second step of a pair).
+        debug_assert!(loaded.is_none());
         let on = |f: f64, p| {
             if f != 0.0 {
-                0.5 * f * dt * self.half_kicked_velocity(sh, p)
+                0.5 * f * dt * self.half_kicked_velocity(sh, p, None)
             } else {
                 0.0
             }
@@ -191,7 +195,7 @@ impl<T: Real> CpuEngine<'_, T> {
     /// The sum over `patch`'s loaded particles, in order, of their velocity after this
     /// step's first half kick, along the load (`v + (dt/2m) f`, the same operation the
     /// kick makes; 0 for a held particle): the external work's rate over the step.
-    fn half_kicked_velocity(&self, sh: &Shared<T>, patch: &Impact) -> f64 {
+    fn half_kicked_velocity(&self, sh: &Shared<T>, patch: &Impact, loaded: Option<&[T]>) -> f64 {
         let (axis, sign) = patch.direction();
         let (v, f) = match axis {
             0 => (&self.vx, &self.fx),
@@ -200,10 +204,15 @@ impl<T: Real> CpuEngine<'_, T> {
         let (nx, ny) = (sh.l.nx, sh.l.ny);
         patch
             .particles()
-            .filter(|&p| !sh.held.site(p % nx, p / nx, nx, ny))
-            .map(|p| {
+            .enumerate()
+            .filter(|&(_, p)| !sh.held.site(p % nx, p / nx, nx, ny))
+            .map(|(k, p)| {
                 // With `drifted`, the kick has been made (with this f, since cleared).
-                let half = if sh.drifted { v[p] } else { v[p] + sh.h * f[p] };
+                let half = match loaded {
+                    Some(v) => v[k],
+                    None if sh.drifted => v[p],
+                    None => v[p] + sh.h * f[p],
+                };
                 sign * half.to_f64()
             })
             .sum()

@@ -5,6 +5,22 @@
 //! `|v|^2` and `|u|^2` for the observation that follows, in the same pass (else
 //! `cpu/energy.rs` does), as ordered partial sums: per run or row, then in order.
 
+/// The [`rows::Shared`] inputs of the step after `$step` ([`step::shared`]), from the
+/// engine's fields (borrowed one by one, so the arrays stay free to borrow mutably).
+macro_rules! shared_of {
+    ($e:ident, $step:expr) => {
+        super::step::shared(
+            $e.sample,
+            $step,
+            (&$e.row_runs, &$e.full_rows),
+            &$e.bonds,
+            &$e.class_kinds,
+            ($e.grip_u0.as_deref(), &$e.damping, &$e.contact),
+            [$e.half_dt_over_m, $e.dt],
+        )
+    };
+}
+
 mod blocks;
 mod breaks;
 mod energy;
@@ -12,6 +28,7 @@ mod forces;
 mod grips;
 mod lines;
 mod loads;
+mod pairs;
 mod passes;
 mod row_kicks;
 mod row_runs;
@@ -62,7 +79,10 @@ pub fn threads_for(sample: &Sample, requested: usize) -> usize {
 /// How the CPU engine's step visits the arrays; both give bitwise the same results.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Schedule {
-    /// One pass over the rows per step (the default; see `cpu/rows.rs`).
+    /// One pass over the rows per two steps where nothing happens between them (the
+    /// default; `cpu/pairs.rs`), else per step.
+    Pairs,
+    /// One pass over the rows per step (see `cpu/rows.rs`).
     Rows,
     /// A pass over whole arrays per stage: the engine's step before the one-pass schedule,
     /// kept as the baseline of `brittle bench`. One thread.
@@ -102,6 +122,8 @@ pub struct CpuEngine<'s, T: Real> {
     scratch: Vec<[Vec<T>; 3]>,
     /// Each block's ring of forces, x and y, two slots of `forces::ring_slot` values each.
     rings: Vec<[Lines<T>; 2]>,
+    /// Each block's ring for the second step of a pass that makes two (`cpu/pairs.rs`).
+    second_rings: Vec<[Lines<T>; 2]>,
     /// The threads, when there are several blocks.
     pool: Option<Arc<rayon::ThreadPool>>,
     /// The potential energy and `[|v|^2, |u|^2]` at a step, added up during that step's
@@ -161,10 +183,11 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             last_finite_step: 0,
             full_rows: full_rows(l, &row_runs),
             row_runs,
-            schedule: Schedule::Rows,
+            schedule: Schedule::Pairs,
             blocks: std::iter::once(0..l.ny).collect(),
             scratch: vec![Self::scratch_rows(sample)],
             rings: vec![Self::ring(sample)],
+            second_rings: vec![Self::ring(sample)],
             pool: None,
             sums: None,
             damping,
@@ -193,6 +216,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             e.blocks = (0..n).map(|b| b * ny / n..(b + 1) * ny / n).collect();
             e.scratch = (0..n).map(|_| Self::scratch_rows(sample)).collect();
             e.rings = (0..n).map(|_| Self::ring(sample)).collect();
+            e.second_rings = (0..n).map(|_| Self::ring(sample)).collect();
             e.pool = Some(Arc::new(pool));
         }
         Ok(e)
@@ -252,14 +276,21 @@ impl<'s, T: Real> CpuEngine<'s, T> {
     /// energy at its positions, for the observation that usually follows.
     #[inline(always)]
     fn advance_portable(&mut self, n: u32) {
-        for i in 0..n {
+        let mut i = 0;
+        while i < n {
+            let last = i + 1 == n;
             match self.schedule {
-                Schedule::Rows => {
-                    let last = i + 1 == n;
-                    self.step_rows(last, !last && self.can_drift_ahead());
+                Schedule::Pairs if !last && self.can_pair() => {
+                    let last = i + 2 == n;
+                    self.step_pair(last, !last && self.can_drift_ahead_at(self.step + 1));
+                    i += 1;
+                }
+                Schedule::Pairs | Schedule::Rows => {
+                    self.step_rows(last, !last && self.can_drift_ahead())
                 }
                 Schedule::Passes => self.step_in_passes(),
             }
+            i += 1;
         }
         debug_assert!(!self.drifted, "observers read the state as of a whole step");
     }

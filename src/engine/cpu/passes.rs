@@ -5,7 +5,6 @@
 use super::blocks::split_blocks;
 use super::row_kicks::hold_row;
 use super::rows::{after_kick, kick, kick_drift, row_bonds};
-use super::step::shared;
 use super::CpuEngine;
 use crate::engine::tension::pull_and_power;
 use crate::model::BrokenCounts;
@@ -21,16 +20,8 @@ impl<T: Real> CpuEngine<'_, T> {
         let (h, dt) = (self.half_dt_over_m, self.dt);
         let mut broken = BrokenCounts::default();
         let (work, pull) = {
-            let sh = shared(
-                self.sample,
-                self.step,
-                (&self.row_runs, &self.full_rows),
-                &self.bonds,
-                &self.class_kinds,
-                (self.grip_u0.as_deref(), &self.damping, &self.contact),
-                [self.half_dt_over_m, self.dt],
-            );
-            let work = self.load_work(&sh);
+            let sh = shared_of!(self, self.step);
+            let work = self.load_work(&sh, None);
             kick_drift(&mut self.vx, &mut self.ux, &self.fx, h, dt);
             kick_drift(&mut self.vy, &mut self.uy, &self.fy, h, dt);
             self.fx.fill(T::ZERO);

@@ -197,69 +197,98 @@ pub(super) fn step_block<T: Real>(
     next: Option<&Halo<T>>,
     scratch: &mut [Vec<T>; 3],
 ) -> BlockOut<T> {
-    let nx = sh.l.nx;
-    let mut out = BlockOut {
-        broken: BrokenCounts::default(),
-        pulls: Vec::new(),
-        energies: Vec::new(),
-        squares: Vec::new(),
-    };
+    let mut out = BlockOut::new();
+    start_block(sh, blk, own);
+    for j in blk.rows.clone() {
+        step_row(sh, blk, j, next, scratch, &mut out);
+    }
+    out
+}
+
+impl<T> BlockOut<T> {
+    /// Nothing broken, pulled or added up yet.
+    pub fn new() -> Self {
+        BlockOut {
+            broken: BrokenCounts::default(),
+            pulls: Vec::new(),
+            energies: Vec::new(),
+            squares: Vec::new(),
+        }
+    }
+}
+
+/// What a step of `blk` does before its first row's bonds: that row's first half kick
+/// and drift (unless [`Shared::drifted`]), and its forces from the block above (`own`).
+#[inline(always)]
+pub(super) fn start_block<T: Real>(sh: &Shared<T>, blk: &mut Block<T>, own: Option<&Halo<T>>) {
     let first = blk.rows.start;
     if !sh.drifted {
         kick_drift_row(sh, blk, first, KickWith::Start);
     }
     if let Some(h) = own {
-        let [fx, fy] = blk.f.now(first, nx);
+        let [fx, fy] = blk.f.now(first, sh.l.nx);
         fx.copy_from_slice(&h.fx);
         fy.copy_from_slice(&h.fy);
     }
-    for j in blk.rows.clone() {
-        let inside = j + 1 < blk.rows.end;
-        if inside && !sh.drifted {
-            kick_drift_row(sh, blk, j + 1, KickWith::Start);
-        }
-        let above = if inside { None } else { next };
-        let (broken, energies) = (&mut out.broken, &mut out.energies);
-        match sh.wide.filter(|_| wide_row(sh, blk, j)) {
-            // SAFETY: `sh.wide` says the CPU has `w`'s instructions; engines compute in
-            // f32 or f64.
-            #[cfg(target_arch = "x86_64")]
-            Some(w) => unsafe { super::wide::row_bonds(w, sh, blk, j, scratch, broken, energies) },
-            _ => row_bonds(sh, blk, j, above, scratch, broken, energies),
-        }
-        let r = (j * nx - blk.base)..((j + 1) * nx - blk.base);
-        let [fx, fy] = blk.f.now(j, nx);
-        let f = if sh.load.axis == 0 {
-            &mut *fx
-        } else {
-            &mut *fy
-        };
-        for p in sh.load.in_row(j, nx) {
-            f[p - j * nx] += sh.f_ext;
-        }
-        for &(p, cx, cy) in contact_in_row(sh.contact, j, nx) {
-            fx[p - j * nx] += cx;
-            fy[p - j * nx] += cy;
-        }
-        if let Some(g) = sh.grip.as_ref().filter(|g| g.has_row(j)) {
-            let f = if g.axis == 0 { &*fx } else { &*fy };
-            g.pull(j, f, &mut out.pulls);
-        }
-        if sh.drift_next {
-            drift_ahead(sh, blk, j);
-            continue;
-        }
-        kick_row(sh.wide, &mut blk.vx[r.clone()], fx, sh.h);
-        kick_row(sh.wide, &mut blk.vy[r.clone()], fy, sh.h);
-        after_kick(sh, j, &mut blk.vx[r.clone()], &mut blk.vy[r]);
-        if sh.energy {
-            // Row j is final for this step: its velocities and (drifted before its
-            // bonds) displacements.
-            let a = [&*blk.ux, &*blk.uy, &*blk.vx, &*blk.vy];
-            out.squares.push(row_squares(sh.wide, nx, j, blk.base, a));
-        }
+}
+
+/// Row `j`'s part of a step of `blk` (after [`start_block`] and rows above `j`): row
+/// `j + 1`'s first half kick and drift (unless [`Shared::drifted`]), row `j`'s bonds and
+/// loads, then its second half kick, or with [`Shared::drift_next`] the next step's first
+/// too. `next` is the halo of the next block's first row.
+#[inline(always)]
+pub(super) fn step_row<T: Real>(
+    sh: &Shared<T>,
+    blk: &mut Block<T>,
+    j: usize,
+    next: Option<&Halo<T>>,
+    scratch: &mut [Vec<T>; 3],
+    out: &mut BlockOut<T>,
+) {
+    let nx = sh.l.nx;
+    let inside = j + 1 < blk.rows.end;
+    if inside && !sh.drifted {
+        kick_drift_row(sh, blk, j + 1, KickWith::Start);
     }
-    out
+    let above = if inside { None } else { next };
+    let (broken, energies) = (&mut out.broken, &mut out.energies);
+    match sh.wide.filter(|_| wide_row(sh, blk, j)) {
+        // SAFETY: `sh.wide` says the CPU has `w`'s instructions; engines compute in
+        // f32 or f64.
+        #[cfg(target_arch = "x86_64")]
+        Some(w) => unsafe { super::wide::row_bonds(w, sh, blk, j, scratch, broken, energies) },
+        _ => row_bonds(sh, blk, j, above, scratch, broken, energies),
+    }
+    let r = (j * nx - blk.base)..((j + 1) * nx - blk.base);
+    let [fx, fy] = blk.f.now(j, nx);
+    let f = if sh.load.axis == 0 {
+        &mut *fx
+    } else {
+        &mut *fy
+    };
+    for p in sh.load.in_row(j, nx) {
+        f[p - j * nx] += sh.f_ext;
+    }
+    for &(p, cx, cy) in contact_in_row(sh.contact, j, nx) {
+        fx[p - j * nx] += cx;
+        fy[p - j * nx] += cy;
+    }
+    if let Some(g) = sh.grip.as_ref().filter(|g| g.has_row(j)) {
+        let f = if g.axis == 0 { &*fx } else { &*fy };
+        g.pull(j, f, &mut out.pulls);
+    }
+    if sh.drift_next {
+        return drift_ahead(sh, blk, j);
+    }
+    kick_row(sh.wide, &mut blk.vx[r.clone()], fx, sh.h);
+    kick_row(sh.wide, &mut blk.vy[r.clone()], fy, sh.h);
+    after_kick(sh, j, &mut blk.vx[r.clone()], &mut blk.vy[r]);
+    if sh.energy {
+        // Row j is final for this step: its velocities and (drifted before its
+        // bonds) displacements.
+        let a = [&*blk.ux, &*blk.uy, &*blk.vx, &*blk.vy];
+        out.squares.push(row_squares(sh.wide, nx, j, blk.base, a));
+    }
 }
 
 /// Whether [`step_block`] steps row `j` of `blk` with the vector row kernel: the CPU has

@@ -22,9 +22,14 @@ impl<T: Real> CpuEngine<'_, T> {
     /// grips (their displacement moves with the step) and no projectile (its contact
     /// reads the state before the drift).
     pub(super) fn can_drift_ahead(&self) -> bool {
+        self.can_drift_ahead_at(self.step)
+    }
+
+    /// [`Self::can_drift_ahead`] for the step after `step` (with no projectile then).
+    pub(super) fn can_drift_ahead_at(&self, step: u32) -> bool {
         let stages = &self.sample.stages;
-        let (k, stage) = stages.of_step(self.step + 1);
-        stages.of_step(self.step + 2).0 == k
+        let (k, stage) = stages.of_step(step + 1);
+        stages.of_step(step + 2).0 == k
             && stage.tension.is_none()
             && stage.projectile.is_none()
             && self.disc.is_none()
@@ -40,17 +45,9 @@ impl<T: Real> CpuEngine<'_, T> {
         self.begin_stage();
         self.contact_forces();
         let (outs, work) = {
-            let mut sh = shared(
-                self.sample,
-                self.step,
-                (&self.row_runs, &self.full_rows),
-                &self.bonds,
-                &self.class_kinds,
-                (self.grip_u0.as_deref(), &self.damping, &self.contact),
-                [self.half_dt_over_m, self.dt],
-            );
+            let mut sh = shared_of!(self, self.step);
             (sh.energy, sh.drifted, sh.drift_next) = (energy, self.drifted, drift_next);
-            let work = self.load_work(&sh);
+            let work = self.load_work(&sh, None);
             // The halos first, from the state at the start of the step (read only): a
             // row each, on this thread.
             let halos: Vec<Halo<T>> = match &self.pool {
@@ -63,7 +60,7 @@ impl<T: Real> CpuEngine<'_, T> {
                     self.blocks[1..]
                         .iter()
                         .zip(self.scratch[1..].iter_mut())
-                        .map(|(rows, s)| halo(&sh, rows.start, uvf, &self.limit, s))
+                        .map(|(rows, s)| halo(&sh, rows.start, uvf, &self.limit, (0, 0), s))
                         .collect()
                 }
                 None => Vec::new(),
@@ -108,15 +105,21 @@ impl<T: Real> CpuEngine<'_, T> {
         self.disc_kick();
         self.drifted = drift_next;
         self.step += 1;
-        self.sums = energy.then(|| {
-            let e = outs
-                .iter()
-                .flat_map(|o| &o.energies)
-                .fold(0.0, |e, s| e + s);
-            let sq = add_rows(outs.iter().flat_map(|o| &o.squares));
-            (self.step, e, sq)
-        });
+        self.sums = energy.then(|| sums_of(self.step, outs.iter()));
     }
+}
+
+/// The potential energy and `[|v|^2, |u|^2]` at `step` from its blocks' results (in block
+/// order): ordered sums of their runs' and rows' partial sums.
+pub(super) fn sums_of<'a, T: 'a>(
+    step: u32,
+    outs: impl Iterator<Item = &'a BlockOut<T>> + Clone,
+) -> (u32, f64, [f64; 2]) {
+    let e = outs
+        .clone()
+        .flat_map(|o| &o.energies)
+        .fold(0.0, |e, s| e + s);
+    (step, e, add_rows(outs.flat_map(|o| &o.squares)))
 }
 
 /// Steps `blocks` (two or more, with the `halos` of all but the first): the first on
