@@ -76,6 +76,8 @@ fn blocks_of_two_rows_and_odd_widths() {
         "impact.f_max=1.5",
         "impact.width=6",
         "run.steps=400",
+        // Observations 7 steps apart: three pairs of steps, then one alone.
+        "run.observe_every=7",
     ]);
     check_threads::<f32>(&s, &[6, 4]);
     assert_eq!(CpuEngine::<f32>::with_threads(&s, 50).unwrap().threads(), 6);
@@ -114,7 +116,8 @@ fn threads_agree_on_stages() {
     let s = sample(&[
         "lattice.nx=30",
         "lattice.ny=33",
-        r#"stages=[{"steps": 300, "impact": {"f_max": 0.9}}, {"steps": 100, "damping": 1e8},
+        // Stages of odd lengths: where one begins, a pair of steps in one pass must not.
+        r#"stages=[{"steps": 301, "impact": {"f_max": 0.9}}, {"steps": 99, "damping": 1e8},
                    {"steps": 300, "tension": {"axis": "x", "strain_rate": 2e5}, "damping": 1e7}]"#,
     ]);
     check_threads::<f32>(&s, &[2, 3]);

@@ -1,9 +1,11 @@
 //! The CPU engine: the step of [`crate::engine`] over structure-of-arrays state, in f32 or
-//! f64, in one pass over the rows per step (`cpu/step.rs`, `cpu/rows.rs`; rows that span
-//! the lattice in AVX-512 or AVX2 registers where the CPU has them, `cpu/wide/`), on one thread or
-//! several (`cpu/blocks.rs`). The last step of each `advance` also adds up the potential energy,
-//! `|v|^2` and `|u|^2` for the observation that follows, in the same pass (else
-//! `cpu/energy.rs` does), as ordered partial sums: per run or row, then in order.
+//! f64, in one pass over the rows per step (`cpu/step.rs`, `cpu/rows.rs`), or per two
+//! steps where nothing happens between them (`cpu/pairs.rs`); rows that span the lattice
+//! step in AVX-512 or AVX2 registers where the CPU has them (`cpu/wide/`), on one thread
+//! or several (`cpu/blocks.rs`). The last step of each `advance` also adds up the
+//! potential energy, `|v|^2` and `|u|^2` for the observation that follows, in the same
+//! pass (else `cpu/energy.rs` does), as ordered partial sums: per run or row, then in
+//! order.
 
 /// The [`rows::Shared`] inputs of the step after `$step` ([`step::shared`]), from the
 /// engine's fields (borrowed one by one, so the arrays stay free to borrow mutably).

@@ -23,11 +23,11 @@ pub(super) type PairOut<T> = ([BlockOut<T>; 2], Vec<T>);
 
 impl<T: Real> CpuEngine<'_, T> {
     /// Whether the next two steps may be made in one pass: the first drifts ahead
-    /// ([`Self::can_drift_ahead`]) and nothing happens between them (no stage begins).
+    /// ([`Self::can_drift_ahead`]). Then both are of one stage, so none begins between
+    /// them ([`Self::begin_stage`] acts before a stage's first step), and there is no
+    /// projectile or grip, whose loads the engine updates between steps.
     pub(super) fn can_pair(&self) -> bool {
-        let stages = &self.sample.stages;
-        let (k, stage) = stages.of_step(self.step + 2);
-        self.can_drift_ahead() && (k == 0 || self.step + 1 != stage.first)
+        self.can_drift_ahead()
     }
 
     /// Two steps (each as [`Self::step_rows`] makes it) in one pass; the first drifts
