@@ -286,16 +286,14 @@ fn bench_replicas_are_checked_and_name_the_flag() {
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 6);
     assert!(rows.iter().all(|r| r["steps"] == 2));
-    // The step schedules side by side: pairs, rows and passes, in f32 and f64.
+    // The step schedules side by side: wavefront, rows and passes, in f32 and f64.
     let schedules = v["schedules"].as_array().unwrap();
     let names: Vec<_> = schedules
         .iter()
         .map(|r| r["schedule"].as_str().unwrap())
         .collect();
-    assert_eq!(
-        names,
-        ["pairs", "rows", "passes", "pairs", "rows", "passes"]
-    );
+    let three = ["wavefront", "rows", "passes"];
+    assert_eq!(names, [three, three].concat());
     let _ = std::fs::remove_dir_all(d);
 }
 

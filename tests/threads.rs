@@ -2,11 +2,11 @@
 //! over threads by blocks of rows equals the one-thread run, and the one-pass step (whose
 //! last step before an observation also adds up the potential energy) equals the
 //! stage-by-stage passes it replaced (with their separate energy pass), whether it makes
-//! two steps a pass (the default) or one.
+//! several steps a pass (the default for large samples) or one.
 
 mod common;
 
-use brittle::engine::cpu::{CpuEngine, Schedule};
+use brittle::engine::cpu::{CpuEngine, Schedule, PASS_STEPS};
 use brittle::engine::{run_to_end, Engine, RunRecord, State};
 use brittle::real::Real;
 use brittle::Sample;
@@ -40,15 +40,25 @@ fn check_threads<T: Real>(s: &Sample, threads: &[usize]) {
         one.0.observations.last().unwrap().broken.total > 0,
         "the run breaks bonds"
     );
-    for &n in threads {
-        let e = CpuEngine::<T>::with_threads(s, n).unwrap();
-        assert_eq!(e.threads(), n.min(s.lattice.ny / 2));
-        same(&format!("{} threads, {}", n, T::NAME), &run(s, e), &one);
+    // Several steps a pass (the default's and others), and a step a pass.
+    let schedules = [
+        Schedule::Wavefront(PASS_STEPS),
+        Schedule::Wavefront(2),
+        Schedule::Wavefront(4),
+        Schedule::Rows,
+    ];
+    for &n in threads.iter().chain(&[1]) {
+        for schedule in schedules {
+            let e = CpuEngine::<T>::with_threads(s, n)
+                .unwrap()
+                .scheduled(schedule);
+            assert_eq!(e.threads(), n.min(s.lattice.ny / 2));
+            let what = format!("{n} threads, {schedule:?}, {}", T::NAME);
+            same(&what, &run(s, e), &one);
+        }
     }
     let passes = run(s, CpuEngine::<T>::with_schedule(s, Schedule::Passes));
     same(&format!("passes, {}", T::NAME), &passes, &one);
-    let rows = run(s, CpuEngine::<T>::with_schedule(s, Schedule::Rows));
-    same(&format!("a pass a step, {}", T::NAME), &rows, &one);
 }
 
 #[test]
@@ -172,6 +182,14 @@ fn the_vector_row_kernel_equals_the_passes_at_every_row_width_around_its_lanes()
                 (rows, passes, format!("nx = {nx}, f64"))
             };
             same(&what, &rows, &passes);
+            let wavefront = if f32_run {
+                let e = CpuEngine::<f32>::with_schedule(&s, Schedule::Wavefront(PASS_STEPS));
+                run(&s, e)
+            } else {
+                let e = CpuEngine::<f64>::with_schedule(&s, Schedule::Wavefront(PASS_STEPS));
+                run(&s, e)
+            };
+            same(&format!("{what}, wavefront"), &wavefront, &passes);
             broke += rows.0.observations.last().unwrap().broken.total;
         }
     }

@@ -382,7 +382,7 @@ fn scaling_work(s: &str) -> std::result::Result<f64, String> {
     }
 }
 
-/// The CPU step schedules side by side: two steps a pass, one step a pass, and the
+/// The CPU step schedules side by side: several steps a pass, one step a pass, and the
 /// stage-by-stage passes they replaced, one thread, one run each, alternated.
 fn schedule_rows(args: &BenchArgs, out: &mut Vec<ScheduleRow>) -> Result<()> {
     println!("one run, one thread: the step's schedules side by side (median of 5, alternated)");
@@ -400,7 +400,7 @@ fn schedule_rows(args: &BenchArgs, out: &mut Vec<ScheduleRow>) -> Result<()> {
         }
         let rate = |i: usize| rows[i].particle_steps_per_second;
         println!(
-            "         {}: pairs / rows = {:.2}, rows / passes = {:.2}",
+            "         {}: wavefront / rows = {:.2}, rows / passes = {:.2}",
             precision.name(),
             rate(0) / rate(1),
             rate(1) / rate(2)

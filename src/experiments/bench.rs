@@ -43,8 +43,9 @@ pub fn reference_sample(precision: Precision, steps: u32, seed: u64) -> Result<S
 /// runs alternated with the other schedule's (so both see the same machine state).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ScheduleRow {
-    /// `"pairs"` (one pass per two steps, the engine's step), `"rows"` (one pass per
-    /// step) or `"passes"` (a pass per stage, the step before those).
+    /// `"wavefront"` (one pass per up to [`crate::engine::cpu::PASS_STEPS`] steps, the
+    /// engine's step for large samples), `"rows"` (one pass per step, for small ones) or
+    /// `"passes"` (a pass per stage, the step before those).
     pub schedule: String,
     /// Precision.
     pub precision: String,
@@ -59,17 +60,17 @@ pub struct ScheduleRow {
 }
 
 /// Times the CPU step schedules side by side on one reference run each, alternated
-/// `repeats` times; one row per schedule (pairs, rows, passes).
+/// `repeats` times; one row per schedule (wavefront, rows, passes).
 pub fn bench_schedules(
     precision: Precision,
     steps: u32,
     repeats: usize,
 ) -> Result<Vec<ScheduleRow>> {
-    use crate::engine::cpu::{simd_width, CpuEngine, Schedule};
+    use crate::engine::cpu::{simd_width, CpuEngine, Schedule, PASS_STEPS};
     use crate::engine::{run_to_end, Engine};
     let sample = reference_sample(precision, steps, 1)?;
     let schedules = [
-        (Schedule::Pairs, "pairs"),
+        (Schedule::Wavefront(PASS_STEPS), "wavefront"),
         (Schedule::Rows, "rows"),
         (Schedule::Passes, "passes"),
     ];

@@ -4,9 +4,8 @@
 use std::ops::Range;
 
 use super::lines::Lines;
-use super::rows::{
-    bond_run, per_bond, step_block_simd, sub_from, Block, Consts, Forces, Halo, Shared,
-};
+use super::rows::{bond_run, per_bond, sub_from, Block, Consts, Forces, Halo, Shared};
+use super::wavefront::step_block_pass_simd;
 use crate::lattice::Orientation;
 use crate::real::Real;
 
@@ -85,20 +84,22 @@ pub(super) fn halo<T: Real>(
 /// limits and break steps.
 pub(super) type StepState<'a, T> = ([[&'a [T]; 2]; 3], &'a [T], &'a [u32]);
 
-/// The halo of the block starting at row `e` (>= 1) for the second step of a pair (`sh`,
-/// `cpu/pairs.rs`), from the state at the start of the first (read only): the first step
-/// made on copies of rows `e - 2` to `e` (with the halo of row `e + 1`), which leaves rows
-/// `e - 1` and `e` as it leaves them in the engine's arrays (row `e - 2`'s forces lack
-/// row `e - 3`'s bonds, but nothing here reads it), then [`halo`] of those.
+/// The halo of the block starting at row `e` (>= 1) for the last of the steps `sh` of a
+/// pass (`cpu/wavefront.rs`), from the state at the start of the first (read only): the
+/// steps before it made on copies of rows `e - s - 1` to `e + s - 1` (`s` of them), which
+/// leave rows `e - 1` and `e` as they leave them in the engine's arrays, then [`halo`] of
+/// those. The copies' first row lacks the forces of the row above, and their last row's
+/// bonds see the row after it as it starts; each step spreads those errors by a row,
+/// which keeps them off rows `e - 1` and `e`.
 pub(super) fn halo_after<T: Real>(
-    sh: [&Shared<T>; 2],
+    sh: &[&Shared<T>],
     e: usize,
     (uvf, limit, break_step): StepState<'_, T>,
     scratch: &mut [Vec<T>; 3],
 ) -> Halo<T> {
-    let l = sh[0].l;
+    let (s, l) = (sh.len() - 1, sh[0].l);
     let nx = l.nx;
-    let rows = e.saturating_sub(2)..e + 1;
+    let rows = e.saturating_sub(s + 1)..(e + s).min(l.ny);
     let first_bond = |j| first_bond(sh[0], j);
     let (p, b) = (
         rows.start * nx..rows.end * nx,
@@ -107,9 +108,14 @@ pub(super) fn halo_after<T: Real>(
     let [[ux, uy], [vx, vy], [fx, fy]] = uvf.map(|c| c.map(|a| a[p.clone()].to_vec()));
     let (mut ux, mut uy, mut vx, mut vy, mut fx, mut fy) = (ux, uy, vx, vy, fx, fy);
     let (mut lim, mut bs) = (limit[b.clone()].to_vec(), break_step[b.clone()].to_vec());
-    let n = 2 * super::forces::ring_slot::<T>(nx);
-    let (mut rx, mut ry) = (Lines::<T>::zeros(n), Lines::<T>::zeros(n));
+    let mut rings = super::forces::rings::<T>(nx, s);
+    let (first_ring, later) = rings.split_first_mut().expect("a ring per step");
+    let mut later: Vec<_> = later
+        .iter_mut()
+        .map(|[x, y]| Some([&mut x[..], &mut y[..]]))
+        .collect();
     let above = (rows.end < l.ny).then(|| halo(sh[0], rows.end, uvf, limit, (0, 0), scratch));
+    let [rx, ry] = first_ring;
     let mut blk = Block {
         rows: rows.clone(),
         base: p.start,
@@ -127,9 +133,11 @@ pub(super) fn halo_after<T: Real>(
         limit: &mut lim,
         break_step: &mut bs,
     };
-    step_block_simd(sh[0], &mut blk, None, above.as_ref(), scratch);
+    let none = vec![None; s];
+    let next = vec![above.as_ref(); s];
+    step_block_pass_simd(&sh[..s], &mut blk, &none, &next, &mut later, scratch);
     let copies = [[&ux[..], &uy[..]], [&vx[..], &vy[..]], [&fx[..], &fy[..]]];
-    halo(sh[1], e, copies, &lim, (p.start, b.start), scratch)
+    halo(sh[s], e, copies, &lim, (p.start, b.start), scratch)
 }
 
 /// The blocks' mutable views of the particle arrays (`u`, `v`, `f`, x and y) and break

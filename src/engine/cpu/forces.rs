@@ -1,6 +1,7 @@
 //! A block's forces: the arrays, or a ring of two rows for a step that uses them up.
 
-use super::lines::LINE;
+use super::lines::{Lines, LINE};
+use crate::real::Real;
 
 /// A block's forces: the arrays (particle `p` at `p - base`), and for a step whose forces
 /// are used up within it ([`super::rows::Shared::drift_next`]) a ring of two rows where
@@ -26,6 +27,14 @@ pub(super) struct Forces<'a, T> {
 pub(super) fn ring_slot<T>(nx: usize) -> usize {
     let per_line = LINE / std::mem::size_of::<T>();
     nx.div_ceil(per_line) * per_line
+}
+
+/// `n` fresh rings of forces for rows of `nx` (x and y, two [`ring_slot`]s each, zero).
+pub(super) fn rings<T: Real>(nx: usize, n: usize) -> Vec<[Lines<T>; 2]> {
+    let len = 2 * ring_slot::<T>(nx);
+    (0..n)
+        .map(|_| [Lines::zeros(len), Lines::zeros(len)])
+        .collect()
 }
 
 impl<T> Forces<'_, T> {

@@ -166,8 +166,8 @@ impl<T: Real> CpuEngine<'_, T> {
     /// The pulse's work over this step (the force of step `n` acts on the patch of the
     /// stage making step `n`): trapezoidal in the force on each patch, with its loaded
     /// particles' half-kicked velocity; none without a force. `loaded`, if given, holds
-    /// those velocities as the step starts drifted, in the patch's order (the second step
-    /// of a pass that makes two has moved on when the work is added up, `cpu/pairs.rs`).
+    /// those velocities as the step starts drifted, in the patch's order (a pass of several
+    /// steps, `cpu/wavefront.rs`, has moved on when it adds up a later step's work).
     pub(super) fn load_work(&self, sh: &Shared<T>, loaded: Option<&[T]>) -> Option<f64> {
         let (run, stages) = (&self.sample.impact, &self.sample.stages);
         let (n, m) = (self.step, self.step + 1);

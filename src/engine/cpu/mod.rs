@@ -1,6 +1,6 @@
 //! The CPU engine: the step of [`crate::engine`] over structure-of-arrays state, in f32 or
-//! f64, in one pass over the rows per step (`cpu/step.rs`, `cpu/rows.rs`), or per two
-//! steps where nothing happens between them (`cpu/pairs.rs`); rows that span the lattice
+//! f64, in one pass over the rows per step (`cpu/step.rs`, `cpu/rows.rs`), or per several
+//! steps where nothing happens between them (`cpu/wavefront.rs`); rows that span the lattice
 //! step in AVX-512 or AVX2 registers where the CPU has them (`cpu/wide/`), on one thread
 //! or several (`cpu/blocks.rs`). The last step of each `advance` also adds up the
 //! potential energy, `|v|^2` and `|u|^2` for the observation that follows, in the same
@@ -30,7 +30,6 @@ mod forces;
 mod grips;
 mod lines;
 mod loads;
-mod pairs;
 mod passes;
 mod row_kicks;
 mod row_runs;
@@ -39,13 +38,13 @@ mod runs;
 mod setup;
 mod simd;
 mod step;
+mod wavefront;
 #[cfg(target_arch = "x86_64")]
 mod wide;
 
 use std::ops::Range;
 use std::sync::Arc;
 
-use self::forces::ring_slot;
 use self::grips::Damping;
 use self::lines::Lines;
 use self::row_runs::{full_rows, runs_by_row};
@@ -60,6 +59,24 @@ use crate::error::{Error, Result};
 use crate::model::{BrokenCounts, ClassKind};
 use crate::real::Real;
 use crate::sample::Sample;
+
+/// Samples of at least this many particles step several steps a pass
+/// ([`Schedule::Wavefront`]): below it their state stays in the core's caches from one
+/// step to the next, and a pass of one step was up to 5% faster (bench/RESULTS.md).
+pub const WAVEFRONT_FROM_PARTICLES: usize = 100_000;
+
+pub use self::wavefront::PASS_STEPS;
+
+impl Schedule {
+    /// The schedule a new engine steps `sample` with.
+    pub fn default_for(sample: &Sample) -> Schedule {
+        if sample.lattice.n_particles() >= WAVEFRONT_FROM_PARTICLES {
+            Schedule::Wavefront(PASS_STEPS)
+        } else {
+            Schedule::Rows
+        }
+    }
+}
 
 /// Samples of at least this many particles run on all cores when the thread count is
 /// left to the engine ([`threads_for`]); smaller ones step too fast for the threads'
@@ -78,13 +95,14 @@ pub fn threads_for(sample: &Sample, requested: usize) -> usize {
     }
 }
 
-/// How the CPU engine's step visits the arrays; both give bitwise the same results.
+/// How the CPU engine's step visits the arrays; all give bitwise the same results.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Schedule {
-    /// One pass over the rows per two steps where nothing happens between them (the
-    /// default; `cpu/pairs.rs`), else per step.
-    Pairs,
-    /// One pass over the rows per step (see `cpu/rows.rs`).
+    /// One pass over the rows per up to this many steps (at least 2) where nothing
+    /// happens between them, else per step (`cpu/wavefront.rs`): the default from
+    /// [`WAVEFRONT_FROM_PARTICLES`] particles on, with [`PASS_STEPS`].
+    Wavefront(usize),
+    /// One pass over the rows per step (`cpu/rows.rs`): the default below.
     Rows,
     /// A pass over whole arrays per stage: the engine's step before the one-pass schedule,
     /// kept as the baseline of `brittle bench`. One thread.
@@ -124,8 +142,9 @@ pub struct CpuEngine<'s, T: Real> {
     scratch: Vec<[Vec<T>; 3]>,
     /// Each block's ring of forces, x and y, two slots of `forces::ring_slot` values each.
     rings: Vec<[Lines<T>; 2]>,
-    /// Each block's ring for the second step of a pass that makes two (`cpu/pairs.rs`).
-    second_rings: Vec<[Lines<T>; 2]>,
+    /// Each block's rings for the steps after the first of a pass that makes several
+    /// (`cpu/wavefront.rs`), made as passes first need them.
+    pass_rings: Vec<Vec<[Lines<T>; 2]>>,
     /// The threads, when there are several blocks.
     pool: Option<Arc<rayon::ThreadPool>>,
     /// The potential energy and `[|v|^2, |u|^2]` at a step, added up during that step's
@@ -185,11 +204,11 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             last_finite_step: 0,
             full_rows: full_rows(l, &row_runs),
             row_runs,
-            schedule: Schedule::Pairs,
+            schedule: Schedule::default_for(sample),
             blocks: std::iter::once(0..l.ny).collect(),
             scratch: vec![Self::scratch_rows(sample)],
             rings: vec![Self::ring(sample)],
-            second_rings: vec![Self::ring(sample)],
+            pass_rings: vec![Vec::new()],
             pool: None,
             sums: None,
             damping,
@@ -218,7 +237,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             e.blocks = (0..n).map(|b| b * ny / n..(b + 1) * ny / n).collect();
             e.scratch = (0..n).map(|_| Self::scratch_rows(sample)).collect();
             e.rings = (0..n).map(|_| Self::ring(sample)).collect();
-            e.second_rings = (0..n).map(|_| Self::ring(sample)).collect();
+            e.pass_rings = (0..n).map(|_| Vec::new()).collect();
             e.pool = Some(Arc::new(pool));
         }
         Ok(e)
@@ -227,10 +246,13 @@ impl<'s, T: Real> CpuEngine<'s, T> {
     /// The same engine stepping with `schedule` on one thread (for benchmarks and the
     /// test that the schedules agree bit for bit).
     pub fn with_schedule(sample: &'s Sample, schedule: Schedule) -> Self {
-        CpuEngine {
-            schedule,
-            ..Self::new(sample)
-        }
+        Self::new(sample).scheduled(schedule)
+    }
+
+    /// This engine stepping with `schedule` (on its threads, but [`Schedule::Passes`] on
+    /// one).
+    pub fn scheduled(self, schedule: Schedule) -> Self {
+        CpuEngine { schedule, ..self }
     }
 
     /// Threads it steps on.
@@ -239,8 +261,8 @@ impl<'s, T: Real> CpuEngine<'s, T> {
     }
 
     fn ring(sample: &Sample) -> [Lines<T>; 2] {
-        let n = 2 * ring_slot::<T>(sample.lattice.nx);
-        [Lines::zeros(n), Lines::zeros(n)]
+        let mut one = forces::rings(sample.lattice.nx, 1);
+        one.pop().expect("one ring")
     }
 
     fn scratch_rows(sample: &Sample) -> [Vec<T>; 3] {
@@ -280,19 +302,19 @@ impl<'s, T: Real> CpuEngine<'s, T> {
     fn advance_portable(&mut self, n: u32) {
         let mut i = 0;
         while i < n {
-            let last = i + 1 == n;
+            let k = match self.schedule {
+                Schedule::Wavefront(most) => self.pass_steps(most, n - i),
+                _ => 1,
+            };
+            // The pass's last step: the advance's last, or one that may drift ahead.
+            let last = i + k as u32 == n;
+            let drift = !last && self.can_drift_ahead_at(self.step + k as u32 - 1);
             match self.schedule {
-                Schedule::Pairs if !last && self.can_pair() => {
-                    let last = i + 2 == n;
-                    self.step_pair(last, !last && self.can_drift_ahead_at(self.step + 1));
-                    i += 1;
-                }
-                Schedule::Pairs | Schedule::Rows => {
-                    self.step_rows(last, !last && self.can_drift_ahead())
-                }
+                _ if k > 1 => self.step_pass(k, last, drift),
+                Schedule::Wavefront(_) | Schedule::Rows => self.step_rows(last, drift),
                 Schedule::Passes => self.step_in_passes(),
             }
-            i += 1;
+            i += k as u32;
         }
         debug_assert!(!self.drifted, "observers read the state as of a whole step");
     }

@@ -17,15 +17,10 @@ use crate::real::Real;
 use crate::sample::Sample;
 
 impl<T: Real> CpuEngine<'_, T> {
-    /// Whether the next step may end with the following step's first half kick and drift
-    /// (the rows' `drift_next`): both steps in one stage (none begins between them), no
-    /// grips (their displacement moves with the step) and no projectile (its contact
-    /// reads the state before the drift).
-    pub(super) fn can_drift_ahead(&self) -> bool {
-        self.can_drift_ahead_at(self.step)
-    }
-
-    /// [`Self::can_drift_ahead`] for the step after `step` (with no projectile then).
+    /// Whether the step after `step` may end with the following step's first half kick
+    /// and drift (the rows' `drift_next`): both steps in one stage (none begins between
+    /// them), no grips (their displacement moves with the step) and no projectile (its
+    /// contact reads the state before the drift).
     pub(super) fn can_drift_ahead_at(&self, step: u32) -> bool {
         let stages = &self.sample.stages;
         let (k, stage) = stages.of_step(step + 1);
