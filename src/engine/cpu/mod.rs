@@ -65,12 +65,21 @@ use crate::sample::Sample;
 /// step to the next, and a pass of one step was up to 5% faster (bench/RESULTS.md).
 pub const WAVEFRONT_FROM_PARTICLES: usize = 100_000;
 
+/// On several threads, the fewest rows a block has for several steps a pass: each pass
+/// first makes its later steps' halos on one thread, which cost 13% on two threads of
+/// 158 rows each (1e5 particles) and paid on 500 (bench/RESULTS.md).
+pub const WAVEFRONT_ROWS_PER_BLOCK: usize = 400;
+
 pub use self::wavefront::PASS_STEPS;
 
 impl Schedule {
-    /// The schedule a new engine steps `sample` with.
-    pub fn default_for(sample: &Sample) -> Schedule {
-        if sample.lattice.n_particles() >= WAVEFRONT_FROM_PARTICLES {
+    /// The schedule a new engine steps `sample` with on `threads` threads.
+    pub fn default_for(sample: &Sample, threads: usize) -> Schedule {
+        let l = &sample.lattice;
+        let rows = l.ny / threads.max(1);
+        if l.n_particles() >= WAVEFRONT_FROM_PARTICLES
+            && (threads <= 1 || rows >= WAVEFRONT_ROWS_PER_BLOCK)
+        {
             Schedule::Wavefront(PASS_STEPS)
         } else {
             Schedule::Rows
@@ -100,7 +109,8 @@ pub fn threads_for(sample: &Sample, requested: usize) -> usize {
 pub enum Schedule {
     /// One pass over the rows per up to this many steps (at least 2) where nothing
     /// happens between them, else per step (`cpu/wavefront.rs`): the default from
-    /// [`WAVEFRONT_FROM_PARTICLES`] particles on, with [`PASS_STEPS`].
+    /// [`WAVEFRONT_FROM_PARTICLES`] particles on (and [`WAVEFRONT_ROWS_PER_BLOCK`] rows
+    /// a thread), with [`PASS_STEPS`].
     Wavefront(usize),
     /// One pass over the rows per step (`cpu/rows.rs`): the default below.
     Rows,
@@ -204,7 +214,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             last_finite_step: 0,
             full_rows: full_rows(l, &row_runs),
             row_runs,
-            schedule: Schedule::default_for(sample),
+            schedule: Schedule::default_for(sample, 1),
             blocks: std::iter::once(0..l.ny).collect(),
             scratch: vec![Self::scratch_rows(sample)],
             rings: vec![Self::ring(sample)],
@@ -239,6 +249,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             e.rings = (0..n).map(|_| Self::ring(sample)).collect();
             e.pass_rings = (0..n).map(|_| Vec::new()).collect();
             e.pool = Some(Arc::new(pool));
+            e.schedule = Schedule::default_for(sample, n);
         }
         Ok(e)
     }
