@@ -23,6 +23,34 @@ macro_rules! shared_of {
     };
 }
 
+/// The engine's `[u, v, f]` arrays (x and y each), read only, as the halos read them.
+macro_rules! uvf_of {
+    ($e:ident) => {
+        [
+            [&$e.ux[..], &$e.uy[..]],
+            [&$e.vx[..], &$e.vy[..]],
+            [&$e.fx[..], &$e.fy[..]],
+        ]
+    };
+}
+
+/// The engine's blocks of rows ([`blocks::split_blocks`]) for a step sharing `$sh`, with
+/// the blocks' rings of forces if `$rings`.
+macro_rules! blocks_of {
+    ($e:ident, $sh:expr, $rings:expr) => {
+        super::blocks::split_blocks(
+            &$e.blocks,
+            $sh,
+            [
+                &mut $e.ux, &mut $e.uy, &mut $e.vx, &mut $e.vy, &mut $e.fx, &mut $e.fy,
+            ],
+            &mut $e.limit,
+            &mut $e.break_step,
+            $rings.then_some(&mut $e.rings[..]),
+        )
+    };
+}
+
 mod blocks;
 mod breaks;
 mod energy;

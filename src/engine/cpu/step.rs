@@ -3,7 +3,7 @@
 
 use std::ops::Range;
 
-use super::blocks::{halo, split_blocks};
+use super::blocks::halo;
 use super::grips::{Damping, GripStep};
 use super::rows::{step_block, step_block_simd};
 use super::rows::{Block, BlockOut, BondArrays, Halo, Load, Shared};
@@ -47,11 +47,7 @@ impl<T: Real> CpuEngine<'_, T> {
             // row each, on this thread.
             let halos: Vec<Halo<T>> = match &self.pool {
                 Some(_) => {
-                    let uvf = [
-                        [&self.ux[..], &self.uy[..]],
-                        [&self.vx[..], &self.vy[..]],
-                        [&self.fx[..], &self.fy[..]],
-                    ];
+                    let uvf = uvf_of!(self);
                     self.blocks[1..]
                         .iter()
                         .zip(self.scratch[1..].iter_mut())
@@ -60,21 +56,7 @@ impl<T: Real> CpuEngine<'_, T> {
                 }
                 None => Vec::new(),
             };
-            let blocks = split_blocks(
-                &self.blocks,
-                &sh,
-                [
-                    &mut self.ux,
-                    &mut self.uy,
-                    &mut self.vx,
-                    &mut self.vy,
-                    &mut self.fx,
-                    &mut self.fy,
-                ],
-                &mut self.limit,
-                &mut self.break_step,
-                drift_next.then_some(&mut self.rings[..]),
-            );
+            let blocks = blocks_of!(self, &sh, drift_next);
             let outs = match &self.pool {
                 Some(pool) => step_on_threads(pool, &sh, blocks, &halos, &mut self.scratch),
                 // One block, stepped right here: a closure would not inherit the caller's

@@ -11,7 +11,7 @@
 //! the rows about each boundary ([`super::blocks::halo_after`]), so no block reads
 //! another's rows while that one steps them.
 
-use super::blocks::{halo, halo_after, split_blocks, StepState};
+use super::blocks::{halo, halo_after, StepState};
 use super::forces::rings;
 use super::rows::{start_block, step_row, Block, BlockOut, Halo, Shared};
 use super::step::sums_of;
@@ -64,31 +64,12 @@ impl<T: Real> CpuEngine<'_, T> {
             }
             let work = self.load_work(&sh[0], None);
             let sh: Vec<&Shared<T>> = sh.iter().collect();
-            let uvf = [
-                [&self.ux[..], &self.uy[..]],
-                [&self.vx[..], &self.vy[..]],
-                [&self.fx[..], &self.fy[..]],
-            ];
-            let state = (uvf, &self.limit[..], &self.break_step[..]);
+            let state = (uvf_of!(self), &self.limit[..], &self.break_step[..]);
             let halos = match self.pool {
                 Some(_) => pass_halos(&sh, &self.blocks[1..], state, &mut self.scratch[1..]),
                 None => Vec::new(),
             };
-            let blocks = split_blocks(
-                &self.blocks,
-                sh[0],
-                [
-                    &mut self.ux,
-                    &mut self.uy,
-                    &mut self.vx,
-                    &mut self.vy,
-                    &mut self.fx,
-                    &mut self.fy,
-                ],
-                &mut self.limit,
-                &mut self.break_step,
-                Some(&mut self.rings[..]),
-            );
+            let blocks = blocks_of!(self, sh[0], true);
             // The later steps' rings; a last step that does not drift ahead adds up the
             // force arrays.
             let nx = sh[0].l.nx;
