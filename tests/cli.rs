@@ -341,10 +341,18 @@ fn bench_scaling_times_setup_apart_on_one_thread_and_on_all() {
     // 1e4 particle-steps a row: 20 x 21 particles x 5 steps run 5 times.
     assert_eq!(rows[0]["runs"], 5);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    // f32 and f64, one thread and (with more cores) all, for each size.
-    assert_eq!(rows.len(), 2 * 2 * if cores > 1 { 2 } else { 1 });
+    // f32 and f64, one thread and (with more cores) one run on all and as many one-thread
+    // runs side by side, for each size.
+    assert_eq!(rows.len(), 2 * 2 * if cores > 1 { 3 } else { 1 });
+    let beside: Vec<_> = rows.iter().filter(|r| r["at_once"] != 1).collect();
+    assert_eq!(beside.len(), if cores > 1 { 4 } else { 0 });
+    for r in &beside {
+        assert_eq!(r["at_once"].as_u64(), Some(cores as u64), "{r}");
+        assert_eq!(r["threads"].as_u64(), Some(cores as u64), "{r}");
+    }
     for r in rows {
         let (steps, runs) = (r["steps"].as_f64().unwrap(), r["runs"].as_f64().unwrap());
+        let runs = runs * r["at_once"].as_f64().unwrap();
         let (n, s) = (
             r["particles"].as_f64().unwrap(),
             r["seconds"].as_f64().unwrap(),

@@ -6,7 +6,7 @@
 
 mod common;
 
-use brittle::engine::cpu::{CpuEngine, Schedule, PASS_STEPS};
+use brittle::engine::cpu::{Balance, CpuEngine, Schedule, PASS_STEPS};
 use brittle::engine::{run_to_end, Engine, RunRecord, State};
 use brittle::real::Real;
 use brittle::Sample;
@@ -56,6 +56,20 @@ fn check_threads<T: Real>(s: &Sample, threads: &[usize]) {
             let what = format!("{n} threads, {schedule:?}, {}", T::NAME);
             same(&what, &run(s, e), &one);
         }
+        // Blocks that split elsewhere every pass (the default moves them by measured
+        // times, which differ from run to run), and blocks that never move.
+        for (schedule, balance) in [
+            (Schedule::Wavefront(PASS_STEPS), Balance::Shuffled(n as u64)),
+            (Schedule::Rows, Balance::Shuffled(n as u64 + 100)),
+            (Schedule::Wavefront(PASS_STEPS), Balance::Even),
+        ] {
+            let e = CpuEngine::<T>::with_threads(s, n)
+                .unwrap()
+                .scheduled(schedule)
+                .balanced(balance);
+            let what = format!("{n} threads, {schedule:?}, {balance:?}, {}", T::NAME);
+            same(&what, &run(s, e), &one);
+        }
     }
     let passes = run(s, CpuEngine::<T>::with_schedule(s, Schedule::Passes));
     same(&format!("passes, {}", T::NAME), &passes, &one);
@@ -74,6 +88,27 @@ fn threads_and_schedules_agree_on_a_microcracked_polycrystal() {
     ]);
     check_threads::<f32>(&s, &[2, 3, 7]);
     check_threads::<f64>(&s, &[2, 5]);
+}
+
+#[test]
+fn blocks_move_between_passes_and_keep_covering_the_rows() {
+    let s = sample(&["lattice.nx=20", "lattice.ny=30", "run.steps=40"]);
+    let blocks = |b: Balance| {
+        let mut e = CpuEngine::<f32>::with_threads(&s, 3).unwrap().balanced(b);
+        let mut seen = vec![e.blocks().to_vec()];
+        for _ in 0..10 {
+            e.advance(1).unwrap();
+            let b = e.blocks().to_vec();
+            assert_eq!((b.len(), b[0].start, b[2].end), (3, 0, 30), "{b:?}");
+            assert!(b.windows(2).all(|w| w[0].end == w[1].start), "{b:?}");
+            assert!(b.iter().all(|r| r.len() >= 2), "{b:?}");
+            seen.push(b);
+        }
+        seen.dedup();
+        seen.len()
+    };
+    assert!(blocks(Balance::Shuffled(1)) > 5);
+    assert_eq!(blocks(Balance::Even), 1);
 }
 
 #[test]

@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 use crate::experiments::bench::{
     bench_cpu, bench_gpu, bench_schedules, kernel_times, BenchRow, KernelTimesRow, ScheduleRow,
 };
+use crate::experiments::scaling::ScalingRow;
 
 /// Arguments of `brittle bench`.
 #[derive(Args, Debug)]
@@ -306,11 +307,12 @@ fn scaling(args: &BenchArgs) -> Result<()> {
         "scaling: reference material, nx x (nx + 1) samples, {steps} steps a run; particle-steps/s over the steps and observations (the engines' setup apart); peak memory is the process's resident set"
     );
     println!(
-        "{:>9} {:<6} {:<4} {:>7} {:>5} {:>9} {:>9} {:>18} {:>11} {:>9}",
+        "{:>9} {:<6} {:<4} {:>7} {:>7} {:>5} {:>9} {:>9} {:>18} {:>11} {:>9}",
         "particles",
         "engine",
         "prec",
         "threads",
+        "at once",
         "runs",
         "setup s",
         "seconds",
@@ -326,6 +328,7 @@ fn scaling(args: &BenchArgs) -> Result<()> {
                 targets.push((p, Target::Cpu(1)));
                 if all > 1 {
                     targets.push((p, Target::Cpu(all)));
+                    targets.push((p, Target::CpuSideBySide(all)));
                 }
             }
         }
@@ -348,11 +351,12 @@ fn scaling(args: &BenchArgs) -> Result<()> {
                 Err(e) => return Err(e),
             };
             println!(
-                "{:>9} {:<6} {:<4} {:>7} {:>5} {:>9.3} {:>9.3} {:>18.3e} {:>11} {:>9}",
+                "{:>9} {:<6} {:<4} {:>7} {:>7} {:>5} {:>9.3} {:>9.3} {:>18.3e} {:>11} {:>9}",
                 r.particles,
                 r.engine,
                 r.precision,
                 r.threads,
+                r.at_once,
                 r.runs,
                 r.setup_seconds,
                 r.seconds,
@@ -364,12 +368,43 @@ fn scaling(args: &BenchArgs) -> Result<()> {
             );
             rows.push(r);
         }
+        let n = nx * (nx + 1);
+        print_thread_ratios(rows.iter().filter(|r| r.particles == n));
     }
     if let Some(p) = &args.json {
         let json = serde_json::to_string_pretty(&rows).expect("rows serialise");
         crate::outputs::write_atomic(p, json.as_bytes())?;
     }
     Ok(())
+}
+
+/// For one size's rows, each precision's speed-ups of one run on all threads and of as
+/// many one-thread runs side by side (the host's ceiling for that work) over one run on one
+/// thread, and the first's share of the second.
+fn print_thread_ratios<'a>(rows: impl Iterator<Item = &'a ScalingRow> + Clone) {
+    for p in [Precision::F32, Precision::F64] {
+        let find = |keep: &dyn Fn(&ScalingRow) -> bool| {
+            rows.clone()
+                .find(|r| r.engine == "cpu" && r.precision == p.name() && keep(r))
+        };
+        let one = find(&|r| r.threads == 1 && r.at_once == 1).map(|r| r.particle_steps_per_second);
+        let threaded = find(&|r| r.threads > 1 && r.at_once == 1);
+        let beside = find(&|r| r.at_once > 1);
+        if let (Some(one), Some(t), Some(b)) = (one, threaded, beside) {
+            let (a, c) = (
+                t.particle_steps_per_second / one,
+                b.particle_steps_per_second / one,
+            );
+            println!(
+                "{:>9} {}: one run on {} threads / one thread = {a:.2}; {} one-thread runs side by side / one = {c:.2} (the host's ceiling); share {:.2}",
+                "",
+                p.name(),
+                t.threads,
+                b.at_once,
+                a / c
+            );
+        }
+    }
 }
 
 /// `--scaling-work`: a positive finite number of particle-steps.

@@ -23,23 +23,28 @@ pub struct ScalingRow {
     pub engine: String,
     /// Precision.
     pub precision: String,
-    /// CPU threads stepping the run (1 for the GPU).
+    /// CPU threads stepping the row's runs (1 for the GPU).
     pub threads: usize,
+    /// Runs stepped at once, each on one thread of its own (1: one run at a time, on
+    /// `threads` threads).
+    pub at_once: usize,
     /// Steps per run.
     pub steps: u32,
-    /// Runs timed one after another (more for small samples, for a measurable time).
+    /// Runs (or, with `at_once` > 1, groups of runs) timed one after another: more for
+    /// small samples, for a measurable time.
     pub runs: usize,
     /// Wall time of all runs' steps and observations, s (the engine's setup apart).
     pub seconds: f64,
     /// Wall time of setting up the runs' engines (bond arrays, threads, device buffers),
     /// s: serial work that a longer run spreads over more steps.
     pub setup_seconds: f64,
-    /// particles * steps * runs / seconds.
+    /// particles * steps * runs * at_once / seconds.
     pub particle_steps_per_second: f64,
     /// Peak resident memory of the process during the row (sample, engine, run), bytes;
     /// null where the OS does not tell.
     pub peak_rss_bytes: Option<u64>,
-    /// Peak resident memory above what the process held before the row, per particle.
+    /// Peak resident memory above what the process held before the row, per particle of
+    /// the runs held at once.
     pub bytes_per_particle: Option<f64>,
 }
 
@@ -61,6 +66,10 @@ pub fn sized_sample(nx: usize, precision: Precision, steps: u32) -> Result<Sampl
 pub enum Target<'a> {
     /// The CPU engine on this many threads.
     Cpu(usize),
+    /// This many runs at once, each on one thread of its own: the work of
+    /// [`Target::Cpu`] on as many threads with nothing shared between the threads but the
+    /// machine (its cores, caches and memory), so the host's own ceiling for them.
+    CpuSideBySide(usize),
     /// The GPU engine (f32).
     Gpu(&'a Gpu),
 }
@@ -80,39 +89,93 @@ pub fn scaling_row(
     let runs = ((work / (n as f64 * steps as f64)).ceil() as usize).max(1);
     let mut threads = 1;
     let (mut seconds, mut setup_seconds) = (0.0, 0.0);
+    let at_once = match target {
+        Target::CpuSideBySide(c) => c.max(1),
+        _ => 1,
+    };
     for _ in 0..runs {
-        let start = Instant::now();
-        let mut engine: Box<dyn Engine + Send + '_> = match target {
-            Target::Cpu(t) => cpu_engine_threads(&sample, t)?,
-            Target::Gpu(g) => Box::new(GpuEngine::new(g, &sample)?),
+        let (setup, stepping, t) = match target {
+            Target::CpuSideBySide(_) => side_by_side(&sample, at_once)?,
+            Target::Cpu(t) => one_run(&sample, || cpu_engine_threads(&sample, t))?,
+            Target::Gpu(g) => one_run(&sample, || Ok(Box::new(GpuEngine::new(g, &sample)?)))?,
         };
-        setup_seconds += start.elapsed().as_secs_f64();
-        threads = engine.info().threads;
-        let start = Instant::now();
-        run_to_end(engine.as_mut(), &sample, &mut |_| Ok(()))?;
-        seconds += start.elapsed().as_secs_f64();
+        setup_seconds += setup;
+        seconds += stepping;
+        threads = t;
     }
     let peak = memory::peak();
+    let held = n * at_once;
     Ok(ScalingRow {
         particles: n,
         engine: match target {
-            Target::Cpu(_) => "cpu",
             Target::Gpu(_) => "gpu",
+            _ => "cpu",
         }
         .into(),
         precision: precision.name().into(),
         threads,
+        at_once,
         steps,
         runs,
         seconds,
         setup_seconds,
-        particle_steps_per_second: n as f64 * steps as f64 * runs as f64 / seconds,
+        particle_steps_per_second: held as f64 * steps as f64 * runs as f64 / seconds,
         peak_rss_bytes: peak,
         bytes_per_particle: match (peak, before) {
-            (Some(p), Some(b)) => Some(p.saturating_sub(b) as f64 / n as f64),
+            (Some(p), Some(b)) => Some(p.saturating_sub(b) as f64 / held as f64),
             _ => None,
         },
     })
+}
+
+/// One run of `sample` on the engine `make` sets up. Returns the setup's and the
+/// stepping's seconds and the engine's threads.
+#[allow(clippy::needless_lifetimes)] // eliding 's leaves the engine's bound without one
+fn one_run<'s>(
+    sample: &'s Sample,
+    make: impl FnOnce() -> Result<Box<dyn Engine + Send + 's>>,
+) -> Result<(f64, f64, usize)> {
+    let start = Instant::now();
+    let mut engine = make()?;
+    let setup = start.elapsed().as_secs_f64();
+    let threads = engine.info().threads;
+    let start = Instant::now();
+    run_to_end(engine.as_mut(), sample, &mut |_| Ok(()))?;
+    Ok((setup, start.elapsed().as_secs_f64(), threads))
+}
+
+/// `c` runs of `sample` at once, each on a one-thread CPU engine set up and stepped on a
+/// thread of its own; they start stepping together. Returns the longest setup, the
+/// longest stepping (the group's wall time, setup apart) and the threads used.
+fn side_by_side(sample: &Sample, c: usize) -> Result<(f64, f64, usize)> {
+    let ready = std::sync::Barrier::new(c);
+    let times: Vec<Result<(f64, f64)>> = std::thread::scope(|scope| {
+        let runs: Vec<_> = (0..c)
+            .map(|_| {
+                scope.spawn(|| {
+                    let start = Instant::now();
+                    let engine = cpu_engine_threads(sample, 1);
+                    let setup = start.elapsed().as_secs_f64();
+                    // Every thread waits here, also one whose setup failed.
+                    ready.wait();
+                    let mut engine = engine?;
+                    let start = Instant::now();
+                    run_to_end(engine.as_mut(), sample, &mut |_| Ok(()))?;
+                    Ok((setup, start.elapsed().as_secs_f64()))
+                })
+            })
+            .collect();
+        runs.into_iter()
+            .map(|r| r.join().expect("a side-by-side run panicked"))
+            .collect()
+    });
+    let (mut setup, mut stepping) = (0.0f64, 0.0f64);
+    for t in times {
+        let (s, r) = t?;
+        setup = setup.max(s);
+        stepping = stepping.max(r);
+    }
+    Ok((setup, stepping, c))
 }
 
 /// Peak resident memory from Linux's `/proc/self`; `None` elsewhere.

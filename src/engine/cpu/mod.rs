@@ -2,7 +2,8 @@
 //! f64, in one pass over the rows per step (`cpu/step.rs`, `cpu/rows.rs`), or per several
 //! steps where nothing happens between them (`cpu/wavefront.rs`); rows that span the lattice
 //! step in AVX-512 or AVX2 registers where the CPU has them (`cpu/wide/`), on one thread
-//! or several (`cpu/blocks.rs`). The last step of each `advance` also adds up the
+//! or several (`cpu/blocks.rs`, with boundaries that follow the measured work:
+//! `cpu/balance.rs`). The last step of each `advance` also adds up the
 //! potential energy, `|v|^2` and `|u|^2` for the observation that follows, in the same
 //! pass (else `cpu/energy.rs` does), as ordered partial sums: per run or row, then in
 //! order.
@@ -51,6 +52,7 @@ macro_rules! blocks_of {
     };
 }
 
+mod balance;
 mod blocks;
 mod breaks;
 mod energy;
@@ -98,6 +100,7 @@ pub const WAVEFRONT_FROM_PARTICLES: usize = 100_000;
 /// 158 rows each (1e5 particles) and paid on 500 (bench/RESULTS.md).
 pub const WAVEFRONT_ROWS_PER_BLOCK: usize = 400;
 
+pub use self::balance::Balance;
 pub use self::wavefront::PASS_STEPS;
 
 impl Schedule {
@@ -177,6 +180,8 @@ pub struct CpuEngine<'s, T: Real> {
     schedule: Schedule,
     /// The row blocks, one per thread, and a pair of scratch rows for each.
     blocks: Vec<Range<usize>>,
+    /// Where the blocks split from pass to pass.
+    balancer: balance::Balancer,
     scratch: Vec<[Vec<T>; 3]>,
     /// Each block's ring of forces, x and y, two slots of `forces::ring_slot` values each.
     rings: Vec<[Lines<T>; 2]>,
@@ -244,6 +249,7 @@ impl<'s, T: Real> CpuEngine<'s, T> {
             row_runs,
             schedule: Schedule::default_for(sample, 1),
             blocks: std::iter::once(0..l.ny).collect(),
+            balancer: balance::Balancer::new(Balance::Measured),
             scratch: vec![Self::scratch_rows(sample)],
             rings: vec![Self::ring(sample)],
             pass_rings: vec![Vec::new()],
@@ -292,6 +298,27 @@ impl<'s, T: Real> CpuEngine<'s, T> {
     /// one).
     pub fn scheduled(self, schedule: Schedule) -> Self {
         CpuEngine { schedule, ..self }
+    }
+
+    /// This engine placing its blocks of rows by `balance` (on several threads; results
+    /// are the same whatever it is).
+    pub fn balanced(self, balance: Balance) -> Self {
+        CpuEngine {
+            balancer: balance::Balancer::new(balance),
+            ..self
+        }
+    }
+
+    /// The blocks of the next pass, from this pass's `seconds` for each block.
+    fn rebalance(&mut self, seconds: &[f64]) {
+        if let Some(blocks) = self.balancer.next(&self.blocks, seconds) {
+            self.blocks = blocks;
+        }
+    }
+
+    /// The blocks of rows the next pass steps, one per thread, in row order.
+    pub fn blocks(&self) -> &[Range<usize>] {
+        &self.blocks
     }
 
     /// Threads it steps on.

@@ -58,7 +58,11 @@ impl<T: Real> CpuEngine<'_, T> {
             };
             let blocks = blocks_of!(self, &sh, drift_next);
             let outs = match &self.pool {
-                Some(pool) => step_on_threads(pool, &sh, blocks, &halos, &mut self.scratch),
+                Some(pool) => {
+                    let (outs, seconds) =
+                        step_on_threads(pool, &sh, blocks, &halos, &mut self.scratch);
+                    (outs, Some(seconds))
+                }
                 // One block, stepped right here: a closure would not inherit the caller's
                 // vector target features.
                 None => {
@@ -66,11 +70,15 @@ impl<T: Real> CpuEngine<'_, T> {
                     for (mut blk, s) in blocks.into_iter().zip(self.scratch.iter_mut()) {
                         outs.push(step_block(&sh, &mut blk, None, None, s));
                     }
-                    outs
+                    (outs, None)
                 }
             };
             (outs, work)
         };
+        let (outs, seconds) = outs;
+        if let Some(s) = seconds {
+            self.rebalance(&s);
+        }
         if let Some(w) = work {
             self.external_work += w;
         }
@@ -101,15 +109,16 @@ pub(super) fn sums_of<'a, T: 'a>(
 
 /// Steps `blocks` (two or more, with the `halos` of all but the first): the first on
 /// this thread, each other one as a task of `pool` (one thread fewer than blocks, so no
-/// thread waits on a core another needs); their results in block order.
+/// thread waits on a core another needs); their results in block order, and the seconds
+/// each took.
 fn step_on_threads<T: Real>(
     pool: &rayon::ThreadPool,
     sh: &Shared<T>,
     blocks: Vec<Block<'_, T>>,
     halos: &[Halo<T>],
     scratch: &mut [[Vec<T>; 3]],
-) -> Vec<BlockOut<T>> {
-    let mut outs: Vec<Option<BlockOut<T>>> = blocks.iter().map(|_| None).collect();
+) -> (Vec<BlockOut<T>>, Vec<f64>) {
+    let mut outs: Vec<Option<(BlockOut<T>, f64)>> = blocks.iter().map(|_| None).collect();
     let mut work = blocks
         .into_iter()
         .zip(scratch)
@@ -120,14 +129,25 @@ fn step_on_threads<T: Real>(
         for (b, ((mut blk, s), o)) in work {
             scope.spawn(move |_| {
                 let own = Some(&halos[b - 1]);
-                *o = Some(step_block_simd(sh, &mut blk, own, halos.get(b), s));
+                *o = Some(timed(|| {
+                    step_block_simd(sh, &mut blk, own, halos.get(b), s)
+                }));
             });
         }
-        *o0 = Some(step_block_simd(sh, &mut first, None, halos.first(), s0));
+        *o0 = Some(timed(|| {
+            step_block_simd(sh, &mut first, None, halos.first(), s0)
+        }));
     });
     outs.into_iter()
         .map(|o| o.expect("every block is stepped"))
-        .collect()
+        .unzip()
+}
+
+/// `f()` and the seconds it took.
+pub(super) fn timed<R>(f: impl FnOnce() -> R) -> (R, f64) {
+    let start = std::time::Instant::now();
+    let r = f();
+    (r, start.elapsed().as_secs_f64())
 }
 
 /// A step's loads kept by the engine: the grips' start of a later tension stage, each

@@ -14,7 +14,7 @@
 use super::blocks::{halo, halo_after, StepState};
 use super::forces::rings;
 use super::rows::{start_block, step_row, Block, BlockOut, Halo, Shared};
-use super::step::sums_of;
+use super::step::{sums_of, timed};
 use super::CpuEngine;
 use crate::real::Real;
 
@@ -89,21 +89,30 @@ impl<T: Real> CpuEngine<'_, T> {
                 }
                 r
             });
-            let outs: Vec<PassOut<T>> = match &self.pool {
-                Some(pool) => pass_on_threads(pool, &sh, blocks, rings, &halos, &mut self.scratch),
+            let outs = match &self.pool {
+                Some(pool) => {
+                    let (outs, seconds) =
+                        pass_on_threads(pool, &sh, blocks, rings, &halos, &mut self.scratch);
+                    (outs, Some(seconds))
+                }
                 // One block, stepped right here (inheriting the caller's target features).
                 None => {
                     let none = vec![None; k];
                     let work_of = blocks.into_iter().zip(rings).zip(self.scratch.iter_mut());
-                    work_of
+                    let outs = work_of
                         .map(|((mut blk, mut r), s)| {
                             step_block_pass(&sh, &mut blk, &none, &none, &mut r, s)
                         })
-                        .collect()
+                        .collect();
+                    (outs, None)
                 }
             };
             (outs, work)
         };
+        let (outs, seconds) = outs;
+        if let Some(s) = seconds {
+            self.rebalance(&s);
+        }
         self.end_pass(outs, work, energy, drift_next);
     }
 
@@ -157,7 +166,8 @@ fn pass_halos<T: Real>(
 }
 
 /// Steps `blocks` (two or more) a pass at once, as `step::step_on_threads` steps them a
-/// step at once: the first on this thread, each other one as a task of `pool`.
+/// step at once: the first on this thread, each other one as a task of `pool`; with the
+/// seconds each took.
 fn pass_on_threads<'a, T: Real>(
     pool: &rayon::ThreadPool,
     sh: &[&Shared<T>],
@@ -165,7 +175,7 @@ fn pass_on_threads<'a, T: Real>(
     rings: impl Iterator<Item = Rings<'a, T>>,
     halos: &[Vec<Halo<T>>],
     scratch: &mut [[Vec<T>; 3]],
-) -> Vec<PassOut<T>> {
+) -> (Vec<PassOut<T>>, Vec<f64>) {
     // halos[s][b - 1] is step s's halo of block b's first row.
     let halos_of = |b: usize| -> Vec<Option<&Halo<T>>> {
         halos
@@ -173,7 +183,7 @@ fn pass_on_threads<'a, T: Real>(
             .map(|h| b.checked_sub(1).and_then(|b| h.get(b)))
             .collect()
     };
-    let mut outs: Vec<Option<PassOut<T>>> = blocks.iter().map(|_| None).collect();
+    let mut outs: Vec<Option<(PassOut<T>, f64)>> = blocks.iter().map(|_| None).collect();
     let mut work = blocks
         .into_iter()
         .zip(rings)
@@ -185,17 +195,19 @@ fn pass_on_threads<'a, T: Real>(
         for (b, (((mut blk, mut r), s), o)) in work {
             let (own, next) = (halos_of(b), halos_of(b + 1));
             scope.spawn(move |_| {
-                *o = Some(step_block_pass_simd(sh, &mut blk, &own, &next, &mut r, s));
+                *o = Some(timed(|| {
+                    step_block_pass_simd(sh, &mut blk, &own, &next, &mut r, s)
+                }));
             });
         }
         let (own, next) = (halos_of(0), halos_of(1));
-        *o0 = Some(step_block_pass_simd(
-            sh, &mut first, &own, &next, &mut r0, s0,
-        ));
+        *o0 = Some(timed(|| {
+            step_block_pass_simd(sh, &mut first, &own, &next, &mut r0, s0)
+        }));
     });
     outs.into_iter()
         .map(|o| o.expect("every block is stepped"))
-        .collect()
+        .unzip()
 }
 
 /// The steps `sh` of `blk`'s rows in one pass: the first with the block's ring, step `s`
