@@ -309,8 +309,12 @@ impl<'s, T: Real> CpuEngine<'s, T> {
         }
     }
 
-    /// The blocks of the next pass, from this pass's `seconds` for each block.
+    /// The blocks of the next pass, from this pass's `seconds` for each block (none for
+    /// one block on the calling thread, which stays).
     fn rebalance(&mut self, seconds: &[f64]) {
+        if seconds.is_empty() {
+            return;
+        }
         if let Some(blocks) = self.balancer.next(&self.blocks, seconds) {
             self.blocks = blocks;
         }

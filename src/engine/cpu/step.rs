@@ -39,7 +39,7 @@ impl<T: Real> CpuEngine<'_, T> {
     pub(super) fn step_rows(&mut self, energy: bool, drift_next: bool) {
         self.begin_stage();
         self.contact_forces();
-        let (outs, work) = {
+        let ((outs, seconds), work) = {
             let mut sh = shared_of!(self, self.step);
             (sh.energy, sh.drifted, sh.drift_next) = (energy, self.drifted, drift_next);
             let work = self.load_work(&sh, None);
@@ -58,11 +58,7 @@ impl<T: Real> CpuEngine<'_, T> {
             };
             let blocks = blocks_of!(self, &sh, drift_next);
             let outs = match &self.pool {
-                Some(pool) => {
-                    let (outs, seconds) =
-                        step_on_threads(pool, &sh, blocks, &halos, &mut self.scratch);
-                    (outs, Some(seconds))
-                }
+                Some(pool) => step_on_threads(pool, &sh, blocks, &halos, &mut self.scratch),
                 // One block, stepped right here: a closure would not inherit the caller's
                 // vector target features.
                 None => {
@@ -70,15 +66,12 @@ impl<T: Real> CpuEngine<'_, T> {
                     for (mut blk, s) in blocks.into_iter().zip(self.scratch.iter_mut()) {
                         outs.push(step_block(&sh, &mut blk, None, None, s));
                     }
-                    (outs, None)
+                    (outs, Vec::new())
                 }
             };
             (outs, work)
         };
-        let (outs, seconds) = outs;
-        if let Some(s) = seconds {
-            self.rebalance(&s);
-        }
+        self.rebalance(&seconds);
         if let Some(w) = work {
             self.external_work += w;
         }

@@ -52,7 +52,7 @@ impl<T: Real> CpuEngine<'_, T> {
     pub(super) fn step_pass(&mut self, k: usize, energy: bool, drift_next: bool) {
         self.begin_stage();
         self.contact_forces();
-        let (outs, work) = {
+        let ((outs, seconds), work) = {
             let mut sh: Vec<Shared<T>> = (0..k)
                 .map(|s| shared_of!(self, self.step + s as u32))
                 .collect();
@@ -90,11 +90,7 @@ impl<T: Real> CpuEngine<'_, T> {
                 r
             });
             let outs = match &self.pool {
-                Some(pool) => {
-                    let (outs, seconds) =
-                        pass_on_threads(pool, &sh, blocks, rings, &halos, &mut self.scratch);
-                    (outs, Some(seconds))
-                }
+                Some(pool) => pass_on_threads(pool, &sh, blocks, rings, &halos, &mut self.scratch),
                 // One block, stepped right here (inheriting the caller's target features).
                 None => {
                     let none = vec![None; k];
@@ -104,15 +100,12 @@ impl<T: Real> CpuEngine<'_, T> {
                             step_block_pass(&sh, &mut blk, &none, &none, &mut r, s)
                         })
                         .collect();
-                    (outs, None)
+                    (outs, Vec::new())
                 }
             };
             (outs, work)
         };
-        let (outs, seconds) = outs;
-        if let Some(s) = seconds {
-            self.rebalance(&s);
-        }
+        self.rebalance(&seconds);
         self.end_pass(outs, work, energy, drift_next);
     }
 
