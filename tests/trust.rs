@@ -148,6 +148,10 @@ fn case_01_a_second_invocation_on_a_study_in_use_stops_at_once() {
     drop(held);
     let o = run_study(&file, &out, &[]);
     assert!(o.status.success(), "{}", err(&o));
+    assert!(
+        !out.join(brittle::outputs::lock::LOCK_FILE).exists(),
+        "a finished study leaves no lock file"
+    );
     // Two real overlapping invocations: one finishes, the other is refused.
     let out2 = d.join("out2");
     let mut first = Command::new(bin())

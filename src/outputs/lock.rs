@@ -14,7 +14,7 @@ pub const LOCK_FILE: &str = ".brittle.lock";
 /// A held lock; released when dropped (or when the process ends, however it ends).
 #[derive(Debug)]
 pub struct DirLock {
-    _file: File,
+    file: File,
     /// The directory.
     pub dir: PathBuf,
 }
@@ -31,40 +31,78 @@ pub fn lock_dir(dir: &Path, option: &str) -> Result<DirLock> {
         )
     })?;
     let path = dir.join(LOCK_FILE);
-    let mut file = OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(&path)
-        .map_err(|e| Error::config(option, format!("cannot write in {}: {e}", dir.display())))?;
-    match file.try_lock() {
-        Ok(()) => {}
-        Err(TryLockError::WouldBlock) => {
-            let mut holder = String::new();
-            let _ = file.read_to_string(&mut holder);
-            let holder = holder.trim();
-            return Err(Error::Other(format!(
-                "{} is in use by another brittle process{}; wait for it to end (or stop it) and run again",
-                dir.display(),
-                if holder.is_empty() { String::new() } else { format!(" ({holder})") }
-            )));
+    // A holder that ends unlinks the file (see `Drop`); a file opened just before that
+    // is locked in vain, so it is opened again until the locked file is the one at `path`.
+    let mut file = loop {
+        let file = lock_file(&path, dir, option)?;
+        if is_at(&file, &path) {
+            break file;
         }
-        Err(TryLockError::Error(e)) => {
-            return Err(Error::Other(format!(
-                "cannot lock {}: {e}. brittle locks its output directory so that only one process writes it; use a directory on a filesystem that supports file locks",
-                path.display()
-            )));
-        }
-    }
+    };
     // Who holds it, for the message another process prints.
     let _ = file.set_len(0);
     let _ = write!(file, "process {}", std::process::id());
     let _ = file.flush();
     Ok(DirLock {
-        _file: file,
+        file,
         dir: dir.to_path_buf(),
     })
+}
+
+/// `path` opened (created if absent) and locked: an error if another process holds it.
+fn lock_file(path: &Path, dir: &Path, option: &str) -> Result<File> {
+    let mut file = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .map_err(|e| Error::config(option, format!("cannot write in {}: {e}", dir.display())))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(TryLockError::WouldBlock) => {
+            let mut holder = String::new();
+            let _ = file.read_to_string(&mut holder);
+            let holder = holder.trim();
+            Err(Error::Other(format!(
+                "{} is in use by another brittle process{}; wait for it to end (or stop it) and run again",
+                dir.display(),
+                if holder.is_empty() { String::new() } else { format!(" ({holder})") }
+            )))
+        }
+        Err(TryLockError::Error(e)) => Err(Error::Other(format!(
+            "cannot lock {}: {e}. brittle locks its output directory so that only one process writes it; use a directory on a filesystem that supports file locks",
+            path.display()
+        ))),
+    }
+}
+
+/// Whether `file` is the file now at `path` (not one unlinked since it was opened).
+#[cfg(unix)]
+fn is_at(file: &File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (file.metadata(), std::fs::metadata(path)) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
+    }
+}
+
+/// Elsewhere the file is never unlinked, so the one opened is the one at the path.
+#[cfg(not(unix))]
+fn is_at(_file: &File, _path: &Path) -> bool {
+    true
+}
+
+impl Drop for DirLock {
+    /// Unlinks the lock file while still holding it, so that a finished directory holds
+    /// only its results; a process killed before this leaves the file, unlocked, for the
+    /// next one to take.
+    fn drop(&mut self) {
+        let path = self.dir.join(LOCK_FILE);
+        if cfg!(unix) && is_at(&self.file, &path) {
+            let _ = std::fs::remove_file(&path);
+        }
+    }
 }
 
 /// Checks, writing nothing, that `dir` could be an output directory: it is a directory
@@ -109,6 +147,33 @@ mod tests {
             "{e}"
         );
         drop(first);
-        lock_dir(&d, "--out").unwrap();
+        assert!(!d.join(LOCK_FILE).exists(), "an ended lock leaves no file");
+        let second = lock_dir(&d, "--out").unwrap();
+        assert!(d.join(LOCK_FILE).exists());
+        drop(second);
+        std::fs::remove_dir(&d).unwrap();
+    }
+
+    #[test]
+    fn a_file_unlinked_by_its_ending_holder_is_not_taken_as_the_lock() {
+        let d = std::env::temp_dir().join(format!("brittle-relock-{}", std::process::id()));
+        let first = lock_dir(&d, "--out").unwrap();
+        // A second process's open of the file, just before the first holder ends.
+        let stale = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(d.join(LOCK_FILE))
+            .unwrap();
+        drop(first);
+        stale.try_lock().unwrap();
+        assert!(
+            !is_at(&stale, &d.join(LOCK_FILE)),
+            "the stale file is unlinked"
+        );
+        // A third process locks the directory at once: the stale lock does not count.
+        let third = lock_dir(&d, "--out").unwrap();
+        assert!(is_at(&third.file, &d.join(LOCK_FILE)));
+        drop((stale, third));
+        std::fs::remove_dir(&d).unwrap();
     }
 }
