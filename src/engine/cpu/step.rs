@@ -100,10 +100,8 @@ pub(super) fn sums_of<'a, T: 'a>(
     (step, e, add_rows(outs.flat_map(|o| &o.squares)))
 }
 
-/// Steps `blocks` (two or more, with the `halos` of all but the first): the first on
-/// this thread, each other one as a task of `pool` (one thread fewer than blocks, so no
-/// thread waits on a core another needs); their results in block order, and the seconds
-/// each took.
+/// Steps `blocks` (two or more, with the `halos` of all but the first) on `pool`, as
+/// [`on_threads`]: their results in block order, and the seconds each took.
 fn step_on_threads<T: Real>(
     pool: &rayon::ThreadPool,
     sh: &Shared<T>,
@@ -111,25 +109,30 @@ fn step_on_threads<T: Real>(
     halos: &[Halo<T>],
     scratch: &mut [[Vec<T>; 3]],
 ) -> (Vec<BlockOut<T>>, Vec<f64>) {
-    let mut outs: Vec<Option<(BlockOut<T>, f64)>> = blocks.iter().map(|_| None).collect();
-    let mut work = blocks
-        .into_iter()
-        .zip(scratch)
-        .zip(outs.iter_mut())
-        .enumerate();
-    let (_, ((mut first, s0), o0)) = work.next().expect("a block");
+    let work = blocks.into_iter().zip(scratch).collect();
+    on_threads(pool, work, |b, (mut blk, s)| {
+        let own = b.checked_sub(1).map(|b| &halos[b]);
+        step_block_simd(sh, &mut blk, own, halos.get(b), s)
+    })
+}
+
+/// `step(b, w)` for each block `b`'s work `w` (two or more): the first on this thread,
+/// each other one as a task of `pool` (one thread fewer than blocks, so no thread waits
+/// on a core another needs); their results in block order, and the seconds each took.
+pub(super) fn on_threads<W: Send, R: Send>(
+    pool: &rayon::ThreadPool,
+    work: Vec<W>,
+    step: impl Fn(usize, W) -> R + Sync,
+) -> (Vec<R>, Vec<f64>) {
+    let mut outs: Vec<Option<(R, f64)>> = work.iter().map(|_| None).collect();
+    let mut work = work.into_iter().zip(outs.iter_mut()).enumerate();
+    let (_, (w0, o0)) = work.next().expect("a block");
+    let step = &step;
     pool.in_place_scope(|scope| {
-        for (b, ((mut blk, s), o)) in work {
-            scope.spawn(move |_| {
-                let own = Some(&halos[b - 1]);
-                *o = Some(timed(|| {
-                    step_block_simd(sh, &mut blk, own, halos.get(b), s)
-                }));
-            });
+        for (b, (w, o)) in work {
+            scope.spawn(move |_| *o = Some(timed(|| step(b, w))));
         }
-        *o0 = Some(timed(|| {
-            step_block_simd(sh, &mut first, None, halos.first(), s0)
-        }));
+        *o0 = Some(timed(|| step(0, w0)));
     });
     outs.into_iter()
         .map(|o| o.expect("every block is stepped"))
@@ -137,7 +140,7 @@ fn step_on_threads<T: Real>(
 }
 
 /// `f()` and the seconds it took.
-pub(super) fn timed<R>(f: impl FnOnce() -> R) -> (R, f64) {
+fn timed<R>(f: impl FnOnce() -> R) -> (R, f64) {
     let start = std::time::Instant::now();
     let r = f();
     (r, start.elapsed().as_secs_f64())

@@ -14,7 +14,7 @@
 use super::blocks::{halo, halo_after, StepState};
 use super::forces::rings;
 use super::rows::{start_block, step_row, Block, BlockOut, Halo, Shared};
-use super::step::{sums_of, timed};
+use super::step::{on_threads, sums_of};
 use super::CpuEngine;
 use crate::real::Real;
 
@@ -158,9 +158,8 @@ fn pass_halos<T: Real>(
     halos
 }
 
-/// Steps `blocks` (two or more) a pass at once, as `step::step_on_threads` steps them a
-/// step at once: the first on this thread, each other one as a task of `pool`; with the
-/// seconds each took.
+/// Steps `blocks` (two or more) a pass at once on `pool`, as `step::step_on_threads`
+/// steps them a step at once; with the seconds each took.
 fn pass_on_threads<'a, T: Real>(
     pool: &rayon::ThreadPool,
     sh: &[&Shared<T>],
@@ -176,31 +175,11 @@ fn pass_on_threads<'a, T: Real>(
             .map(|h| b.checked_sub(1).and_then(|b| h.get(b)))
             .collect()
     };
-    let mut outs: Vec<Option<(PassOut<T>, f64)>> = blocks.iter().map(|_| None).collect();
-    let mut work = blocks
-        .into_iter()
-        .zip(rings)
-        .zip(scratch)
-        .zip(outs.iter_mut())
-        .enumerate();
-    let (_, (((mut first, mut r0), s0), o0)) = work.next().expect("a block");
-    pool.in_place_scope(|scope| {
-        for (b, (((mut blk, mut r), s), o)) in work {
-            let (own, next) = (halos_of(b), halos_of(b + 1));
-            scope.spawn(move |_| {
-                *o = Some(timed(|| {
-                    step_block_pass_simd(sh, &mut blk, &own, &next, &mut r, s)
-                }));
-            });
-        }
-        let (own, next) = (halos_of(0), halos_of(1));
-        *o0 = Some(timed(|| {
-            step_block_pass_simd(sh, &mut first, &own, &next, &mut r0, s0)
-        }));
-    });
-    outs.into_iter()
-        .map(|o| o.expect("every block is stepped"))
-        .unzip()
+    let work = blocks.into_iter().zip(rings).zip(scratch).collect();
+    on_threads(pool, work, |b, ((mut blk, mut r), s)| {
+        let (own, next) = (halos_of(b), halos_of(b + 1));
+        step_block_pass_simd(sh, &mut blk, &own, &next, &mut r, s)
+    })
 }
 
 /// The steps `sh` of `blk`'s rows in one pass: the first with the block's ring, step `s`
