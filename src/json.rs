@@ -164,6 +164,24 @@ mod tests {
     use super::*;
 
     #[test]
+    fn floats_read_back_to_the_same_bits() {
+        // Resume and merge read records back and write them again: serde_json's default
+        // parser is a bit off on some numbers (this one, a strength in Pa, read 1 ulp
+        // high), which changed records in runs.jsonl; `float_roundtrip` reads exactly.
+        for text in [
+            "1066133594.5129395",
+            "5.6131e-6",
+            "0.30000000000000004",
+            "1e-300",
+        ] {
+            let v: f64 = serde_json::from_str(text).unwrap();
+            assert_eq!(v, text.parse::<f64>().unwrap(), "{text}");
+            let back: f64 = serde_json::from_str(&serde_json::to_string(&v).unwrap()).unwrap();
+            assert_eq!(back.to_bits(), v.to_bits(), "{text}");
+        }
+    }
+
+    #[test]
     fn duplicate_keys_are_refused_with_their_path() {
         let e = parse_strict(r#"{"lattice": {"nx": 40, "nx": 50}}"#, "--config")
             .unwrap_err()

@@ -19,8 +19,9 @@ pub const MAX_SAMPLE_PIXELS: f64 = 4096.0;
 pub const MEMORY_LIMIT_VAR: &str = "BRITTLE_MEMORY_LIMIT";
 
 /// Memory this process may still use, bytes, and where the figure comes from; `None`
-/// when the platform says nothing (then no memory check is made).
-pub fn available_memory() -> Option<(u64, String)> {
+/// when the platform says nothing (then no memory check is made). A
+/// [`MEMORY_LIMIT_VAR`] that is not a size is an error on it, not a cap left off.
+pub fn available_memory() -> Result<Option<(u64, String)>> {
     let mut best: Option<(u64, String)> = None;
     let mut take = |v: u64, what: String| {
         if best.as_ref().is_none_or(|(b, _)| v < *b) {
@@ -34,16 +35,22 @@ pub fn available_memory() -> Option<(u64, String)> {
         take(v, what);
     }
     if let Ok(s) = std::env::var(MEMORY_LIMIT_VAR) {
-        if let Some(v) = parse_size(&s) {
-            // A budget for the whole process: what it holds already is spent.
-            let held = resident_bytes().unwrap_or(0);
-            take(
-                v.saturating_sub(held),
-                format!("{MEMORY_LIMIT_VAR}={s} less this process's resident memory"),
-            );
-        }
+        let v = parse_size(&s).ok_or_else(|| {
+            Error::config(
+                MEMORY_LIMIT_VAR,
+                format!(
+                    "`{s}` is not a size: give bytes, or a number of 0 or more with K, M, G or T (powers of 1024; a B or iB after it is allowed), e.g. 8G or 512MiB"
+                ),
+            )
+        })?;
+        // A budget for the whole process: what it holds already is spent.
+        let held = resident_bytes().unwrap_or(0);
+        take(
+            v.saturating_sub(held),
+            format!("{MEMORY_LIMIT_VAR}={s} less this process's resident memory"),
+        );
     }
-    best
+    Ok(best)
 }
 
 /// Resident memory of this process, bytes (`VmRSS` in `/proc/self/status`).
@@ -54,9 +61,16 @@ fn resident_bytes() -> Option<u64> {
     Some(kib * 1024)
 }
 
-/// Parses `123`, `64K`, `1.5G` (powers of 1024) into bytes.
+/// Parses `123`, `64K`, `1.5G`, `512MiB`, `8GB` (powers of 1024) into bytes.
 pub fn parse_size(s: &str) -> Option<u64> {
     let s = s.trim();
+    let upper = s.to_ascii_uppercase();
+    let s = match (upper.strip_suffix("IB"), upper.strip_suffix('B')) {
+        (Some(head), _) | (None, Some(head)) if head.ends_with(['K', 'M', 'G', 'T']) => {
+            &s[..head.len()]
+        }
+        _ => s,
+    };
     let (digits, mult) = match s.chars().last()?.to_ascii_uppercase() {
         'K' => (&s[..s.len() - 1], 1u64 << 10),
         'M' => (&s[..s.len() - 1], 1 << 20),
@@ -120,7 +134,7 @@ pub fn human(bytes: u64) -> String {
 /// Refuses (a config error on `key`) a plan that needs more than the available memory.
 /// `what` says what needs it, `hint` how to need less.
 pub fn check_memory(needed: u64, key: &str, what: &str, hint: &str) -> Result<()> {
-    let Some((avail, source)) = available_memory() else {
+    let Some((avail, source)) = available_memory()? else {
         return Ok(());
     };
     if needed > avail {
@@ -168,6 +182,12 @@ mod tests {
         assert_eq!(parse_size("1.5k"), Some(1536));
         assert_eq!(parse_size("lots"), None);
         assert_eq!(parse_size("-1G"), None);
+        assert_eq!(parse_size("100MB"), Some(100 << 20));
+        assert_eq!(parse_size("512MiB"), Some(512 << 20));
+        assert_eq!(parse_size("8gib"), Some(8 << 30));
+        assert_eq!(parse_size("8X"), None);
+        assert_eq!(parse_size("B"), None);
+        assert_eq!(parse_size("100B"), None);
     }
 
     #[test]

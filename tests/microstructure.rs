@@ -202,6 +202,8 @@ fn written_maps_read_back_unchanged() {
     ] {
         assert!(!json[k].is_null(), "{k}");
     }
+    // Seeds are strings in every file brittle writes (a u64 is not exact as a JSON float).
+    assert_eq!(json["seed"], serde_json::Value::String("9".into()));
     assert!(std::fs::metadata(dir.join("grains.png")).unwrap().len() > 1000);
     std::fs::remove_dir_all(&dir).unwrap();
 }

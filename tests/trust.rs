@@ -453,6 +453,36 @@ fn case_07_what_does_not_fit_in_memory_is_refused_first() {
         &[("BRITTLE_MEMORY_LIMIT", "512M")],
     );
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+    // A limit written another common way is the same cap; one that is not a size is an
+    // error on the variable, not a cap left off.
+    for (limit, code) in [
+        ("512MiB", 2),
+        ("0.5GB", 2),
+        ("100 MB", 2),
+        ("abc", 2),
+        ("-5G", 2),
+    ] {
+        let o = brittle_env(
+            &[
+                "run",
+                "--check",
+                "--set",
+                "lattice.nx=2000",
+                "--set",
+                "lattice.ny=2000",
+            ],
+            &[("BRITTLE_MEMORY_LIMIT", limit)],
+        );
+        assert_eq!(o.status.code(), Some(code), "{limit}: {}", err(&o));
+        assert!(
+            err(&o).contains("BRITTLE_MEMORY_LIMIT"),
+            "{limit}: {}",
+            err(&o)
+        );
+    }
+    let o = brittle_env(&["run", "--check"], &[("BRITTLE_MEMORY_LIMIT", "8X")]);
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+    assert!(err(&o).contains("is not a size"), "{}", err(&o));
     write(&file, STUDY);
     let o = brittle(&["study", s(&file), "--out", s(&out), "--threads", "100000"]);
     assert!(o.status.success(), "{}", err(&o));

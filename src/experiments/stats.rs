@@ -172,7 +172,7 @@ pub fn mean_timeseries_csv(study: &Study, rows: &[RunRow]) -> String {
             w.row(&[
                 c.index.to_string(),
                 steps[i].to_string(),
-                format!("{:.4}", steps[i] as f64 * dt * 1e9),
+                crate::observers::time_ns_text(steps[i], dt),
                 format!("{:.6}", nd[i].mean),
                 format!("{:.6}", nd[i].std),
                 format!("{:.6}", m[i]),

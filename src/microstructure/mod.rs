@@ -50,7 +50,8 @@ pub struct GrainInfo {
     pub mean_area: f64,
     /// Number of Potts states (grown grains only).
     pub q: Option<u32>,
-    /// Seed of the growth and of the phase draw.
+    /// Seed of the growth and of the phase draw (written as a string, as every seed).
+    #[serde(with = "crate::json::seed")]
     pub seed: u64,
     /// Wall time of the growth, s.
     pub wall_seconds: f64,

@@ -81,27 +81,47 @@ pub const PROJECTILE_COLUMNS: [&str; 6] = [
 pub enum Cell {
     /// A step or a bond count.
     Count(u32),
-    /// A time, ns (written with 4 decimals).
+    /// A time, ns (written with [`time_decimals`] decimals).
     Time(f64),
     /// An energy, J (written with 10 significant digits).
     Energy(f64),
 }
 
 impl Cell {
-    /// The CSV text of the value.
-    pub fn text(&self) -> String {
+    /// The CSV text of the value, times with `decimals` decimals.
+    pub fn text(&self, decimals: usize) -> String {
         match *self {
             Cell::Count(n) => n.to_string(),
-            Cell::Time(t) => format!("{t:.4}"),
+            Cell::Time(t) => format!("{t:.decimals$}"),
             Cell::Energy(e) => format!("{e:.9e}"),
         }
     }
 }
 
+/// Decimals of a time in ns for steps of `dt` s: 4, or as many more as give a step
+/// three significant digits, so that no two steps' times read the same.
+pub fn time_decimals(dt: f64) -> usize {
+    let ns = dt * 1e9;
+    if !(ns.is_finite() && ns > 0.0) {
+        return 4;
+    }
+    (2.0 - ns.log10().floor()).max(4.0).min(17.0) as usize
+}
+
+/// The time of `step`, ns, as written in the CSV files ([`time_decimals`]).
+pub fn time_ns_text(step: u32, dt: f64) -> String {
+    let decimals = time_decimals(dt);
+    format!("{:.decimals$}", step as f64 * dt * 1e9)
+}
+
 impl Observation {
     /// One CSV row (see [`timeseries_header`]); `energy_balance = K + V - W`.
     pub fn row(&self, sample: &Sample) -> Vec<String> {
-        self.cells(sample).iter().map(Cell::text).collect()
+        let decimals = time_decimals(sample.dt);
+        self.cells(sample)
+            .iter()
+            .map(|c| c.text(decimals))
+            .collect()
     }
 
     /// The values of [`Observation::row`], unformatted: one per [`timeseries_header`]
@@ -141,5 +161,25 @@ impl Observation {
             r.extend(p.iter().zip(scale).map(|(x, k)| Cell::Energy(x * k)));
         }
         r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn times_keep_each_step_apart_at_any_dt() {
+        // The reference case's steps keep today's 4 decimals.
+        assert_eq!(time_ns_text(3, 1e-10), "0.3000");
+        assert_eq!(time_decimals(7.31e-11), 4);
+        for dt in [1e-12, 1e-14, 3.3e-15, 1e-17] {
+            let (a, b) = (time_ns_text(1, dt), time_ns_text(2, dt));
+            assert_ne!(a, b, "dt {dt}");
+            assert_ne!(time_ns_text(0, dt), a, "dt {dt}");
+            let back: f64 = a.parse().unwrap();
+            assert!((back - dt * 1e9).abs() <= 0.01 * dt * 1e9, "dt {dt}: {a}");
+        }
+        assert_eq!(time_ns_text(1, 1e-14), "0.0000100");
     }
 }

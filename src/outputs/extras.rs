@@ -45,7 +45,7 @@ pub fn frame_fragments_csv(sample: &Sample, break_steps: &[u32], steps: &[u32]) 
         let f = crate::observers::fragments::fragments(&sample.lattice, break_steps, s);
         w.row(&[
             s.to_string(),
-            format!("{:.4}", s as f64 * sample.dt * 1e9),
+            crate::observers::time_ns_text(s, sample.dt),
             f.n_fragments.to_string(),
             f.largest.to_string(),
         ]);
