@@ -313,6 +313,23 @@ impl RunConfig {
     }
 }
 
+/// Refuses a key given twice among the `key=value` settings of `option` (`--set`): the
+/// last would silently win, as a repeated key in a config file would (also refused).
+pub fn check_keys_once(sets: &[String], option: &str) -> Result<()> {
+    let mut seen: Vec<(&str, &str)> = Vec::new();
+    for a in sets {
+        let key = a.split_once('=').map_or(a.as_str(), |(k, _)| k).trim();
+        if let Some((_, first)) = seen.iter().find(|(k, _)| *k == key) {
+            return Err(Error::config(
+                key,
+                format!("is given twice with {option} (`{first}` and `{a}`); give each key once"),
+            ));
+        }
+        seen.push((key, a));
+    }
+    Ok(())
+}
+
 /// Applies one `dotted.key=value` override. The value is JSON where it parses as JSON,
 /// else a string (so `precision=f64` works unquoted).
 pub fn apply_override(root: &mut Value, assignment: &str) -> Result<()> {

@@ -568,6 +568,28 @@ fn case_10_out_and_adapter_are_checked_first() {
     let o = brittle(&["study", s(&study), "--out", s(&file.join("sub"))]);
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));
     assert!(err(&o).contains("--out"), "{}", err(&o));
+    // --adapter beside the CPU engine (every command's default) picks nothing.
+    for args in [
+        vec!["run", "--check", "--adapter", "nvidia"],
+        vec![
+            "study",
+            s(&study),
+            "--check",
+            "--adapter",
+            "nvidia",
+            "--out",
+            s(&d.join("st")),
+        ],
+        vec!["bench", "--adapter", "nvidia"],
+    ] {
+        let o = brittle(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", err(&o));
+        assert!(
+            err(&o).contains("--adapter") && err(&o).contains("--engine gpu"),
+            "{}",
+            err(&o)
+        );
+    }
     let info = brittle(&["info"]);
     if String::from_utf8_lossy(&info.stdout).contains("no GPU adapter found") {
         println!("case_10 --adapter: SKIPPED (no GPU adapter on this machine)");
@@ -676,6 +698,21 @@ fn case_13_duplicates_refused_and_old_outputs_removed() {
     assert!(o.status.success(), "{}", err(&o));
     assert!(!out.join("trajectory.xyz").exists() && !out.join("frames").exists());
     assert!(out.join("summary.json").exists());
+    // A key given twice with --set: the last would silently win.
+    let o = brittle(&[
+        "run",
+        "--check",
+        "--set",
+        "lattice.nx=50",
+        "--set",
+        "lattice.nx=60",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+    assert!(
+        err(&o).contains("lattice.nx") && err(&o).contains("given twice with --set"),
+        "{}",
+        err(&o)
+    );
     // Duplicate keys in a config file and in a study file.
     let cfg = d.join("c.json");
     write(&cfg, r#"{"impact": {"f_max": 0.5, "f_max": 0.7}}"#);

@@ -85,6 +85,7 @@ pub enum BenchEngine {
 /// Prints the throughput table of the CPU engine: one run on one thread, and an ensemble
 /// on one thread and on all threads, for f32 and f64.
 pub fn bench(args: BenchArgs) -> Result<()> {
+    super::check_adapter(args.engine == BenchEngine::Cpu, args.adapter.as_deref())?;
     if args.scaling {
         return scaling(&args);
     }
@@ -136,6 +137,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
 
 /// The FCC rows (`--fcc N`) and the 2D reference row they are compared with.
 fn fcc_rows(args: &BenchArgs, n: usize) -> Result<()> {
+    crate::config::check_keys_once(&args.fcc_set, "--fcc-set")?;
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     let steps = args.fcc_steps;
     println!(

@@ -26,6 +26,7 @@ pub struct GrainsArgs {
 /// Builds the sample of the config (growing or reading its grains) and writes the map.
 pub fn grains(args: GrainsArgs) -> Result<()> {
     let text = super::read_config(args.config.as_deref())?;
+    crate::config::check_keys_once(&args.set, "--set")?;
     let config = RunConfig::from_json_with_overrides(text.as_deref(), &args.set)?;
     if !config.microstructure.grains.enabled() {
         return Err(Error::config(

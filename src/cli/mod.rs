@@ -63,6 +63,18 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// Refuses `--adapter` beside `--engine cpu`: there is no adapter to pick, and whoever
+/// names one means a GPU run.
+fn check_adapter(cpu: bool, adapter: Option<&str>) -> Result<(), Error> {
+    match adapter {
+        Some(a) if cpu => Err(Error::config(
+            "--adapter",
+            format!("picks a GPU adapter (\"{a}\"), but the engine is the CPU's: add --engine gpu, or leave --adapter out"),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// Reads a config file, naming it in the error.
 fn read_config(path: Option<&std::path::Path>) -> Result<Option<String>, Error> {
     path.map(|p| {
