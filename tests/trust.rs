@@ -742,3 +742,71 @@ fn case_13_duplicates_refused_and_old_outputs_removed() {
     }
     let _ = std::fs::remove_dir_all(d);
 }
+
+// 14. A run's outputs and a study's never share a directory; merge keeps to its study's.
+#[test]
+fn case_14_runs_studies_and_merges_keep_to_their_own_directories() {
+    let d = tmp("kinds");
+    let small = [
+        "--set",
+        "lattice.nx=30",
+        "--set",
+        "lattice.ny=31",
+        "--set",
+        "run.steps=100",
+    ];
+    let (run_dir, study_dir) = (d.join("run"), d.join("study"));
+    let mut a = vec!["run", "--out", s(&run_dir)];
+    a.extend(small);
+    assert!(brittle(&a).status.success());
+    let file = d.join("s.json");
+    write(&file, STUDY);
+    let o = run_study(&file, &run_dir, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+    assert!(
+        err(&o).contains("holds a run's outputs (summary.json)"),
+        "{}",
+        err(&o)
+    );
+    assert!(
+        !run_dir.join("runs.jsonl").exists(),
+        "nothing of the study written"
+    );
+    let o = brittle(&["study", s(&file), "--single", "0", "--out", s(&run_dir)]);
+    assert!(
+        o.status.success(),
+        "a single run may replace a run: {}",
+        err(&o)
+    );
+    assert!(run_study(&file, &study_dir, &[]).status.success());
+    let mut a = vec!["run", "--out", s(&study_dir)];
+    a.extend(small);
+    let o = brittle(&a);
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+    assert!(
+        err(&o).contains("holds a study's outputs (study.json)"),
+        "{}",
+        err(&o)
+    );
+    assert!(!study_dir.join("summary.json").exists());
+    // Merging into a directory of another study would leave that study's plots about.
+    let other = d.join("other");
+    write(&file, &STUDY.replace("\"seed\": 7", "\"seed\": 8"));
+    assert!(run_study(&file, &other, &[]).status.success());
+    let o = brittle(&["merge", s(&study_dir), "--out", s(&other)]);
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+    assert!(err(&o).contains("holds a different study"), "{}", err(&o));
+    let o = brittle(&["merge", s(&study_dir), "--out", s(&run_dir)]);
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+    let merged = d.join("merged");
+    for _ in 0..2 {
+        let o = brittle(&["merge", s(&study_dir), "--out", s(&merged)]);
+        assert!(o.status.success(), "{}", err(&o));
+    }
+    assert_eq!(
+        std::fs::read(merged.join("runs.jsonl")).unwrap(),
+        std::fs::read(study_dir.join("runs.jsonl")).unwrap(),
+        "a merge copies records unchanged"
+    );
+    let _ = std::fs::remove_dir_all(d);
+}

@@ -9,7 +9,7 @@ use crate::config::{LatticeKind, RunConfig};
 use crate::error::{Error, Result};
 use crate::experiments::ensemble::{cpu_engine_threads, open_gpu};
 use crate::experiments::single::{run_and_write, run_and_write_gpu};
-use crate::outputs::lock::{check_writable, lock_dir};
+use crate::outputs::lock::{check_kind, check_writable, lock_dir, OutKind};
 use crate::sample::Sample;
 
 /// Arguments of `brittle run`.
@@ -108,6 +108,7 @@ fn run_fcc(args: &RunArgs, config: &RunConfig) -> Result<()> {
     let sample = crate::sample_fcc::FccSample::build(config)?;
     crate::outputs::fcc_pictures::check_sections(&sample, &outputs.sections)?;
     check_writable(&args.out, "--out")?;
+    check_kind(&args.out, OutKind::Run)?;
     if args.check {
         println!(
             "config OK: an fcc block of {} x {} x {} ({} particles, {} bonds), {} steps; nothing was run or written",
@@ -185,6 +186,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         crate::engine::gpu::check_precision(config.precision)?;
     }
     check_writable(&args.out, "--out")?;
+    check_kind(&args.out, OutKind::Run)?;
     if args.check {
         println!(
             "config OK: a {} x {} run of {} steps; nothing was run or written",

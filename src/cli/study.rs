@@ -20,7 +20,7 @@ use crate::experiments::runner::{
     check_study_dir, check_study_resources, run_study, Shard, StudyOptions,
 };
 use crate::experiments::study::{in_condition, Study};
-use crate::outputs::lock::{check_writable, lock_dir};
+use crate::outputs::lock::{check_kind, check_writable, lock_dir, OutKind};
 use crate::resources::worker_threads;
 use crate::sample::Sample;
 
@@ -125,6 +125,7 @@ pub fn study(args: StudyArgs) -> Result<()> {
         crate::engine::gpu::check_precision(Precision::F64)?;
     }
     check_writable(&args.out, "--out")?;
+    check_kind(&args.out, OutKind::Study)?;
     let mut opts = StudyOptions {
         gpu_batch: args.gpu_batch,
         ..StudyOptions::cpu(threads, args.shard)
@@ -196,6 +197,7 @@ fn single(args: &StudyArgs, study: &Study, n: usize) -> Result<()> {
         .and_then(|x| crate::outputs::fields::check_2d(&x.fields).map(|()| x))
         .map_err(|e| in_condition(&study.conditions[spec.condition], e))?;
     check_writable(&args.out, "--out")?;
+    check_kind(&args.out, OutKind::Run)?;
     if args.check {
         println!("run {n} OK; nothing was run or written");
         return Ok(());

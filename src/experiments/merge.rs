@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::experiments::records::{read_lines, unique_by_run, RunRow};
 use crate::experiments::runner::{changed_input, finalize, not_of_study, StudyManifest};
 use crate::experiments::study::Study;
-use crate::outputs::lock::lock_dir;
+use crate::outputs::lock::{check_kind, lock_dir, OutKind};
 use crate::outputs::write_atomic;
 
 /// Combines shard directories of one study into `out`: exactly the outputs of the study
@@ -46,6 +46,22 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
                     first.display()
                 ),
             ));
+        }
+    }
+    check_kind(out, OutKind::Study)?;
+    // A directory of another study would keep that study's plots beside this one's.
+    if let Ok(text) = std::fs::read_to_string(out.join("study.json")) {
+        match serde_json::from_str::<StudyManifest>(&text) {
+            Ok(m) if m.study == m0.study && m.inputs == m0.inputs => {}
+            _ => {
+                return Err(Error::config(
+                    "--out",
+                    format!(
+                        "{} holds a different study; merge into a new directory (or one of this study's)",
+                        out.display()
+                    ),
+                ))
+            }
         }
     }
     let study = Study::new(m0.study.clone())?;

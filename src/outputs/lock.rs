@@ -105,6 +105,35 @@ impl Drop for DirLock {
     }
 }
 
+/// What an output directory holds: one run's outputs, or a study's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutKind {
+    /// `brittle run`, `study --single`: `summary.json`, `timeseries.csv` and the pictures.
+    Run,
+    /// `brittle study`, `merge`: `study.json`, `runs.jsonl`, the tables and plots.
+    Study,
+}
+
+/// Refuses (a config error on `--out`) a directory that already holds the other kind of
+/// outputs: a run written among a study's files, or a study among a run's, would mix two
+/// results in one place, and neither command could tell which files are its own.
+pub fn check_kind(dir: &Path, kind: OutKind) -> Result<()> {
+    let (markers, other, this): (&[&str], _, _) = match kind {
+        OutKind::Run => (&["study.json", "runs.jsonl"], "a study", "a run"),
+        OutKind::Study => (&["summary.json", "timeseries.csv"], "a run", "a study"),
+    };
+    match markers.iter().find(|m| dir.join(m).is_file()) {
+        Some(m) => Err(Error::config(
+            "--out",
+            format!(
+                "{} holds {other}'s outputs ({m}); writing {this} there would mix the two: use another directory",
+                dir.display()
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// Checks, writing nothing, that `dir` could be an output directory: it is a directory
 /// (or does not exist yet and its nearest existing parent is one) and is not read-only.
 pub fn check_writable(dir: &Path, option: &str) -> Result<()> {
