@@ -105,7 +105,7 @@ pub fn time_decimals(dt: f64) -> usize {
     if !(ns.is_finite() && ns > 0.0) {
         return 4;
     }
-    (2.0 - ns.log10().floor()).max(4.0).min(17.0) as usize
+    (2.0 - ns.log10().floor()).clamp(4.0, 17.0) as usize
 }
 
 /// The time of `step`, ns, as written in the CSV files ([`time_decimals`]).
