@@ -255,3 +255,35 @@ fn a_bad_study_file_fails_before_any_run() {
         assert!(!out.join("runs.jsonl").exists());
     }
 }
+
+/// The text of `plots/NAME.svg` in `dir` (the SVG beside each PNG holds its text as text).
+fn plot_text(dir: &Path, name: &str) -> String {
+    String::from_utf8(read(&dir.join("plots").join(format!("{name}.svg")))).unwrap()
+}
+
+#[test]
+fn plot_legends_give_their_runs_and_staged_n_d_says_all_stages() {
+    let study = Study::from_json(STUDY).unwrap();
+    let dir = tmp("legends");
+    run_study(&study, &dir, &opts(2, None)).unwrap();
+    // One line per microcrack fraction: 3 seeds at 0.03, 2 at 0.065.
+    let t = plot_text(&dir, "n_d_vs_impact_f_max");
+    assert!(t.contains("(n = 3)") && t.contains("(n = 2)"), "{t}");
+    assert!(t.contains("bonds broken during the impact, N_d"));
+    let staged = Study::from_json(
+        r#"{"base": {"lattice": {"nx": 30, "ny": 30}, "stages": [
+              {"name": "impact", "steps": 300, "impact": {"f_max": 0.5}},
+              {"name": "pull", "steps": 300, "tension": {"axis": "y", "strain_rate": 2e4}}]},
+            "grid": {"stages.0.impact.f_max": [0.5, 0.75]}, "seeds": 1, "seed": 3}"#,
+    )
+    .unwrap();
+    let sdir = tmp("legends-staged");
+    run_study(&staged, &sdir, &opts(2, None)).unwrap();
+    for name in ["n_d_vs_time", "n_d_vs_stages_0_impact_f_max"] {
+        let t = plot_text(&sdir, name);
+        assert!(t.contains("bonds broken in all stages, N_d"), "{name}: {t}");
+        assert!(!t.contains("during the impact"), "{name}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+    let _ = std::fs::remove_dir_all(sdir);
+}

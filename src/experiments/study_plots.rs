@@ -106,10 +106,11 @@ pub fn varying_keys(study: &Study, which: &[usize]) -> Vec<String> {
         .collect()
 }
 
-/// Axis label for a quantity of [`crate::experiments::stats::QUANTITIES`].
-pub fn quantity_label(q: &str) -> &'static str {
+/// Axis label for a quantity of [`crate::experiments::stats::QUANTITIES`] in `study`:
+/// N_d counts the breaks of every stage, which a staged study says.
+pub fn quantity_label(study: &Study, q: &str) -> &'static str {
     match q {
-        "n_d" => "bonds broken during the impact, N_d",
+        "n_d" => n_d_label(study),
         "n_t" => "bonds broken in total, N_t = N_d + pre-broken",
         "gb" => "grain-boundary bonds broken",
         "matrix" => "matrix bonds broken",
@@ -118,6 +119,16 @@ pub fn quantity_label(q: &str) -> &'static str {
         "strength_mpa" => "tension strength, peak stress (MPa)",
         "residual_strength_mpa" => "residual strength after the earlier stages (MPa)",
         _ => "bonds",
+    }
+}
+
+/// Axis label of N_d in `study`: a staged run's N_d counts the breaks of every stage (a
+/// pull to failure among them), not only the impact's.
+pub fn n_d_label(study: &Study) -> &'static str {
+    if study.runs.iter().any(|r| !r.config.stages.is_empty()) {
+        "bonds broken in all stages, N_d"
+    } else {
+        "bonds broken during the impact, N_d"
     }
 }
 
@@ -135,7 +146,8 @@ pub fn count_vs_param_lines(
         .filter(|k| k != key)
         .collect();
     let groups = by_condition(study, rows);
-    let mut lines: Vec<Line> = Vec::new();
+    // Each line's points and the runs behind each point.
+    let mut lines: Vec<(Line, Vec<usize>)> = Vec::new();
     for (c, g) in study.conditions.iter().zip(&groups) {
         if g.iter().all(|r| q(r).is_none()) {
             continue;
@@ -147,17 +159,34 @@ pub fn count_vs_param_lines(
             legend(&c.params, &others)
         };
         let s = stat(g, q);
-        match lines.iter_mut().find(|l| l.label == label) {
-            Some(l) => l.points.push((x, s.mean, s.std)),
-            None => lines.push(Line {
-                label,
-                points: vec![(x, s.mean, s.std)],
-            }),
+        let n = g.iter().filter(|r| q(r).is_some()).count();
+        match lines.iter_mut().find(|(l, _)| l.label == label) {
+            Some((l, ns)) => {
+                l.points.push((x, s.mean, s.std));
+                ns.push(n);
+            }
+            None => lines.push((
+                Line {
+                    label,
+                    points: vec![(x, s.mean, s.std)],
+                },
+                vec![n],
+            )),
         }
     }
-    for l in &mut lines {
-        l.points.sort_by(|a, b| a.0.total_cmp(&b.0));
-    }
+    let lines: Vec<Line> = lines
+        .into_iter()
+        .map(|(mut l, ns)| {
+            l.points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (lo, hi) = (ns.iter().min(), ns.iter().max());
+            l.label = match (lo, hi) {
+                (Some(lo), Some(hi)) if lo == hi => format!("{} (n = {lo})", l.label),
+                (Some(lo), Some(hi)) => format!("{} (n = {lo}-{hi})", l.label),
+                _ => l.label,
+            };
+            l
+        })
+        .collect();
     (!lines.is_empty()).then_some(lines)
 }
 
@@ -174,12 +203,12 @@ pub fn count_vs_param(
     let x = key_label(key);
     // The title names the key as the axis does, without its units.
     let name = x.split(" (").next().unwrap_or(&x);
-    let title = format!("{} vs {name}", quantity_label(q.0));
+    let title = format!("{} vs {name}", quantity_label(study, q.0));
     line_plot(
         &Axes {
             title: &title,
             x: &x,
-            y: quantity_label(q.0),
+            y: quantity_label(study, q.0),
         },
         &lines,
         true,
@@ -237,7 +266,7 @@ pub fn mean_curves(study: &Study, rows: &[RunRow], max_curves: usize) -> Result<
         &Axes {
             title: "mean broken bonds N_d(t) per condition",
             x: "time (ns)",
-            y: "bonds broken during the impact, N_d",
+            y: n_d_label(study),
         },
         &lines,
         false,
