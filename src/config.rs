@@ -346,6 +346,21 @@ pub fn apply_override(root: &mut Value, assignment: &str) -> Result<()> {
             "is not a dotted key such as impact.f_max",
         ));
     }
+    // A number past f64's range is not JSON that serde reads, but it is no string either.
+    let numeric = raw
+        .trim()
+        .bytes()
+        .all(|b| b.is_ascii_digit() || b"+-.eE".contains(&b))
+        && raw.bytes().any(|b| b.is_ascii_digit());
+    if numeric && raw.trim().parse::<f64>().is_ok_and(|v| !v.is_finite()) {
+        return Err(Error::config(
+            key,
+            format!(
+                "{} is past the largest number there is (about 1.8e308)",
+                raw.trim()
+            ),
+        ));
+    }
     let value: Value = match crate::json::parse_strict(raw, key) {
         Ok(v) => v,
         // Valid JSON that repeats a key is an error; anything else that is not JSON is a string.
@@ -393,6 +408,17 @@ pub fn set_path(root: &mut Value, key: &str, value: Value) -> Result<()> {
         if last {
             obj.insert(part.to_string(), value);
             return Ok(());
+        }
+        let next_is_index = parts[depth + 1].parse::<usize>().is_ok();
+        if next_is_index && !obj.contains_key(*part) {
+            let key = parts[..=depth].join(".");
+            return Err(Error::config(
+                key.clone(),
+                format!(
+                    "is not given, so it has no entry {}: give the whole list first (in the config, or as --set '{key}=[...]')",
+                    parts[depth + 1]
+                ),
+            ));
         }
         let child = obj.entry(part.to_string()).or_insert_with(|| {
             // A material sub-key without a material means "the default preset, overridden".
@@ -456,6 +482,25 @@ mod tests {
         let e =
             RunConfig::from_json_with_overrides(None, &["run.observe_every=0".into()]).unwrap_err();
         assert!(e.to_string().contains("run.observe_every"), "{e}");
+        // Messages that say what is wrong with the value, not with its type.
+        for (set, key, says) in [
+            (
+                "impact.f_max=1e309",
+                "impact.f_max",
+                "past the largest number",
+            ),
+            ("seed=1.5", "seed", "not a whole number"),
+            ("seed=1e20", "seed", "write it as a string"),
+            (
+                "stages.2.tension.strain_rate=1e5",
+                "stages",
+                "give the whole list first",
+            ),
+        ] {
+            let e = RunConfig::from_json_with_overrides(None, &[set.into()]).unwrap_err();
+            let text = e.to_string();
+            assert!(text.contains(key) && text.contains(says), "{set}: {text}");
+        }
         for (set, key) in [
             (
                 "microstructure.grains.gb_energy_ratio=0",

@@ -142,8 +142,13 @@ pub mod seed {
             u64::try_from(v).map_err(|_| E::custom(format!("{RANGE}; got {v}")))
         }
         fn visit_f64<E: de::Error>(self, v: f64) -> std::result::Result<u64, E> {
+            let why = if v.is_finite() && v.fract() == 0.0 && v >= 0.0 {
+                "not exact as a JSON float: write it as a string"
+            } else {
+                "not a whole number of 0 or more"
+            };
             Err(E::custom(format!(
-                "{RANGE}; got {} (not exact as a JSON float: write it as a string)",
+                "{RANGE}; got {} ({why})",
                 crate::error::num(v)
             )))
         }

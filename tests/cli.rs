@@ -32,7 +32,10 @@ const SMALL: [&str; 6] = [
 fn run_small(out: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["run", "--out", out.to_str().unwrap()];
     args.extend(SMALL);
-    args.extend(["--set", "impact.f_max=0.75"]);
+    // The pulse height unless `extra` gives one (a key given twice is refused).
+    if !extra.iter().any(|a| a.starts_with("impact.f_max=")) {
+        args.extend(["--set", "impact.f_max=0.75"]);
+    }
     args.extend(extra);
     brittle(&args)
 }

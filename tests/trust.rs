@@ -323,6 +323,20 @@ fn check_accepted(sets: &[&str]) {
 // 5. Values that do not fit are refused, whatever number form they come in.
 #[test]
 fn case_05_out_of_range_numbers_are_refused() {
+    // A negative count is a bad value of its option, not an unknown flag.
+    for args in [
+        ["run", "--check", "--threads", "-1"],
+        ["run", "--check", "--magnify", "-3"],
+    ] {
+        let o = brittle(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", err(&o));
+        assert!(err(&o).contains(args[2]), "{args:?}: {}", err(&o));
+        assert!(
+            !err(&o).contains("unexpected argument"),
+            "{args:?}: {}",
+            err(&o)
+        );
+    }
     for c in ["1e20", "1.8446744073709552e19", "1e300", "1e19", "-1e300"] {
         check_refused(&[&format!("impact.center={c}")], "impact.center");
     }
@@ -568,7 +582,7 @@ fn case_10_out_and_adapter_are_checked_first() {
     let o = brittle(&["study", s(&study), "--out", s(&file.join("sub"))]);
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));
     assert!(err(&o).contains("--out"), "{}", err(&o));
-    // --adapter beside the CPU engine (every command's default) picks nothing.
+    // --adapter beside the CPU engine (every command's default) picks nothing: said so.
     for args in [
         vec!["run", "--check", "--adapter", "nvidia"],
         vec![
@@ -580,12 +594,11 @@ fn case_10_out_and_adapter_are_checked_first() {
             "--out",
             s(&d.join("st")),
         ],
-        vec!["bench", "--adapter", "nvidia"],
     ] {
         let o = brittle(&args);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", err(&o));
+        assert!(o.status.success(), "{args:?}: {}", err(&o));
         assert!(
-            err(&o).contains("--adapter") && err(&o).contains("--engine gpu"),
+            err(&o).contains("the CPU engine runs here and ignores it"),
             "{}",
             err(&o)
         );

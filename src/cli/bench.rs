@@ -14,16 +14,16 @@ use crate::experiments::scaling::ScalingRow;
 #[derive(Args, Debug)]
 pub struct BenchArgs {
     /// Steps per run.
-    #[arg(long, default_value_t = 5000, value_parser = clap::value_parser!(u32).range(1..=100_000_000))]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 5000, value_parser = clap::value_parser!(u32).range(1..=100_000_000))]
     steps: u32,
     /// Runs in the ensemble rows.
-    #[arg(long, default_value_t = 16, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1024))]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 16, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1024))]
     ensemble: usize,
     /// Engines to measure: cpu, gpu, or all.
     #[arg(long, value_enum, default_value_t = BenchEngine::Cpu)]
     engine: BenchEngine,
     /// Steps per run in the GPU rows (software adapters are slow).
-    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..=100_000_000))]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..=100_000_000))]
     gpu_steps: u32,
     /// Replica counts of the GPU rows, comma-separated (each 1 to 4096), e.g. 1,4,16,64,256,1024.
     #[arg(long, value_delimiter = ',', default_value = "1,16,64,256",
@@ -47,7 +47,7 @@ pub struct BenchArgs {
     sizes: Vec<usize>,
     /// Particle-steps each --scaling row does at least (small samples run several times,
     /// for a measurable time).
-    #[arg(long, default_value_t = 2e8, value_parser = scaling_work)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 2e8, value_parser = scaling_work)]
     scaling_work: f64,
     /// Instead of the reference-case tables: the FCC engine (MODEL.md section 9) on an
     /// N x N x N-layer block, in f32 and f64: its reference step on one thread, beside it
@@ -57,14 +57,14 @@ pub struct BenchArgs {
     #[arg(long, value_name = "N", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(2..=400))]
     fcc: Option<usize>,
     /// Steps of each --fcc row.
-    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..=100_000_000))]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..=100_000_000))]
     fcc_steps: u32,
     /// A `key=value` setting of the --fcc block's config (as `brittle run --set`), e.g. a
     /// tension test, damping, stages or a sphere; repeatable.
     #[arg(long = "fcc-set", value_name = "KEY=VALUE")]
     fcc_set: Vec<String>,
     /// Replicas of the --fcc block in the GPU's batch row (beside its row of one).
-    #[arg(long, default_value_t = 4, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=4096))]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 4, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=4096))]
     fcc_replicas: usize,
     /// Also write the table as JSON to this file.
     #[arg(long)]

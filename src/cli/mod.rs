@@ -63,16 +63,15 @@ pub fn main() -> ExitCode {
     }
 }
 
-/// Refuses `--adapter` beside `--engine cpu`: there is no adapter to pick, and whoever
-/// names one means a GPU run.
+/// Says so when `--adapter` is given beside `--engine cpu`, which has no adapter to pick
+/// (a script may pass the same options to both engines, so it is a notice, not an error).
 fn check_adapter(cpu: bool, adapter: Option<&str>) -> Result<(), Error> {
-    match adapter {
-        Some(a) if cpu => Err(Error::config(
-            "--adapter",
-            format!("picks a GPU adapter (\"{a}\"), but the engine is the CPU's: add --engine gpu, or leave --adapter out"),
-        )),
-        _ => Ok(()),
+    if let (true, Some(a)) = (cpu, adapter) {
+        eprintln!(
+            "note: --adapter \"{a}\" picks a GPU adapter; the CPU engine runs here and ignores it (add --engine gpu to use it)"
+        );
     }
+    Ok(())
 }
 
 /// Reads a config file, naming it in the error.

@@ -29,7 +29,7 @@ pub struct PictureArgs {
     #[arg(long, value_delimiter = ',', value_parser = parse::<Field>)]
     fields: Vec<Field>,
     /// Displacement magnification of the field pictures [default: 50].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     magnify: Option<f64>,
     /// Exports at each frame: xyz (extended XYZ: OVITO, ASE), dump (LAMMPS text dump), data (LAMMPS data file per frame), vtk (VTK XML .vtu per frame and run.pvd: ParaView, VTK, meshio; alias vtu).
     #[arg(long, value_delimiter = ',', value_parser = parse::<Format>)]

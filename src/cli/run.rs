@@ -34,7 +34,7 @@ pub struct RunArgs {
     adapter: Option<String>,
     /// CPU threads for this one run (0 = every core from 100,000 particles on, else one);
     /// any number gives bitwise the same results.
-    #[arg(long, default_value_t = 0, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=1024))]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=1024))]
     threads: usize,
     /// Depths (um below the impact face) of the sections of an fcc run's
     /// crack_sections.png, comma-separated [default: the middles of the block's quarters].

@@ -33,7 +33,7 @@ pub struct StudyArgs {
     #[arg(long)]
     out: PathBuf,
     /// CPU worker threads (0 = all cores).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
     threads: usize,
     /// Run only slice K of N (0 <= K < N), e.g. a Slurm array task; combine with `brittle merge`.
     #[arg(long)]
@@ -45,7 +45,7 @@ pub struct StudyArgs {
     #[arg(long)]
     adapter: Option<String>,
     /// Most replicas per GPU batch.
-    #[arg(long, default_value_t = 512, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=65536))]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 512, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=65536))]
     gpu_batch: usize,
     /// Redo run N of the study alone and write its full run outputs (crack map, bonds, and the
     /// picture options below) to --out.
@@ -251,7 +251,7 @@ pub struct PaperArgs {
     #[arg(long, value_name = "N")]
     fcc_layers: Option<usize>,
     /// CPU worker threads (0 = all cores).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
     threads: usize,
     /// Engine: cpu (threads over runs), gpu (replica batches), or auto.
     #[arg(long, value_enum, default_value_t = EngineChoice::Cpu)]
