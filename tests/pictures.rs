@@ -646,11 +646,12 @@ fn study_legends_name_only_the_settings_that_vary() {
     run_study(&study, &out, &StudyOptions::cpu(2, None)).unwrap();
     let plots = out.join("plots");
     let vs_f = read_svg(&plots.join("n_d_vs_impact_f_max.svg"));
-    for want in ["0 %", "3 %"] {
+    // Each line with the runs behind its points.
+    for want in ["0 % (n = 1)", "3 % (n = 1)"] {
         assert!(vs_f.iter().any(|t| t == want), "{want:?} not in {vs_f:?}");
     }
     let vs_c = read_svg(&plots.join("n_d_vs_microstructure_microcracks_fraction.svg"));
-    for want in ["F_max = 0.5 N", "F_max = 0.75 N"] {
+    for want in ["F_max = 0.5 N (n = 1)", "F_max = 0.75 N (n = 1)"] {
         assert!(vs_c.iter().any(|t| t == want), "{want:?} not in {vs_c:?}");
     }
     let curves = read_svg(&plots.join("n_d_vs_time.svg"));
