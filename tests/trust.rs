@@ -454,28 +454,9 @@ fn case_07_what_does_not_fit_in_memory_is_refused_first() {
         err(&o)
     );
     assert!(!out.exists());
-    // A run that does not fit a smaller limit, refused by --check too.
-    let o = brittle_env(
-        &[
-            "run",
-            "--check",
-            "--set",
-            "lattice.nx=2000",
-            "--set",
-            "lattice.ny=2000",
-        ],
-        &[("BRITTLE_MEMORY_LIMIT", "512M")],
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
-    // A limit written another common way is the same cap; one that is not a size is an
-    // error on the variable, not a cap left off.
-    for (limit, code) in [
-        ("512MiB", 2),
-        ("0.5GB", 2),
-        ("100 MB", 2),
-        ("abc", 2),
-        ("-5G", 2),
-    ] {
+    // A run that does not fit a smaller limit, refused by --check too, however the limit
+    // is written; one that is not a size is an error on the variable, not a cap left off.
+    for limit in ["512M", "512MiB", "0.5GB", "100 MB", "abc", "-5G"] {
         let o = brittle_env(
             &[
                 "run",
@@ -487,7 +468,7 @@ fn case_07_what_does_not_fit_in_memory_is_refused_first() {
             ],
             &[("BRITTLE_MEMORY_LIMIT", limit)],
         );
-        assert_eq!(o.status.code(), Some(code), "{limit}: {}", err(&o));
+        assert_eq!(o.status.code(), Some(2), "{limit}: {}", err(&o));
         assert!(
             err(&o).contains("BRITTLE_MEMORY_LIMIT"),
             "{limit}: {}",

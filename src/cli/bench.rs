@@ -85,7 +85,7 @@ pub enum BenchEngine {
 /// Prints the throughput table of the CPU engine: one run on one thread, and an ensemble
 /// on one thread and on all threads, for f32 and f64.
 pub fn bench(args: BenchArgs) -> Result<()> {
-    super::check_adapter(args.engine == BenchEngine::Cpu, args.adapter.as_deref())?;
+    super::note_unused_adapter(args.engine == BenchEngine::Cpu, args.adapter.as_deref());
     if args.scaling {
         return scaling(&args);
     }

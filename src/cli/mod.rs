@@ -65,13 +65,12 @@ pub fn main() -> ExitCode {
 
 /// Says so when `--adapter` is given beside `--engine cpu`, which has no adapter to pick
 /// (a script may pass the same options to both engines, so it is a notice, not an error).
-fn check_adapter(cpu: bool, adapter: Option<&str>) -> Result<(), Error> {
+fn note_unused_adapter(cpu: bool, adapter: Option<&str>) {
     if let (true, Some(a)) = (cpu, adapter) {
         eprintln!(
             "note: --adapter \"{a}\" picks a GPU adapter; the CPU engine runs here and ignores it (add --engine gpu to use it)"
         );
     }
-    Ok(())
 }
 
 /// Reads a config file, naming it in the error.

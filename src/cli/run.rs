@@ -168,7 +168,7 @@ fn progress_bar(steps: u32) -> ProgressBar {
 pub fn run(args: RunArgs) -> Result<()> {
     let text = super::read_config(args.config.as_deref())?;
     crate::config::check_keys_once(&args.set, "--set")?;
-    super::check_adapter(args.engine == EngineChoice::Cpu, args.adapter.as_deref())?;
+    super::note_unused_adapter(args.engine == EngineChoice::Cpu, args.adapter.as_deref());
     let config = RunConfig::from_json_with_overrides(text.as_deref(), &args.set)?;
     if config.lattice.kind == LatticeKind::Fcc {
         return run_fcc(&args, &config);

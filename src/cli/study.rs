@@ -120,7 +120,7 @@ pub fn study(args: StudyArgs) -> Result<()> {
         .runs
         .iter()
         .all(|r| r.config.precision == Precision::F32);
-    super::check_adapter(args.engine == EngineChoice::Cpu, args.adapter.as_deref())?;
+    super::note_unused_adapter(args.engine == EngineChoice::Cpu, args.adapter.as_deref());
     if args.engine == EngineChoice::Gpu && !f32_only {
         crate::engine::gpu::check_precision(Precision::F64)?;
     }
@@ -282,7 +282,7 @@ fn open_engine(
 /// Runs the source study of MODEL.md section 7 and writes its figures and report.
 pub fn paper(args: PaperArgs) -> Result<()> {
     let start = std::time::Instant::now();
-    super::check_adapter(args.engine == EngineChoice::Cpu, args.adapter.as_deref())?;
+    super::note_unused_adapter(args.engine == EngineChoice::Cpu, args.adapter.as_deref());
     let (threads, note) = worker_threads(args.threads);
     if let Some(n) = note {
         eprintln!("{n}");
